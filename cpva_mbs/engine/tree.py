@@ -1,0 +1,205 @@
+"""Exudyn adapter: a :class:`cpva_mbs.mechanics.TreeSystem` -> one ``ObjectKinematicTree``,
+solved headless; returns plain NumPy arrays. Exudyn's API stays in this package.
+"""
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+from typing import Callable
+
+import exudyn
+import numpy as np
+from exudyn import itemInterface as eii
+
+from cpva_mbs.engine.symbolic import SYMBOLIC, record_vector_function
+from cpva_mbs.mechanics import TreeSystem
+
+_JOINTS = {
+    "revolute_z": exudyn.JointType.RevoluteZ,
+    "prismatic_x": exudyn.JointType.PrismaticX,
+    "prismatic_y": exudyn.JointType.PrismaticY,
+}
+
+_SOLVERS = {
+    "rk44": exudyn.DynamicSolverType.RK44,
+    "dopri5": exudyn.DynamicSolverType.DOPRI5,
+    "generalized_alpha": exudyn.DynamicSolverType.GeneralizedAlpha,
+}
+EXPLICIT = {"rk44", "dopri5"}
+
+
+@dataclass
+class RawSolution:
+    """What the solver produced: samples of all tree coordinates.
+
+    ``ok`` is False when the solver stopped early or the state became non-finite; then the
+    arrays hold the samples up to the last finite one and ``message`` says what happened.
+    """
+
+    time: np.ndarray
+    q: np.ndarray
+    q_t: np.ndarray
+    q_tt: np.ndarray
+    ok: bool
+    message: str
+    wall_time: float
+    info: dict = field(default_factory=dict)
+
+
+def build_system(tree: TreeSystem):
+    """Create the Exudyn ``SystemContainer`` and ``MainSystem`` for ``tree``.
+
+    Returns ``(system_container, mbs, handles)``; ``handles`` keeps the symbolic user function
+    and the sensor indices alive.
+    """
+    container = exudyn.SystemContainer()
+    mbs = container.AddSystem()
+    n = tree.size
+    links = tree.links
+    node = mbs.AddNode(
+        eii.NodeGenericODE2(
+            referenceCoordinates=[0.0] * n,
+            initialCoordinates=[link.q0 for link in links],
+            initialCoordinates_t=[link.v0 for link in links],
+            numberOfODE2Coordinates=n,
+        )
+    )
+    inertias = exudyn.Matrix3DList()
+    transforms = exudyn.Matrix3DList()
+    offsets = exudyn.Vector3DList()
+    coms = exudyn.Vector3DList()
+    for link in links:
+        # Planar model: only I_zz acts for RevoluteZ joints; the other diagonal entries only
+        # keep the 3D inertia tensor positive definite for the tree's internal algebra.
+        izz = link.inertia
+        inertias.Append(np.diag([izz, izz, izz]))
+        transforms.Append(np.eye(3))
+        offsets.Append([link.joint_position[0], link.joint_position[1], 0.0])
+        coms.Append([link.com[0], link.com[1], 0.0])
+    damping = [link.damping for link in links]
+    kt = mbs.AddObject(
+        eii.ObjectKinematicTree(
+            nodeNumber=node,
+            jointTypes=[_JOINTS[link.joint] for link in links],
+            linkParents=[link.parent for link in links],
+            jointTransformations=transforms,
+            jointOffsets=offsets,
+            linkInertiasCOM=inertias,
+            linkCOMs=coms,
+            linkMasses=[link.mass for link in links],
+            baseOffset=[0.0, 0.0, 0.0],
+            gravity=[0.0, 0.0, 0.0],
+            jointPControlVector=[0.0] * n,
+            jointDControlVector=damping,
+            jointPositionOffsetVector=[0.0] * n,
+            jointVelocityOffsetVector=[0.0] * n,
+            visualization={"show": False, "showLinks": False, "showJoints": False, "color": [-1.0] * 4, "graphicsDataList": []},
+        )
+    )
+    handles: dict = {"node": node, "object": kt}
+    if tree.forces:
+        recorded = record_vector_function(
+            mbs, kt, "forceUserFunction", lambda t, q, q_t: tree.generalised_forces(SYMBOLIC, t, q, q_t), n
+        )
+        mbs.SetObjectParameter(kt, "forceUserFunction", recorded.function)
+        handles["user_function"] = recorded
+    handles["sensors"] = [
+        mbs.AddSensor(eii.SensorNode(nodeNumber=node, outputVariableType=kind, storeInternal=True))
+        for kind in (
+            exudyn.OutputVariableType.Coordinates,
+            exudyn.OutputVariableType.Coordinates_t,
+            exudyn.OutputVariableType.Coordinates_tt,
+        )
+    ]
+    mbs.Assemble()
+    return container, mbs, handles
+
+
+def solve(
+    tree: TreeSystem,
+    *,
+    end_time: float,
+    step: float,
+    solver: str = "rk44",
+    output_step: float | None = None,
+    progress: Callable[[float], None] | None = None,
+    progress_interval: float = 0.5,
+) -> RawSolution:
+    """Integrate ``tree`` from t = 0 to ``end_time`` (s) with a fixed ``step`` (s).
+
+    ``progress(t)`` is called about every ``progress_interval`` simulated seconds (s).
+    A solver failure does not raise here: the returned :class:`RawSolution` has ``ok=False``
+    and the samples up to the failure.
+    """
+    if solver not in _SOLVERS:
+        raise ValueError(f"unknown solver {solver!r}; expected one of {sorted(_SOLVERS)}")
+    container, mbs, handles = build_system(tree)
+    steps = int(round(end_time / step))
+    settings = exudyn.SimulationSettings()
+    ti = settings.timeIntegration
+    ti.endTime = steps * step
+    ti.numberOfSteps = steps
+    ti.verboseMode = 0
+    ti.stepInformation = 0
+    if solver == "dopri5":
+        ti.automaticStepSize = True
+        ti.initialStepSize = step
+        ti.minimumStepSize = step * 1e-4
+        ti.relativeTolerance = 1e-8
+        ti.absoluteTolerance = 1e-8
+    if solver == "generalized_alpha":
+        ti.generalizedAlpha.spectralRadius = 0.9
+        ti.newton.useModifiedNewton = True
+    settings.solution.file.write = False
+    settings.solution.sensors.writePeriod = output_step or step
+    settings.solution.sensors.active = True
+    settings.show.computationTime = False
+    settings.linearSolverType = exudyn.LinearSolverType.EXUdense
+    if progress is not None:
+        state = {"next": 0.0}
+
+        def pre_step(mbs_, t):
+            if t >= state["next"]:
+                state["next"] = t + progress_interval
+                progress(t)
+            return True
+
+        mbs.SetPreStepUserFunction(pre_step)
+    ok, message = True, ""
+    start = time.perf_counter()
+    # Exudyn prints hints and performance warnings to stdout; stdout belongs to the caller
+    # (``cpva-mbs simulate --json`` prints exactly one JSON object there).
+    exudyn.SuppressWarnings(True)
+    exudyn.SetWriteToConsole(False)
+    try:
+        success = mbs.SolveDynamic(settings, solverType=_SOLVERS[solver], showHints=False)
+        if success is False:
+            ok, message = False, "the solver reported failure (no convergence)"
+    except Exception as exc:  # Exudyn raises its own error types; keep what was computed.
+        ok, message = False, f"the solver stopped: {exc}"
+    finally:
+        exudyn.SetWriteToConsole(True)
+    wall = time.perf_counter() - start
+    data = [np.asarray(mbs.GetSensorStoredData(s)) for s in handles["sensors"]]
+    length = min(len(d) for d in data)
+    data = [d[:length].reshape(length, -1) for d in data]
+    t = data[0][:, 0] if length else np.zeros(0)
+    q, q_t, q_tt = (d[:, 1:] if length else np.zeros((0, tree.size)) for d in data)
+    finite = np.isfinite(q).all(axis=1) & np.isfinite(q_t).all(axis=1) & np.isfinite(q_tt).all(axis=1)
+    if not finite.all():
+        first_bad = int(np.argmin(finite))
+        ok = False
+        message = message or f"the state became non-finite at t = {t[first_bad]:.6g} s (solver diverged)"
+        t, q, q_t, q_tt = t[:first_bad], q[:first_bad], q_t[:first_bad], q_tt[:first_bad]
+    elif ok and length and t[-1] < ti.endTime - 0.5 * (output_step or step):
+        ok, message = False, f"the solver stopped early at t = {t[-1]:.6g} s"
+    info = {
+        "solver": solver,
+        "step": step,
+        "steps": steps,
+        "output_step": output_step or step,
+        "exudyn_version": exudyn.__version__,
+    }
+    del container  # release the C++ system before returning plain arrays
+    return RawSolution(t, q, q_t, q_tt, ok, message, wall, info)

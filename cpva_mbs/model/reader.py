@@ -1,0 +1,169 @@
+"""Typed, validating access to one TOML table, with errors that name file and field."""
+from __future__ import annotations
+
+import difflib
+import math
+from typing import Any, Iterable, Sequence
+
+from cpva_mbs.errors import ModelError
+
+_MISSING = object()
+
+
+def _is_number(value: Any) -> bool:
+    return isinstance(value, (int, float)) and not isinstance(value, bool)
+
+
+class Section:
+    """One TOML table being read: every getter validates, :meth:`done` rejects unknown keys.
+
+    Parameters
+    ----------
+    data : dict
+        The table's content.
+    path : str
+        Dotted TOML path of the table (``"rotor"``, ``"absorbers[1]"``); ``""`` for the root.
+    source : str or None
+        File the table came from, for messages.
+    """
+
+    def __init__(self, data: dict, path: str, source: str | None):
+        self.data = data
+        self.path = path
+        self.source = source
+        self._used: set[str] = set()
+
+    # -- helpers -------------------------------------------------------------------------
+    def field(self, key: str) -> str:
+        """Dotted path of ``key`` in this table."""
+        return f"{self.path}.{key}" if self.path else key
+
+    def error(self, key: str | None, message: str) -> ModelError:
+        """A :class:`ModelError` for ``key`` (or for the table itself when ``key`` is None)."""
+        return ModelError(message, source=self.source, field=self.field(key) if key else (self.path or None))
+
+    def has(self, key: str) -> bool:
+        return key in self.data
+
+    def _get(self, key: str, default: Any) -> Any:
+        self._used.add(key)
+        if key in self.data:
+            return self.data[key]
+        if default is _MISSING:
+            raise self.error(key, "missing required field")
+        return default
+
+    # -- getters -------------------------------------------------------------------------
+    def number(
+        self,
+        key: str,
+        default: Any = _MISSING,
+        *,
+        positive: bool = False,
+        nonnegative: bool = False,
+        minimum: float | None = None,
+        maximum: float | None = None,
+        unit: str = "",
+    ) -> float | None:
+        """A finite real number (TOML int or float); ``default`` when absent (may be None)."""
+        value = self._get(key, default)
+        if value is None and default is None and key not in self.data:
+            return None
+        return self._check_number(key, value, positive, nonnegative, minimum, maximum, unit)
+
+    def _check_number(self, key, value, positive, nonnegative, minimum, maximum, unit, what="") -> float:
+        u = f" {unit}" if unit else ""
+        if not _is_number(value):
+            raise self.error(key, f"expected a number{u}{what}, got {value!r} ({type(value).__name__})")
+        value = float(value)
+        if not math.isfinite(value):
+            raise self.error(key, f"expected a finite number{u}{what}, got {value!r}")
+        if positive and not value > 0:
+            raise self.error(key, f"expected a number > 0{u}{what}, got {value!r}")
+        if nonnegative and value < 0:
+            raise self.error(key, f"expected a number >= 0{u}{what}, got {value!r}")
+        if minimum is not None and value < minimum:
+            raise self.error(key, f"expected a number >= {minimum}{u}{what}, got {value!r}")
+        if maximum is not None and value > maximum:
+            raise self.error(key, f"expected a number <= {maximum}{u}{what}, got {value!r}")
+        return value
+
+    def integer(self, key: str, default: Any = _MISSING, *, minimum: int | None = None) -> int:
+        """An integer (TOML int; a float like 2.0 is rejected, it is almost always a typo)."""
+        value = self._get(key, default)
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise self.error(key, f"expected an integer, got {value!r} ({type(value).__name__})")
+        if minimum is not None and value < minimum:
+            raise self.error(key, f"expected an integer >= {minimum}, got {value!r}")
+        return int(value)
+
+    def string(self, key: str, default: Any = _MISSING, *, choices: Sequence[str] | None = None) -> str | None:
+        """A string, optionally one of ``choices``."""
+        value = self._get(key, default)
+        if value is None and default is None:
+            return None
+        if not isinstance(value, str):
+            raise self.error(key, f"expected a string, got {value!r} ({type(value).__name__})")
+        if choices is not None and value not in choices:
+            hint = difflib.get_close_matches(value, choices, n=1)
+            tip = f" (did you mean {hint[0]!r}?)" if hint else ""
+            raise self.error(key, f"expected one of {', '.join(repr(c) for c in choices)}, got {value!r}{tip}")
+        return value
+
+    def boolean(self, key: str, default: Any = _MISSING) -> bool:
+        value = self._get(key, default)
+        if not isinstance(value, bool):
+            raise self.error(key, f"expected true or false, got {value!r}")
+        return value
+
+    def numbers(
+        self,
+        key: str,
+        default: Any = _MISSING,
+        *,
+        positive: bool = False,
+        nonnegative: bool = False,
+        length: int | None = None,
+        nonempty: bool = True,
+        unit: str = "",
+    ) -> tuple[float, ...] | None:
+        """A list of finite numbers, optionally of a given length."""
+        value = self._get(key, default)
+        if value is None and default is None:
+            return None
+        if not isinstance(value, list):
+            raise self.error(key, f"expected a list of numbers, got {value!r} ({type(value).__name__})")
+        if nonempty and not value:
+            raise self.error(key, "expected a non-empty list of numbers")
+        if length is not None and len(value) != length:
+            raise self.error(key, f"expected {length} value(s) (one per entry of the related list), got {len(value)}")
+        return tuple(
+            self._check_number(key, v, positive, nonnegative, None, None, unit, what=f" at position {i}")
+            for i, v in enumerate(value)
+        )
+
+    def section(self, key: str, *, required: bool = True) -> "Section | None":
+        """A sub-table."""
+        value = self._get(key, _MISSING if required else None)
+        if value is None:
+            return None
+        if not isinstance(value, dict):
+            raise self.error(key, f"expected a table [{self.field(key)}], got {type(value).__name__}")
+        return Section(value, self.field(key), self.source)
+
+    def sections(self, key: str) -> list["Section"]:
+        """An array of tables (``[[key]]``), possibly empty."""
+        value = self._get(key, [])
+        if not isinstance(value, list) or not all(isinstance(v, dict) for v in value):
+            raise self.error(key, f"expected an array of tables [[{self.field(key)}]]")
+        return [Section(v, f"{self.field(key)}[{i}]", self.source) for i, v in enumerate(value)]
+
+    def done(self, extra_allowed: Iterable[str] = ()) -> None:
+        """Reject keys that no getter asked for (misspelt or unsupported fields)."""
+        allowed = self._used | set(extra_allowed)
+        for key in self.data:
+            if key not in allowed:
+                hint = difflib.get_close_matches(key, sorted(allowed), n=1)
+                tip = f"; did you mean {hint[0]!r}?" if hint else ""
+                known = ", ".join(sorted(allowed)) or "none"
+                raise self.error(key, f"unknown field{tip} (known fields here: {known})")

@@ -1,0 +1,21 @@
+"""Absorber morphologies behind one interface (:class:`AbsorberGroup`).
+
+A morphology registers its class under the name used in model files' ``morphology`` field.
+"""
+from __future__ import annotations
+
+from cpva_mbs.morphologies.base import AbsorberGroup, DesignSummary
+from cpva_mbs.morphologies.point_mass import PointMassGroup
+
+MORPHOLOGIES: dict[str, type[AbsorberGroup]] = {}
+
+
+def register_morphology(cls: type[AbsorberGroup]) -> type[AbsorberGroup]:
+    """Make ``cls`` available to model files under ``cls.morphology``."""
+    MORPHOLOGIES[cls.morphology] = cls
+    return cls
+
+
+register_morphology(PointMassGroup)
+
+__all__ = ["AbsorberGroup", "DesignSummary", "PointMassGroup", "MORPHOLOGIES", "register_morphology"]

@@ -1,0 +1,102 @@
+"""The interface every absorber morphology implements.
+
+The rotor, the simulation and the analysis only talk to :class:`AbsorberGroup`; nothing outside
+a morphology's own module knows what kind of pendulum it is.
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+from abc import ABC, abstractmethod
+from dataclasses import dataclass
+from typing import Any, ClassVar
+
+from cpva_mbs.mechanics import TreeSystem
+from cpva_mbs.model.reader import Section
+
+
+@dataclass(frozen=True)
+class DesignSummary:
+    """Design quantities of one absorber group (SI units).
+
+    Attributes
+    ----------
+    morphology : str
+    count : int
+        Pendula in the group.
+    linear_order : float
+        Small-amplitude tuning order including every inertia the morphology has.
+    linear_order_point_mass : float
+        Order of the equivalent point mass alone, ``sqrt(r'/rho)``.
+    equivalent_pivot_radius : float
+        r' of the equivalent point-mass pendulum, m.
+    equivalent_length : float
+        rho of the equivalent point-mass pendulum, m.
+    equivalent_mass : float
+        Mass of ONE equivalent point-mass pendulum, kg.
+    extra : dict
+        Morphology-specific quantities (documented by the morphology).
+    """
+
+    morphology: str
+    count: int
+    linear_order: float
+    linear_order_point_mass: float
+    equivalent_pivot_radius: float
+    equivalent_length: float
+    equivalent_mass: float
+    extra: dict = dataclasses.field(default_factory=dict)
+
+    def to_dict(self) -> dict:
+        out = dataclasses.asdict(self)
+        out.update(out.pop("extra"))
+        return out
+
+
+class AbsorberGroup(ABC):
+    """A group of identical pendula spaced evenly around the rotor.
+
+    Subclasses are frozen dataclasses with at least ``count`` and ``angle_offset`` (rad, the
+    angular position of the group's first pendulum in the rotor frame).
+    """
+
+    morphology: ClassVar[str]
+
+    count: int
+    angle_offset: float
+
+    @classmethod
+    @abstractmethod
+    def from_section(cls, sec: Section) -> "AbsorberGroup":
+        """Read and validate the group from its ``[[absorbers]]`` table."""
+
+    @abstractmethod
+    def build(self, tree: TreeSystem, mount: int, label: str) -> None:
+        """Add the group's bodies, forces and channels to ``tree`` on link ``mount``.
+
+        Each pendulum adds a channel with role ``"swing"`` named ``f"{label}.{k}"``.
+        """
+
+    @abstractmethod
+    def locked_inertia(self) -> float:
+        """Moment of inertia of all the group's pendula locked in their central pose, about
+        the rotor axis, kg m^2 (the 'locked pendula' baseline)."""
+
+    @abstractmethod
+    def design(self) -> DesignSummary:
+        """Design quantities (pure computation, no simulation)."""
+
+    def pendulum_angles(self) -> list[float]:
+        """Angular positions of the pendula in the rotor frame, rad."""
+        return [self.angle_offset + 2.0 * math.pi * k / self.count for k in range(self.count)]
+
+    def highest_frequency_order(self) -> float:
+        """Highest order (multiple of rotor speed) of motion this group must resolve; sets
+        the default time step."""
+        return self.design().linear_order
+
+    def to_dict(self) -> dict[str, Any]:
+        """The group's fields (SI), with its morphology, for saving and hashing."""
+        out = {"morphology": self.morphology}
+        out.update(dataclasses.asdict(self))  # type: ignore[arg-type]
+        return out

@@ -1,0 +1,14 @@
+"""Rotor types behind one interface (:class:`Rotor`)."""
+from cpva_mbs.rotors.base import Rotor, RotorMount
+from cpva_mbs.rotors.rigid import RigidRotor
+
+ROTORS: dict[str, type[Rotor]] = {"rigid": RigidRotor}
+
+
+def register_rotor(cls: type[Rotor]) -> type[Rotor]:
+    """Make ``cls`` available to model files under ``[rotor] type = cls.type``."""
+    ROTORS[cls.type] = cls
+    return cls
+
+
+__all__ = ["Rotor", "RotorMount", "RigidRotor", "ROTORS", "register_rotor"]

@@ -1,0 +1,148 @@
+"""Run a model: build its tree, integrate with Exudyn, return a :class:`Result`."""
+from __future__ import annotations
+
+import datetime as _dt
+import math
+import os
+import sys
+from pathlib import Path
+
+from cpva_mbs import __version__
+from cpva_mbs.errors import SimulationError
+from cpva_mbs.mechanics import TreeSystem
+from cpva_mbs.model.spec import Model
+from cpva_mbs.results import Result
+
+STEPS_PER_PERIOD = 32
+"""Default resolution: fixed steps per period of the highest order of motion. Chosen from the
+step-convergence study in benchmarks/bench_point_mass.py (halving it moves %Att < 0.3 points)."""
+
+_NICE = (1.0, 2.0, 2.5, 5.0)
+
+
+def default_step(model: Model) -> float:
+    """Fixed step (s): the period of the model's highest order divided by
+    :data:`STEPS_PER_PERIOD`, rounded down to 1, 2, 2.5 or 5 x 10^k s."""
+    period = 2.0 * math.pi / (model.speed * model.highest_order())
+    raw = period / STEPS_PER_PERIOD
+    exponent = math.floor(math.log10(raw))
+    best = 10.0**exponent
+    for mantissa in _NICE:
+        candidate = mantissa * 10.0**exponent
+        if candidate <= raw * (1 + 1e-12):
+            best = candidate
+    return best
+
+
+def default_band_max_order(model: Model) -> float:
+    """Highest order in the attenuation index: ``analysis.band_max_order`` or 4 x the highest
+    excitation order (covers the 2nd/4th-order harmonics circular pendula generate)."""
+    if model.analysis.band_max_order is not None:
+        return model.analysis.band_max_order
+    return 4.0 * max(model.excitation.orders, default=1.0)
+
+
+def simulate(
+    model: Model,
+    *,
+    end_time: float | None = None,
+    step: float | None = None,
+    solver: str | None = None,
+    progress: bool | None = None,
+    failed_result_path: str | Path | None = None,
+) -> Result:
+    """Simulate ``model`` and return its :class:`Result`.
+
+    Parameters
+    ----------
+    end_time, step : float, optional
+        Override the model's simulated time and fixed step, s.
+    solver : str, optional
+        Override the solver (``"rk44"``, ``"dopri5"``, ``"generalized_alpha"``).
+    progress : bool, optional
+        Show a progress bar on stderr; ``None`` shows it when stderr is a terminal.
+    failed_result_path : path, optional
+        Where to save the partial result if the simulation fails.
+
+    Raises
+    ------
+    SimulationError
+        When the solver fails or the state becomes non-finite; ``.partial`` holds the
+        result up to the failure (also saved to ``failed_result_path`` when given).
+    """
+    from cpva_mbs.engine import solve  # the Exudyn adapter, imported only when simulating
+
+    sim = model.simulation
+    end_time = end_time if end_time is not None else sim.end_time
+    step = step if step is not None else (sim.step or default_step(model))
+    solver = solver or sim.solver or "rk44"
+    output_step = sim.output_step
+    if output_step is not None and output_step < step:
+        output_step = None
+    tree = model.build_tree()
+
+    bar = None
+    show = progress if progress is not None else sys.stderr.isatty()
+    if show:
+        from tqdm import tqdm
+
+        bar = tqdm(total=round(end_time, 6), unit="s sim", desc=model.meta.title[:40], file=sys.stderr, leave=False)
+
+        def report(t: float) -> None:
+            bar.n = round(min(t, end_time), 6)
+            bar.refresh()
+
+    raw = solve(
+        tree,
+        end_time=end_time,
+        step=step,
+        solver=solver,
+        output_step=output_step,
+        progress=report if bar else None,
+    )
+    if bar is not None:
+        bar.n = bar.total
+        bar.close()
+    result = _to_result(model, tree, raw)
+    if not raw.ok:
+        if failed_result_path is not None:
+            result.save(failed_result_path)
+        where = f" (partial result saved to {failed_result_path})" if failed_result_path else ""
+        raise SimulationError(f"{model.meta.title}: {raw.message}{where}", partial=result, time=raw.time[-1] if len(raw.time) else 0.0)
+    return result
+
+
+def _to_result(model: Model, tree: TreeSystem, raw) -> Result:
+    meta = {
+        "status": "complete" if raw.ok else "failed",
+        "message": raw.message,
+        "wall_time_s": raw.wall_time,
+        "title": model.meta.title,
+        "source": model.meta.source,
+        "model_path": model.path,
+        "model": model.to_dict(),
+        "model_hash": model.content_hash(),
+        "speed": model.speed,
+        "excitation_orders": list(model.excitation.orders),
+        "steady_from": model.steady_from(),
+        "band_max_order": default_band_max_order(model),
+        "bins": model.analysis.bins,
+        "cpva_mbs_version": __version__,
+        "created": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
+        "host_cpu_count": os.cpu_count(),
+    }
+    meta.update(raw.info)
+    channels = {
+        name: {"terms": [[i, c] for i, c in ch.terms], "unit": ch.unit, "kind": ch.kind}
+        for name, ch in tree.channels.items()
+    }
+    return Result(
+        time=raw.time,
+        q=raw.q,
+        q_t=raw.q_t,
+        q_tt=raw.q_tt,
+        coordinate_names=[link.name for link in tree.links],
+        channels=channels,
+        roles={k: list(v) for k, v in tree.groups.items()},
+        meta=meta,
+    )
