@@ -14,7 +14,8 @@ __version__ = "0.1.0"
 from cpva_mbs.errors import CpvaError, ModelError, SimulationError  # noqa: E402
 from cpva_mbs.model import Model, load_model, model_from_dict  # noqa: E402
 from cpva_mbs.results import Result, load_result  # noqa: E402
-from cpva_mbs.simulate import default_step, simulate  # noqa: E402
+from cpva_mbs.simulate import default_step, simulate, simulate_baseline  # noqa: E402
+from cpva_mbs.analysis import attenuation, spectrum  # noqa: E402
 
 __all__ = [
     "CpvaError",
@@ -26,5 +27,8 @@ __all__ = [
     "Result",
     "load_result",
     "simulate",
+    "simulate_baseline",
+    "attenuation",
+    "spectrum",
     "default_step",
 ]

@@ -6,6 +6,7 @@ import math
 import os
 import sys
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from cpva_mbs import __version__
 from cpva_mbs.errors import SimulationError
@@ -13,9 +14,13 @@ from cpva_mbs.mechanics import TreeSystem
 from cpva_mbs.model.spec import Model
 from cpva_mbs.results import Result
 
-STEPS_PER_PERIOD = 32
-"""Default resolution: fixed steps per period of the highest order of motion. Chosen from the
-step-convergence study in benchmarks/bench_point_mass.py (halving it moves %Att < 0.3 points)."""
+if TYPE_CHECKING:
+    from cpva_mbs.studies.cache import ResultCache
+
+STEPS_PER_PERIOD = 64
+"""Default resolution: fixed RK44 steps per period of the highest order of motion. At 64 the
+tiny order-1 residual of the paper's PM case is within 0.5 % of a DOP853 reference (7.6 % at
+32) and %Att moves by 0.01 points when the step is halved (benchmarks/bench_point_mass.py)."""
 
 _NICE = (1.0, 2.0, 2.5, 5.0)
 
@@ -109,6 +114,56 @@ def simulate(
             result.save(failed_result_path)
         where = f" (partial result saved to {failed_result_path})" if failed_result_path else ""
         raise SimulationError(f"{model.meta.title}: {raw.message}{where}", partial=result, time=raw.time[-1] if len(raw.time) else 0.0)
+    return result
+
+
+def simulate_baseline(
+    model: Model,
+    *,
+    kind: str | None = None,
+    cache: "ResultCache | str | Path | None | bool" = None,
+    end_time: float | None = None,
+    step: float | None = None,
+    solver: str | None = None,
+    progress: bool | None = None,
+) -> Result:
+    """Simulate the reference ("without absorbers") run of ``model``, from the cache if present.
+
+    Parameters
+    ----------
+    kind : {"removed", "locked"}, optional
+        ``"removed"``: the rotor without its absorbers; ``"locked"``: the pendula's locked
+        inertia added to the rotor. Default: the model's ``analysis.baseline``.
+    cache : ResultCache, path, False or None
+        Where baselines are cached; ``None`` uses :func:`cpva_mbs.studies.default_cache_dir`,
+        ``False`` disables caching.
+    end_time, step, solver, progress
+        As for :func:`simulate`. The step defaults to the one the model with absorbers uses,
+        so both runs share the same time grid.
+
+    The result's ``meta["cached"]`` says whether it came from the cache.
+    """
+    from cpva_mbs.studies.cache import ResultCache, cache_key
+
+    kind = kind or model.analysis.baseline
+    if kind not in ("removed", "locked"):
+        raise ValueError(f"baseline kind must be 'removed' or 'locked', got {kind!r}")
+    base = model.with_locked_absorbers() if kind == "locked" else model.without_absorbers()
+    step = step if step is not None else (model.simulation.step or default_step(model))
+    store = None
+    if cache is not False:
+        store = cache if isinstance(cache, ResultCache) else ResultCache(cache)
+    key = cache_key(base, end_time=end_time, step=step, solver=solver)
+    if store is not None:
+        hit = store.get(key)
+        if hit is not None:
+            hit.meta["cached"] = True
+            return hit
+    result = simulate(base, end_time=end_time, step=step, solver=solver, progress=progress)
+    result.meta["baseline_kind"] = kind
+    if store is not None:
+        store.put(key, result)
+    result.meta["cached"] = False
     return result
 
 

@@ -155,7 +155,7 @@ def solve(
     settings.solution.sensors.writePeriod = output_step or step
     settings.solution.sensors.active = True
     settings.show.computationTime = False
-    settings.linearSolverType = exudyn.LinearSolverType.EXUdense
+    settings.linearSolver.solverType = exudyn.LinearSolverType.EXUdense
     if progress is not None:
         state = {"next": 0.0}
 
@@ -170,7 +170,7 @@ def solve(
     start = time.perf_counter()
     # Exudyn prints hints and performance warnings to stdout; stdout belongs to the caller
     # (``cpva-mbs simulate --json`` prints exactly one JSON object there).
-    exudyn.SuppressWarnings(True)
+    exudyn.config.suppressWarnings = True
     exudyn.SetWriteToConsole(False)
     try:
         success = mbs.SolveDynamic(settings, solverType=_SOLVERS[solver], showHints=False)

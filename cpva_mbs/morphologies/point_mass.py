@@ -35,6 +35,8 @@ class PointMassGroup(AbsorberGroup):
         Viscous damping on the swing, N m s/rad.
     angle_offset : float
         Angular position of the first pendulum in the rotor frame, rad.
+    initial_swing : float
+        Swing angle of every pendulum at t = 0, rad (free-vibration studies).
     """
 
     morphology: ClassVar[str] = "point_mass"
@@ -45,6 +47,7 @@ class PointMassGroup(AbsorberGroup):
     length: float
     bearing_damping: float = 0.0
     angle_offset: float = 0.0
+    initial_swing: float = 0.0
 
     def __post_init__(self) -> None:
         for name in ("mass", "pivot_radius", "length"):
@@ -71,8 +74,9 @@ class PointMassGroup(AbsorberGroup):
             length = point_mass_length_for_order(pivot_radius, order)
         damping = sec.number("bearing_damping", 0.0, nonnegative=True, unit="N m s/rad")
         offset_deg = sec.number("angle_offset_deg", 0.0, unit="deg")
+        swing0 = sec.number("initial_swing", 0.0, minimum=-math.pi / 2, maximum=math.pi / 2, unit="rad")
         sec.done(extra_allowed=("morphology",))
-        return cls(count, mass, pivot_radius, length, damping, math.radians(offset_deg))
+        return cls(count, mass, pivot_radius, length, damping, math.radians(offset_deg), swing0)
 
     @property
     def linear_order(self) -> float:
@@ -94,6 +98,7 @@ class PointMassGroup(AbsorberGroup):
                     com=(self.length * ex, self.length * ey),
                     inertia=0.0,
                     damping=self.bearing_damping,
+                    q0=self.initial_swing,
                 )
             )
             tree.add_channel(f"{label}.{k}", Channel(((index, 1.0),)), role="swing")

@@ -1,0 +1,196 @@
+"""The ``cpva-mbs`` command.
+
+Exit codes: 0 success, 2 bad input (model file, arguments), 3 simulation failed (the partial
+result is saved), 130 interrupted. Errors are one line on stderr, never a traceback.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+from pathlib import Path
+
+from cpva_mbs.errors import CpvaError, ModelError, SimulationError
+
+EXIT_BAD_INPUT = 2
+EXIT_SIMULATION_FAILED = 3
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message: str):  # argparse exits 2 with usage; keep it to one line + usage
+        self.print_usage(sys.stderr)
+        self.exit(EXIT_BAD_INPUT, f"cpva-mbs: error: {message}\n")
+
+
+def _parser() -> argparse.ArgumentParser:
+    parser = _Parser(prog="cpva-mbs", description="Simulate and design centrifugal pendulum vibration absorbers.")
+    parser.add_argument("--version", action="version", version=_version())
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
+
+    sim = sub.add_parser("simulate", help="run a model and its baseline; print the attenuation")
+    sim.add_argument("model", help="model file (TOML)")
+    sim.add_argument("--out", type=Path, default=None, help="output folder (default: results/<model name>)")
+    sim.add_argument("--json", action="store_true", help="print one JSON object on stdout instead of the table")
+    sim.add_argument("--baseline", choices=("removed", "locked"), default=None,
+                     help="reference run: absorbers removed (default) or pendula locked (same inertia)")
+    sim.add_argument("--end-time", type=float, default=None, help="override simulation.end_time, s")
+    sim.add_argument("--step", type=float, default=None, help="override the fixed time step, s")
+    sim.add_argument("--cache", type=Path, default=None, help="baseline cache folder (default: ~/.cache/cpva_mbs)")
+    sim.add_argument("--no-cache", action="store_true", help="always rerun the baseline")
+    sim.add_argument("--no-plots", action="store_true", help="skip the figures")
+    sim.add_argument("--quiet", action="store_true", help="no progress bar")
+
+    des = sub.add_parser("design", help="print the design quantities of each absorber group")
+    des.add_argument("model", help="model file (TOML)")
+    des.add_argument("--json", action="store_true", help="print one JSON object on stdout")
+    return parser
+
+
+def _version() -> str:
+    from cpva_mbs import __version__
+
+    return f"cpva-mbs {__version__}"
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = _parser().parse_args(argv)
+    try:
+        if args.command == "simulate":
+            return _simulate(args)
+        if args.command == "design":
+            return _design(args)
+    except ModelError as exc:
+        print(f"cpva-mbs: error: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except SimulationError as exc:
+        print(f"cpva-mbs: simulation failed: {exc}", file=sys.stderr)
+        return EXIT_SIMULATION_FAILED
+    except CpvaError as exc:
+        print(f"cpva-mbs: error: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except KeyboardInterrupt:
+        print("cpva-mbs: interrupted", file=sys.stderr)
+        return 130
+    return EXIT_BAD_INPUT
+
+
+def _check_positive(name: str, value: float | None) -> None:
+    if value is not None and not (math.isfinite(value) and value > 0):
+        raise ModelError(f"expected a positive number of seconds, got {value!r}", field=name)
+
+
+def _simulate(args) -> int:
+    from dataclasses import replace
+
+    import cpva_mbs as cm
+
+    _check_positive("--end-time", args.end_time)
+    _check_positive("--step", args.step)
+    model = cm.load_model(args.model)
+    if args.baseline:
+        model = replace(model, analysis=replace(model.analysis, baseline=args.baseline))
+    if not model.absorbers:
+        raise ModelError("the model has no [[absorbers]]: nothing to compare against its baseline", source=args.model)
+    if not model.excitation.orders:
+        raise ModelError("the model has no [excitation]: attenuation is undefined", source=args.model)
+    if args.end_time is not None:
+        model = model.with_end_time(args.end_time)
+        if model.steady_from() >= args.end_time:
+            raise ModelError(
+                f"--end-time {args.end_time} s ends before the steady window starts ({model.steady_from()} s)",
+                source=args.model,
+                field="analysis.steady_from",
+            )
+    stem = Path(args.model).stem
+    out = args.out if args.out is not None else Path("results") / stem
+    out.mkdir(parents=True, exist_ok=True)
+    progress = False if args.quiet else None
+    run_path = out / f"{stem}.npz"
+    result = cm.simulate(model, step=args.step, progress=progress, failed_result_path=out / f"{stem}_failed.npz")
+    result.save(run_path)
+    cache = False if args.no_cache else args.cache
+    baseline = cm.simulate_baseline(model, cache=cache, step=args.step, progress=progress)
+    base_path = baseline.save(out / f"{stem}_baseline.npz")
+    att = cm.attenuation(result, baseline)
+    files = {"result": str(run_path), "baseline": str(base_path)}
+    if not args.no_plots:
+        files.update(_figures(att, result, out, stem))
+    summary = {
+        "model": str(args.model),
+        "title": model.meta.title,
+        **att.to_dict(),
+        "wall_time_s": result.wall_time,
+        "baseline_wall_time_s": baseline.wall_time,
+        "baseline_cached": bool(baseline.meta.get("cached")),
+        "baseline_kind": model.analysis.baseline,
+        "step_s": result.meta["step"],
+        "solver": result.meta["solver"],
+        "end_time_s": float(result.time[-1]),
+        "files": files,
+    }
+    _write_json(out / f"{stem}_summary.json", summary)
+    if args.json:
+        print(json.dumps(summary, indent=None, allow_nan=True))
+    else:
+        print(att.table())
+        print(
+            f"solver {summary['solver']} step {summary['step_s']:g} s; wall time {result.wall_time:.3f} s "
+            f"(baseline {baseline.wall_time:.3f} s{', cached' if summary['baseline_cached'] else ''})"
+        )
+        print(f"written to {out}/")
+    return 0
+
+
+def _figures(att, result, out: Path, stem: str) -> dict[str, str]:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from cpva_mbs.plots import plot_swing
+
+    files = {}
+    fig = att.plot()
+    path = out / f"{stem}_attenuation.png"
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    files["attenuation_figure"] = str(path)
+    fig = plot_swing(result)
+    path = out / f"{stem}_swing.png"
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    files["swing_figure"] = str(path)
+    return files
+
+
+def _write_json(path: Path, data: dict) -> None:
+    import os
+    import tempfile
+
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
+    with os.fdopen(fd, "w") as fh:
+        json.dump(data, fh, indent=2)
+    os.replace(tmp, path)
+
+
+def _design(args) -> int:
+    import cpva_mbs as cm
+
+    model = cm.load_model(args.model)
+    rows = [group.design().to_dict() for group in model.absorbers]
+    if args.json:
+        print(json.dumps({"model": str(args.model), "speed_rpm": model.rotor.speed_rpm, "absorbers": rows}))
+        return 0
+    print(model.meta.title)
+    if not rows:
+        print("(no absorber groups)")
+    for i, row in enumerate(rows):
+        print(f"[{i}] {row['morphology']} x{row['count']}: linear order {row['linear_order']:.5f} "
+              f"(point mass {row['linear_order_point_mass']:.5f}); equivalent r' = {row['equivalent_pivot_radius'] * 1e3:.3f} mm, "
+              f"rho = {row['equivalent_length'] * 1e3:.3f} mm, m = {row['equivalent_mass']:.4f} kg")
+    return 0
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

@@ -1,0 +1,317 @@
+r"""Hertz line contact of a roller in a cylindrical groove, and its power-law fit.
+
+Formulas (Young & Budynas, *Roark's Formulas for Stress and Strain*, 7th ed., Table 14.1,
+case 2: cylinders with parallel axes; paper eqs 6-7), both bodies of the same material
+(``E``, ``ν``), roller diameter ``D2`` in a groove of diameter ``D1 > D2``, contact length ``L``,
+load ``F`` (so ``p = F/L`` per unit length):
+
+.. math::
+
+    K_D &= \frac{D_1 D_2}{D_1 - D_2}, \qquad C_E = \frac{2(1-ν^2)}{E},\\
+    b &= 1.60\sqrt{p\,K_D\,C_E} = \sqrt{\frac{16 F}{π L}\,\frac{1-ν^2}{E}\,K_D}
+        \quad\text{(full width of the contact band)},\\
+    δ(F) &= \frac{2F(1-ν^2)}{π E L}\left(\frac{2}{3} + \ln\frac{2D_1}{b}
+           + \ln\frac{2D_2}{b}\right) \quad\text{(approach, paper eq. 6)}.
+
+``b`` agrees with the classical half-width ``a = sqrt(4 p R* / (π E*))`` (Johnson,
+*Contact Mechanics* §4.2; ``1/R* = 1/R2 - 1/R1``, ``1/E* = C_E``) as ``b = 2a``. The paper's
+eq. 7 prints ``8F/(πL)`` instead of ``16F/(πL)``, i.e. a width smaller by ``√2`` -- what Roark's
+``1.60 sqrt(p K_D C_E)`` gives if ``C_E`` is taken as ``(1-ν^2)/E`` for one body only. We use the
+consistent Roark/Johnson width by default (``convention="roark"``); ``convention="paper"``
+reproduces eq. 7 literally. ``b`` enters only through logarithms: the two conventions differ by
+``ln 2`` in the bracket, about 5-8 % in the approach.
+
+Caveats: the approach of a line contact is defined only relative to reference points (2D
+elasticity has no absolute indentation); Roark's formula measures it between the cylinders'
+axes for two solid cylinders, and applying it to a groove in a large body (the rotor slot) is
+the paper's engineering approximation. Hertz needs ``b << D2`` and ``b << D1 - D2``.
+
+Power-law fit (:func:`fit_power_law`, :func:`fit_hertz_contact`): ``F = k δ^m1`` fitted by
+linear least squares of ``ln F`` on ``ln δ`` over log-spaced loads in
+``[span[0], span[1]] * load``; the paper fits at twice the static load, so
+:func:`fit_hertz_contact` uses ``load = 2 * static_load`` and the default span ``(0.1, 1.0)``,
+i.e. loads from ``0.2`` to ``2`` times the static load. The fit reports its maximum relative force
+error on the fit grid. The local exponent ``d ln F / d ln δ = λ/(λ - 1)`` (``λ`` the bracket of
+eq. 6) drifts slowly with load, so the fit holds only over the range it was made for.
+
+Units: SI throughout (N, m, Pa). Defaults: steel, ``E = 210 GPa``, ``ν = 0.3``.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Literal
+
+import numpy as np
+
+from cpva_mbs.contact.normal import MM_PER_M, ContactParameters
+
+__all__ = [
+    "STEEL_E",
+    "STEEL_NU",
+    "HertzFit",
+    "line_contact_width",
+    "line_contact_approach",
+    "local_exponent",
+    "fit_power_law",
+    "fit_hertz_contact",
+]
+
+STEEL_E = 210e9
+"""Young's modulus of steel, Pa."""
+STEEL_NU = 0.3
+"""Poisson's ratio of steel."""
+
+WidthConvention = Literal["roark", "paper"]
+_WIDTH_FACTOR = {"roark": 16.0, "paper": 8.0}
+
+
+def _check_geometry(D1: float, D2: float, L: float, E: float, nu: float) -> None:
+    if not (D2 > 0.0 and D1 > D2):
+        raise ValueError(f"need groove diameter D1 > roller diameter D2 > 0 m, got D1={D1}, D2={D2}")
+    if not L > 0.0:
+        raise ValueError(f"contact length L must be > 0 m, got {L}")
+    if not E > 0.0:
+        raise ValueError(f"Young's modulus E must be > 0 Pa, got {E}")
+    if not 0.0 <= nu < 0.5:
+        raise ValueError(f"Poisson's ratio must be in [0, 0.5), got {nu}")
+
+
+def line_contact_width(
+    F,
+    D1: float,
+    D2: float,
+    L: float,
+    E: float = STEEL_E,
+    nu: float = STEEL_NU,
+    convention: WidthConvention = "roark",
+):
+    """Full width ``b`` of the contact band, m (module docstring, eq. 7).
+
+    Parameters
+    ----------
+    F : float or array
+        Load, N (>= 0).
+    D1, D2 : float
+        Groove (slot) and roller diameters, m, ``D1 > D2``.
+    L : float
+        Contact length, m.
+    E : float
+        Young's modulus, Pa (both bodies).
+    nu : float
+        Poisson's ratio (both bodies).
+    convention : {"roark", "paper"}
+        ``16F/(πL)`` (Roark 1.60 sqrt(p K_D C_E), default) or ``8F/(πL)`` (paper eq. 7 as printed).
+    """
+    _check_geometry(D1, D2, L, E, nu)
+    if convention not in _WIDTH_FACTOR:
+        raise ValueError(f"convention must be 'roark' or 'paper', got {convention!r}")
+    F = np.asarray(F, dtype=float)
+    if np.any(F < 0.0):
+        raise ValueError("load F must be >= 0 N")
+    k_d = D1 * D2 / (D1 - D2)
+    b = np.sqrt(_WIDTH_FACTOR[convention] * F / (math.pi * L) * (1.0 - nu**2) / E * k_d)
+    return b if b.ndim else float(b)
+
+
+def _bracket(F, D1, D2, L, E, nu, convention):
+    """``λ = 2/3 + ln(2 D1/b) + ln(2 D2/b)`` for F > 0 (array)."""
+    b = np.asarray(line_contact_width(F, D1, D2, L, E, nu, convention), dtype=float)
+    return 2.0 / 3.0 + np.log(2.0 * D1 / b) + np.log(2.0 * D2 / b)
+
+
+def line_contact_approach(
+    F,
+    D1: float,
+    D2: float,
+    L: float,
+    E: float = STEEL_E,
+    nu: float = STEEL_NU,
+    convention: WidthConvention = "roark",
+):
+    """Approach ``δ(F)`` of roller and groove, m (paper eq. 6, Roark Table 14.1 case 2).
+
+    Parameters
+    ----------
+    F : float or array
+        Load, N (>= 0); ``δ(0) = 0``.
+    D1, D2, L, E, nu, convention
+        As in :func:`line_contact_width` (m, m, m, Pa, -).
+
+    Returns
+    -------
+    float or array
+        ``2F(1-ν^2)/(π E L) (2/3 + ln(2D1/b) + ln(2D2/b))``, m.
+
+    Raises
+    ------
+    ValueError
+        If the bracket ``λ <= 1`` (then ``δ(F)`` is no longer increasing; the load is far outside
+        the validity of Hertz theory, ``b`` comparable to the diameters).
+    """
+    F_arr = np.asarray(F, dtype=float)
+    positive = F_arr > 0.0
+    safe = np.where(positive, F_arr, 1.0)  # F = 0: b = 0, ln(1/b) -> inf, but F ln(1/F) -> 0
+    lam = _bracket(safe, D1, D2, L, E, nu, convention)
+    if np.any(positive & (lam <= 1.0)):
+        raise ValueError("load too large for Hertz line contact (approach no longer increasing)")
+    delta = np.where(positive, 2.0 * safe * (1.0 - nu**2) / (math.pi * E * L) * lam, 0.0)
+    return delta if delta.ndim else float(delta)
+
+
+def local_exponent(
+    F,
+    D1: float,
+    D2: float,
+    L: float,
+    E: float = STEEL_E,
+    nu: float = STEEL_NU,
+    convention: WidthConvention = "roark",
+):
+    """Local power-law exponent ``d ln F / d ln δ = λ/(λ - 1)`` of the Hertz curve (-).
+
+    ``δ ∝ F λ(F)`` and ``dλ/d ln F = -1`` (two logarithms of ``b ∝ F^(1/2)``), so
+    ``d ln δ / d ln F = 1 - 1/λ``.
+
+    Parameters
+    ----------
+    F : float or array
+        Load, N (> 0).
+    D1, D2, L, E, nu, convention
+        As in :func:`line_contact_width`.
+    """
+    lam = _bracket(F, D1, D2, L, E, nu, convention)
+    out = lam / (lam - 1.0)
+    return out if np.ndim(out) else float(out)
+
+
+@dataclass(frozen=True)
+class HertzFit:
+    """Power law ``F = k δ^m1`` fitted to the Hertz curve.
+
+    Attributes
+    ----------
+    stiffness : float
+        ``k``, N/m^m1.
+    exponent : float
+        ``m1``, dimensionless.
+    load_min, load_max : float
+        Load range of the fit, N.
+    max_relative_error : float
+        ``max |k δ_i^m1 / F_i - 1|`` over the fit grid, dimensionless.
+    fit_load : float
+        The load the range was scaled from (``2 * static_load`` in :func:`fit_hertz_contact`), N.
+    """
+
+    stiffness: float
+    exponent: float
+    load_min: float
+    load_max: float
+    max_relative_error: float
+    fit_load: float
+
+    @property
+    def stiffness_mm(self) -> float:
+        """``k`` in N/mm^m1 (the paper's unit)."""
+        return self.stiffness / MM_PER_M**self.exponent
+
+    def force(self, delta):
+        """Fitted force ``k δ^m1``, N, for penetration ``δ`` in m (float or array, >= 0)."""
+        return self.stiffness * np.asarray(delta, dtype=float) ** self.exponent
+
+    def contact_parameters(
+        self, damping: float = 0.0, damping_exponent: float = 1.0, indentation_exponent: float = 2.0
+    ) -> ContactParameters:
+        """A :class:`ContactParameters` with the fitted ``k, m1`` and the given damping (SI)."""
+        return ContactParameters(
+            stiffness=self.stiffness,
+            exponent=self.exponent,
+            damping=damping,
+            damping_exponent=damping_exponent,
+            indentation_exponent=indentation_exponent,
+        )
+
+
+def fit_power_law(
+    D1: float,
+    D2: float,
+    L: float,
+    E: float = STEEL_E,
+    nu: float = STEEL_NU,
+    *,
+    load: float,
+    span: tuple[float, float] = (0.1, 1.0),
+    points: int = 200,
+    convention: WidthConvention = "roark",
+) -> HertzFit:
+    """Fit ``F = k δ^m1`` to the Hertz curve over loads ``[span[0], span[1]] * load``.
+
+    Method: ``points`` log-spaced loads, ``δ_i`` from :func:`line_contact_approach`, linear least
+    squares of ``ln F_i = ln k + m1 ln δ_i`` (equal weight per decade, ~ relative error).
+
+    Parameters
+    ----------
+    D1, D2, L : float
+        Groove diameter, roller diameter, contact length, m.
+    E, nu : float
+        Young's modulus (Pa), Poisson's ratio.
+    load : float
+        Reference load, N (> 0).
+    span : (float, float)
+        Fit range as fractions of ``load``, ``0 < span[0] < span[1]``.
+    points : int
+        Number of fit loads (>= 3).
+    convention : {"roark", "paper"}
+        Contact-width convention (module docstring).
+
+    Returns
+    -------
+    HertzFit
+    """
+    lo, hi = span
+    if not (load > 0.0 and 0.0 < lo < hi):
+        raise ValueError(f"need load > 0 N and 0 < span[0] < span[1], got load={load}, span={span}")
+    if points < 3:
+        raise ValueError(f"need at least 3 fit points, got {points}")
+    forces = np.geomspace(lo * load, hi * load, points)
+    deltas = np.asarray(line_contact_approach(forces, D1, D2, L, E, nu, convention))
+    m1, ln_k = np.polyfit(np.log(deltas), np.log(forces), 1)
+    k = math.exp(ln_k)
+    error = float(np.max(np.abs(k * deltas**m1 / forces - 1.0)))
+    return HertzFit(
+        stiffness=k,
+        exponent=float(m1),
+        load_min=float(forces[0]),
+        load_max=float(forces[-1]),
+        max_relative_error=error,
+        fit_load=float(load),
+    )
+
+
+def fit_hertz_contact(
+    D1: float,
+    D2: float,
+    L: float,
+    E: float = STEEL_E,
+    nu: float = STEEL_NU,
+    *,
+    static_load: float,
+    span: tuple[float, float] = (0.1, 1.0),
+    points: int = 200,
+    convention: WidthConvention = "roark",
+) -> HertzFit:
+    """The paper's fit: power law over ``span * (2 * static_load)`` (default 0.2-2 x static).
+
+    Twice the static load allows for dynamic amplification (paper §2.2.2). See
+    :func:`fit_power_law` for the method and the parameters (SI).
+
+    Parameters
+    ----------
+    static_load : float
+        Static (centrifugal) load on the contact, N (> 0).
+    """
+    if not static_load > 0.0:
+        raise ValueError(f"static_load must be > 0 N, got {static_load}")
+    return fit_power_law(
+        D1, D2, L, E, nu, load=2.0 * static_load, span=span, points=points, convention=convention
+    )
