@@ -36,6 +36,7 @@ def _parser() -> argparse.ArgumentParser:
                      help="reference run: absorbers removed (default) or pendula locked (same inertia)")
     sim.add_argument("--end-time", type=float, default=None, help="override simulation.end_time, s")
     sim.add_argument("--step", type=float, default=None, help="override the fixed time step, s")
+    sim.add_argument("--steady-from", type=float, default=None, help="override analysis.steady_from, s")
     sim.add_argument("--cache", type=Path, default=None, help="baseline cache folder (default: ~/.cache/cpva_mbs)")
     sim.add_argument("--no-cache", action="store_true", help="always rerun the baseline")
     sim.add_argument("--no-plots", action="store_true", help="skip the figures")
@@ -94,14 +95,19 @@ def _simulate(args) -> int:
         raise ModelError("the model has no [[absorbers]]: nothing to compare against its baseline", source=args.model)
     if not model.excitation.orders:
         raise ModelError("the model has no [excitation]: attenuation is undefined", source=args.model)
+    if args.steady_from is not None:
+        if not (math.isfinite(args.steady_from) and args.steady_from >= 0):
+            raise ModelError(f"expected a time >= 0 s, got {args.steady_from!r}", field="--steady-from")
+        model = replace(model, analysis=replace(model.analysis, steady_from=args.steady_from))
     if args.end_time is not None:
         model = model.with_end_time(args.end_time)
         if model.steady_from() >= args.end_time:
-            raise ModelError(
-                f"--end-time {args.end_time} s ends before the steady window starts ({model.steady_from()} s)",
-                source=args.model,
-                field="analysis.steady_from",
-            )
+            if args.steady_from is not None:
+                raise ModelError(f"--steady-from {args.steady_from} s is not before --end-time {args.end_time} s")
+            # A shortened run keeps the default window rule rather than an explicit start
+            # that now lies past its end.
+            model = replace(model, analysis=replace(model.analysis, steady_from=None))
+            print(f"cpva-mbs: note: steady window now starts at {model.steady_from():g} s", file=sys.stderr)
     stem = Path(args.model).stem
     out = args.out if args.out is not None else Path("results") / stem
     out.mkdir(parents=True, exist_ok=True)

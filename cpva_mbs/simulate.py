@@ -2,9 +2,11 @@
 from __future__ import annotations
 
 import datetime as _dt
+import json
 import math
 import os
 import sys
+import warnings
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -84,6 +86,14 @@ def simulate(
     output_step = sim.output_step
     if output_step is not None and output_step < step:
         output_step = None
+    resolve = 2.0 * math.pi / (model.speed * model.highest_order()) / step
+    if resolve < 10:
+        warnings.warn(
+            f"{model.meta.title}: step {step:g} s gives only {resolve:.1f} steps per period of order "
+            f"{model.highest_order():g}; results will be inaccurate or diverge (default: {STEPS_PER_PERIOD})",
+            RuntimeWarning,
+            stacklevel=2,
+        )
     tree = model.build_tree()
 
     bar = None
@@ -175,7 +185,7 @@ def _to_result(model: Model, tree: TreeSystem, raw) -> Result:
         "title": model.meta.title,
         "source": model.meta.source,
         "model_path": model.path,
-        "model": model.to_dict(),
+        "model": json.loads(json.dumps(model.to_dict())),  # JSON-normal, as after a reload
         "model_hash": model.content_hash(),
         "speed": model.speed,
         "excitation_orders": list(model.excitation.orders),

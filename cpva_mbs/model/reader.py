@@ -50,7 +50,9 @@ class Section:
         if key in self.data:
             return self.data[key]
         if default is _MISSING:
-            raise self.error(key, "missing required field")
+            near = difflib.get_close_matches(key, [k for k in self.data if k not in self._used], n=1)
+            tip = f" (found {near[0]!r}: misspelt?)" if near else ""
+            raise self.error(key, f"missing required field{tip}")
         return default
 
     # -- getters -------------------------------------------------------------------------

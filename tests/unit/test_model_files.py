@@ -1,0 +1,123 @@
+"""Model files: valid ones load with the right SI values; bad ones give errors that name the
+file, the field and what was expected."""
+from __future__ import annotations
+
+import math
+import textwrap
+
+import pytest
+
+import cpva_mbs as cm
+from cpva_mbs.errors import ModelError
+
+GOOD = """
+[meta]
+title = "t"
+[rotor]
+type = "rigid"
+inertia = 0.06
+speed_rpm = 875.0
+[excitation]
+ramp_time = 5.0
+orders = [1.0]
+amplitudes = [5.698]
+[[absorbers]]
+morphology = "point_mass"
+count = 2
+mass = 1.435
+pivot_radius = 0.03621
+length = 0.03621
+[simulation]
+end_time = 40.0
+[analysis]
+steady_from = 20.0
+"""
+
+
+def write(tmp_path, text, name="m.toml"):
+    path = tmp_path / name
+    path.write_text(textwrap.dedent(text))
+    return path
+
+
+def test_good_file_loads_in_si(tmp_path):
+    model = cm.load_model(write(tmp_path, GOOD))
+    assert model.rotor.speed == pytest.approx(875.0 * 2 * math.pi / 60)
+    (group,) = model.absorbers
+    assert group.morphology == "point_mass" and group.count == 2 and group.mass == 1.435
+    assert model.excitation.phases == (0.0,)
+    assert model.steady_from() == 20.0
+
+
+def test_tuning_order_sets_length(tmp_path):
+    text = GOOD.replace("length = 0.03621", "tuning_order = 2.0")
+    (group,) = cm.load_model(write(tmp_path, text)).absorbers
+    assert group.length == pytest.approx(0.03621 / 4)
+    assert group.design().linear_order == pytest.approx(2.0)
+
+
+def test_shipped_models_load(models_dir):
+    files = sorted(models_dir.rglob("*.toml"))
+    assert files
+    for path in files:
+        if path.name.startswith("study"):
+            continue
+        model = cm.load_model(path)
+        assert model.meta.source, f"{path} has no source citation"
+
+
+BAD = [
+    # (replace this, with that, field named in the message, words expected in the message)
+    ("mass = 1.435", "mass = -1.0", "absorbers[0]", "> 0"),
+    ("mass = 1.435", "mass = 0.0", "absorbers[0].mass", "> 0"),
+    ("mass = 1.435", 'mass = "heavy"', "absorbers[0].mass", "number"),
+    ("mass = 1.435", "mass = nan", "absorbers[0].mass", "finite"),
+    ("inertia = 0.06", "inertia = inf", "rotor.inertia", "finite"),
+    ("count = 2", "count = 0", "absorbers[0].count", ">= 1"),
+    ("count = 2", "count = 2.0", "absorbers[0].count", "integer"),
+    ("length = 0.03621", "length = 0.0", "absorbers[0].length", "> 0"),
+    ("length = 0.03621", "lenght = 0.03621", "absorbers[0].length", "length"),
+    ("length = 0.03621", "length = 0.03621\ntuning_order = 1.0", "absorbers[0].length", "exactly one"),
+    ("amplitudes = [5.698]", "amplitudes = [5.698, 1.0]", "excitation.amplitudes", "2"),
+    ('morphology = "point_mass"', 'morphology = "point_mas"', "absorbers[0].morphology", "point_mass"),
+    ('type = "rigid"', 'type = "rigit"', "rotor.type", "rigid"),
+    ("speed_rpm = 875.0", "speed_rmp = 875.0", "rotor.speed_rpm", "speed_rmp"),
+    ("speed_rpm = 875.0", "", "rotor.speed_rpm", "missing"),
+    ("steady_from = 20.0", "steady_from = 50.0", "analysis.steady_from", "before"),
+    ("end_time = 40.0", "end_time = -1.0", "simulation.end_time", "> 0"),
+    ("orders = [1.0]", "orders = []", "excitation.orders", "non-empty"),
+    ("orders = [1.0]", "orders = [0.0]", "excitation.orders", "> 0"),
+    ("[analysis]", "[analysis]\nbins = \"some\"", "analysis.bins", "harmonics"),
+    ("[meta]", "[metta]", "metta", "unknown"),
+]
+
+
+@pytest.mark.parametrize("old, new, field, words", BAD)
+def test_bad_field_is_named(tmp_path, old, new, field, words):
+    assert old in GOOD
+    path = write(tmp_path, GOOD.replace(old, new, 1))
+    with pytest.raises(ModelError) as info:
+        cm.load_model(path)
+    message = str(info.value)
+    assert str(path) in message
+    assert field in message
+    assert words in message
+
+
+def test_toml_syntax_error_gives_line(tmp_path):
+    text = textwrap.dedent(GOOD).replace("count = 2", "count = = 2")
+    line = text.splitlines().index("count = = 2") + 1
+    path = write(tmp_path, text)
+    with pytest.raises(ModelError, match=rf"TOML syntax error.*line {line}\b"):
+        cm.load_model(path)
+
+
+def test_missing_file(tmp_path):
+    with pytest.raises(ModelError, match="file not found"):
+        cm.load_model(tmp_path / "nope.toml")
+
+
+def test_rotor_section_required(tmp_path):
+    path = write(tmp_path, "[meta]\ntitle = 'x'\n")
+    with pytest.raises(ModelError, match=r"rotor: missing required field"):
+        cm.load_model(path)
