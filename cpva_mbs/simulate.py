@@ -19,17 +19,20 @@ from cpva_mbs.results import Result
 if TYPE_CHECKING:
     from cpva_mbs.studies.cache import ResultCache
 
-STEPS_PER_PERIOD = 64
-"""Default resolution: fixed RK44 steps per period of the highest order of motion. At 64 the
-tiny order-1 residual of the paper's PM case is within 0.5 % of a DOP853 reference (7.6 % at
-32) and %Att moves by 0.01 points when the step is halved (benchmarks/bench_point_mass.py)."""
+DEFAULT_SOLVER = "rk67"
+STEPS_PER_PERIOD = 24
+"""Default resolution: fixed steps of the 6th-order Runge-Kutta RK67 per period of the highest
+order of motion. Measured on the paper's order-1 PM case (40 s) against DOP853 at rtol 1e-11:
+the tiny order-1 residual (0.1268 rad/s^2 of 95) is within 0.1 % at 2.5e-3 s (0.22 s wall),
+where RK44 needs 1e-3 s (0.47 %, 0.36 s); %Att moves by < 0.01 points when the step is halved
+(benchmarks/bench_point_mass.py)."""
 
-_NICE = (1.0, 2.0, 2.5, 5.0)
+_NICE = (1.0, 1.25, 2.0, 2.5, 4.0, 5.0)
 
 
 def default_step(model: Model) -> float:
     """Fixed step (s): the period of the model's highest order divided by
-    :data:`STEPS_PER_PERIOD`, rounded down to 1, 2, 2.5 or 5 x 10^k s."""
+    :data:`STEPS_PER_PERIOD`, rounded down to 1, 1.25, 2, 2.5, 4 or 5 x 10^k s."""
     period = 2.0 * math.pi / (model.speed * model.highest_order())
     raw = period / STEPS_PER_PERIOD
     exponent = math.floor(math.log10(raw))
@@ -65,7 +68,7 @@ def simulate(
     end_time, step : float, optional
         Override the model's simulated time and fixed step, s.
     solver : str, optional
-        Override the solver (``"rk44"``, ``"dopri5"``, ``"generalized_alpha"``).
+        Override the solver (``"rk67"``, ``"rk44"``, ``"dopri5"``, ``"generalized_alpha"``).
     progress : bool, optional
         Show a progress bar on stderr; ``None`` shows it when stderr is a terminal.
     failed_result_path : path, optional
@@ -82,7 +85,7 @@ def simulate(
     sim = model.simulation
     end_time = end_time if end_time is not None else sim.end_time
     step = step if step is not None else (sim.step or default_step(model))
-    solver = solver or sim.solver or "rk44"
+    solver = solver or sim.solver or DEFAULT_SOLVER
     output_step = sim.output_step
     if output_step is not None and output_step < step:
         output_step = None

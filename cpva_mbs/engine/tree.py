@@ -22,11 +22,12 @@ _JOINTS = {
 }
 
 _SOLVERS = {
+    "rk67": exudyn.DynamicSolverType.RK67,
     "rk44": exudyn.DynamicSolverType.RK44,
     "dopri5": exudyn.DynamicSolverType.DOPRI5,
     "generalized_alpha": exudyn.DynamicSolverType.GeneralizedAlpha,
 }
-EXPLICIT = {"rk44", "dopri5"}
+EXPLICIT = {"rk67", "rk44", "dopri5"}
 
 
 @dataclass
@@ -121,7 +122,7 @@ def solve(
     *,
     end_time: float,
     step: float,
-    solver: str = "rk44",
+    solver: str = "rk67",
     output_step: float | None = None,
     progress: Callable[[float], None] | None = None,
     progress_interval: float = 0.5,
@@ -183,9 +184,13 @@ def solve(
     wall = time.perf_counter() - start
     data = [np.asarray(mbs.GetSensorStoredData(s)) for s in handles["sensors"]]
     length = min(len(d) for d in data)
-    data = [d[:length].reshape(length, -1) for d in data]
-    t = data[0][:, 0] if length else np.zeros(0)
-    q, q_t, q_tt = (d[:, 1:] if length else np.zeros((0, tree.size)) for d in data)
+    if length:
+        data = [d[:length].reshape(length, -1) for d in data]
+        t = data[0][:, 0]
+        q, q_t, q_tt = (d[:, 1:] for d in data)
+    else:
+        t = np.zeros(0)
+        q = q_t = q_tt = np.zeros((0, tree.size))
     finite = np.isfinite(q).all(axis=1) & np.isfinite(q_t).all(axis=1) & np.isfinite(q_tt).all(axis=1)
     if not finite.all():
         first_bad = int(np.argmin(finite))

@@ -9,7 +9,7 @@ from cpva_mbs.errors import ModelError
 from cpva_mbs.model.reader import Section
 from cpva_mbs.model.spec import AnalysisSpec, Excitation, Meta, Model, SimulationSpec
 
-SOLVERS = ("rk44", "dopri5", "generalized_alpha")
+SOLVERS = ("rk67", "rk44", "dopri5", "generalized_alpha")
 
 
 def load_model(path: str | Path) -> Model:

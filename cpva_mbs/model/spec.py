@@ -83,8 +83,9 @@ class SimulationSpec:
     step : float or None
         Fixed integration step, s.
     solver : str or None
-        ``"rk44"`` (explicit Runge-Kutta 4, fixed step; default), ``"dopri5"`` (adaptive
-        explicit), ``"generalized_alpha"`` (implicit, fixed step).
+        ``"rk67"`` (explicit 6th-order Runge-Kutta, fixed step; default), ``"rk44"``
+        (classical Runge-Kutta 4), ``"dopri5"`` (adaptive explicit), ``"generalized_alpha"``
+        (implicit, fixed step).
     output_step : float or None
         Sampling interval of the stored result, s (a multiple of ``step``; default = step).
     """

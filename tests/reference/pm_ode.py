@@ -68,8 +68,10 @@ def rhs_factory(J, pendula, torque, rotor_damping=0.0):
     return rhs, accelerations
 
 
-def simulate_reference(J, speed, pendula, orders, amplitudes, ramp_time, end_time, dt, rtol=1e-10, rotor_damping=0.0):
-    """Integrate with DOP853; returns t, theta, theta_dot, theta_ddot, phi (n_t x n)."""
+def simulate_reference(J, speed, pendula, orders, amplitudes, ramp_time, end_time, dt, rtol=1e-10, rotor_damping=0.0,
+                       accelerations=True):
+    """Integrate with DOP853; returns t, theta, theta_dot, theta_ddot (None unless
+    ``accelerations``), phi (n_t x n)."""
     torque = make_torque(orders, amplitudes, speed, ramp_time)
     rhs, acc = rhs_factory(J, pendula, torque, rotor_damping)
     n = len(pendula)
@@ -77,7 +79,7 @@ def simulate_reference(J, speed, pendula, orders, amplitudes, ramp_time, end_tim
     t_eval = np.arange(int(round(end_time / dt)) + 1) * dt
     sol = solve_ivp(rhs, (0.0, t_eval[-1]), y0, method="DOP853", rtol=rtol, atol=rtol * 1e-2, t_eval=t_eval)
     assert sol.success, sol.message
-    th_dd = np.array([acc(t, y)[0] for t, y in zip(sol.t, sol.y.T)])
+    th_dd = np.array([acc(t, y)[0] for t, y in zip(sol.t, sol.y.T)]) if accelerations else None
     return sol.t, sol.y[0], sol.y[1], th_dd, sol.y[2 : 2 + n].T
 
 
