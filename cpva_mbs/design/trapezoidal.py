@@ -35,6 +35,7 @@ Conventions
 from __future__ import annotations
 
 import math
+import numbers
 from dataclasses import dataclass, field
 from typing import Any, Mapping, NamedTuple, Sequence
 
@@ -136,7 +137,7 @@ class TrapezoidGeometry:
         for name in ("chord_angle", "link_angle", "mass_offset", "link_length",
                      "chord_distance", "mass", "inertia"):
             value = getattr(self, name)
-            if not isinstance(value, (int, float, np.floating, np.integer)) or not math.isfinite(value):
+            if not isinstance(value, numbers.Real) or not math.isfinite(value):
                 raise ModelError(f"must be a finite number, got {value!r}", field=name)
         if not 0.0 < self.chord_angle < math.pi:
             raise ModelError(
@@ -249,7 +250,7 @@ def _solve_pose(geom: TrapezoidGeometry, beta: _FloatArray) -> dict[str, _FloatA
     w = B0 - A  # from A to B0
     dist = np.hypot(w[..., 0], w[..., 1])
     cos_chi = (c * c + dist * dist - lk * lk) / (2.0 * c * dist)
-    valid = np.abs(cos_chi) <= 1.0 + 1e-14
+    valid = np.abs(cos_chi) <= 1.0 + 1e-14  # rounding slack at an exact toggle
     chi = np.arccos(np.clip(cos_chi, -1.0, 1.0))
     # Central pose: w0 points below the coupler direction +x, and B lies on the +chi side.
     w0 = np.array([2.0 * a - lk * math.sin(al), -lk * math.cos(al)])
@@ -425,7 +426,9 @@ def _linear_order_squared(geom: TrapezoidGeometry, include_inertia: bool = True)
     k = _derivatives(geom, np.zeros(()))
     G, dG, d2G = k["G"], k["dG"], k["d2G"]
     stiff = -(dG @ dG + G @ d2G)  # U''(0) / (m_G Ω²)
-    mass = dG @ dG + (geom.inertia / geom.mass * float(k["dgamma"]) ** 2 if include_inertia else 0.0)
+    mass = dG @ dG  # M(0) / m_G
+    if include_inertia:
+        mass = mass + geom.inertia / geom.mass * float(k["dgamma"]) ** 2
     return float(stiff / mass)
 
 
@@ -439,7 +442,7 @@ class EquivalentPointMass:
     Attributes
     ----------
     pivot_radius : float
-        ``r'``, signed y of the centre of curvature C of G's path (m); distance from the axis.
+        ``r'``, distance from the rotor axis to the centre of curvature C of G's path (m).
     length : float
         ``ρ``, radius of curvature of G's path, ``|CG|`` (m).
     mass : float
@@ -600,7 +603,7 @@ def design_trapezoid(
         raise ValueError("give mass_offset_ratio or mass_offset, not both")
     # Validate the fixed inputs once (with a harmless l') so errors name the right field.
     TrapezoidGeometry(chord_angle, link_angle, 0.0, 1e-9 * chord_distance if chord_distance > 0
-                      else chord_distance, chord_distance, mass, inertia)
+                      else 1e-12, chord_distance, mass, inertia)
     if mass_offset is None and mass_offset_ratio is None:
         mass_offset_ratio = default_mass_offset_ratio(link_angle)
 
@@ -628,7 +631,8 @@ def design_trapezoid(
             n_range = np.sqrt(np.clip(vals[ok] + order**2, 0.0, None))
         span = (f"[{n_range.min():.4g}, {n_range.max():.4g}]" if n_range.size else "none")
         raise ValueError(
-            f"no T-CPVA geometry reaches order {order:g} for Ψ = {math.degrees(chord_angle):g} deg, "
+            f"no T-CPVA geometry reaches order {order:g} for "
+            f"Ψ = {math.degrees(chord_angle):g} deg, "
             f"α = {math.degrees(link_angle):g} deg, r = {chord_distance:g} m: orders over "
             f"l' in [{l_lo:.3g}, {l_hi:.3g}] m span {span}")
     i = int(change[0])
@@ -699,7 +703,8 @@ def design_chart(
         with np.errstate(divide="ignore", invalid="ignore"):
             n2 = _order_squared_es(chord_angle, al, d, lks, chord_distance, mass, inertia,
                                    include_inertia)
-            ok = (a - lks * np.sin(al) > 0) & (chord_distance + lks * np.cos(al) - d > 0) & (n2 > 0)
+            ok = ((a - lks * np.sin(al) > 0) & (chord_distance + lks * np.cos(al) - d > 0)
+                  & (n2 > 0))
             rows.append(np.where(ok, np.sqrt(np.where(ok, n2, 1.0)), np.nan))
     return DesignChart(lks, als, np.array(rows), dict(
         chord_angle=chord_angle, chord_distance=chord_distance, mass=mass, inertia=inertia,
@@ -832,8 +837,11 @@ def order_amplitude_curve(
     n0 = linear_order(geom, include_inertia)
     phis, bmax, bmin, orders = [], [], [], []
     for amp in amps:
+        if not abs(amp) < (np.pi if coordinate == "equivalent" else 2 * np.pi):
+            raise ValueError(f"swing amplitude must be below half a turn, got {amp!r} rad")
         if amp == 0.0:
-            phis.append(0.0), bmax.append(0.0), bmin.append(0.0), orders.append(n0)
+            for lst, v in ((phis, 0.0), (bmax, 0.0), (bmin, 0.0), (orders, n0)):
+                lst.append(v)
             continue
         if coordinate == "equivalent":
             phi = abs(amp)
@@ -845,7 +853,9 @@ def order_amplitude_curve(
         # Both half-swings are integrated: no reliance on the mirror symmetry.
         period = 2.0 * (_quarter_time(geom, bp, include_inertia, nodes, weights)
                         + _quarter_time(geom, bn, include_inertia, nodes, weights))
-        phis.append(phi), bmax.append(max(bp, bn)), bmin.append(min(bp, bn))
+        phis.append(phi)
+        bmax.append(max(bp, bn))
+        bmin.append(min(bp, bn))
         orders.append(2.0 * np.pi / period)
     return OrderAmplitudeCurve(np.array(phis), np.array(bmax), np.array(bmin),
                                np.array(orders), n0, label)
