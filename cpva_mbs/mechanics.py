@@ -76,11 +76,174 @@ class Channel:
 
 
 @dataclass
+class InertiaPolynomials:
+    """The inertia functions of a one-coordinate body as power series in its coordinate s.
+
+    A body whose pose is a known function of one coordinate s has the kinetic energy
+    ``T = 1/2 A(s) w^2 + B(s) w s' + 1/2 C(s) s'^2`` (w: carrier rate), with
+    ``A = sum m|p|^2 + I``, ``B = sum m (p x p') + I g'``, ``C = sum m|p'|^2 + I g'^2`` over
+    its rigid elements. ``coefficients[k]`` holds the power-series coefficients of A, B, C
+    (k = 0, 1, 2) in s itself (lowest order first, s in rad or m), valid on [lo, hi].
+    Derivatives come from the same polynomials, so the mass matrix and the velocity forces
+    derive from one Lagrangian (energy is conserved). Plain powers of s keep the recorded
+    symbolic expressions small (Exudyn's expression trees do not share subexpressions).
+    """
+
+    lo: float
+    hi: float
+    coefficients: tuple[tuple[float, ...], tuple[float, ...], tuple[float, ...]]
+    max_error: float = 0.0
+
+    TABLE_POINTS = 8192
+    """Intervals of the uniform table used by :meth:`table_values`: linear interpolation
+    between exact polynomial values has a relative error ~ (range/8192)^2/8 |f''/f| < 1e-8."""
+
+    @classmethod
+    def fit(cls, function, lo: float, hi: float, *, tolerance: float = 1e-10, max_degree: int = 40):
+        """Chebyshev interpolation of ``function(s) -> (A, B, C)`` (vectorised over s) on
+        [lo, hi], converted to powers of s; the degree is raised until the relative error of
+        the power series on a 4x finer grid is below ``tolerance``."""
+        import numpy as np
+        from numpy.polynomial import Polynomial
+        from numpy.polynomial import chebyshev as cheb
+
+        if not (hi > lo and max(abs(lo), abs(hi)) <= 1.5):
+            raise ValueError(f"fit interval must be inside [-1.5, 1.5] (powers of s), got [{lo}, {hi}]")
+        centre, half = 0.5 * (hi + lo), 0.5 * (hi - lo)
+        check_s = np.linspace(lo, hi, 801)
+        exact = np.asarray(function(check_s), float)
+        scale = np.abs(exact).max(axis=1)
+        to_u = Polynomial([-centre / half, 1.0 / half])
+        for degree in range(6, max_degree + 1, 2):
+            nodes = np.cos(np.pi * (np.arange(degree + 1) + 0.5) / (degree + 1))
+            values = np.asarray(function(centre + half * nodes), float)
+            power = [Polynomial(cheb.cheb2poly(cheb.chebfit(nodes, values[k], degree)))(to_u).coef for k in range(3)]
+            approx = np.array([np.polynomial.polynomial.polyval(check_s, c) for c in power])
+            error = float((np.abs(approx - exact).max(axis=1) / scale).max())
+            if error < tolerance:
+                break
+        else:
+            raise ValueError(f"inertia functions not resolved to {tolerance:g} by degree {max_degree} (error {error:.2g})")
+        coefficients = tuple(tuple(float(x) for x in c) for c in power)
+        return cls(lo, hi, coefficients, error)  # type: ignore[arg-type]
+
+    def __post_init__(self) -> None:
+        # Highest order first, zipped, for a single Horner loop over A, B, C.
+        length = max(len(c) for c in self.coefficients)
+        padded = [tuple(c) + (0.0,) * (length - len(c)) for c in self.coefficients]
+        object.__setattr__(self, "_horner", tuple(zip(*(reversed(c) for c in padded))))
+        object.__setattr__(self, "_table", None)
+
+    def values(self, s: float) -> tuple[float, float, float]:
+        """(A, B, C) at s (plain floats; kg m^2)."""
+        u = float(s)
+        a = b = c = 0.0
+        for ka, kb, kc in self._horner:  # type: ignore[attr-defined]
+            a = a * u + ka
+            b = b * u + kb
+            c = c * u + kc
+        return a, b, c
+
+    def table_values(self, s: float) -> tuple[float, float, float]:
+        """(A, B, C) at s by linear interpolation in a fine table of the polynomials: ~4x
+        cheaper than :meth:`values` for the Python mass-matrix function that Exudyn calls at
+        every solver stage. Outside [lo, hi] the end intervals extend."""
+        table = self._table  # type: ignore[attr-defined]
+        if table is None:
+            import numpy as np
+
+            table = [self.values(x) for x in np.linspace(self.lo, self.hi, self.TABLE_POINTS + 1)]
+            object.__setattr__(self, "_table", table)
+        x = (float(s) - self.lo) * (self.TABLE_POINTS / (self.hi - self.lo))
+        i = min(max(int(x), 0), self.TABLE_POINTS - 1)
+        f = x - i
+        a0, b0, c0 = table[i]
+        a1, b1, c1 = table[i + 1]
+        return a0 + (a1 - a0) * f, b0 + (b1 - b0) * f, c0 + (c1 - c0) * f
+
+    def derivatives(self, xm, s):
+        """(A', B', C') at s, backend expressions (d/ds), Horner in s."""
+        out = []
+        for c in self.coefficients:
+            d = [k * a for k, a in enumerate(c)][1:]
+            acc = d[-1]
+            for a in reversed(d[:-1]):
+                acc = acc * s + a
+            out.append(acc)
+        return out[0], out[1], out[2]
+
+    def linear_order_squared(self) -> float:
+        """``-A''(0) / (2 C(0))``: the small-swing order^2 of the body at constant carrier
+        speed (potential -1/2 A w^2), valid when s = 0 is the central pose."""
+        a2 = 2.0 * self.coefficients[0][2]
+        return -a2 / (2.0 * self.coefficients[2][0])
+
+
+@dataclass
+class PoseBody:
+    """A rigid body (or set of rigid elements) moving in its carrier's frame along a path
+    fixed by ONE coordinate, e.g. the trapezoidal four-bar pendulum.
+
+    Closed-loop mechanisms have no joint that a kinematic tree can carry, but their exact
+    kinematics is known in closed form; the body's inertia is then fully described by
+    :class:`InertiaPolynomials`. Its coordinate is a tree link that the morphology adds as a
+    massless revolute joint on the carrier (``mass = inertia = 0``); the engine adds the
+    body's mass matrix and velocity forces (Lagrange's equations):
+
+    * mass: ``M[c_i, c_j] += c_i c_j A``, ``M[c_i, s] += c_i B``, ``M[s, s] += C``;
+    * force: carrier ``Q_t = -B' s'^2 - A' w s'`` (times c_i), body ``Q_s = 1/2 A' w^2 - 1/2 C' s'^2``.
+
+    Parameters
+    ----------
+    name : str
+    carrier : tuple of (int, float)
+        Absolute carrier angle as ``sum(c_i q_i)`` (the ``"rotor"`` channel's terms).
+    coordinate : int
+        The body's coordinate s.
+    inertia : InertiaPolynomials
+    limits : (float, float)
+        Range of s where the kinematics (and the fit) is valid; leaving it fails the run.
+    """
+
+    name: str
+    carrier: tuple[tuple[int, float], ...]
+    coordinate: int
+    inertia: InertiaPolynomials
+    limits: tuple[float, float]
+
+    def forces(self, xm, t, q, q_t):
+        """Velocity-dependent generalised forces (see class docstring)."""
+        a_d, b_d, c_d = self.inertia.derivatives(xm, q[self.coordinate])
+        sd = q_t[self.coordinate]
+        w = None
+        for index, coefficient in self.carrier:
+            term = coefficient * q_t[index]
+            w = term if w is None else w + term
+        q_carrier = -b_d * sd * sd - a_d * w * sd
+        out = [(self.coordinate, 0.5 * a_d * w * w - 0.5 * c_d * sd * sd)]
+        out += [(i, c * q_carrier) for i, c in self.carrier]
+        return out
+
+    def mass_entries(self, s: float):
+        """Mass-matrix entries ``[((i, j), value), ...]`` (floats) at coordinate value s."""
+        a, b, c = self.inertia.table_values(s)
+        k = self.coordinate
+        out = [((k, k), c)]
+        for i, ci in self.carrier:
+            out.append(((i, k), ci * b))
+            out.append(((k, i), ci * b))
+            for j, cj in self.carrier:
+                out.append(((i, j), ci * cj * a))
+        return out
+
+
+@dataclass
 class TreeSystem:
     """A model in minimal coordinates, assembled by a rotor and its absorbers."""
 
     links: list[Link] = field(default_factory=list)
     forces: list[ForceKernel] = field(default_factory=list)
+    bodies: list[PoseBody] = field(default_factory=list)
     channels: dict[str, Channel] = field(default_factory=dict)
     groups: dict[str, list[str]] = field(default_factory=dict)
     """Channel names collected under a role, e.g. ``{"swing": ["pm[0].0", ...]}``."""
@@ -97,6 +260,17 @@ class TreeSystem:
     def add_force(self, kernel: ForceKernel) -> None:
         """Add a generalised-force kernel (see :data:`ForceKernel`)."""
         self.forces.append(kernel)
+
+    def add_body(self, body: PoseBody) -> None:
+        """Add a one-coordinate body (:class:`PoseBody`) on a massless placeholder link."""
+        link = self.links[body.coordinate]
+        if link.mass != 0.0 or link.inertia != 0.0:
+            raise ValueError(f"body {body.name!r}: its coordinate link must be massless")
+        self.bodies.append(body)
+
+    def coordinate_limits(self) -> list[tuple[int, float, float, str]]:
+        """``(coordinate, lo, hi, body name)`` for every coordinate with a validity range."""
+        return [(b.coordinate, b.limits[0], b.limits[1], b.name) for b in self.bodies]
 
     def add_channel(self, name: str, channel: Channel, role: str | None = None) -> None:
         if name in self.channels:
@@ -115,5 +289,8 @@ class TreeSystem:
         total: list = [xm.real(0.0)] * self.size
         for kernel in self.forces:
             for index, value in kernel(xm, t, q, q_t):
+                total[index] = total[index] + value
+        for body in self.bodies:
+            for index, value in body.forces(xm, t, q, q_t):
                 total[index] = total[index] + value
         return total

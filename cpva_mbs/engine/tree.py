@@ -79,6 +79,10 @@ def build_system(tree: TreeSystem):
         offsets.Append([link.joint_position[0], link.joint_position[1], 0.0])
         coms.Append([link.com[0], link.com[1], 0.0])
     damping = [link.damping for link in links]
+    # A massless non-root link (the coordinate of a PoseBody) makes the kinematic tree's
+    # dynamics NaN in Exudyn 1.13.6 (measured); 1e-12 kg on the link's origin is invisible
+    # (it sits on the rotor axis for PoseBody placeholders) and keeps it regular.
+    masses = [link.mass if (link.mass > 0 or link.parent < 0) else 1e-12 for link in links]
     kt = mbs.AddObject(
         eii.ObjectKinematicTree(
             nodeNumber=node,
@@ -88,7 +92,7 @@ def build_system(tree: TreeSystem):
             jointOffsets=offsets,
             linkInertiasCOM=inertias,
             linkCOMs=coms,
-            linkMasses=[link.mass for link in links],
+            linkMasses=masses,
             baseOffset=[0.0, 0.0, 0.0],
             gravity=[0.0, 0.0, 0.0],
             jointPControlVector=[0.0] * n,
@@ -105,6 +109,8 @@ def build_system(tree: TreeSystem):
         )
         mbs.SetObjectParameter(kt, "forceUserFunction", recorded.function)
         handles["user_function"] = recorded
+    if tree.bodies:
+        handles["pose_bodies"] = _add_pose_bodies(mbs, node, tree)
     handles["sensors"] = [
         mbs.AddSensor(eii.SensorNode(nodeNumber=node, outputVariableType=kind, storeInternal=True))
         for kind in (
@@ -115,6 +121,38 @@ def build_system(tree: TreeSystem):
     ]
     mbs.Assemble()
     return container, mbs, handles
+
+
+def _add_pose_bodies(mbs, node, tree: TreeSystem):
+    """Mass matrix of every :class:`~cpva_mbs.mechanics.PoseBody` as an ``ObjectGenericODE2``
+    on the tree's node (its entries add to the tree's). Exudyn 1.13.6 has no symbolic mass
+    matrix user function, so this one is Python: a few Horner polynomials per body per call.
+    The bodies' velocity forces are in the tree's symbolic force function."""
+    n = tree.size
+    bodies = [(body, body.coordinate) for body in tree.bodies]
+    zero_row = [0.0] * n
+
+    def mass_matrix(mbs_, t, item_number, q, q_t):
+        values = list(q)  # Exudyn passes a list of floats; keep Python floats (numpy scalars are 3x slower)
+        rows = [list(zero_row) for _ in range(n)]
+        for body, k in bodies:
+            for (i, j), v in body.mass_entries(values[k]):
+                rows[i][j] += v
+        return np.array(rows)
+
+    zeros = np.zeros((n, n))
+    return mbs.AddObject(
+        eii.ObjectGenericODE2(
+            nodeNumbers=[node],
+            massMatrix=zeros,
+            stiffnessMatrix=zeros,
+            dampingMatrix=zeros,
+            forceVector=[0.0] * n,
+            massMatrixUserFunction=mass_matrix,
+            visualization={"show": False, "color": [-1.0] * 4, "triangleMesh": [], "showNodes": False,
+                           "graphicsDataUserFunction": 0},
+        )
+    )
 
 
 def solve(
@@ -199,6 +237,16 @@ def solve(
         t, q, q_t, q_tt = t[:first_bad], q[:first_bad], q_t[:first_bad], q_tt[:first_bad]
     elif ok and length and t[-1] < ti.endTime - 0.5 * (output_step or step):
         ok, message = False, f"the solver stopped early at t = {t[-1]:.6g} s"
+    for index, lo, hi, name in tree.coordinate_limits():
+        outside = np.flatnonzero((q[:, index] < lo) | (q[:, index] > hi)) if len(t) else []
+        if len(outside):
+            cut = int(outside[0])
+            ok = False
+            message = (
+                f"{name} left the valid range of its coordinate [{lo:.4g}, {hi:.4g}] at t = {t[cut]:.6g} s "
+                f"(value {q[cut, index]:.4g})"
+            )
+            t, q, q_t, q_tt = t[:cut], q[:cut], q_t[:cut], q_tt[:cut]
     info = {
         "solver": solver,
         "step": step,

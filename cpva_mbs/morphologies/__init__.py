@@ -6,6 +6,7 @@ from __future__ import annotations
 
 from cpva_mbs.morphologies.base import AbsorberGroup, DesignSummary
 from cpva_mbs.morphologies.point_mass import PointMassGroup
+from cpva_mbs.morphologies.trapezoidal import TrapezoidalGroup
 
 MORPHOLOGIES: dict[str, type[AbsorberGroup]] = {}
 
@@ -17,5 +18,6 @@ def register_morphology(cls: type[AbsorberGroup]) -> type[AbsorberGroup]:
 
 
 register_morphology(PointMassGroup)
+register_morphology(TrapezoidalGroup)
 
-__all__ = ["AbsorberGroup", "DesignSummary", "PointMassGroup", "MORPHOLOGIES", "register_morphology"]
+__all__ = ["AbsorberGroup", "DesignSummary", "PointMassGroup", "TrapezoidalGroup", "MORPHOLOGIES", "register_morphology"]

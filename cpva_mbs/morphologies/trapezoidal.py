@@ -1,0 +1,224 @@
+"""Trapezoidal bifilar pendulum (T-CPVA): a body carried by two links (a four-bar linkage).
+
+Geometry and design live in :mod:`cpva_mbs.design.trapezoidal` (DOMAIN §3). In the simulation
+the body is exact: its pose is the closed-loop four-bar solution as a function of the swing
+coordinate beta (rotation of link A0A from the central pose), and its kinetic energy
+``1/2 A w^2 + B w beta' + 1/2 C beta'^2`` (w: rotor rate) enters Lagrange's equations through
+Chebyshev fits of A, B, C over the mechanism's swing range (relative error < 1e-10). The links
+are massless (ideal) unless ``link_mass`` is given: then each is a uniform rod of that mass.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import ClassVar
+
+import numpy as np
+
+from cpva_mbs.design.trapezoidal import (
+    TrapezoidGeometry,
+    _derivatives,
+    design_trapezoid,
+    equivalent_point_mass,
+    pose,
+    swing_limits,
+)
+from cpva_mbs.errors import ModelError
+from cpva_mbs.mechanics import Channel, InertiaPolynomials, Link, PoseBody, TreeSystem
+from cpva_mbs.model.reader import Section
+from cpva_mbs.morphologies.base import AbsorberGroup, DesignSummary
+
+FIT_FRACTION = 0.6
+"""Fraction of the swing range (towards each toggle) covered by the inertia fit. Near a toggle
+the coupler's angular rate diverges, which would need ever higher polynomial degrees (56 at
+0.9 for the paper's rows, 22 at 0.6); no pendulum is designed to swing there."""
+FIT_LIMIT = 0.8
+"""|beta| bound of the fit, rad (the paper's cases swing by about 0.1 rad)."""
+
+
+def inertia_functions(geom: TrapezoidGeometry, link_mass: float = 0.0):
+    """``f(beta) -> (A, B, C)`` of one T pendulum (kg m^2), vectorised over beta (rad).
+
+    A = m|OG|^2 + I_G, B = m (G x G') + I_G gamma', C = m|G'|^2 + I_G gamma'^2, plus the two
+    links as uniform rods of ``link_mass`` (kg) when it is > 0.
+    """
+    m, inertia = geom.mass, geom.inertia
+    lk = geom.link_length
+    a0 = np.array([-geom.half_chord, geom.chord_distance])
+    b0 = np.array([geom.half_chord, geom.chord_distance])
+
+    def f(beta):
+        beta = np.asarray(beta, float)
+        d = _derivatives(geom, beta)
+        g, dg, gam = d["G"], d["dG"], d["dgamma"]
+        a = m * (g**2).sum(-1) + inertia
+        b = m * (g[..., 0] * dg[..., 1] - g[..., 1] * dg[..., 0]) + inertia * gam
+        c = m * (dg**2).sum(-1) + inertia * gam**2
+        if link_mass > 0:
+            p = pose(geom, beta, strict=False)
+            rod = link_mass * lk**2 / 12.0
+            # link A: rotates about A0 at rate beta'; link B about B0 at rate phi_B'.
+            phi_b_rate = _link_b_rate(geom, p, gam)
+            for pivot, tip, rate in ((a0, p.A, np.ones_like(beta)), (b0, p.B, phi_b_rate)):
+                com = 0.5 * (pivot + tip)
+                arm = tip - pivot  # length l', direction of the link
+                dcom = 0.5 * rate[..., None] * np.stack([-arm[..., 1], arm[..., 0]], axis=-1)
+                a = a + link_mass * (com**2).sum(-1) + rod
+                b = b + link_mass * (com[..., 0] * dcom[..., 1] - com[..., 1] * dcom[..., 0]) + rod * rate
+                c = c + link_mass * (dcom**2).sum(-1) + rod * rate**2
+        return np.stack([a, b, c])
+
+    return f
+
+
+def _link_b_rate(geom: TrapezoidGeometry, p, coupler_rate):
+    """d(phi_B)/d(beta): velocity of B from the coupler, projected on link B's normal."""
+    lk, c = geom.link_length, geom.coupler_length
+    phi_a = 0.5 * math.pi - geom.link_angle + p.beta
+    vb = lk * np.stack([-np.sin(phi_a), np.cos(phi_a)], -1) + c * coupler_rate[..., None] * np.stack(
+        [-np.sin(p.coupler_rotation), np.cos(p.coupler_rotation)], -1
+    )
+    arm = p.B - np.array([geom.half_chord, geom.chord_distance])
+    normal = np.stack([-arm[..., 1], arm[..., 0]], -1) / lk
+    return (vb * normal).sum(-1) / lk
+
+
+@dataclass(frozen=True)
+class TrapezoidalGroup(AbsorberGroup):
+    """``count`` identical T pendula.
+
+    Parameters
+    ----------
+    count : int
+    geometry : TrapezoidGeometry
+        Psi, alpha, d, l', r (SI), m_G (kg, each), I_G (kg m^2, about G).
+    bearing_damping : float
+        Viscous damping on the swing coordinate beta, N m s/rad.
+    link_mass : float
+        Mass of each link (uniform rod), kg; 0 = ideal massless links.
+    angle_offset : float
+        Angular position of the group's first pendulum in the rotor frame, rad.
+    initial_swing : float
+        beta of every pendulum at t = 0, rad.
+    """
+
+    morphology: ClassVar[str] = "trapezoidal"
+
+    count: int
+    geometry: TrapezoidGeometry
+    bearing_damping: float = 0.0
+    link_mass: float = 0.0
+    angle_offset: float = 0.0
+    initial_swing: float = 0.0
+    _cache: dict = field(default_factory=dict, repr=False, compare=False, hash=False)
+
+    @classmethod
+    def from_section(cls, sec: Section) -> "TrapezoidalGroup":
+        count = sec.integer("count", minimum=1)
+        psi = math.radians(sec.number("chord_angle_deg", positive=True, maximum=179.0, unit="deg"))
+        alpha = math.radians(sec.number("link_angle_deg", minimum=-80.0, maximum=80.0, unit="deg"))
+        r = sec.number("chord_distance", positive=True, unit="m")
+        mass = sec.number("mass", positive=True, unit="kg")
+        inertia = sec.number("inertia", nonnegative=True, unit="kg m^2")
+        has_l, has_n = sec.has("link_length"), sec.has("tuning_order")
+        if has_l == has_n:
+            raise sec.error("link_length", "give exactly one of 'link_length' (m) or 'tuning_order'")
+        try:
+            if has_l:
+                geometry = TrapezoidGeometry(
+                    psi, alpha, sec.number("mass_offset", unit="m"), sec.number("link_length", positive=True, unit="m"),
+                    r, mass, inertia,
+                )
+            else:
+                order = sec.number("tuning_order", positive=True)
+                offset = sec.number("mass_offset", None, unit="m")
+                geometry = design_trapezoid(order, psi, alpha, r, mass, inertia, mass_offset=offset)
+        except ModelError as exc:
+            raise sec.error(exc.field or None, exc.reason) from None
+        except ValueError as exc:
+            raise sec.error(None, str(exc)) from None
+        damping = sec.number("bearing_damping", 0.0, nonnegative=True, unit="N m s/rad")
+        link_mass = sec.number("link_mass", 0.0, nonnegative=True, unit="kg")
+        offset_deg = sec.number("angle_offset_deg", 0.0, unit="deg")
+        swing0 = sec.number("initial_swing", 0.0, unit="rad")
+        sec.done(extra_allowed=("morphology",))
+        group = cls(count, geometry, damping, link_mass, math.radians(offset_deg), swing0)
+        lo, hi = group.swing_range()
+        if not lo < swing0 < hi:
+            raise sec.error("initial_swing", f"expected a value inside the swing range ({lo:.4g}, {hi:.4g}) rad")
+        return group
+
+    # -- physics ---------------------------------------------------------------------------
+    def swing_range(self) -> tuple[float, float]:
+        """Range of beta (rad) over which the simulation is valid (fitted)."""
+        lo, hi = swing_limits(self.geometry)
+        return max(FIT_FRACTION * lo, -FIT_LIMIT), min(FIT_FRACTION * hi, FIT_LIMIT)
+
+    def inertia_polynomials(self) -> InertiaPolynomials:
+        """Chebyshev fit of A, B, C over :meth:`swing_range` (computed once per group)."""
+        if "poly" not in self._cache:
+            lo, hi = self.swing_range()
+            self._cache["poly"] = InertiaPolynomials.fit(inertia_functions(self.geometry, self.link_mass), lo, hi)
+        return self._cache["poly"]
+
+    def build(self, tree: TreeSystem, mount: int, label: str) -> None:
+        polys = self.inertia_polynomials()
+        carrier = tree.channels["rotor"].terms
+        lo, hi = self.swing_range()
+        for k, _angle in enumerate(self.pendulum_angles()):
+            # The inertia functions are invariant under the pendulum's angular position, so the
+            # placeholder joint sits on the axis; positions for plots come from design.pose().
+            index = tree.add_link(
+                Link(
+                    name=f"{label}.{k}",
+                    parent=mount,
+                    joint="revolute_z",
+                    joint_position=(0.0, 0.0),
+                    mass=0.0,
+                    com=(0.0, 0.0),
+                    inertia=0.0,
+                    q0=self.initial_swing,
+                    damping=self.bearing_damping,
+                )
+            )
+            tree.add_body(PoseBody(f"{label}.{k}", carrier, index, polys, (lo, hi)))
+            tree.add_channel(f"{label}.{k}", Channel(((index, 1.0),)), role="swing")
+
+    def linear_order_from_inertia(self) -> float:
+        """Small-swing order from the simulated inertia functions (links' mass included)."""
+        return math.sqrt(self.inertia_polynomials().linear_order_squared())
+
+    def locked_inertia(self) -> float:
+        a, _, _ = self.inertia_polynomials().values(0.0)
+        return self.count * a
+
+    def design(self) -> DesignSummary:
+        eq = equivalent_point_mass(self.geometry)
+        order = eq.linear_order if self.link_mass == 0 else self.linear_order_from_inertia()
+        g = self.geometry
+        return DesignSummary(
+            morphology=self.morphology,
+            count=self.count,
+            linear_order=order,
+            linear_order_point_mass=eq.linear_order_point_mass,
+            equivalent_pivot_radius=eq.pivot_radius,
+            equivalent_length=eq.length,
+            equivalent_mass=eq.mass,
+            extra={
+                "configuration": "convergent" if g.link_angle > 0 else ("divergent" if g.link_angle < 0 else "parallel"),
+                "link_length": g.link_length,
+                "mass_offset": g.mass_offset,
+                "coupler_length": g.coupler_length,
+                "swing_range_rad": list(self.swing_range()),
+                "instant_centre_distance": eq.ig_distance,
+            },
+        )
+
+    def to_dict(self) -> dict:
+        import dataclasses
+
+        out = {"morphology": self.morphology, "count": self.count}
+        out.update({f"geometry.{k}": v for k, v in dataclasses.asdict(self.geometry).items()})
+        out.update(bearing_damping=self.bearing_damping, link_mass=self.link_mass,
+                   angle_offset=self.angle_offset, initial_swing=self.initial_swing)
+        return out
