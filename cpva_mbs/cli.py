@@ -42,6 +42,14 @@ def _parser() -> argparse.ArgumentParser:
     sim.add_argument("--no-plots", action="store_true", help="skip the figures")
     sim.add_argument("--quiet", action="store_true", help="no progress bar")
 
+    lin = sub.add_parser("linear", help="linear analysis: natural frequencies, Campbell diagram, forced response")
+    lin.add_argument("model", help="model file (TOML)")
+    lin.add_argument("--speeds", default=None, metavar="A:B:N",
+                     help="Campbell sweep from A to B rpm in N speeds (e.g. 0:3000:50)")
+    lin.add_argument("--out", type=Path, default=None, help="output folder for figures (default: results/<model>_linear)")
+    lin.add_argument("--json", action="store_true", help="print one JSON object on stdout")
+    lin.add_argument("--no-plots", action="store_true", help="skip the figures")
+
     des = sub.add_parser("design", help="print the design quantities of each absorber group")
     des.add_argument("model", help="model file (TOML)")
     des.add_argument("--json", action="store_true", help="print one JSON object on stdout")
@@ -61,6 +69,8 @@ def main(argv: list[str] | None = None) -> int:
             return _simulate(args)
         if args.command == "design":
             return _design(args)
+        if args.command == "linear":
+            return _linear(args)
     except ModelError as exc:
         print(f"cpva-mbs: error: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
@@ -178,6 +188,100 @@ def _write_json(path: Path, data: dict) -> None:
     with os.fdopen(fd, "w") as fh:
         json.dump(data, fh, indent=2)
     os.replace(tmp, path)
+
+
+def _parse_speeds(text: str) -> "list[float]":
+    import numpy as np
+
+    parts = text.split(":")
+    try:
+        if len(parts) != 3:
+            raise ValueError
+        a, b, n = float(parts[0]), float(parts[1]), int(parts[2])
+    except ValueError:
+        raise ModelError(f"expected A:B:N (rpm, rpm, count), got {text!r}", field="--speeds") from None
+    if not (0 <= a < b and n >= 2 and math.isfinite(b)):
+        raise ModelError(f"expected 0 <= A < B and N >= 2, got {text!r}", field="--speeds")
+    return list(np.linspace(a, b, n))
+
+
+def _linear(args) -> int:
+    import numpy as np
+
+    import cpva_mbs as cm
+    from cpva_mbs.analysis.linearize import linear_system, model_campbell, model_forced_response
+    from cpva_mbs.analysis.linear import natural_frequencies
+
+    model = cm.load_model(args.model)
+    speeds = _parse_speeds(args.speeds) if args.speeds else None
+    system = linear_system(model)
+    modes = natural_frequencies(system)
+    freqs = [float(f) for f in modes.frequencies_hz]
+    out: dict = {
+        "model": str(args.model),
+        "speed_rpm": model.rotor.speed_rpm,
+        "natural_frequencies_hz": freqs,
+        "dof_names": list(system.dof_names),
+    }
+    if getattr(model.rotor, "omega0", None) is not None:
+        out["dmf_omega0_hz"] = model.rotor.omega0 / (2 * math.pi)
+    camp = None
+    if speeds is not None:
+        # The rigid-body mode needs speed > 0 only for the pendulum stiffness; 0 rpm is fine.
+        camp = model_campbell(model, speeds)
+        out["campbell"] = {
+            "speeds_rpm": [float(x) for x in camp.speeds_rpm],
+            "frequencies_hz": camp.frequencies_hz.tolist(),
+            "orders": list(camp.orders),
+            "veering": [
+                {"speed_rpm": v.speed_rpm, "gap_hz": v.gap_hz, "frequency_hz": v.frequency_hz, "lower_mode": v.lower_mode}
+                for v in camp.veering()
+            ],
+            "crossings": {
+                f"{o:g}": [{"speed_rpm": c.speed_rpm, "frequency_hz": c.frequency_hz} for c in camp.crossings(o)]
+                for o in camp.orders
+            },
+        }
+    if not args.no_plots:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+
+        stem = Path(args.model).stem
+        folder = args.out if args.out is not None else Path("results") / f"{stem}_linear"
+        folder.mkdir(parents=True, exist_ok=True)
+        top = max(list(model.excitation.orders) + [2.0]) * 2.5 * model.speed
+        omega = np.linspace(top / 2000, top, 2000)
+        response = model_forced_response(model, omega)
+        ax = response.plot()
+        path = folder / f"{stem}_forced_response.png"
+        ax.figure.savefig(path, dpi=120)
+        plt.close(ax.figure)
+        out["files"] = {"forced_response_figure": str(path)}
+        if camp is not None:
+            ax = camp.plot()
+            path = folder / f"{stem}_campbell.png"
+            ax.figure.savefig(path, dpi=120)
+            plt.close(ax.figure)
+            out["files"]["campbell_figure"] = str(path)
+    if args.json:
+        print(json.dumps(out))
+        return 0
+    print(f"{model.meta.title}: linearised at {model.rotor.speed_rpm:g} rpm")
+    print(f"{'mode':>5} {'frequency [Hz]':>15}  dominant coordinate")
+    for i, f in enumerate(freqs):
+        shape = np.abs(modes.shapes[:, i])
+        print(f"{i:>5} {f:15.4f}  {system.dof_names[int(np.argmax(shape))]}")
+    if camp is not None:
+        for v in out["campbell"]["veering"]:
+            print(f"veering near {v['speed_rpm']:.1f} rpm: gap {v['gap_hz']:.3f} Hz at {v['frequency_hz']:.3f} Hz")
+        for order, crossings in out["campbell"]["crossings"].items():
+            for c in crossings:
+                print(f"order {order} line crosses a mode at {c['speed_rpm']:.1f} rpm ({c['frequency_hz']:.3f} Hz)")
+    if "files" in out:
+        print("figures: " + ", ".join(out["files"].values()))
+    return 0
 
 
 def _design(args) -> int:

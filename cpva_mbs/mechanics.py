@@ -238,12 +238,39 @@ class PoseBody:
 
 
 @dataclass
+class DiscreteState:
+    """A state updated once per time step from the end-of-step coordinates (a play operator
+    for hysteresis or stiction, say), constant within a step.
+
+    Force kernels read it through :attr:`current`, which the engine sets to a symbolic
+    variable while recording and to the stored history when evaluating results.
+
+    Parameters
+    ----------
+    name : str
+    initial : float
+    update : callable
+        ``update(q, q_t, value) -> new value`` with Python floats (lists q, q_t).
+    """
+
+    name: str
+    initial: float
+    update: Callable[[list, list, float], float]
+    current: object = None
+
+    def __post_init__(self) -> None:
+        if self.current is None:
+            self.current = self.initial
+
+
+@dataclass
 class TreeSystem:
     """A model in minimal coordinates, assembled by a rotor and its absorbers."""
 
     links: list[Link] = field(default_factory=list)
     forces: list[ForceKernel] = field(default_factory=list)
     bodies: list[PoseBody] = field(default_factory=list)
+    states: list[DiscreteState] = field(default_factory=list)
     channels: dict[str, Channel] = field(default_factory=dict)
     groups: dict[str, list[str]] = field(default_factory=dict)
     """Channel names collected under a role, e.g. ``{"swing": ["pm[0].0", ...]}``."""
@@ -267,6 +294,13 @@ class TreeSystem:
         if link.mass != 0.0 or link.inertia != 0.0:
             raise ValueError(f"body {body.name!r}: its coordinate link must be massless")
         self.bodies.append(body)
+
+    def add_state(self, state: DiscreteState) -> DiscreteState:
+        """Add a per-step discrete state; kernels read ``state.current``."""
+        if any(existing.name == state.name for existing in self.states):
+            raise ValueError(f"duplicate state name {state.name!r}")
+        self.states.append(state)
+        return state
 
     def coordinate_limits(self) -> list[tuple[int, float, float, str]]:
         """``(coordinate, lo, hi, body name)`` for every coordinate with a validity range."""

@@ -10,6 +10,8 @@ import warnings
 from pathlib import Path
 from typing import TYPE_CHECKING
 
+import numpy as np
+
 from cpva_mbs import __version__
 from cpva_mbs.errors import SimulationError
 from cpva_mbs.mechanics import TreeSystem
@@ -213,4 +215,5 @@ def _to_result(model: Model, tree: TreeSystem, raw) -> Result:
         channels=channels,
         roles={k: list(v) for k, v in tree.groups.items()},
         meta=meta,
+        extra={f"state:{name}": np.asarray(values) for name, values in raw.states.items()},
     )

@@ -174,6 +174,17 @@ class LinearPendulum:
         ``count m ((R + L)^2 + rho_g^2)``, kg m^2."""
         return self.count * self.mass * ((self.pivot_radius + self.length) ** 2 + self.radius_of_gyration**2)
 
+    def linear_terms(self) -> tuple[float, float, float, float]:
+        """(M_cc, M_cs, M_ss, kappa) of ONE pendulum: carrier inertia, coupling, own inertia
+        (kg m^2) and centrifugal stiffness per Omega^2, K_ss = kappa Omega^2 (kg m^2)."""
+        m, R, L, rg = self.mass, self.pivot_radius, self.length, self.radius_of_gyration
+        return m * ((R + L) ** 2 + rg**2), m * (L * L + rg * rg + R * L), m * (L * L + rg * rg), m * R * L
+
+    def lumped(self) -> "LinearPendulum":
+        """The group as one pendulum of ``count`` times the mass and damping."""
+        return LinearPendulum(self.mass * self.count, self.pivot_radius, self.length,
+                              self.radius_of_gyration, self.damping * self.count)
+
     def with_order(self, order: float) -> "LinearPendulum":
         """Same mass, pivot and gyration radius, length L (m) re-chosen so that
         ``tuned_order == order``: the larger root of ``n^2 L^2 - R L + n^2 rho_g^2 = 0``."""
@@ -184,6 +195,57 @@ class LinearPendulum:
             raise ValueError(f"order {order} is unreachable with R = {R} m, rho_g = {g} m")
         length = (R + math.sqrt(disc)) / (2.0 * n2)
         return LinearPendulum(self.mass, R, length, g, self.damping, self.count)
+
+
+@dataclass(frozen=True)
+class LinearBody:
+    """Any one-coordinate pendulum body, linearised: kinetic energy
+    ``1/2 a0 w^2 + b0 w s' + 1/2 c0 s'^2`` and centrifugal stiffness ``kappa Omega^2`` on its
+    coordinate s (e.g. a trapezoidal pendulum: a0 = A(0), b0 = B(0), c0 = C(0),
+    kappa = -A''(0)/2). A point-mass pendulum is the special case a0 = m(R+L)^2,
+    b0 = m(L^2 + RL), c0 = m L^2, kappa = m R L.
+
+    Parameters
+    ----------
+    a0, b0, c0 : float
+        kg m^2 (per pendulum).
+    kappa : float
+        kg m^2 (per pendulum), > 0.
+    damping : float
+        Viscous damping on s, N m s/rad.
+    count : int
+    """
+
+    a0: float
+    b0: float
+    c0: float
+    kappa: float
+    damping: float = 0.0
+    count: int = 1
+
+    def __post_init__(self) -> None:
+        for name in ("a0", "c0", "kappa"):
+            _check(f"LinearBody.{name}", getattr(self, name))
+        _check("LinearBody.damping", self.damping, positive=False)
+        if int(self.count) != self.count or self.count < 1:
+            raise ValueError(f"LinearBody.count must be an integer >= 1, got {self.count!r}")
+
+    @property
+    def tuned_order(self) -> float:
+        """sqrt(kappa / c0): linear order on a non-moving carrier (-)."""
+        return math.sqrt(self.kappa / self.c0)
+
+    @property
+    def locked_inertia(self) -> float:
+        """count * a0, kg m^2."""
+        return self.count * self.a0
+
+    def linear_terms(self) -> tuple[float, float, float, float]:
+        return self.a0, self.b0, self.c0, self.kappa
+
+    def lumped(self) -> "LinearBody":
+        n = self.count
+        return LinearBody(self.a0 * n, self.b0 * n, self.c0 * n, self.kappa * n, self.damping * n)
 
 
 @dataclass(frozen=True)
@@ -286,12 +348,12 @@ def _pendula(pendula: LinearPendulum | Iterable[LinearPendulum] | None) -> list[
     """Normalise the ``pendula`` argument to a list."""
     if pendula is None:
         return []
-    if isinstance(pendula, LinearPendulum):
+    if isinstance(pendula, (LinearPendulum, LinearBody)):
         return [pendula]
     out = list(pendula)
     for p in out:
-        if not isinstance(p, LinearPendulum):
-            raise TypeError(f"pendula must be LinearPendulum instances, got {type(p).__name__}")
+        if not isinstance(p, (LinearPendulum, LinearBody)):
+            raise TypeError(f"pendula must be LinearPendulum or LinearBody instances, got {type(p).__name__}")
     return out
 
 
@@ -413,13 +475,13 @@ def linear_matrices(
     idx_groups: list[np.ndarray] = []
     i = len(names)
     for g, p in enumerate(groups, start=1):
-        m, R, L, rg = p.mass, p.pivot_radius, p.length, p.radius_of_gyration
+        m_cc, m_cs, m_ss, kappa = p.linear_terms()
         idx = []
         for j in range(1, int(p.count) + 1):
-            M[c, c] += m * ((R + L) ** 2 + rg**2)
-            M[c, i] = M[i, c] = m * (L * L + rg * rg + R * L)
-            M[i, i] = m * (L * L + rg * rg)
-            K[i, i] = m * R * L * speed**2
+            M[c, c] += m_cc
+            M[c, i] = M[i, c] = m_cs
+            M[i, i] = m_ss
+            K[i, i] = kappa * speed**2
             C[i, i] = p.damping
             names.append(f"phi{g}.{j}")
             idx.append(i)
@@ -791,8 +853,7 @@ def campbell(
 def _lumped(groups: list[LinearPendulum]) -> list[LinearPendulum]:
     """Each group of ``count`` identical pendula as one pendulum of ``count`` times the mass
     and damping: exactly the groups' symmetric (rotor-coupled) motion."""
-    return [LinearPendulum(p.mass * p.count, p.pivot_radius, p.length, p.radius_of_gyration,
-                           p.damping * p.count) for p in groups]
+    return [p.lumped() for p in groups]
 
 
 def _mk(rotor: LinearRotor, groups: list[LinearPendulum], speed: float) -> tuple[np.ndarray, np.ndarray]:

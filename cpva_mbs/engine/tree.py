@@ -46,6 +46,8 @@ class RawSolution:
     message: str
     wall_time: float
     info: dict = field(default_factory=dict)
+    states: dict = field(default_factory=dict)
+    """History of each discrete state at the sample times (value in force at that time)."""
 
 
 def build_system(tree: TreeSystem):
@@ -103,7 +105,17 @@ def build_system(tree: TreeSystem):
         )
     )
     handles: dict = {"node": node, "object": kt}
-    if tree.forces:
+    # Discrete states are named symbolic variables: the recorded expressions read them, the
+    # pre-step function sets them.
+    symbols = {}
+    was_recording = exudyn.symbolic.GetRecording()
+    exudyn.symbolic.SetRecording(True)
+    for state in tree.states:
+        symbols[state.name] = exudyn.symbolic.Real(f"state_{state.name}", float(state.initial))
+        state.current = symbols[state.name]
+    exudyn.symbolic.SetRecording(was_recording)
+    handles["state_symbols"] = symbols
+    if tree.forces or tree.bodies:
         recorded = record_vector_function(
             mbs, kt, "forceUserFunction", lambda t, q, q_t: tree.generalised_forces(SYMBOLIC, t, q, q_t), n
         )
@@ -195,22 +207,37 @@ def solve(
     settings.solution.sensors.active = True
     settings.show.computationTime = False
     settings.linearSolver.solverType = exudyn.LinearSolverType.EXUdense
-    if progress is not None:
-        state = {"next": 0.0}
+    states = tree.states
+    symbols = handles["state_symbols"]
+    values = {s.name: float(s.initial) for s in states}
+    history: list = []  # (t, [state values]) in force from t on
+    clock = {"next": 0.0}
+    system_data = mbs.systemData
 
-        def pre_step(mbs_, t):
-            if t >= state["next"]:
-                state["next"] = t + progress_interval
-                progress(t)
-            return True
+    def pre_step(mbs_, t):
+        if states:
+            q = list(system_data.GetODE2Coordinates())
+            q_t = list(system_data.GetODE2Coordinates_t())
+            row = []
+            for s in states:
+                value = s.update(q, q_t, values[s.name])
+                values[s.name] = value
+                symbols[s.name].SetValue(value)
+                row.append(value)
+            history.append((t, row))
+        if progress is not None and t >= clock["next"]:
+            clock["next"] = t + progress_interval
+            progress(t)
+        return True
 
+    if states or progress is not None:
         mbs.SetPreStepUserFunction(pre_step)
     ok, message = True, ""
     start = time.perf_counter()
     # Exudyn prints hints and performance warnings to stdout; stdout belongs to the caller
     # (``cpva-mbs simulate --json`` prints exactly one JSON object there).
     exudyn.config.suppressWarnings = True
-    exudyn.SetWriteToConsole(False)
+    exudyn.config.printToConsole = False
     try:
         success = mbs.SolveDynamic(settings, solverType=_SOLVERS[solver], showHints=False)
         if success is False:
@@ -218,7 +245,7 @@ def solve(
     except Exception as exc:  # Exudyn raises its own error types; keep what was computed.
         ok, message = False, f"the solver stopped: {exc}"
     finally:
-        exudyn.SetWriteToConsole(True)
+        exudyn.config.printToConsole = True
     wall = time.perf_counter() - start
     data = [np.asarray(mbs.GetSensorStoredData(s)) for s in handles["sensors"]]
     length = min(len(d) for d in data)
@@ -247,6 +274,14 @@ def solve(
                 f"(value {q[cut, index]:.4g})"
             )
             t, q, q_t, q_tt = t[:cut], q[:cut], q_t[:cut], q_tt[:cut]
+    state_history = {}
+    if states:
+        times = np.array([h[0] for h in history]) if history else np.zeros(1)
+        table = np.array([h[1] for h in history]) if history else np.array([[s.initial for s in states]])
+        index = np.clip(np.searchsorted(times, t, side="right") - 1, 0, len(times) - 1)
+        state_history = {s.name: table[index, k] for k, s in enumerate(states)}
+        for s in states:
+            s.current = s.initial  # leave the system description reusable
     info = {
         "solver": solver,
         "step": step,
@@ -255,4 +290,4 @@ def solve(
         "exudyn_version": exudyn.__version__,
     }
     del container  # release the C++ system before returning plain arrays
-    return RawSolution(t, q, q_t, q_tt, ok, message, wall, info)
+    return RawSolution(t, q, q_t, q_tt, ok, message, wall, info, state_history)

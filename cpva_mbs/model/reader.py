@@ -131,8 +131,8 @@ class Section:
     ) -> tuple[float, ...] | None:
         """A list of finite numbers, optionally of a given length."""
         value = self._get(key, default)
-        if value is None and default is None:
-            return None
+        if key not in self.data:
+            return default
         if not isinstance(value, list):
             raise self.error(key, f"expected a list of numbers, got {value!r} ({type(value).__name__})")
         if nonempty and not value:

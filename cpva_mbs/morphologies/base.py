@@ -86,6 +86,11 @@ class AbsorberGroup(ABC):
     def design(self) -> DesignSummary:
         """Design quantities (pure computation, no simulation)."""
 
+    @abstractmethod
+    def linear_model(self):
+        """The group linearised about its central pose: a
+        :class:`cpva_mbs.analysis.linear.LinearPendulum` or ``LinearBody`` (with ``count``)."""
+
     def pendulum_angles(self) -> list[float]:
         """Angular positions of the pendula in the rotor frame, rad."""
         return [self.angle_offset + 2.0 * math.pi * k / self.count for k in range(self.count)]

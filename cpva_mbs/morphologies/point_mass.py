@@ -103,6 +103,11 @@ class PointMassGroup(AbsorberGroup):
             )
             tree.add_channel(f"{label}.{k}", Channel(((index, 1.0),)), role="swing")
 
+    def linear_model(self):
+        from cpva_mbs.analysis.linear import LinearPendulum
+
+        return LinearPendulum(self.mass, self.pivot_radius, self.length, 0.0, self.bearing_damping, self.count)
+
     def locked_inertia(self) -> float:
         return self.count * self.mass * (self.pivot_radius + self.length) ** 2
 

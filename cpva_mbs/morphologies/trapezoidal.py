@@ -188,6 +188,15 @@ class TrapezoidalGroup(AbsorberGroup):
         """Small-swing order from the simulated inertia functions (links' mass included)."""
         return math.sqrt(self.inertia_polynomials().linear_order_squared())
 
+    def linear_model(self):
+        """LinearBody with A(0), B(0), C(0) and kappa = -A''(0)/2 of the exact inertia fit."""
+        from cpva_mbs.analysis.linear import LinearBody
+
+        p = self.inertia_polynomials()
+        a0, b0, c0 = p.values(0.0)
+        kappa = -p.coefficients[0][2]  # A = a0 + a1 s + a2 s^2 ...: -A''(0)/2 = -a2
+        return LinearBody(a0, b0, c0, kappa, self.bearing_damping, self.count)
+
     def locked_inertia(self) -> float:
         a, _, _ = self.inertia_polynomials().values(0.0)
         return self.count * a

@@ -55,6 +55,16 @@ class Rotor(ABC):
     def with_added_inertia(self, inertia: float) -> "Rotor":
         """The same rotor with ``inertia`` (kg m^2) rigidly added to the absorbers' carrier."""
 
+    @abstractmethod
+    def linear_model(self):
+        """:class:`cpva_mbs.analysis.linear.LinearRotor` (stiffness linearised at zero
+        relative angle)."""
+
+    def linear_channels(self) -> tuple[str, ...]:
+        """Channels giving the absolute angles of the rotor inertias, in the order of the
+        analytic linear model's rotor coordinates."""
+        return ("rotor",)
+
     def to_dict(self) -> dict[str, Any]:
         out = {"type": self.type}
         out.update(dataclasses.asdict(self))  # type: ignore[arg-type]

@@ -52,5 +52,10 @@ class RigidRotor(Rotor):
         tree.add_channel("rotor", Channel(((index, 1.0),)))
         return RotorMount(excited=index, mount=index)
 
+    def linear_model(self):
+        from cpva_mbs.analysis.linear import LinearRotor
+
+        return LinearRotor.rigid(self.inertia, self.damping)
+
     def with_added_inertia(self, inertia: float) -> "RigidRotor":
         return replace(self, inertia=self.inertia + inertia)

@@ -1,0 +1,112 @@
+"""Linear analysis of a whole model: analytic matrices from the plug-ins' linear models, and
+Exudyn's linearisation of the built multibody system, cross-checked against each other.
+
+Coordinates of the analytic system (:mod:`cpva_mbs.analysis.linear`): absolute angles of the
+rotor inertias (``h`` or ``h1, h2``) then one swing coordinate per pendulum. The simulated
+tree uses relative joint angles (a DMF's secondary is the relative angle); the map between
+them is linear and built from the rotor's channels.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from cpva_mbs.analysis.linear import (
+    Campbell,
+    FrequencyResponse,
+    LinearSystem,
+    Modes,
+    campbell,
+    forced_response,
+    linear_matrices,
+    natural_frequencies,
+)
+from cpva_mbs.model.spec import Model
+
+RPM = np.pi / 30.0
+
+
+def _parts(model: Model):
+    return model.rotor.linear_model(), [group.linear_model() for group in model.absorbers]
+
+
+def linear_system(model: Model, speed: float | None = None) -> LinearSystem:
+    """Analytic M, C, K of ``model`` about steady rotation at ``speed`` (rad/s; default the
+    model's speed)."""
+    rotor, pendula = _parts(model)
+    return linear_matrices(rotor, pendula, model.speed if speed is None else speed)
+
+
+def model_modes(model: Model, speed: float | None = None) -> Modes:
+    """Natural frequencies (Hz, ascending, rigid-body mode 0) and mode shapes."""
+    return natural_frequencies(linear_system(model, speed))
+
+
+def model_campbell(model: Model, speeds_rpm, orders=None) -> Campbell:
+    """Natural frequencies over ``speeds_rpm`` with the excitation's order lines."""
+    rotor, pendula = _parts(model)
+    orders = tuple(orders) if orders is not None else (tuple(model.excitation.orders) or (1.0, 2.0))
+    return campbell(rotor, pendula, speeds_rpm, orders=orders)
+
+
+def model_forced_response(model: Model, frequencies_rad_s, *, speed: float | None = None, torque: float = 1.0) -> FrequencyResponse:
+    """Complex response per ``torque`` (N m) on the excited inertia at fixed speed."""
+    return forced_response(linear_system(model, speed), np.asarray(frequencies_rad_s, float), torque=torque)
+
+
+@dataclass
+class ExudynLinearization:
+    """Exudyn's ``ComputeLinearizedSystem`` of the built model at steady rotation, in the
+    tree's coordinates (``M_tree``...) and mapped to the analytic coordinates (``M``...)."""
+
+    M_tree: np.ndarray
+    K_tree: np.ndarray
+    D_tree: np.ndarray
+    transform: np.ndarray
+    """P with analytic = P @ tree coordinates."""
+    M: np.ndarray
+    K: np.ndarray
+    D: np.ndarray
+    dof_names: list
+
+
+def exudyn_linearization(model: Model, speed: float | None = None) -> ExudynLinearization:
+    """Linearise the Exudyn model at zero swing and rotor speed ``speed`` (rad/s).
+
+    Exudyn differentiates the assembled equations numerically (forces, including the
+    symbolic user functions, and the mass matrix) about the initial state.
+    """
+    import exudyn
+    from exudyn.solver import ComputeLinearizedSystem
+
+    from cpva_mbs.engine.tree import build_system
+
+    if speed is not None:
+        model = _at_speed(model, speed)
+    tree = model.build_tree()
+    container, mbs, _handles = build_system(tree)
+    exudyn.config.printToConsole = False
+    try:
+        m_tree, k_tree, d_tree = ComputeLinearizedSystem(mbs, exudyn.SimulationSettings())
+    finally:
+        exudyn.config.printToConsole = True
+    del container
+    rotor_channels = model.rotor.linear_channels()
+    names = list(rotor_channels) + list(tree.groups.get("swing", []))
+    n = tree.size
+    transform = np.zeros((len(names), n))
+    for row, name in enumerate(names):
+        for index, coefficient in tree.channels[name].terms:
+            transform[row, index] += coefficient
+    if len(names) != n:
+        raise ValueError(f"cannot map {n} tree coordinates to {len(names)} analytic ones")
+    inverse = np.linalg.inv(transform)
+    mapped = [inverse.T @ np.asarray(a) @ inverse for a in (m_tree, k_tree, d_tree)]
+    return ExudynLinearization(np.asarray(m_tree), np.asarray(k_tree), np.asarray(d_tree), transform, *mapped, names)
+
+
+def _at_speed(model: Model, speed: float) -> Model:
+    from dataclasses import replace
+
+    return replace(model, rotor=replace(model.rotor, speed_rpm=speed / RPM))
