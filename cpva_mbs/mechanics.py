@@ -48,6 +48,9 @@ class Link:
         Initial joint coordinate (rad or m) and rate (rad/s or m/s).
     damping : float
         Viscous damping on the joint coordinate, N m s/rad (or N s/m).
+    joint_rotation : float
+        Constant rotation of the joint frame relative to the parent's frame, rad (sets the
+        direction of a prismatic joint; this link's frame and its children follow it).
     """
 
     name: str
@@ -60,6 +63,7 @@ class Link:
     q0: float = 0.0
     v0: float = 0.0
     damping: float = 0.0
+    joint_rotation: float = 0.0
 
 
 @dataclass
@@ -85,8 +89,10 @@ class InertiaPolynomials:
     its rigid elements. ``coefficients[k]`` holds the power-series coefficients of A, B, C
     (k = 0, 1, 2) in s itself (lowest order first, s in rad or m), valid on [lo, hi].
     Derivatives come from the same polynomials, so the mass matrix and the velocity forces
-    derive from one Lagrangian (energy is conserved). Plain powers of s keep the recorded
-    symbolic expressions small (Exudyn's expression trees do not share subexpressions).
+    derive from one Lagrangian; the mass matrix is read from a fine table of them
+    (:meth:`table_values`, < 1e-8), so energy is conserved to that level. Plain powers of s
+    keep the recorded symbolic expressions small (Exudyn's expression trees do not share
+    subexpressions).
     """
 
     lo: float
@@ -271,6 +277,12 @@ class TreeSystem:
     forces: list[ForceKernel] = field(default_factory=list)
     bodies: list[PoseBody] = field(default_factory=list)
     states: list[DiscreteState] = field(default_factory=list)
+    diagnostics: dict = field(default_factory=dict)
+    """``name -> kernel(xm, t, q, q_t)``: quantities evaluated on the stored result with NumPy
+    (contact forces, penetrations...), saved in ``Result.extra``."""
+    checks: list = field(default_factory=list)
+    """``(message, kernel)``: the run has failed from the first sample where
+    ``kernel(xm, t, q, q_t) > 0``; ``message`` may use ``{time}`` and ``{value}``."""
     channels: dict[str, Channel] = field(default_factory=dict)
     groups: dict[str, list[str]] = field(default_factory=dict)
     """Channel names collected under a role, e.g. ``{"swing": ["pm[0].0", ...]}``."""

@@ -37,6 +37,10 @@ def default_step(model: Model) -> float:
     :data:`STEPS_PER_PERIOD`, rounded down to 1, 1.25, 2, 2.5, 4 or 5 x 10^k s."""
     period = 2.0 * math.pi / (model.speed * model.highest_order())
     raw = period / STEPS_PER_PERIOD
+    for group in model.absorbers:
+        bound = group.max_step(model.speed)
+        if bound is not None:
+            raw = min(raw, bound)
     exponent = math.floor(math.log10(raw))
     best = 10.0**exponent
     for mantissa in _NICE:
@@ -215,5 +219,5 @@ def _to_result(model: Model, tree: TreeSystem, raw) -> Result:
         channels=channels,
         roles={k: list(v) for k, v in tree.groups.items()},
         meta=meta,
-        extra={f"state:{name}": np.asarray(values) for name, values in raw.states.items()},
+        extra={**{f"state:{name}": np.asarray(v) for name, v in raw.states.items()}, **raw.diagnostics},
     )

@@ -4,6 +4,7 @@ solved headless; returns plain NumPy arrays. Exudyn's API stays in this package.
 from __future__ import annotations
 
 import math
+
 import time
 from dataclasses import dataclass, field
 from typing import Callable
@@ -14,6 +15,7 @@ from exudyn import itemInterface as eii
 
 from cpva_mbs.engine.symbolic import SYMBOLIC, record_vector_function
 from cpva_mbs.mechanics import TreeSystem
+from cpva_mbs.xmath import NUMPY
 
 _JOINTS = {
     "revolute_z": exudyn.JointType.RevoluteZ,
@@ -48,6 +50,8 @@ class RawSolution:
     info: dict = field(default_factory=dict)
     states: dict = field(default_factory=dict)
     """History of each discrete state at the sample times (value in force at that time)."""
+    diagnostics: dict = field(default_factory=dict)
+    """Diagnostic signals at the sample times (see ``TreeSystem.diagnostics``)."""
 
 
 def build_system(tree: TreeSystem):
@@ -77,13 +81,14 @@ def build_system(tree: TreeSystem):
         # keep the 3D inertia tensor positive definite for the tree's internal algebra.
         izz = link.inertia
         inertias.Append(np.diag([izz, izz, izz]))
-        transforms.Append(np.eye(3))
+        c, s_ = math.cos(link.joint_rotation), math.sin(link.joint_rotation)
+        transforms.Append(np.array([[c, -s_, 0.0], [s_, c, 0.0], [0.0, 0.0, 1.0]]))
         offsets.Append([link.joint_position[0], link.joint_position[1], 0.0])
         coms.Append([link.com[0], link.com[1], 0.0])
     damping = [link.damping for link in links]
-    # A massless non-root link (the coordinate of a PoseBody) makes the kinematic tree's
-    # dynamics NaN in Exudyn 1.13.6 (measured); 1e-12 kg on the link's origin is invisible
-    # (it sits on the rotor axis for PoseBody placeholders) and keeps it regular.
+    # A massless END link (the coordinate of a PoseBody) makes the kinematic tree's dynamics
+    # NaN in Exudyn 1.13.6 (measured; a massless middle link with a massive child runs);
+    # 1e-12 kg on the link's origin is invisible (on the rotor axis for PoseBody placeholders).
     masses = [link.mass if (link.mass > 0 or link.parent < 0) else 1e-12 for link in links]
     kt = mbs.AddObject(
         eii.ObjectKinematicTree(
@@ -141,16 +146,25 @@ def _add_pose_bodies(mbs, node, tree: TreeSystem):
     matrix user function, so this one is Python: a few Horner polynomials per body per call.
     The bodies' velocity forces are in the tree's symbolic force function."""
     n = tree.size
-    bodies = [(body, body.coordinate) for body in tree.bodies]
-    zero_row = [0.0] * n
+    # Per body: its coordinate, its polynomial table and the flat indices it writes (the
+    # pattern of PoseBody.mass_entries), so each call only interpolates and fills.
+    plan = []
+    for body in tree.bodies:
+        entries = body.mass_entries(0.0)
+        plan.append((body.coordinate, body.inertia, [(i * n + j) for (i, j), _ in entries], body.carrier))
+    flat = np.zeros(n * n)
 
     def mass_matrix(mbs_, t, item_number, q, q_t):
-        values = list(q)  # Exudyn passes a list of floats; keep Python floats (numpy scalars are 3x slower)
-        rows = [list(zero_row) for _ in range(n)]
-        for body, k in bodies:
-            for (i, j), v in body.mass_entries(values[k]):
-                rows[i][j] += v
-        return np.array(rows)
+        flat.fill(0.0)
+        for k, inertia, _indices, carrier in plan:
+            a, b, c = inertia.table_values(q[k])
+            flat[k * n + k] += c
+            for i, ci in carrier:
+                flat[i * n + k] += ci * b
+                flat[k * n + i] += ci * b
+                for j, cj in carrier:
+                    flat[i * n + j] += ci * cj * a
+        return flat.reshape(n, n)
 
     zeros = np.zeros((n, n))
     return mbs.AddObject(
@@ -275,13 +289,16 @@ def solve(
             )
             t, q, q_t, q_tt = t[:cut], q[:cut], q_t[:cut], q_tt[:cut]
     state_history = {}
-    if states:
+    if states and len(t):
         times = np.array([h[0] for h in history]) if history else np.zeros(1)
         table = np.array([h[1] for h in history]) if history else np.array([[s.initial for s in states]])
         index = np.clip(np.searchsorted(times, t, side="right") - 1, 0, len(times) - 1)
         state_history = {s.name: table[index, k] for k, s in enumerate(states)}
-        for s in states:
-            s.current = s.initial  # leave the system description reusable
+    diagnostics, (t, q, q_t, q_tt, state_history, ok, message) = _evaluate(
+        tree, t, q, q_t, q_tt, state_history, ok, message
+    )
+    for s in states:
+        s.current = s.initial  # leave the system description reusable
     info = {
         "solver": solver,
         "step": step,
@@ -290,4 +307,31 @@ def solve(
         "exudyn_version": exudyn.__version__,
     }
     del container  # release the C++ system before returning plain arrays
-    return RawSolution(t, q, q_t, q_tt, ok, message, wall, info, state_history)
+    return RawSolution(t, q, q_t, q_tt, ok, message, wall, info, state_history, diagnostics)
+
+
+def _evaluate(tree: TreeSystem, t, q, q_t, q_tt, history, ok, message):
+    """Diagnostics and checks of a stored run with the NumPy backend (the same kernels the
+    solver used); a failed check truncates the run at its first violation."""
+    if not (tree.diagnostics or tree.checks) or not len(t):
+        return {}, (t, q, q_t, q_tt, history, ok, message)
+    for s in tree.states:
+        s.current = history.get(s.name, np.full(len(t), s.initial))
+    cols, cols_t = [q[:, i] for i in range(q.shape[1])], [q_t[:, i] for i in range(q_t.shape[1])]
+    with np.errstate(all="ignore"):
+        diagnostics = {
+            name: np.broadcast_to(np.asarray(kernel(NUMPY, t, cols, cols_t), float), t.shape).copy()
+            for name, kernel in tree.diagnostics.items()
+        }
+        cut = len(t)
+        for template, kernel in tree.checks:
+            values = np.broadcast_to(np.asarray(kernel(NUMPY, t, cols, cols_t), float), t.shape)
+            bad = np.flatnonzero(values > 0)
+            if bad.size and bad[0] < cut:
+                cut = int(bad[0])
+                ok, message = False, template.format(time=t[cut], value=values[cut])
+    if cut < len(t):
+        t, q, q_t, q_tt = t[:cut], q[:cut], q_t[:cut], q_tt[:cut]
+        history = {k: v[:cut] for k, v in history.items()}
+        diagnostics = {k: v[:cut] for k, v in diagnostics.items()}
+    return diagnostics, (t, q, q_t, q_tt, history, ok, message)

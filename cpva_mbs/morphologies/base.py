@@ -100,6 +100,11 @@ class AbsorberGroup(ABC):
         the default time step."""
         return self.design().linear_order
 
+    def max_step(self, speed: float) -> float | None:
+        """Largest fixed step (s) the group's fast dynamics (contact) allow at rotor speed
+        ``speed`` (rad/s); None when only the swing frequency matters."""
+        return None
+
     def to_dict(self) -> dict[str, Any]:
         """The group's fields (SI), with its morphology, for saving and hashing."""
         out = {"morphology": self.morphology}
