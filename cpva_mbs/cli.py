@@ -53,6 +53,8 @@ def _parser() -> argparse.ArgumentParser:
     des = sub.add_parser("design", help="print the design quantities of each absorber group")
     des.add_argument("model", help="model file (TOML)")
     des.add_argument("--json", action="store_true", help="print one JSON object on stdout")
+    des.add_argument("--out", type=Path, default=None,
+                     help="write design figures here (order vs swing amplitude of trapezoidal groups)")
     return parser
 
 
@@ -289,8 +291,12 @@ def _design(args) -> int:
 
     model = cm.load_model(args.model)
     rows = [group.design().to_dict() for group in model.absorbers]
+    files = _design_figures(model, args.out, Path(args.model).stem) if args.out is not None else {}
     if args.json:
-        print(json.dumps({"model": str(args.model), "speed_rpm": model.rotor.speed_rpm, "absorbers": rows}))
+        out = {"model": str(args.model), "speed_rpm": model.rotor.speed_rpm, "absorbers": rows}
+        if files:
+            out["files"] = files
+        print(json.dumps(out))
         return 0
     print(model.meta.title)
     if not rows:
@@ -299,7 +305,33 @@ def _design(args) -> int:
         print(f"[{i}] {row['morphology']} x{row['count']}: linear order {row['linear_order']:.5f} "
               f"(point mass {row['linear_order_point_mass']:.5f}); equivalent r' = {row['equivalent_pivot_radius'] * 1e3:.3f} mm, "
               f"rho = {row['equivalent_length'] * 1e3:.3f} mm, m = {row['equivalent_mass']:.4f} kg")
+    for path in files.values():
+        print(f"figure: {path}")
     return 0
+
+
+def _design_figures(model, out: Path, stem: str) -> dict[str, str]:
+    """Order vs equivalent swing amplitude of every trapezoidal group against the circle of
+    the same linear order (the exact energy integral of the design module)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import numpy as np
+
+    from cpva_mbs.design.trapezoidal import compare_order_vs_amplitude
+
+    geoms = {f"[{i}] {g.design().extra.get('configuration', '')}": g.geometry
+             for i, g in enumerate(model.absorbers) if hasattr(g, "geometry")}
+    if not geoms:
+        return {}
+    out.mkdir(parents=True, exist_ok=True)
+    comparison = compare_order_vs_amplitude(geoms, np.linspace(0.0, 0.4, 41))
+    ax = comparison.plot()
+    path = out / f"{stem}_order_vs_amplitude.png"
+    ax.figure.savefig(path, dpi=120)
+    plt.close(ax.figure)
+    return {"order_vs_amplitude_figure": str(path)}
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -121,3 +121,64 @@ def test_rotor_section_required(tmp_path):
     path = write(tmp_path, "[meta]\ntitle = 'x'\n")
     with pytest.raises(ModelError, match=r"rotor: missing required field"):
         cm.load_model(path)
+
+
+T_GOOD = """
+[rotor]
+inertia = 0.06
+speed_rpm = 875.0
+[excitation]
+orders = [1.0]
+amplitudes = [5.698]
+[[absorbers]]
+morphology = "trapezoidal"
+count = 2
+chord_angle_deg = 40.0
+link_angle_deg = 10.0
+mass_offset = 0.02503
+link_length = 0.02541
+chord_distance = 0.07243
+mass = 1.435
+inertia = 8.7215e-05
+[[absorbers]]
+morphology = "point_mass"
+count = 2
+mass = 0.2085
+pivot_radius = 0.06557
+tuning_order = 2.0
+"""
+
+
+def test_trapezoidal_and_point_mass_groups_mix(tmp_path):
+    model = cm.load_model(write(tmp_path, T_GOOD))
+    t, pm = model.absorbers
+    assert t.morphology == "trapezoidal" and pm.morphology == "point_mass"
+    assert t.design().linear_order == pytest.approx(0.9987, abs=1e-4)  # Table 2 row
+    run = cm.simulate(model.with_end_time(0.2), progress=False)
+    assert run.swing.shape == (len(run.time), 4)
+
+
+@pytest.mark.parametrize(
+    "old, new, field, words",
+    [
+        ("link_angle_deg = 10.0", "link_angle_deg = 95.0", "absorbers[0].link_angle_deg", "<= 80"),
+        ("link_length = 0.02541", "link_length = -0.02541", "absorbers[0].link_length", "> 0"),
+        ("link_length = 0.02541", "link_length = 0.02541\ntuning_order = 1.0", "absorbers[0].link_length", "exactly one"),
+        ("chord_angle_deg = 40.0", "chord_angle_deg = 0.0", "absorbers[0].chord_angle_deg", "> 0"),
+        ("inertia = 8.7215e-05", "inertia = -1.0", "absorbers[0].inertia", ">= 0"),
+        # l' sin(alpha) > r tan(Psi/2): the convergent links cross, no coupler is left
+        ("link_angle_deg = 10.0\nmass_offset = 0.02503\nlink_length = 0.02541",
+         "link_angle_deg = 80.0\nmass_offset = 0.02503\nlink_length = 0.03", "absorbers[0]", "coupler"),
+    ],
+)
+def test_bad_trapezoid_is_named(tmp_path, old, new, field, words):
+    path = write(tmp_path, T_GOOD.replace(old, new, 1))
+    with pytest.raises(ModelError) as info:
+        cm.load_model(path)
+    assert str(path) in str(info.value) and field in str(info.value) and words in str(info.value), str(info.value)
+
+
+def test_trapezoid_tuning_order_designs_the_links(tmp_path):
+    text = T_GOOD.replace("link_length = 0.02541", "tuning_order = 1.0").replace("mass_offset = 0.02503\n", "")
+    (t, _) = cm.load_model(write(tmp_path, text)).absorbers
+    assert t.design().linear_order == pytest.approx(1.0, rel=1e-9)
