@@ -44,6 +44,35 @@ NUMPY = SimpleNamespace(
 """NumPy backend: kernels evaluate on floats or arrays."""
 
 
+def _py_where(cond, a, b):
+    return a if cond else b
+
+
+def _py_sign(x):
+    return (x > 0) - (x < 0)
+
+
+PYMATH = SimpleNamespace(
+    name="python",
+    sin=math.sin,
+    cos=math.cos,
+    tan=math.tan,
+    atan=math.atan,
+    atan2=math.atan2,
+    sqrt=math.sqrt,
+    exp=math.exp,
+    log=math.log,
+    abs=abs,
+    sign=_py_sign,
+    minimum=min,
+    maximum=max,
+    where=_py_where,
+    real=float,
+    pi=math.pi,
+)
+"""Plain-Python backend on floats: kernels as a Python user function (no NumPy overhead)."""
+
+
 def cubic_step(xm, x, x0: float, h0, x1: float, h1):
     """Smooth cubic step of DOMAIN §4 / the papers' eq. (5).
 

@@ -15,13 +15,18 @@ from exudyn import itemInterface as eii
 
 from cpva_mbs.engine.symbolic import SYMBOLIC, record_vector_function
 from cpva_mbs.mechanics import TreeSystem
-from cpva_mbs.xmath import NUMPY
+from cpva_mbs.xmath import NUMPY, PYMATH
 
 _JOINTS = {
     "revolute_z": exudyn.JointType.RevoluteZ,
     "prismatic_x": exudyn.JointType.PrismaticX,
     "prismatic_y": exudyn.JointType.PrismaticY,
 }
+
+SYMBOLIC_MAX_SIZE = 8
+"""From this many tree coordinates on, the force function is a Python user function: in
+Exudyn 1.13.6 any operation on a named symbolic vector of 8 or more entries aborts the
+process (``free(): invalid pointer``, measured). Same kernels, plain-Python backend."""
 
 _SOLVERS = {
     "rk67": exudyn.DynamicSolverType.RK67,
@@ -110,17 +115,30 @@ def build_system(tree: TreeSystem):
         )
     )
     handles: dict = {"node": node, "object": kt}
+    python_forces = n >= SYMBOLIC_MAX_SIZE
+    handles["python_forces"] = python_forces
     # Discrete states are named symbolic variables: the recorded expressions read them, the
-    # pre-step function sets them.
+    # pre-step function sets them (with Python forces: plain floats read at call time).
     symbols = {}
-    was_recording = exudyn.symbolic.GetRecording()
-    exudyn.symbolic.SetRecording(True)
-    for state in tree.states:
-        symbols[state.name] = exudyn.symbolic.Real(f"state_{state.name}", float(state.initial))
-        state.current = symbols[state.name]
-    exudyn.symbolic.SetRecording(was_recording)
+    if not python_forces:
+        was_recording = exudyn.symbolic.GetRecording()
+        exudyn.symbolic.SetRecording(True)
+        for state in tree.states:
+            symbols[state.name] = exudyn.symbolic.Real(f"state_{state.name}", float(state.initial))
+            state.current = symbols[state.name]
+        exudyn.symbolic.SetRecording(was_recording)
+    else:
+        for state in tree.states:
+            state.current = float(state.initial)
     handles["state_symbols"] = symbols
-    if tree.forces or tree.bodies:
+    if (tree.forces or tree.bodies) and python_forces:
+
+        def python_force(mbs_, t, item_number, q, q_t):
+            return tree.generalised_forces(PYMATH, t, q, q_t)
+
+        mbs.SetObjectParameter(kt, "forceUserFunction", python_force)
+        handles["user_function"] = python_force
+    elif tree.forces or tree.bodies:
         recorded = record_vector_function(
             mbs, kt, "forceUserFunction", lambda t, q, q_t: tree.generalised_forces(SYMBOLIC, t, q, q_t), n
         )
@@ -128,6 +146,19 @@ def build_system(tree: TreeSystem):
         handles["user_function"] = recorded
     if tree.bodies:
         handles["pose_bodies"] = _add_pose_bodies(mbs, node, tree)
+    for pin in tree.pins:
+        markers = [
+            mbs.AddMarker(eii.MarkerKinematicTreeRigid(objectNumber=kt, linkNumber=link, localPosition=[p[0], p[1], 0.0]))
+            for link, p in ((pin.link_a, pin.point_a), (pin.link_b, pin.point_b))
+        ]
+        mbs.AddObject(
+            eii.ObjectConnectorCartesianSpringDamper(
+                markerNumbers=markers,
+                stiffness=[pin.stiffness] * 3,
+                damping=[pin.damping] * 3,
+                visualization={"show": False, "drawSize": -1.0, "color": [-1.0] * 4},
+            )
+        )
     handles["sensors"] = [
         mbs.AddSensor(eii.SensorNode(nodeNumber=node, outputVariableType=kind, storeInternal=True))
         for kind in (
@@ -236,7 +267,10 @@ def solve(
             for s in states:
                 value = s.update(q, q_t, values[s.name])
                 values[s.name] = value
-                symbols[s.name].SetValue(value)
+                if symbols:
+                    symbols[s.name].SetValue(value)
+                else:
+                    s.current = value
                 row.append(value)
             history.append((t, row))
         if progress is not None and t >= clock["next"]:

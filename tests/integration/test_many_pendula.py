@@ -1,0 +1,31 @@
+"""Groups of 8+ pendula (Python force function: Exudyn 1.13.6 aborts on symbolic vectors of
+8 or more entries) give the same physics as the symbolic path: identical pendula with
+identical initial states move alike, so 8 pendula of mass m/4 load the rotor exactly as 2
+of mass m (and inertia scaled alike)."""
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+import cpva_mbs as cm
+from cpva_mbs.engine.tree import SYMBOLIC_MAX_SIZE
+
+
+@pytest.mark.parametrize("name", ["pm_order1", "t_conv_order1"])
+def test_eight_pendula_equal_two_of_four_times_the_mass(models_dir, name):
+    model = cm.load_model(models_dir / "cirelli_morphologies" / f"{name}.toml").with_end_time(1.5)
+    (group,) = model.absorbers
+    if group.morphology == "point_mass":
+        many = replace(group, count=8, mass=group.mass / 4)
+    else:
+        geom = replace(group.geometry, mass=group.geometry.mass / 4, inertia=group.geometry.inertia / 4)
+        many = replace(group, count=8, geometry=geom, _cache={})
+    big = replace(model, absorbers=(many,))
+    assert big.build_tree().size >= SYMBOLIC_MAX_SIZE  # takes the Python force path
+    a, b = cm.simulate(model, progress=False), cm.simulate(big, progress=False)
+    scale = np.abs(a.rotor_acceleration).max()
+    # same equations, different evaluation order: round-off level differences only
+    assert np.abs(a.rotor_acceleration - b.rotor_acceleration).max() < 1e-9 * scale
+    assert np.abs(a.swing[:, 0] - b.swing[:, 0]).max() < 1e-9
