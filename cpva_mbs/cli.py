@@ -82,6 +82,9 @@ def main(argv: list[str] | None = None) -> int:
     except CpvaError as exc:
         print(f"cpva-mbs: error: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
+    except ValueError as exc:  # e.g. an analysis window that the options make impossible
+        print(f"cpva-mbs: error: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
     except KeyboardInterrupt:
         print("cpva-mbs: interrupted", file=sys.stderr)
         return 130
@@ -134,6 +137,7 @@ def _simulate(args) -> int:
     files = {"result": str(run_path), "baseline": str(base_path)}
     if not args.no_plots:
         files.update(_figures(att, result, out, stem))
+    contact = contact_summary(result, model.excitation.ramp_time)
     summary = {
         "model": str(args.model),
         "title": model.meta.title,
@@ -147,17 +151,54 @@ def _simulate(args) -> int:
         "end_time_s": float(result.time[-1]),
         "files": files,
     }
+    if contact is not None:
+        summary["contact_summary"] = contact
     _write_json(out / f"{stem}_summary.json", summary)
     if args.json:
         print(json.dumps(summary, indent=None, allow_nan=True))
     else:
         print(att.table())
+        if contact is not None:
+            print(
+                f"contact: max penetration {contact['max_penetration_m'] * 1e6:.3f} um, "
+                f"max slip {contact['max_slip_velocity_m_s']:.3g} m/s, lift-off: {'yes' if contact['lift_off'] else 'no'}"
+            )
         print(
             f"solver {summary['solver']} step {summary['step_s']:g} s; wall time {result.wall_time:.3f} s "
             f"(baseline {baseline.wall_time:.3f} s{', cached' if summary['baseline_cached'] else ''})"
         )
         print(f"written to {out}/")
     return 0
+
+
+def contact_summary(result, ramp_time: float) -> dict | None:
+    """Roller contact diagnostics of a run (None without rollers): the largest penetration
+    (m), lift-off (an outer contact unloaded after the ramp), the largest slip speed after the
+    ramp (m/s), per roller and overall."""
+    import numpy as np
+
+    rollers = sorted({k.rsplit(".", 1)[0] for k in result.extra if k.endswith(".slip_velocity")})
+    if not rollers:
+        return None
+    after = result.time > ramp_time
+    per = {}
+    for name in rollers:
+        pen = result.extra[f"{name}.penetration"]
+        slip = result.extra[f"{name}.slip_velocity"]
+        force = result.extra[f"{name}.normal_force"]
+        per[name] = {
+            "max_penetration_m": float(np.max(pen)),
+            "min_penetration_m": float(np.min(pen[after])) if after.any() else float("nan"),
+            "max_normal_force_n": float(np.max(force)),
+            "lift_off": bool(after.any() and np.min(pen[after]) <= 0.0),
+            "max_slip_velocity_m_s": float(np.max(np.abs(slip[after]))) if after.any() else float("nan"),
+        }
+    return {
+        "max_penetration_m": max(r["max_penetration_m"] for r in per.values()),
+        "lift_off": any(r["lift_off"] for r in per.values()),
+        "max_slip_velocity_m_s": max(r["max_slip_velocity_m_s"] for r in per.values()),
+        "rollers": per,
+    }
 
 
 def _figures(att, result, out: Path, stem: str) -> dict[str, str]:

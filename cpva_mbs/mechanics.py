@@ -270,28 +270,15 @@ class DiscreteState:
 
 
 @dataclass
-class PinSpring:
-    """A stiff linear spring-damper joining a point of one link to a point of another (a
-    compliant pin closing a loop of the tree), evaluated natively by the engine.
-
-    Parameters
-    ----------
-    link_a, link_b : int
-        Link indices.
-    point_a, point_b : (float, float)
-        Points in each link's frame, m.
-    stiffness : float
-        N/m (same in x and y).
-    damping : float
-        N s/m.
-    """
+class PinJoint:
+    """An ideal planar revolute joint closing a loop of the tree: point ``point_a`` of link
+    ``link_a`` coincides with point ``point_b`` of link ``link_b`` (link frames, m). A
+    constraint: the model then needs the implicit solver."""
 
     link_a: int
     point_a: tuple[float, float]
     link_b: int
     point_b: tuple[float, float]
-    stiffness: float
-    damping: float = 0.0
 
 
 @dataclass
@@ -302,7 +289,7 @@ class TreeSystem:
     forces: list[ForceKernel] = field(default_factory=list)
     bodies: list[PoseBody] = field(default_factory=list)
     states: list[DiscreteState] = field(default_factory=list)
-    pins: list[PinSpring] = field(default_factory=list)
+    pins: list[PinJoint] = field(default_factory=list)
     diagnostics: dict = field(default_factory=dict)
     """``name -> kernel(xm, t, q, q_t)``: quantities evaluated on the stored result with NumPy
     (contact forces, penetrations...), saved in ``Result.extra``."""

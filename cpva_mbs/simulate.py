@@ -91,7 +91,8 @@ def simulate(
     sim = model.simulation
     end_time = end_time if end_time is not None else sim.end_time
     step = step if step is not None else (sim.step or default_step(model))
-    solver = solver or sim.solver or DEFAULT_SOLVER
+    preferred = [g.preferred_solver for g in model.absorbers if g.preferred_solver]
+    solver = solver or sim.solver or (preferred[0] if preferred else DEFAULT_SOLVER)
     output_step = sim.output_step
     if output_step is not None and output_step < step:
         output_step = None

@@ -151,12 +151,13 @@ def build_system(tree: TreeSystem):
             mbs.AddMarker(eii.MarkerKinematicTreeRigid(objectNumber=kt, linkNumber=link, localPosition=[p[0], p[1], 0.0]))
             for link, p in ((pin.link_a, pin.point_a), (pin.link_b, pin.point_b))
         ]
+        # Only in-plane x and y: the other axes hold identically in a planar tree and
+        # would make the constraint jacobian singular.
         mbs.AddObject(
-            eii.ObjectConnectorCartesianSpringDamper(
+            eii.ObjectJointGeneric(
                 markerNumbers=markers,
-                stiffness=[pin.stiffness] * 3,
-                damping=[pin.damping] * 3,
-                visualization={"show": False, "drawSize": -1.0, "color": [-1.0] * 4},
+                constrainedAxes=[1, 1, 0, 0, 0, 0],
+                visualization={"show": False, "axesRadius": 0.001, "axesLength": 0.002, "color": [-1.0] * 4},
             )
         )
     handles["sensors"] = [
@@ -221,6 +222,8 @@ def solve(
     output_step: float | None = None,
     progress: Callable[[float], None] | None = None,
     progress_interval: float = 0.5,
+    spectral_radius: float = 0.9,
+    newton_tolerance: float = 1e-6,
 ) -> RawSolution:
     """Integrate ``tree`` from t = 0 to ``end_time`` (s) with a fixed ``step`` (s).
 
@@ -244,9 +247,14 @@ def solve(
         ti.minimumStepSize = step * 1e-4
         ti.relativeTolerance = 1e-8
         ti.absoluteTolerance = 1e-8
+    if tree.pins and solver != "generalized_alpha":
+        raise ValueError(f"this model has pin constraints: it needs solver 'generalized_alpha', not {solver!r}")
     if solver == "generalized_alpha":
-        ti.generalizedAlpha.spectralRadius = 0.9
+        ti.generalizedAlpha.spectralRadius = spectral_radius  # < 1 damps unresolved contact modes
         ti.newton.useModifiedNewton = True
+        # 1e-6 is enough for the roller-slot model (pin gap < 0.2 nm, same results as 1e-8;
+        # docs/dev/roller-slot-study.md) and halves its cost.
+        ti.newton.relativeTolerance = newton_tolerance
     settings.solution.file.write = False
     settings.solution.sensors.writePeriod = output_step or step
     settings.solution.sensors.active = True
@@ -256,10 +264,25 @@ def solve(
     symbols = handles["state_symbols"]
     values = {s.name: float(s.initial) for s in states}
     history: list = []  # (t, [state values]) in force from t on
-    clock = {"next": 0.0}
+    clock = {"next": 0.0, "count": 0}
     system_data = mbs.systemData
+    checks = tree.checks
 
     def pre_step(mbs_, t):
+        if checks:
+            # Stop early (every 10th step, plain-Python kernels) once a check fails: the stored
+            # run is then evaluated and cut at the first violation as usual.
+            clock["count"] += 1
+            if clock["count"] % 10 == 0:
+                q_now = list(system_data.GetODE2Coordinates())
+                v_now = list(system_data.GetODE2Coordinates_t())
+                for s in states:
+                    s.current = values[s.name]
+                if any(kernel(PYMATH, t, q_now, v_now) > 0 for _, kernel in checks):
+                    return False
+                if symbols:
+                    for s in states:
+                        s.current = symbols[s.name]
         if states:
             q = list(system_data.GetODE2Coordinates())
             q_t = list(system_data.GetODE2Coordinates_t())
@@ -278,7 +301,7 @@ def solve(
             progress(t)
         return True
 
-    if states or progress is not None:
+    if states or checks or progress is not None:
         mbs.SetPreStepUserFunction(pre_step)
     ok, message = True, ""
     start = time.perf_counter()

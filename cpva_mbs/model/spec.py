@@ -104,7 +104,7 @@ class AnalysisSpec:
     ----------
     steady_from : float or None
         Start of the steady window, s (default: the later of ramp_time + 5 s and half the end
-        time). The window is then trimmed to an integer number of base periods ending at the
+        time; for runs shorter than that, midway between the ramp's end and the run's end). The window is then trimmed to an integer number of base periods ending at the
         end time.
     band_max_order : float or None
         Highest order included in the attenuation index (default: 4 x the highest excitation
@@ -172,7 +172,11 @@ class Model:
         """Start of the steady window, s."""
         if self.analysis.steady_from is not None:
             return self.analysis.steady_from
-        return max(self.excitation.ramp_time + 5.0, 0.5 * self.simulation.end_time)
+        ramp, end = self.excitation.ramp_time, self.simulation.end_time
+        start = max(ramp + 5.0, 0.5 * end)
+        if start >= end:  # a short run: the second half, or after the ramp if that is later
+            start = max(0.5 * end, 0.5 * (ramp + end)) if ramp < end else 0.5 * end
+        return start
 
     # -- building and identity ------------------------------------------------------------
     def build_tree(self) -> TreeSystem:

@@ -6,6 +6,7 @@ from __future__ import annotations
 
 from cpva_mbs.morphologies.base import AbsorberGroup, DesignSummary
 from cpva_mbs.morphologies.point_mass import PointMassGroup
+from cpva_mbs.morphologies.roller_slot import RollerSlotGroup
 from cpva_mbs.morphologies.trapezoidal import TrapezoidalGroup
 
 MORPHOLOGIES: dict[str, type[AbsorberGroup]] = {}
@@ -19,5 +20,6 @@ def register_morphology(cls: type[AbsorberGroup]) -> type[AbsorberGroup]:
 
 register_morphology(PointMassGroup)
 register_morphology(TrapezoidalGroup)
+register_morphology(RollerSlotGroup)
 
-__all__ = ["AbsorberGroup", "DesignSummary", "PointMassGroup", "TrapezoidalGroup", "MORPHOLOGIES", "register_morphology"]
+__all__ = ["AbsorberGroup", "DesignSummary", "PointMassGroup", "TrapezoidalGroup", "RollerSlotGroup", "MORPHOLOGIES", "register_morphology"]

@@ -100,6 +100,9 @@ class AbsorberGroup(ABC):
         the default time step."""
         return self.design().linear_order
 
+    preferred_solver: ClassVar[str | None] = None
+    """Solver this morphology needs by default (None: the global default)."""
+
     def max_step(self, speed: float) -> float | None:
         """Largest fixed step (s) the group's fast dynamics (contact) allow at rotor speed
         ``speed`` (rad/s); None when only the swing frequency matters."""

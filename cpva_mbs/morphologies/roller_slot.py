@@ -1,37 +1,31 @@
 """Constructive roller-in-slot pendulum (CS-CPVA), paper §2.2 and DOMAIN §4.
 
-WORK IN PROGRESS -- not registered as a morphology (model files cannot select it yet).
-Status, measured on the paper's convergent order-1 row with one representative pendulum:
-static equilibrium (0.84 um penetration, 115 N per roller) holds and is stable at an explicit
-step of 1e-5 s, but the run costs 2 ms per step: the contact kernel is one symbolic force
-function whose shared subexpressions Exudyn re-evaluates at every reference, and the body's
-rocking on two stiff contacts needs steps of ~2e-5 s. 40 s would take over an hour. See
-docs/dev/roller-slot-study.md for the measured alternatives (native connectors, polar trees).
+Each link of the trapezoidal four-bar is replaced by a roller (radius r, mass m_r, inertia
+I_r) joined to the pendulum body at A (or B) by an ideal revolute joint, rolling in a kidney
+slot of the rotor whose centre path is the joint's circle (radius l' about A0 or B0). Rollers
+bear on the slot's outer edge (radius l' + r); the inner edge (l' - r - clearance) and the
+end caps (semicircles of radius r + clearance/2 on the slot's mid-line at the end angles,
+:func:`cpva_mbs.design.slots.synthesize_slot`) bound the travel. Only contact and friction
+hold the pendulum.
 
-Each link of the trapezoidal four-bar is replaced by a roller: the roller (radius r, mass m_r,
-inertia I_r) is joined to the pendulum body at A (or B) by an ideal revolute joint and rolls in
-a kidney slot of the rotor whose centre path is the joint's circle (radius l' about A0 or B0).
-Rollers bear on the slot's outer edge (radius l' + r about A0); the inner edge
-(l' - r - clearance) and the end caps bound the travel. Nothing holds the pendulum but contact
-and friction.
+Formulation (docs/dev/roller-slot-study.md, measured against the alternatives): per pendulum
+two polar chains in the rotor's kinematic tree --
 
-Bodies (in the rotor frame of the pendulum, y along its symmetry line; a kinematic tree):
-rotor -> prismatic x -> prismatic y -> body (revolute, origin at G) -> roller A, roller B
-(revolute, origin at the roller centre). Forces, per roller, on the roller at its contact
-points (the reaction on the rotor is internal to the relative coordinates):
+* rotor -> revolute at A0 (phi_A) -> prismatic along the link (rho_A = |c_A - A0|) ->
+  {roller A (spin psi_A), body (rotation b, centre of mass at G)};
+* rotor -> revolute at B0 (phi_B) -> prismatic (rho_B) -> roller B (spin psi_B);
+* an ideal pin (``ObjectJointGeneric``, x and y) joins the body's point B to roller B's centre
+  (the loop of the four-bar), so the model needs the implicit generalized-alpha solver.
 
-* outer edge: penetration d - l' (d = |c - A0|), Choi normal force along -n (n from A0 to the
-  roller centre c), stick-slip friction (:mod:`cpva_mbs.contact.friction`) along the tangent at
-  P = c + r n with slip velocity v = c'.t + r (gamma' + psi');
-* inner edge: penetration (l' - clearance) - d, normal force along +n, regularised Coulomb
-  friction (mu_d) at P = c - r n;
-* end caps: semicircles of radius r + clearance/2 centred on the slot's mid-line at the end
-  angles (:func:`cpva_mbs.design.slots.synthesize_slot`); normal force only.
-
-The stiction creep of each outer contact is a play operator on the slip coordinate
-sigma = l' phi + r (gamma + psi) (phi: polar angle of c about A0; exact for d = l', the
-penetration of ~5 um makes it 2e-4 off), updated once per step; within a step the creep is
-clamp(sigma - anchor, +-Delta_max).
+Every contact quantity is then a single coordinate: outer penetration rho - l', inner
+penetration (l' - clearance) - rho, slip at the outer contact v = rho phi' + r (phi' + psi'),
+and the generalised forces Q_rho = -F_n, Q_phi = (rho + r) F_t, Q_psi = r F_t (virtual power
+of the contact force at the contact point; the reaction on the rotor is internal to the
+relative coordinates). Normal force: Choi law (:func:`cpva_mbs.contact.normal_force`);
+outer-edge friction: the stick-slip law of :func:`cpva_mbs.contact.friction_force`, whose
+creep is a play operator on the slip coordinate sigma = l' phi + r (phi + psi) (exact for
+rho = l'; the ~1 um penetration makes it 4e-5 off) updated once per step; inner edge:
+regularised Coulomb (mu_d); end caps: normal force only.
 
 Identical pendula with identical initial states move identically (the rotor is their only
 coupling), so by default a group is simulated as ONE representative pendulum whose masses,
@@ -45,12 +39,11 @@ from dataclasses import dataclass, field
 from typing import ClassVar
 
 import numpy as np
-from scipy.optimize import brentq
 
 from cpva_mbs.contact.friction import FrictionParameters, coulomb_force, friction_force
 from cpva_mbs.contact.normal import ContactParameters, normal_force
 from cpva_mbs.design.trapezoidal import TrapezoidGeometry, _derivatives, pose, swing_limits
-from cpva_mbs.mechanics import Channel, DiscreteState, InertiaPolynomials, Link, TreeSystem
+from cpva_mbs.mechanics import Channel, DiscreteState, InertiaPolynomials, Link, PinJoint, TreeSystem
 from cpva_mbs.model.reader import Section
 from cpva_mbs.morphologies.base import AbsorberGroup, DesignSummary
 from cpva_mbs.morphologies.trapezoidal import FIT_FRACTION, FIT_LIMIT, TrapezoidalGroup, inertia_functions
@@ -223,42 +216,27 @@ class RollerSlotGroup(AbsorberGroup):
         return math.sqrt(self.ideal_rolling_inertia().linear_order_squared())
 
     def static_loads(self, speed: float) -> tuple[float, float]:
-        """Body offset y0 (m, along the symmetry line) at which the outer contacts carry the
-        centrifugal load at rotor speed ``speed`` (rad/s), and the normal force per roller (N)."""
+        """Static penetration (m) and normal force per roller (N) of a pendulum at rest in its
+        central pose at rotor speed ``speed`` (rad/s): the two outer contacts, along the link
+        directions, carry the centrifugal load of body and rollers (symmetric: equal forces)."""
         A, B, G = self.central_pose()
         g = self.geometry
         a0 = np.array([-g.half_chord, g.chord_distance])
-        m, m_r, lk = g.mass, self.roller_mass, g.link_length
-        load_y = speed**2 * (m * G[1] + m_r * (A[1] + B[1]))
+        n_y = (A[1] - a0[1]) / g.link_length
+        load_y = speed**2 * (g.mass * G[1] + self.roller_mass * (A[1] + B[1]))
+        force = load_y / (2.0 * n_y)
         p = self.contact
+        return float((force / p.stiffness) ** (1.0 / p.exponent)), float(force)
 
-        def residual(y):
-            c = A + np.array([0.0, y])
-            dvec = c - a0
-            dist = np.hypot(*dvec)
-            force = p.stiffness * max(dist - lk, 0.0) ** p.exponent
-            return 2.0 * force * dvec[1] / dist - load_y
+    preferred_solver: ClassVar[str | None] = "generalized_alpha"
 
-        y0 = brentq(residual, 0.0, 1e-2 * lk)
-        c = A + np.array([0.0, y0])
-        force = p.stiffness * (np.hypot(*(c - a0)) - lk) ** p.exponent
-        return float(y0), float(force)
+    STEP = 1e-3
+    """Default step with generalized-alpha, s: 0.4 % transient and 0.3 % steady-state error
+    against 1e-4 s (docs/dev/roller-slot-study.md); the stiff contact modes (~12 kHz) are
+    stepped over and damped numerically."""
 
     def max_step(self, speed: float) -> float:
-        """Largest stable fixed step (s) for the explicit solver: the contact and stick
-        frequencies at the static load must stay within RK67's stability range (omega h < 2,
-        with margin)."""
-        _, force = self.static_loads(speed)
-        p, fp = self.contact, self.friction
-        delta = (force / p.stiffness) ** (1.0 / p.exponent)
-        k_normal = p.exponent * force / delta
-        m_eff = self.roller_mass + 0.5 * self.geometry.mass
-        k_stick = 1.5 * fp.static * force / fp.max_stiction_deformation
-        m_spin = self.roller_inertia / self.roller_radius**2
-        omega = max(math.sqrt(k_normal / m_eff), math.sqrt(k_stick / m_spin))
-        c_stick = k_stick * fp.stiction_time
-        rate = c_stick / m_spin  # the stiction damping's eigenvalue
-        return min(2.0 / omega, 2.0 / rate) if rate > 0 else 2.0 / omega
+        return self.STEP
 
     # -- building ------------------------------------------------------------------------
     def build(self, tree: TreeSystem, mount: int, label: str) -> None:
@@ -268,44 +246,53 @@ class RollerSlotGroup(AbsorberGroup):
             scale = float(self.count)
         else:
             scale = 1.0
-        speed = _carrier_speed(tree, mount)
-        y_static, _ = self.static_loads(speed)
-        # initial pose: on the four-bar path at link rotation initial_swing, pressed onto the
-        # outer edges by the static penetration
-        p = pose(self.geometry, self.initial_swing)
-        _, _, G = self.central_pose()
-        start = (float(p.G[0] - G[0]), float(p.G[1] - G[1] + y_static), float(p.coupler_rotation))
+        delta0, _ = self.static_loads(_carrier_speed(tree, mount))
         for k, angle in enumerate(angles):
-            self._build_one(tree, mount, f"{label}.{k}", angle, scale, start)
+            self._build_one(tree, mount, f"{label}.{k}", angle, scale, delta0)
 
-    def _build_one(self, tree: TreeSystem, mount: int, name: str, angle: float, scale: float, start) -> None:
+    def _build_one(self, tree: TreeSystem, mount: int, name: str, angle: float, scale: float, delta0: float) -> None:
         g = self.geometry
         A, B, G = self.central_pose()
+        a0 = np.array([-g.half_chord, g.chord_distance])
+        b0 = np.array([g.half_chord, g.chord_distance])
+        theta_a = math.atan2(*(A - a0)[::-1])
+        theta_b = math.atan2(*(B - b0)[::-1])
         ca, sa = math.cos(angle), math.sin(angle)
-        tiny = 0.0
-        ix = tree.add_link(Link(f"{name}.x", mount, "prismatic_x", (ca * G[0] - sa * G[1], sa * G[0] + ca * G[1]),
-                                tiny, (0.0, 0.0), 0.0, q0=start[0], joint_rotation=angle))
-        iy = tree.add_link(Link(f"{name}.y", ix, "prismatic_y", (0.0, 0.0), tiny, (0.0, 0.0), 0.0, q0=start[1]))
-        ib = tree.add_link(Link(f"{name}.body", iy, "revolute_z", (0.0, 0.0), scale * g.mass, (0.0, 0.0),
-                                scale * g.inertia, q0=start[2]))
-        roller_links = []
-        for tag, point in (("A", A), ("B", B)):
-            roller_links.append(tree.add_link(Link(f"{name}.roller{tag}", ib, "revolute_z", tuple(point - G),
-                                                   scale * self.roller_mass, (0.0, 0.0), scale * self.roller_inertia)))
-        a0 = (-g.half_chord, g.chord_distance)
-        b0 = (g.half_chord, g.chord_distance)
+
+        def rot(v):
+            return (ca * v[0] - sa * v[1], sa * v[0] + ca * v[1])
+
+        # initial pose on the four-bar path at link rotation initial_swing
+        p0 = pose(g, self.initial_swing)
+        phi_a0 = float(self.initial_swing)
+        phi_b0 = float(p0.link_b_rotation)
+        body0 = float(p0.coupler_rotation) - phi_a0
+        rho0 = g.link_length + delta0
+        s = scale
+        ipa = tree.add_link(Link(f"{name}.phiA", mount, "revolute_z", rot(a0), 0.0, (0.0, 0.0), 0.0,
+                                 q0=phi_a0, joint_rotation=angle + theta_a))
+        ira = tree.add_link(Link(f"{name}.rhoA", ipa, "prismatic_x", (0.0, 0.0), 0.0, (0.0, 0.0), 0.0, q0=rho0))
+        isa = tree.add_link(Link(f"{name}.rollerA", ira, "revolute_z", (0.0, 0.0), s * self.roller_mass, (0.0, 0.0),
+                                 s * self.roller_inertia))
+        ib = tree.add_link(Link(f"{name}.body", ira, "revolute_z", (0.0, 0.0), s * g.mass, tuple(G - A), s * g.inertia,
+                                q0=body0, joint_rotation=-theta_a))
+        ipb = tree.add_link(Link(f"{name}.phiB", mount, "revolute_z", rot(b0), 0.0, (0.0, 0.0), 0.0,
+                                 q0=phi_b0, joint_rotation=angle + theta_b))
+        irb = tree.add_link(Link(f"{name}.rhoB", ipb, "prismatic_x", (0.0, 0.0), 0.0, (0.0, 0.0), 0.0, q0=rho0))
+        isb = tree.add_link(Link(f"{name}.rollerB", irb, "revolute_z", (0.0, 0.0), s * self.roller_mass, (0.0, 0.0),
+                                 s * self.roller_inertia))
+        tree.pins.append(PinJoint(ib, tuple(B - A), irb, (0.0, 0.0)))
         lo, hi = self.swing_range()
+        # slot end angles of roller B: link B's rotation at the end poses of link A
+        ends_b = pose(g, np.array([lo, hi]), strict=False).link_b_rotation
         contacts = [
-            _RollerContact(self, f"{name}.A", (ix, iy, ib, roller_links[0]), tuple(A - G), tuple(G), a0, tuple(A), lo, hi, scale),
-            _RollerContact(self, f"{name}.B", (ix, iy, ib, roller_links[1]), tuple(B - G), tuple(G), b0, tuple(B), -hi, -lo, scale),
+            _RollerContact(self, f"{name}.A", ipa, ira, isa, scale, lo, hi),
+            _RollerContact(self, f"{name}.B", ipb, irb, isb, scale, float(np.nanmin(ends_b)), float(np.nanmax(ends_b))),
         ]
         for contact in contacts:
             contact.register(tree)
-        # the pendulum's swing: rotation of link A0A, i.e. the polar angle of roller A about A0
-        tree.add_channel(f"{name}", Channel(((ib, 1.0),), unit="rad", kind="angle"), role="body_rotation")
-        swing = contacts[0]
-        tree.diagnostics[f"{name}.swing"] = swing.polar_angle_kernel
-        tree.groups.setdefault("swing_diagnostic", []).append(f"{name}.swing")
+        # the swing: rotation of link A0A (the trapezoidal pendulum's swing coordinate)
+        tree.add_channel(name, Channel(((ipa, 1.0),)), role="swing")
 
     # -- interface -------------------------------------------------------------------------
     def t_group(self) -> TrapezoidalGroup:
@@ -370,149 +357,94 @@ def _carrier_speed(tree: TreeSystem, mount: int) -> float:
 
 
 class _RollerContact:
-    """Contact of one roller with its slot: kernels for forces, slip coordinate, diagnostics."""
+    """One roller in its slot, in the polar chain's coordinates (phi, rho, psi)."""
 
-    def __init__(self, group: RollerSlotGroup, name, links, arm, g0, centre, a_central, phi_lo, phi_hi, scale):
+    def __init__(self, group: RollerSlotGroup, name: str, i_phi: int, i_rho: int, i_psi: int, scale: float,
+                 phi_lo: float, phi_hi: float):
         self.group, self.name = group, name
-        self.ix, self.iy, self.ib, self.ir = links
-        self.arm = arm  # roller centre relative to G in the body frame (central pose), m
-        self.g0 = g0  # G in the pendulum frame, central pose, m
-        self.centre = centre  # slot centre (A0 or B0), m
-        self.lk = group.geometry.link_length
-        e0 = (a_central[0] - centre[0], a_central[1] - centre[1])
-        norm = math.hypot(*e0)
-        self.e0 = (e0[0] / norm, e0[1] / norm)  # central direction from the slot centre
-        self.phi_lo, self.phi_hi = phi_lo, phi_hi
+        self.i_phi, self.i_rho, self.i_psi = i_phi, i_rho, i_psi
         self.scale = scale
+        self.lk = group.geometry.link_length
+        self.phi_lo, self.phi_hi = phi_lo, phi_hi
         self.anchor = None
 
-    # geometry common to kernels (backend expressions)
-    def _geometry(self, xm, q, q_t):
-        x, y, gam = q[self.ix], q[self.iy], q[self.ib]
-        xd, yd, gd = q_t[self.ix], q_t[self.iy], q_t[self.ib]
-        cg, sg = xm.cos(gam), xm.sin(gam)
-        ax, ay = self.arm
-        rx, ry = cg * ax - sg * ay, sg * ax + cg * ay  # rotated arm
-        cx, cy = self.g0[0] + x + rx, self.g0[1] + y + ry  # roller centre
-        vx, vy = xd - gd * ry, yd + gd * rx  # its velocity
-        dx, dy = cx - self.centre[0], cy - self.centre[1]
-        dist = xm.sqrt(dx * dx + dy * dy)
-        nx, ny = dx / dist, dy / dist
-        omega = gd + q_t[self.ir]  # roller spin relative to the rotor
-        return dict(x=x, y=y, gam=gam, cx=cx, cy=cy, vx=vx, vy=vy, dist=dist, nx=nx, ny=ny, omega=omega, rx=rx, ry=ry)
-
-    def polar_angle(self, xm, geo):
-        """Polar angle of the roller centre about the slot centre from the central direction."""
-        e0x, e0y = self.e0
-        return xm.atan2(e0x * geo["ny"] - e0y * geo["nx"], e0x * geo["nx"] + e0y * geo["ny"])
-
-    def polar_angle_kernel(self, xm, t, q, q_t):
-        return self.polar_angle(xm, self._geometry(xm, q, q_t))
+    def sigma(self, phi, psi):
+        """Slip coordinate of the outer contact, m."""
+        return self.lk * phi + self.group.roller_radius * (phi + psi)
 
     def register(self, tree: TreeSystem) -> None:
-        group = self.group
-        fp = group.friction
-        width = fp.max_stiction_deformation
-        r = group.roller_radius
-
-        def sigma_float(q):
-            x, y, gam, psi = q[self.ix], q[self.iy], q[self.ib], q[self.ir]
-            cg, sg = math.cos(gam), math.sin(gam)
-            ax, ay = self.arm
-            cx = self.g0[0] + x + cg * ax - sg * ay - self.centre[0]
-            cy = self.g0[1] + y + sg * ax + cg * ay - self.centre[1]
-            e0x, e0y = self.e0
-            phi = math.atan2(e0x * cy - e0y * cx, e0x * cx + e0y * cy)
-            return self.lk * phi + r * (gam + psi)
+        width = self.group.friction.max_stiction_deformation
+        i_phi, i_psi = self.i_phi, self.i_psi
 
         def update(q, q_t, anchor):
-            s = sigma_float(q)
-            return min(max(anchor, s - width), s + width)
+            value = self.sigma(q[i_phi], q[i_psi])
+            return min(max(anchor, value - width), value + width)
 
-        initial = sigma_float([link.q0 for link in tree.links])
+        initial = self.sigma(tree.links[i_phi].q0, tree.links[i_psi].q0)
         self.anchor = tree.add_state(DiscreteState(f"{self.name}.stiction_anchor", initial, update))
         tree.add_force(self.forces)
         for key in ("penetration", "inner_penetration", "cap_penetration", "normal_force", "slip_velocity"):
-            tree.diagnostics[f"{self.name}.{key}"] = (lambda xm, t, q, q_t, key=key: self.quantities(xm, q, q_t)[key])
+            tree.diagnostics[f"{self.name}.{key}"] = lambda xm, t, q, q_t, key=key: self.quantities(xm, q, q_t)[key]
         tree.groups.setdefault("rollers", []).append(self.name)
-        bound = group.max_penetration
+        bound = self.group.max_penetration
         for key, what in (("penetration", "outer edge"), ("inner_penetration", "inner edge"), ("cap_penetration", "slot end")):
             tree.checks.append((
-                f"{self.name}: penetration {{value:.3g}} m into the {what} beyond max_penetration = {bound:g} m "
+                f"{self.name}: penetration {{value:.3g}} m beyond max_penetration = {bound:g} m into the {what} "
                 f"at t = {{time:.6g}} s (roller leaving its slot, or contact too soft)",
-                (lambda xm, t, q, q_t, key=key: self.quantities(xm, q, q_t)[key] - bound),
+                lambda xm, t, q, q_t, key=key: self.quantities(xm, q, q_t)[key] - bound,
             ))
 
-    def quantities(self, xm, q, q_t):
-        """Penetrations (m), outer normal force (N, per real roller), slip velocity (m/s)."""
-        geo = self._geometry(xm, q, q_t)
-        r, clr = self.group.roller_radius, self.group.slot_clearance
-        pen = geo["dist"] - self.lk
-        inner = (self.lk - clr) - geo["dist"]
-        ddot = geo["nx"] * geo["vx"] + geo["ny"] * geo["vy"]
-        tx, ty = -geo["ny"], geo["nx"]
-        slip = geo["vx"] * tx + geo["vy"] * ty + r * geo["omega"]
-        cap = self._cap(xm, geo)[0]
-        return {
-            "penetration": pen,
-            "inner_penetration": inner,
-            "cap_penetration": cap,
-            "normal_force": normal_force(xm, pen, ddot, self.group.contact),
-            "slip_velocity": slip,
-        }
-
-    def _cap(self, xm, geo):
-        """Penetration into the nearer end cap (<= 0 when inside the travel) and its normal."""
+    def _cap(self, xm, rho, phi):
+        """Penetration into the nearer end cap (<= 0 inside the travel) and the unit vector
+        from the cap centre to the roller centre in the (e_rho, e_phi) frame."""
         clr = self.group.slot_clearance
-        phi = self.polar_angle(xm, geo)
         radius = self.lk - 0.5 * clr  # slot mid-line
-        e0x, e0y = self.e0
         out = []
         for end in (self.phi_lo, self.phi_hi):
-            ce, se = math.cos(end), math.sin(end)
-            ux, uy = ce * e0x - se * e0y, se * e0x + ce * e0y
-            kx, ky = self.centre[0] + radius * ux, self.centre[1] + radius * uy
-            wx, wy = geo["cx"] - kx, geo["cy"] - ky
-            dist = xm.sqrt(wx * wx + wy * wy + 1e-30)
-            out.append((dist - 0.5 * clr, wx / dist, wy / dist))
+            d = phi - end
+            er = rho - radius * xm.cos(d)
+            ep = radius * xm.sin(d)
+            dist = xm.sqrt(er * er + ep * ep + 1e-30)
+            out.append((dist - 0.5 * clr, er / dist, ep / dist))
         lo, hi = out
-        beyond_lo = phi < self.phi_lo
-        beyond_hi = phi > self.phi_hi
-        pen = xm.where(beyond_hi, hi[0], xm.where(beyond_lo, lo[0], xm.real(-1.0)))
-        nx = xm.where(beyond_hi, hi[1], lo[1])
-        ny = xm.where(beyond_hi, hi[2], lo[2])
-        return pen, nx, ny
+        pen = xm.where(phi > self.phi_hi, hi[0], xm.where(phi < self.phi_lo, lo[0], xm.real(-1.0)))
+        ur = xm.where(phi > self.phi_hi, hi[1], lo[1])
+        up = xm.where(phi > self.phi_hi, hi[2], lo[2])
+        return pen, ur, up
+
+    def quantities(self, xm, q, q_t):
+        """Penetrations (m), outer normal force per real roller (N), outer slip (m/s)."""
+        g = self.group
+        rho, phi = q[self.i_rho], q[self.i_phi]
+        rho_t = q_t[self.i_rho]
+        omega = q_t[self.i_phi] + q_t[self.i_psi]
+        pen = rho - self.lk
+        return {
+            "penetration": pen,
+            "inner_penetration": (self.lk - g.slot_clearance) - rho,
+            "cap_penetration": self._cap(xm, rho, phi)[0],
+            "normal_force": normal_force(xm, pen, rho_t, g.contact),
+            "slip_velocity": rho * q_t[self.i_phi] + g.roller_radius * omega,
+        }
 
     def forces(self, xm, t, q, q_t):
-        group = self.group
-        geo = self._geometry(xm, q, q_t)
-        r, clr = group.roller_radius, group.slot_clearance
-        nx, ny = geo["nx"], geo["ny"]
-        tx, ty = -ny, nx
-        vt = geo["vx"] * tx + geo["vy"] * ty
-        ddot = nx * geo["vx"] + ny * geo["vy"]
-        s = self.scale
-        # outer edge: push toward the slot centre; stick-slip friction at P = c + r n
-        fo = normal_force(xm, geo["dist"] - self.lk, ddot, group.contact)
-        slip_o = vt + r * geo["omega"]
-        phi = self.polar_angle(xm, geo)
-        sigma = self.lk * phi + r * (geo["gam"] + q[self.ir])
-        width = group.friction.max_stiction_deformation
-        creep = xm.minimum(xm.maximum(sigma - self.anchor.current, xm.real(-width)), xm.real(width))
-        ft_o = friction_force(xm, slip_o, creep, fo, group.friction)
-        # inner edge: push away from the centre; regularised Coulomb friction at P = c - r n
-        fi = normal_force(xm, (self.lk - clr) - geo["dist"], -ddot, group.contact)
-        slip_i = vt - r * geo["omega"]
-        ft_i = coulomb_force(xm, slip_i, fi, group.friction.dynamic, group.friction.transition_velocity)
-        # end caps: along the cap normal, no friction
-        cap_pen, cnx, cny = self._cap(xm, geo)
-        fc = normal_force(xm, cap_pen, xm.real(0.0), group.contact)
-        # resultant on the roller (through its centre) and its moment about the centre
-        fx = -fo * nx + ft_o * tx + fi * nx + ft_i * tx - fc * cnx
-        fy = -fo * ny + ft_o * ty + fi * ny + ft_i * ty - fc * cny
-        moment_c = r * (ft_o - ft_i)  # (P - c) x F: +r n x t = +r, -r n x t = -r
-        # generalised forces: prismatic x, y take the force, the body's revolute the moment about
-        # G of the force at the roller centre plus the roller moment, the roller its moment
-        mx = geo["rx"] * fy - geo["ry"] * fx + moment_c
-        return [(self.ix, s * fx), (self.iy, s * fy), (self.ib, s * mx), (self.ir, s * moment_c)]
-
+        g = self.group
+        r, clr, s = g.roller_radius, g.slot_clearance, self.scale
+        rho, phi, psi = q[self.i_rho], q[self.i_phi], q[self.i_psi]
+        rho_t, phi_t = q_t[self.i_rho], q_t[self.i_phi]
+        omega = phi_t + q_t[self.i_psi]
+        # outer edge: normal force toward the slot centre, stick-slip friction
+        fo = normal_force(xm, rho - self.lk, rho_t, g.contact)
+        width = g.friction.max_stiction_deformation
+        creep = xm.minimum(xm.maximum(self.sigma(phi, psi) - self.anchor.current, xm.real(-width)), xm.real(width))
+        ft = friction_force(xm, rho * phi_t + r * omega, creep, fo, g.friction)
+        # inner edge: normal force away from the centre, regularised Coulomb friction
+        fi = normal_force(xm, (self.lk - clr) - rho, -rho_t, g.contact)
+        fti = coulomb_force(xm, rho * phi_t - r * omega, fi, g.friction.dynamic, g.friction.transition_velocity)
+        # end caps: pushed back toward the cap centre
+        cap, ur, up = self._cap(xm, rho, phi)
+        fc = normal_force(xm, cap, xm.real(0.0), g.contact)
+        q_rho = -fo + fi - fc * ur
+        q_phi = (rho + r) * ft + (rho - r) * fti - fc * up * rho
+        q_psi = r * ft - r * fti
+        return [(self.i_rho, s * q_rho), (self.i_phi, s * q_phi), (self.i_psi, s * q_psi)]
