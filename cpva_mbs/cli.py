@@ -362,6 +362,8 @@ def _design_figures(model, out: Path, stem: str) -> dict[str, str]:
 
     from cpva_mbs.design.trapezoidal import compare_order_vs_amplitude
 
+    from cpva_mbs.design.slots import export_dxf, export_svg, plot_slots
+
     geoms = {f"[{i}] {g.design().extra.get('configuration', '')}": g.geometry
              for i, g in enumerate(model.absorbers) if hasattr(g, "geometry")}
     if not geoms:
@@ -372,7 +374,21 @@ def _design_figures(model, out: Path, stem: str) -> dict[str, str]:
     path = out / f"{stem}_order_vs_amplitude.png"
     ax.figure.savefig(path, dpi=120)
     plt.close(ax.figure)
-    return {"order_vs_amplitude_figure": str(path)}
+    files = {"order_vs_amplitude_figure": str(path)}
+    for i, group in enumerate(model.absorbers):
+        if not hasattr(group, "slots"):
+            continue
+        slots = group.slots()
+        base = out / f"{stem}_group{i}_slots"
+        for slot in slots:
+            slot.to_csv(f"{base}_{slot.name[-1]}.csv")
+        export_svg(slots, f"{base}.svg")
+        export_dxf(slots, f"{base}.dxf")
+        ax = plot_slots(slots, geom=group.geometry, pendulum_pose_betas=list(group.swing_range()) + [0.0])
+        ax.figure.savefig(f"{base}.png", dpi=120)
+        plt.close(ax.figure)
+        files[f"group{i}_slots"] = str(base) + ".{csv,svg,dxf,png}"
+    return files
 
 
 if __name__ == "__main__":  # pragma: no cover

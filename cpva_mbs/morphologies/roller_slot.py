@@ -71,7 +71,8 @@ class RollerSlotGroup(AbsorberGroup):
     contact : ContactParameters
     friction : FrictionParameters
     max_swing : float or None
-        Link rotation at which the slot ends (caps), rad; default 0.8 x the four-bar's limit.
+        Link rotation at which the slot ends (caps), rad; default 0.3 (within 0.8 x the
+        four-bar's toggle limits).
     max_penetration : float
         A penetration beyond this fails the run (roller through an edge), m.
     simulate_each : bool
@@ -164,12 +165,17 @@ class RollerSlotGroup(AbsorberGroup):
             raise sec.error(None, str(exc)) from None
 
     # -- derived geometry ------------------------------------------------------------------
+    DEFAULT_MAX_SWING = 0.3
+    """Default slot travel, +-rad of link rotation: three times the paper cases' swing (about
+    0.1 rad); the full four-bar range would make the two kidney slots of the convergent
+    order-1 row cut into each other (design.slots)."""
+
     def swing_range(self) -> tuple[float, float]:
-        """Link rotation range (rad) of the slots: +-max_swing, or 0.8 x the four-bar's."""
+        """Link rotation range (rad) of the slots: +-max_swing (default
+        :attr:`DEFAULT_MAX_SWING`), within 0.8 x the four-bar's toggle limits."""
         lo, hi = swing_limits(self.geometry)
-        if self.max_swing is not None:
-            return max(-self.max_swing, lo), min(self.max_swing, hi)
-        return 0.8 * max(lo, -1.0), 0.8 * min(hi, 1.0)
+        swing = self.max_swing if self.max_swing is not None else self.DEFAULT_MAX_SWING
+        return max(-swing, 0.8 * lo), min(swing, 0.8 * hi)
 
     def central_pose(self):
         p = pose(self.geometry, 0.0)
@@ -230,13 +236,15 @@ class RollerSlotGroup(AbsorberGroup):
 
     preferred_solver: ClassVar[str | None] = "generalized_alpha"
 
-    STEP = 1e-3
-    """Default step with generalized-alpha, s: 0.4 % transient and 0.3 % steady-state error
-    against 1e-4 s (docs/dev/roller-slot-study.md); the stiff contact modes (~12 kHz) are
-    stepped over and damped numerically."""
+    STEPS_PER_PERIOD = 64
+    """Default generalized-alpha steps per swing period. Its period error ~(omega h)^2/12
+    detunes the pendulum; measured (docs/dev/roller-slot-study.md and bench_roller_slot.py):
+    convergent order 1 at 1e-3 s (64/period) moves %Att by 0.33 points when halved, but the
+    order-2 pendulum, tuned within 0.1 % of its order, needs 2.5e-4 s (the shipped order-2
+    model files set it). The stiff contact modes (~12 kHz) are stepped over and damped."""
 
     def max_step(self, speed: float) -> float:
-        return self.STEP
+        return 2.0 * math.pi / (speed * self.predicted_linear_order()) / self.STEPS_PER_PERIOD
 
     # -- building ------------------------------------------------------------------------
     def build(self, tree: TreeSystem, mount: int, label: str) -> None:
@@ -282,17 +290,37 @@ class RollerSlotGroup(AbsorberGroup):
         isb = tree.add_link(Link(f"{name}.rollerB", irb, "revolute_z", (0.0, 0.0), s * self.roller_mass, (0.0, 0.0),
                                  s * self.roller_inertia))
         tree.pins.append(PinJoint(ib, tuple(B - A), irb, (0.0, 0.0)))
-        lo, hi = self.swing_range()
-        # slot end angles of roller B: link B's rotation at the end poses of link A
-        ends_b = pose(g, np.array([lo, hi]), strict=False).link_b_rotation
+        (lo, hi), (lo_b, hi_b) = self.slot_ranges()
         contacts = [
             _RollerContact(self, f"{name}.A", ipa, ira, isa, scale, lo, hi),
-            _RollerContact(self, f"{name}.B", ipb, irb, isb, scale, float(np.nanmin(ends_b)), float(np.nanmax(ends_b))),
+            _RollerContact(self, f"{name}.B", ipb, irb, isb, scale, lo_b, hi_b),
         ]
         for contact in contacts:
             contact.register(tree)
         # the swing: rotation of link A0A (the trapezoidal pendulum's swing coordinate)
         tree.add_channel(name, Channel(((ipa, 1.0),)), role="swing")
+
+    def slot_ranges(self) -> tuple[tuple[float, float], tuple[float, float]]:
+        """End angles (rad, rotation of each link from the central pose) of slots A and B:
+        A from :meth:`swing_range`, B where link B is when link A is at those ends."""
+        lo, hi = self.swing_range()
+        ends_b = pose(self.geometry, np.array([lo, hi]), strict=False).link_b_rotation
+        return (lo, hi), (float(np.nanmin(ends_b)), float(np.nanmax(ends_b)))
+
+    def slots(self):
+        """The two slots (pendulum frame) as :class:`cpva_mbs.design.slots.Slot`, with exactly
+        the end angles the simulation uses; for export (CSV/SVG/DXF) and plots."""
+        from cpva_mbs.design.slots import CircularPath, synthesize_slot
+
+        g = self.geometry
+        A, B, _ = self.central_pose()
+        out = []
+        for tag, centre, point, (lo, hi) in zip("AB", ((-g.half_chord, g.chord_distance), (g.half_chord, g.chord_distance)),
+                                               (A, B), self.slot_ranges()):
+            angle0 = math.atan2(point[1] - centre[1], point[0] - centre[0])
+            path = CircularPath(centre, g.link_length, angle0, (lo - 0.1, hi + 0.1))
+            out.append(synthesize_slot(path, self.roller_radius, self.slot_clearance, lo, hi, name=f"slot {tag}"))
+        return tuple(out)
 
     # -- interface -------------------------------------------------------------------------
     def t_group(self) -> TrapezoidalGroup:

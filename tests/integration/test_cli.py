@@ -78,3 +78,19 @@ def test_design_json(models_dir):
     for r in rows:
         for key in ("linear_order_point_mass", "equivalent_pivot_radius", "equivalent_length"):
             assert key in r
+
+
+def test_roller_slot_json_has_contact_summary_and_design_exports_slots(models_dir, tmp_path):
+    model = models_dir / "cirelli_morphologies" / "cs_conv_order1.toml"
+    proc = run_cli("simulate", model, "--out", tmp_path, "--json", "--end-time", "6", "--quiet", "--no-plots")
+    assert proc.returncode == 0, proc.stderr
+    summary = json.loads(proc.stdout)["contact_summary"]
+    for key in ("max_penetration_m", "lift_off", "max_slip_velocity_m_s"):
+        assert key in summary
+    assert 0 < summary["max_penetration_m"] < 1e-5 and summary["lift_off"] is False
+    proc = run_cli("design", model, "--json", "--out", tmp_path / "d")
+    assert proc.returncode == 0, proc.stderr
+    (row,) = json.loads(proc.stdout)["absorbers"]
+    assert row["morphology"] == "roller_slot" and row["linear_order"] > row["linear_order_without_rollers"]
+    for suffix in ("_A.csv", "_B.csv", ".svg", ".dxf", ".png"):
+        assert (tmp_path / "d" / f"cs_conv_order1_group0_slots{suffix}").exists()

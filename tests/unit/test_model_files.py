@@ -182,3 +182,33 @@ def test_trapezoid_tuning_order_designs_the_links(tmp_path):
     text = T_GOOD.replace("link_length = 0.02541", "tuning_order = 1.0").replace("mass_offset = 0.02503\n", "")
     (t, _) = cm.load_model(write(tmp_path, text)).absorbers
     assert t.design().linear_order == pytest.approx(1.0, rel=1e-9)
+
+
+CS_GOOD = T_GOOD.replace('morphology = "trapezoidal"', 'morphology = "roller_slot"').replace(
+    "inertia = 8.7215e-05", "inertia = 8.7215e-05\nroller_radius = 0.005\nroller_mass = 0.005"
+)
+
+
+@pytest.mark.parametrize(
+    "old, new, field, words",
+    [
+        ("roller_radius = 0.005", "roller_radius = 0.03", "absorbers[0]", "roller_radius"),
+        ("roller_mass = 0.005", "", "absorbers[0].roller_mass", "missing"),
+        ("roller_mass = 0.005", "roller_mass = 0.005\n[absorbers.contact]\nstiffnes = 1e8", "absorbers[0].contact.stiffnes", "unknown"),
+        ("roller_mass = 0.005", "roller_mass = 0.005\n[absorbers.friction]\nstatic = -0.3", "absorbers[0].friction.static", ">= 0"),
+        ("roller_mass = 0.005", "roller_mass = 0.005\nslot_clearance = -1e-5", "absorbers[0].slot_clearance", ">= 0"),
+    ],
+)
+def test_bad_roller_slot_fields(tmp_path, old, new, field, words):
+    path = write(tmp_path, CS_GOOD.replace(old, new, 1))
+    with pytest.raises(ModelError) as info:
+        cm.load_model(path)
+    assert str(path) in str(info.value) and field in str(info.value) and words in str(info.value), str(info.value)
+
+
+def test_roller_slot_defaults_are_the_papers_si_values(tmp_path):
+    (cs, _) = cm.load_model(write(tmp_path, CS_GOOD)).absorbers
+    assert cs.contact.stiffness == pytest.approx(2.4e5 * 1000**1.08)  # 240,000 N/mm^1.08 in SI
+    assert cs.friction.static == 0.3 and cs.friction.dynamic == 0.2
+    assert cs.friction.transition_velocity == pytest.approx(0.01) and cs.friction.max_stiction_deformation == pytest.approx(1e-4)
+    assert cs.roller_inertia == pytest.approx(0.5 * 0.005 * 0.005**2)  # solid disc
