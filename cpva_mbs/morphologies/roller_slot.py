@@ -27,6 +27,9 @@ creep is a play operator on the slip coordinate sigma = l' phi + r (phi + psi) (
 rho = l'; the ~1 um penetration makes it 4e-5 off) updated once per step; inner edge:
 regularised Coulomb (mu_d); end caps: normal force only.
 
+The rollers are pinned to the pendulum body (the paper's model); rolling in a second slot of
+the pendulum (the real bifilar construction) is not modelled.
+
 Identical pendula with identical initial states move identically (the rotor is their only
 coupling), so by default a group is simulated as ONE representative pendulum whose masses,
 inertias and contact forces are scaled by ``count``: exact for that synchronous motion and
@@ -411,7 +414,7 @@ class _RollerContact:
         initial = self.sigma(tree.links[i_phi].q0, tree.links[i_psi].q0)
         self.anchor = tree.add_state(DiscreteState(f"{self.name}.stiction_anchor", initial, update))
         tree.add_force(self.forces)
-        for key in ("penetration", "inner_penetration", "cap_penetration", "normal_force", "slip_velocity"):
+        for key in ("penetration", "inner_penetration", "cap_penetration", "normal_force", "slip_velocity", "stick"):
             tree.diagnostics[f"{self.name}.{key}"] = lambda xm, t, q, q_t, key=key: self.quantities(xm, q, q_t)[key]
         tree.groups.setdefault("rollers", []).append(self.name)
         bound = self.group.max_penetration
@@ -447,12 +450,16 @@ class _RollerContact:
         rho_t = q_t[self.i_rho]
         omega = q_t[self.i_phi] + q_t[self.i_psi]
         pen = rho - self.lk
+        slip = rho * q_t[self.i_phi] + g.roller_radius * omega
         return {
             "penetration": pen,
             "inner_penetration": (self.lk - g.slot_clearance) - rho,
             "cap_penetration": self._cap(xm, rho, phi)[0],
             "normal_force": normal_force(xm, pen, rho_t, g.contact),
-            "slip_velocity": rho * q_t[self.i_phi] + g.roller_radius * omega,
+            "slip_velocity": slip,
+            # 1 while the outer contact sticks (|slip| below the friction law's transition
+            # velocity, where stiction acts), 0 while it slides
+            "stick": xm.where(xm.abs(slip) < g.friction.transition_velocity, xm.real(1.0), xm.real(0.0)),
         }
 
     def forces(self, xm, t, q, q_t):
