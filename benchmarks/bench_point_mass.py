@@ -8,7 +8,6 @@ in this script; halving the step changes %Att by < 0.3 points.
 """
 from __future__ import annotations
 
-import math
 
 from _common import MODELS, parser, pin_one_core, timed
 
@@ -29,7 +28,6 @@ def main() -> int:
         from dataclasses import replace
 
         model = replace(model, analysis=replace(model.analysis, steady_from=steady))
-        base = cm.simulate_baseline(model, cache=False, progress=False)
         h = cm.default_step(model)
         for step in (h, h / 2):
             run, wall = timed(cm.simulate, model, step=step, progress=False, repeat=1 if args.quick else 3)

@@ -1,7 +1,6 @@
 """Attenuation of the rotor's angular acceleration by the absorbers (the paper's eq. 9)."""
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 
 import numpy as np

@@ -51,7 +51,6 @@ from cpva_mbs.model.reader import Section
 from cpva_mbs.morphologies.base import AbsorberGroup, DesignSummary
 from cpva_mbs.morphologies.trapezoidal import FIT_FRACTION, FIT_LIMIT, TrapezoidalGroup, inertia_functions
 
-STEEL_DENSITY = 7850.0  # kg/m^3, for roller masses in docs and defaults
 
 
 @dataclass(frozen=True)
@@ -199,7 +198,6 @@ class RollerSlotGroup(AbsorberGroup):
                 p = pose(g, beta, strict=False)
                 d = _derivatives(g, beta)
                 lk = g.link_length
-                a0 = np.array([-g.half_chord, g.chord_distance])
                 b0 = np.array([g.half_chord, g.chord_distance])
                 # joint velocities per unit beta: A on its circle (rate 1), B from the coupler
                 phi_a = 0.5 * np.pi - g.link_angle + beta

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 import cpva_mbs as cm
-from cpva_mbs.contact import ContactParameters, FrictionParameters
+from cpva_mbs.contact import FrictionParameters
 from cpva_mbs.design.trapezoidal import pose
 from cpva_mbs.engine.tree import solve
 from cpva_mbs.errors import SimulationError

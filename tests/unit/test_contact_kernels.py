@@ -340,7 +340,7 @@ ROLLER = dict(D1=12e-3, D2=10e-3, L=10e-3)
 def test_line_contact_approach_hand_computation():
     F, D1, D2, L, E, nu = 2000.0, 0.012, 0.010, 0.010, 210e9, 0.3
     K_D = 0.012 * 0.010 / 0.002  # 0.06 m
-    b = math.sqrt(16.0 * 2000.0 * 0.06 * (1 - 0.09) / (math.pi * 210e9 * 0.010))
+    b = math.sqrt(16.0 * 2000.0 * K_D * (1 - 0.09) / (math.pi * 210e9 * 0.010))
     delta = 2 * 2000.0 * 0.91 / (math.pi * 210e9 * 0.010) * (
         2.0 / 3.0 + math.log(2 * 0.012 / b) + math.log(2 * 0.010 / b))
     assert line_contact_width(F, D1, D2, L, E, nu) == pytest.approx(b, rel=1e-12)
