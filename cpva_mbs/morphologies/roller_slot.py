@@ -301,6 +301,20 @@ class RollerSlotGroup(AbsorberGroup):
         # the swing: rotation of link A0A (the trapezoidal pendulum's swing coordinate)
         tree.add_channel(name, Channel(((ipa, 1.0),)), role="swing")
 
+    def hertz_contact(self, roller_length: float, speed: float, *, E: float = 210e9, nu: float = 0.3):
+        """Contact law fitted to Hertz line contact (paper §2.2.2): the roller (diameter 2r)
+        in the slot's outer edge (a groove of diameter 2(l' + r)), contact length
+        ``roller_length`` (m), same material (E Pa, nu), fitted at twice the static load at
+        rotor speed ``speed`` (rad/s). Returns ``(ContactParameters, HertzFit)``; the damping
+        terms are kept from this group's contact law."""
+        from cpva_mbs.contact.hertz import fit_hertz_contact
+
+        _, load = self.static_loads(speed)
+        fit = fit_hertz_contact(2.0 * (self.geometry.link_length + self.roller_radius), 2.0 * self.roller_radius,
+                                roller_length, E, nu, static_load=load)
+        p = self.contact
+        return fit.contact_parameters(p.damping, p.damping_exponent, p.indentation_exponent), fit
+
     def slot_ranges(self) -> tuple[tuple[float, float], tuple[float, float]]:
         """End angles (rad, rotation of each link from the central pose) of slots A and B:
         A from :meth:`swing_range`, B where link B is when link A is at those ends."""

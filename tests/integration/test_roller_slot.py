@@ -170,3 +170,20 @@ def test_paper_convergent_order1_attenuates_order1(cs_model, record_property):
     att = cm.attenuation(run, cm.simulate_baseline(cs_model))
     record_property("att_percent", att.percent)
     assert att.orders[0].percent >= 85.0
+
+
+def test_hertz_fit_for_the_paper_roller(cs_model):
+    """The contact law fitted to Hertz line contact at twice the static load reproduces the
+    Hertz approach at the static load within the fit's own reported error, and is of the
+    paper's order (k = 2.4e5 N/mm^1.08 for its unstated roller)."""
+    from cpva_mbs.contact.hertz import line_contact_approach
+
+    (group,) = cs_model.absorbers
+    params, fit = group.hertz_contact(0.008, OMEGA)
+    _, load = group.static_loads(OMEGA)
+    delta = line_contact_approach(load, 2 * (group.geometry.link_length + group.roller_radius), 2 * group.roller_radius, 0.008)
+    assert params.stiffness * delta**params.exponent == pytest.approx(load, rel=fit.max_relative_error + 1e-9)
+    assert 1.0 < params.exponent < 1.2
+    paper = cs_model.absorbers[0].contact
+    delta_paper = (load / paper.stiffness) ** (1 / paper.exponent)
+    assert 0.2 < delta / delta_paper < 5
