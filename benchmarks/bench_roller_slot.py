@@ -53,10 +53,14 @@ def main() -> int:
             if not args.quick:
                 print(f"target: cs_conv_order1 wall {wall:.2f} s <= 10 s: {'met' if wall <= 10 else 'NOT met'}")
     print("roller-mass sensitivity (mass and inertia scaled together):")
-    for name in (["cs_conv_order1"] if args.quick else ["cs_conv_order1", "cs_dive_order2"]):
+    # Twice the roller mass detunes the divergent order-2 pendulum to order 1.970: it swings
+    # into its slot ends and the end-stop impacts make the run ~20x slower (measured 173 s for
+    # 8 s simulated), so that point is left out.
+    sweeps = {"cs_conv_order1": (0.25, 0.5, 1.0, 2.0), "cs_dive_order2": (0.25, 0.5, 1.0)}
+    for name in (["cs_conv_order1"] if args.quick else list(sweeps)):
         model = load(name)
         (group,) = model.absorbers
-        for factor in ((1.0,) if args.quick else (0.25, 0.5, 1.0, 2.0)):
+        for factor in ((1.0,) if args.quick else sweeps[name]):
             g = replace(group, roller_mass=group.roller_mass * factor, roller_inertia=group.roller_inertia * factor, _cache={})
             result, att, wall = run(replace(model, absorbers=(g,)))
             print(f"  {name:<16} roller mass x{factor:<5g} ({g.roller_mass * 1e3:.2f} g): predicted order "
