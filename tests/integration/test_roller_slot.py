@@ -183,6 +183,8 @@ def test_hertz_fit_for_the_paper_roller(cs_model):
     _, load = group.static_loads(OMEGA)
     delta = line_contact_approach(load, 2 * (group.geometry.link_length + group.roller_radius), 2 * group.roller_radius, 0.008)
     assert params.stiffness * delta**params.exponent == pytest.approx(load, rel=fit.max_relative_error + 1e-9)
+    # A real check (it fails for a point or flat contact): Hertz line contact is slightly
+    # stiffer than linear, local exponent 1/(1 - 1/lambda) with lambda ~ 10-20 here.
     assert 1.0 < params.exponent < 1.2
     paper = cs_model.absorbers[0].contact
     delta_paper = (load / paper.stiffness) ** (1 / paper.exponent)
