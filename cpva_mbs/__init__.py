@@ -16,6 +16,7 @@ from cpva_mbs.model import Model, load_model, model_from_dict  # noqa: E402
 from cpva_mbs.results import Result, load_result  # noqa: E402
 from cpva_mbs.simulate import default_step, simulate, simulate_baseline  # noqa: E402
 from cpva_mbs.analysis import attenuation, spectrum  # noqa: E402
+from cpva_mbs.studies import load_study, run_study, write_report  # noqa: E402
 
 __all__ = [
     "CpvaError",
@@ -31,4 +32,7 @@ __all__ = [
     "attenuation",
     "spectrum",
     "default_step",
+    "load_study",
+    "run_study",
+    "write_report",
 ]

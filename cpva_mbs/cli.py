@@ -11,7 +11,9 @@ import math
 import sys
 from pathlib import Path
 
+from cpva_mbs.analysis.contact import contact_summary  # re-exported for scripts that import it from here
 from cpva_mbs.errors import CpvaError, ModelError, SimulationError
+from cpva_mbs.fileio import write_json
 
 EXIT_BAD_INPUT = 2
 EXIT_SIMULATION_FAILED = 3
@@ -55,6 +57,9 @@ def _parser() -> argparse.ArgumentParser:
     des.add_argument("--json", action="store_true", help="print one JSON object on stdout")
     des.add_argument("--out", type=Path, default=None,
                      help="write design figures here (order vs swing amplitude of trapezoidal groups)")
+    from cpva_mbs import cli_study
+
+    cli_study.add_parser(sub)
     return parser
 
 
@@ -73,6 +78,10 @@ def main(argv: list[str] | None = None) -> int:
             return _design(args)
         if args.command == "linear":
             return _linear(args)
+        if args.command == "study":
+            from cpva_mbs import cli_study
+
+            return cli_study.run(args)
     except ModelError as exc:
         print(f"cpva-mbs: error: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
@@ -153,7 +162,7 @@ def _simulate(args) -> int:
     }
     if contact is not None:
         summary["contact_summary"] = contact
-    _write_json(out / f"{stem}_summary.json", summary)
+    write_json(out / f"{stem}_summary.json", summary)
     if args.json:
         print(json.dumps(summary, indent=None, allow_nan=True))
     else:
@@ -169,36 +178,6 @@ def _simulate(args) -> int:
         )
         print(f"written to {out}/")
     return 0
-
-
-def contact_summary(result, ramp_time: float) -> dict | None:
-    """Roller contact diagnostics of a run (None without rollers): the largest penetration
-    (m), lift-off (an outer contact unloaded after the ramp), the largest slip speed after the
-    ramp (m/s), per roller and overall."""
-    import numpy as np
-
-    rollers = sorted({k.rsplit(".", 1)[0] for k in result.extra if k.endswith(".slip_velocity")})
-    if not rollers:
-        return None
-    after = result.time > ramp_time
-    per = {}
-    for name in rollers:
-        pen = result.extra[f"{name}.penetration"]
-        slip = result.extra[f"{name}.slip_velocity"]
-        force = result.extra[f"{name}.normal_force"]
-        per[name] = {
-            "max_penetration_m": float(np.max(pen)),
-            "min_penetration_m": float(np.min(pen[after])) if after.any() else float("nan"),
-            "max_normal_force_n": float(np.max(force)),
-            "lift_off": bool(after.any() and np.min(pen[after]) <= 0.0),
-            "max_slip_velocity_m_s": float(np.max(np.abs(slip[after]))) if after.any() else float("nan"),
-        }
-    return {
-        "max_penetration_m": max(r["max_penetration_m"] for r in per.values()),
-        "lift_off": any(r["lift_off"] for r in per.values()),
-        "max_slip_velocity_m_s": max(r["max_slip_velocity_m_s"] for r in per.values()),
-        "rollers": per,
-    }
 
 
 def _figures(att, result, out: Path, stem: str) -> dict[str, str]:
@@ -221,16 +200,6 @@ def _figures(att, result, out: Path, stem: str) -> dict[str, str]:
     plt.close(fig)
     files["swing_figure"] = str(path)
     return files
-
-
-def _write_json(path: Path, data: dict) -> None:
-    import os
-    import tempfile
-
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
-    with os.fdopen(fd, "w") as fh:
-        json.dump(data, fh, indent=2)
-    os.replace(tmp, path)
 
 
 def _parse_speeds(text: str) -> "list[float]":

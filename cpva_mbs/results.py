@@ -2,12 +2,12 @@
 from __future__ import annotations
 
 import json
-import os
-import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
+
+from cpva_mbs.fileio import atomic_savez, json_default
 
 FORMAT_VERSION = 1
 
@@ -120,18 +120,7 @@ class Result:
         }
         arrays = {"time": self.time, "q": self.q, "q_t": self.q_t, "q_tt": self.q_tt}
         arrays.update({f"extra__{k}": v for k, v in self.extra.items()})
-        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-        try:
-            with os.fdopen(fd, "wb") as fh:
-                np.savez_compressed(fh, header=np.array(json.dumps(header, default=_json_default)), **arrays)
-                fh.flush()
-                os.fsync(fh.fileno())
-            os.replace(tmp, path)
-        except BaseException:
-            if os.path.exists(tmp):
-                os.unlink(tmp)
-            raise
-        return path
+        return atomic_savez(path, header=np.array(json.dumps(header, default=json_default)), **arrays)
 
     @classmethod
     def load(cls, path: str | Path) -> "Result":
@@ -152,14 +141,6 @@ class Result:
                 meta=header["meta"],
                 extra=extra,
             )
-
-
-def _json_default(value):
-    if isinstance(value, (np.floating, np.integer)):
-        return value.item()
-    if isinstance(value, np.ndarray):
-        return value.tolist()
-    return repr(value)
 
 
 def load_result(path: str | Path) -> Result:

@@ -163,17 +163,13 @@ def simulate_baseline(
 
     The result's ``meta["cached"]`` says whether it came from the cache.
     """
-    from cpva_mbs.studies.cache import ResultCache, cache_key
+    from cpva_mbs.studies.cache import ResultCache
 
     kind = kind or model.analysis.baseline
-    if kind not in ("removed", "locked"):
-        raise ValueError(f"baseline kind must be 'removed' or 'locked', got {kind!r}")
-    base = model.with_locked_absorbers() if kind == "locked" else model.without_absorbers()
-    step = step if step is not None else (model.simulation.step or default_step(model))
+    base, step, key = baseline_plan(model, kind=kind, end_time=end_time, step=step, solver=solver)
     store = None
     if cache is not False:
         store = cache if isinstance(cache, ResultCache) else ResultCache(cache)
-    key = cache_key(base, end_time=end_time, step=step, solver=solver)
     if store is not None:
         hit = store.get(key)
         if hit is not None:
@@ -185,6 +181,26 @@ def simulate_baseline(
         store.put(key, result)
     result.meta["cached"] = False
     return result
+
+
+def baseline_plan(
+    model: Model,
+    *,
+    kind: str | None = None,
+    end_time: float | None = None,
+    step: float | None = None,
+    solver: str | None = None,
+) -> tuple[Model, float, str]:
+    """The baseline model of ``model``, its step (s) and its cache key, as
+    :func:`simulate_baseline` uses them (a study runner dedups baselines by the key)."""
+    from cpva_mbs.studies.cache import cache_key
+
+    kind = kind or model.analysis.baseline
+    if kind not in ("removed", "locked"):
+        raise ValueError(f"baseline kind must be 'removed' or 'locked', got {kind!r}")
+    base = model.with_locked_absorbers() if kind == "locked" else model.without_absorbers()
+    step = step if step is not None else (model.simulation.step or default_step(model))
+    return base, step, cache_key(base, end_time=end_time, step=step, solver=solver)
 
 
 def _to_result(model: Model, tree: TreeSystem, raw) -> Result:

@@ -1,4 +1,23 @@
-"""Running many cases: result cache (runner, executors and reports come with the study issue)."""
+"""Running many cases: study files, the parallel runner (local processes or Dask), the
+result cache and the report."""
 from cpva_mbs.studies.cache import ResultCache, cache_key, default_cache_dir
+from cpva_mbs.studies.report import StudyTable, plot_comparison, write_report
+from cpva_mbs.studies.runner import StudyRun, make_executor, run_study
+from cpva_mbs.studies.spec import PaperValue, Study, StudyCase, load_study, set_field
 
-__all__ = ["ResultCache", "cache_key", "default_cache_dir"]
+__all__ = [
+    "PaperValue",
+    "ResultCache",
+    "Study",
+    "StudyCase",
+    "StudyRun",
+    "StudyTable",
+    "cache_key",
+    "default_cache_dir",
+    "load_study",
+    "make_executor",
+    "plot_comparison",
+    "run_study",
+    "set_field",
+    "write_report",
+]

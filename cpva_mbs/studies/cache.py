@@ -52,5 +52,19 @@ class ResultCache:
         except Exception:  # a foreign or corrupt file is a miss, never an error
             return None
 
+    def has(self, key: str) -> bool:
+        """Whether a readable result is stored under ``key`` (reads only the file's header)."""
+        import numpy as np
+
+        path = self.path(key)
+        if not path.exists():
+            return False
+        try:
+            with np.load(path, allow_pickle=False) as data:
+                json.loads(str(data["header"]))
+            return True
+        except Exception:  # truncated or foreign: a miss, rewritten by the next run
+            return False
+
     def put(self, key: str, result: Result) -> Path:
         return result.save(self.path(key))

@@ -1,0 +1,99 @@
+"""``cpva-mbs study``: run a study file's cases in parallel and write its report."""
+from __future__ import annotations
+
+import json
+import math
+import sys
+import tomllib
+from pathlib import Path
+
+from cpva_mbs.errors import ModelError
+
+EXIT_SOME_FAILED = 3
+
+
+def add_parser(sub) -> None:
+    p = sub.add_parser("study", help="run every case of a study file (in parallel) and write its report")
+    p.add_argument("study", help="study file (TOML)")
+    p.add_argument("--out", type=Path, default=None, help="output folder (default: results/<study name>)")
+    p.add_argument("--workers", type=int, default=None, help="worker processes (default: all CPUs)")
+    p.add_argument("--executor", choices=("local", "dask"), default="local",
+                   help="local processes (default) or a Dask cluster")
+    p.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                   help="Dask scheduler, e.g. tcp://host:8786 (without it, --executor dask starts a local cluster)")
+    p.add_argument("--cache", type=Path, default=None, help="simulation cache folder (default: OUT/results)")
+    p.add_argument("--set", action="append", default=[], metavar="FIELD=VALUE",
+                   help="override a model field in every case, e.g. simulation.end_time=4 (TOML value)")
+    p.add_argument("--end-time", type=float, default=None,
+                   help="override simulation.end_time, s (the steady window then starts at half of it)")
+    p.add_argument("--json", action="store_true", help="print the case summaries as one JSON object")
+    p.add_argument("--no-plots", action="store_true", help="skip the figures")
+    p.add_argument("--quiet", action="store_true", help="no progress bar, no per-case lines")
+
+
+def _parse_set(items: list[str]) -> dict:
+    out = {}
+    for item in items:
+        if "=" not in item:
+            raise ModelError(f"expected FIELD=VALUE, got {item!r}", field="--set")
+        key, text = item.split("=", 1)
+        try:
+            value = tomllib.loads(f"v = {text}")["v"]
+        except tomllib.TOMLDecodeError:
+            value = text  # a bare word is a string
+        out[key.strip()] = value
+    return out
+
+
+def run(args) -> int:
+    from cpva_mbs.studies.report import write_report
+    from cpva_mbs.studies.runner import run_study
+    from cpva_mbs.studies.spec import load_study
+
+    overrides = _parse_set(args.set)
+    if args.end_time is not None:
+        if not (math.isfinite(args.end_time) and args.end_time > 0):
+            raise ModelError(f"expected a positive number of seconds, got {args.end_time!r}", field="--end-time")
+        overrides.setdefault("simulation.end_time", args.end_time)
+        overrides.setdefault("analysis.steady_from", 0.5 * args.end_time)
+    if args.workers is not None and args.workers < 1:
+        raise ModelError(f"expected at least 1 worker, got {args.workers}", field="--workers")
+    if args.scheduler and args.executor != "dask":
+        raise ModelError("--scheduler needs --executor dask", field="--scheduler")
+    study = load_study(args.study, overrides=overrides)
+    out = args.out if args.out is not None else Path("results") / study.name
+    quiet = args.quiet or args.json
+
+    def log(line: str) -> None:
+        print(f"  {line}", file=sys.stderr)
+
+    run_ = run_study(study, out, workers=args.workers, executor=args.executor, scheduler=args.scheduler,
+                     cache_dir=args.cache, progress=False if quiet else None, log=None if quiet else log)
+    files = write_report(run_, figures=not args.no_plots)
+    if args.json:
+        print(json.dumps({"study": study.name, "wall_time_s": run_.wall_time_s, "workers": run_.workers,
+                          "parallel_efficiency": run_.parallel_efficiency, "cases": run_.summaries,
+                          "files": {k: str(v) for k, v in files.items()}}, default=str, allow_nan=True))
+    else:
+        print(_table(run_))
+        print(f"{len(run_.summaries)} cases in {run_.wall_time_s:.1f} s wall on {run_.workers} worker(s) "
+              f"({run_.simulated} simulations run, parallel efficiency {100 * run_.parallel_efficiency:.0f} %)"
+              if math.isfinite(run_.parallel_efficiency) else
+              f"{len(run_.summaries)} cases in {run_.wall_time_s:.1f} s wall (all from the cache)")
+        print(f"report: {files['markdown']} and {files['html']}")
+    if run_.failed:
+        print(f"cpva-mbs: {len(run_.failed)} case(s) failed: {', '.join(run_.failed)} (see the report)", file=sys.stderr)
+        return EXIT_SOME_FAILED
+    return 0
+
+
+def _table(run_) -> str:
+    lines = [f"{'case':<28} {'%Att':>7} {'paper':>6}  order-wise"]
+    for name, s in run_.summaries.items():
+        if s.get("status") != "complete":
+            lines.append(f"{name:<28} {s.get('status', '?'):>7}  {s.get('error', '')}")
+            continue
+        paper = s.get("paper_percent")
+        ow = ", ".join(f"o{o}: {v:.2f}" for o, v in (s.get("orderwise_percent") or {}).items())
+        lines.append(f"{name:<28} {s['attenuation_percent']:7.2f} {paper if paper is not None else '':>6}  {ow}")
+    return "\n".join(lines)

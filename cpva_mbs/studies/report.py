@@ -1,0 +1,393 @@
+"""The study report: Markdown and HTML (PNG figures embedded), a CSV of every case, figures.
+
+Everything here reads the files :func:`cpva_mbs.studies.runner.run_study` wrote (the case
+summaries and their decimated curves); nothing recomputes physics.
+"""
+from __future__ import annotations
+
+import base64
+import csv
+import datetime as _dt
+import html
+import io
+import math
+import os
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from cpva_mbs import __version__
+from cpva_mbs.fileio import atomic_open, write_text
+from cpva_mbs.studies.spec import slug
+
+_COLORS = {"PM": "C0", "CONV-T": "C1", "DIV-T": "C1", "CONV-CS": "C2", "DIV-CS": "C2"}
+
+
+@dataclass
+class StudyTable:
+    """One row per case: what the report tabulates and plots.
+
+    Attributes
+    ----------
+    rows : list of dict
+        ``name, label, status, percent, paper_percent, orderwise (order -> %),
+        max_swing_deg, wall_time_s, values (swept field -> value), error, note, contact``.
+    swept_fields : tuple of str
+    orders : list of str
+        Every excitation order seen, as the order-wise columns.
+    """
+
+    rows: list[dict]
+    swept_fields: tuple[str, ...] = ()
+    orders: tuple[str, ...] = ()
+
+    @classmethod
+    def from_summaries(cls, summaries: dict[str, dict], swept_fields=()) -> "StudyTable":
+        rows, orders = [], []
+        for name, s in summaries.items():
+            ow = s.get("orderwise_percent", {}) or {}
+            for o in ow:
+                if o not in orders:
+                    orders.append(o)
+            swing = s.get("max_swing_rad")
+            rows.append({
+                "name": name,
+                "label": s.get("label", name),
+                "status": s.get("status", "?"),
+                "percent": s.get("attenuation_percent"),
+                "paper_percent": s.get("paper_percent"),
+                "orderwise": ow,
+                "max_swing_deg": math.degrees(swing) if isinstance(swing, (int, float)) else None,
+                "wall_time_s": s.get("case_wall_time_s") if s.get("case_wall_time_s") is not None else s.get("wall_time_s"),
+                "cached": bool(s.get("case_cached")),
+                "values": s.get("values", {}) or {},
+                "error": s.get("error"),
+                "note": s.get("paper_note"),
+                "contact": s.get("contact_summary"),
+                "window_s": s.get("window_s"),
+                "band_orders": s.get("band_orders"),
+                "bins": s.get("bins"),
+                "step_s": s.get("step_s"),
+                "solver": s.get("solver"),
+                "figures": s.get("figures", []),
+            })
+        orders.sort(key=float)
+        return cls(rows, tuple(swept_fields), tuple(orders))
+
+    def to_csv(self, path: str | Path) -> Path:
+        """All rows as CSV (%, deg, s), written atomically."""
+        path = Path(path)
+        header = ["name", "label", "status", *self.swept_fields, "attenuation_percent", "paper_percent",
+                  *[f"orderwise_percent_order_{o}" for o in self.orders], "max_swing_deg", "wall_time_s", "error"]
+        buf = io.StringIO()
+        writer = csv.writer(buf)
+        writer.writerow(header)
+        for r in self.rows:
+            writer.writerow([r["name"], r["label"], r["status"], *[r["values"].get(f) for f in self.swept_fields],
+                             _num(r["percent"]), _num(r["paper_percent"]),
+                             *[_num(r["orderwise"].get(o)) for o in self.orders], _num(r["max_swing_deg"]),
+                             _num(r["wall_time_s"]), r["error"] or ""])
+        return write_text(path, buf.getvalue())
+
+    def plot(self):
+        """Bar chart of %Att per case, ours beside the paper's where it gives one."""
+        import matplotlib.pyplot as plt
+
+        done = [r for r in self.rows if r["status"] == "complete"]
+        fig, ax = plt.subplots(figsize=(max(6.0, 0.55 * len(done) + 2), 4.2))
+        x = np.arange(len(done))
+        ax.bar(x - 0.2, [r["percent"] for r in done], 0.4, label="cpva_mbs", color="C0")
+        paper = [r["paper_percent"] if r["paper_percent"] is not None else np.nan for r in done]
+        ax.bar(x + 0.2, paper, 0.4, label="paper", color="0.6")
+        ax.set_xticks(x, [r["name"] for r in done], rotation=60, ha="right", fontsize=8)
+        ax.set_ylabel("%Att [%]")
+        low = min([0.0] + [r["percent"] for r in done if r["percent"] is not None])
+        ax.set_ylim(min(low, 0.0), 100)
+        ax.grid(True, axis="y", alpha=0.3)
+        ax.legend(fontsize=8)
+        fig.tight_layout()
+        return fig
+
+    def plot_sweep(self):
+        """%Att over the swept fields: a line per excitation order over one field, a heat map
+        over two. ``None`` for other sweeps."""
+        import matplotlib.pyplot as plt
+
+        rows = [r for r in self.rows if r["values"] and r["status"] == "complete"]
+        if not rows or len(self.swept_fields) not in (1, 2):
+            return None
+        if len(self.swept_fields) == 1:
+            f = self.swept_fields[0]
+            rows.sort(key=lambda r: r["values"][f])
+            x = [r["values"][f] for r in rows]
+            fig, ax = plt.subplots(figsize=(6.4, 4.0))
+            ax.plot(x, [r["percent"] for r in rows], "o-", label="%Att (eq. 9)")
+            for o in self.orders:
+                ax.plot(x, [r["orderwise"].get(o, np.nan) for r in rows], "s--", ms=4, label=f"order {o}")
+            ax.set_xlabel(f)
+            ax.set_ylabel("attenuation [%]")
+            ax.grid(True, alpha=0.3)
+            ax.legend(fontsize=8)
+            fig.tight_layout()
+            return fig
+        fx, fy = self.swept_fields
+        xs = sorted({r["values"][fx] for r in rows})
+        ys = sorted({r["values"][fy] for r in rows})
+        grid = np.full((len(ys), len(xs)), np.nan)
+        for r in rows:
+            grid[ys.index(r["values"][fy]), xs.index(r["values"][fx])] = r["percent"]
+        fig, ax = plt.subplots(figsize=(6.4, 4.8))
+        im = ax.imshow(grid, origin="lower", aspect="auto", cmap="viridis")
+        ax.set_xticks(range(len(xs)), [f"{v:g}" if isinstance(v, float) else str(v) for v in xs])
+        ax.set_yticks(range(len(ys)), [f"{v:g}" if isinstance(v, float) else str(v) for v in ys])
+        for (i, j), v in np.ndenumerate(grid):
+            if np.isfinite(v):
+                ax.text(j, i, f"{v:.1f}", ha="center", va="center", fontsize=7, color="w")
+        ax.set_xlabel(fx)
+        ax.set_ylabel(fy)
+        fig.colorbar(im, ax=ax, label="%Att [%]")
+        fig.tight_layout()
+        return fig
+
+
+def _num(value) -> str:
+    return "" if value is None or (isinstance(value, float) and not math.isfinite(value)) else f"{value:.6g}"
+
+
+def plot_comparison(title: str, members: list[tuple[str, dict]], cases_dir: Path):
+    """A figure in the style of the paper's Figs 13-18: the rotor acceleration of the bare
+    rotor and of each morphology vs time (top) and their spectra (bottom).
+
+    ``members``: ``(label, summary)`` of the cases in the figure; curves are read from the
+    ``_curves.npz`` files the runner wrote.
+    """
+    import matplotlib.pyplot as plt
+
+    fig, (ax_t, ax_f) = plt.subplots(2, 1, figsize=(8.5, 7.0))
+    baseline_drawn = False
+    window = None
+    for k, (label, summary) in enumerate(members):
+        path = cases_dir / f"{slug(summary['name'])}_curves.npz"
+        if not path.exists():
+            continue
+        with np.load(path) as c:
+            color = _COLORS.get(label, f"C{k}")
+            hz_per_order = c["spectrum_frequency"][-1] / c["spectrum_order"][-1]
+            if not baseline_drawn:
+                ax_t.plot(c["time_without"], c["acceleration_without"], lw=0.5, color="0.6", label="without CPVA")
+                ax_f.plot(c["spectrum_order_without"] * hz_per_order, c["spectrum_amplitude_without"], lw=1.0,
+                          color="0.6", label="without CPVA")
+                baseline_drawn = True
+                window = c["window"]
+            style = "--" if label.startswith("DIV") else "-"
+            ax_t.plot(c["time"], c["acceleration"], lw=0.5, color=color, ls=style,
+                      label=f"{label} ({summary['attenuation_percent']:.1f} %)")
+            ax_f.plot(c["spectrum_frequency"], c["spectrum_amplitude"], lw=0.9, color=color, ls=style, label=label)
+    ax_t.set_xlabel("time [s]")
+    ax_t.set_ylabel("rotor acceleration [rad/s$^2$]")
+    ax_t.grid(True, alpha=0.3)
+    ax_t.legend(fontsize=8, loc="upper right")
+    ax_f.set_xlabel("frequency [Hz]")
+    ax_f.set_ylabel("amplitude [rad/s$^2$]")
+    ax_f.set_yscale("log")
+    ax_f.set_ylim(bottom=1e-3)
+    ax_f.grid(True, alpha=0.3)
+    ax_f.legend(fontsize=8, loc="upper right")
+    if window is not None:
+        ax_f.set_title(f"spectra over the steady window {window[0]:.2f}-{window[1]:.2f} s", fontsize=9)
+    fig.suptitle(title, fontsize=11)
+    fig.tight_layout()
+    return fig
+
+
+# -- writing ---------------------------------------------------------------------------------
+def write_report(run, *, figures: bool = True) -> dict[str, Path]:
+    """Write ``report.md``, ``report.html``, ``summary.csv`` and the figures into ``run.out``.
+
+    ``run`` is the :class:`cpva_mbs.studies.runner.StudyRun`. Returns name -> path.
+    """
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    out = Path(run.out)
+    fig_dir = out / "figures"
+    fig_dir.mkdir(parents=True, exist_ok=True)
+    study = run.study
+    table = StudyTable.from_summaries(run.summaries, study.swept_fields)
+    files: dict[str, Path] = {"csv": table.to_csv(out / "summary.csv")}
+    blocks: list[tuple] = []
+    blocks.append(("h1", study.title))
+    if study.source:
+        blocks.append(("p", f"Source: {study.source}"))
+    if study.description:
+        blocks.append(("p", study.description))
+    n_ok = sum(1 for r in table.rows if r["status"] == "complete")
+    blocks.append(("p", (
+        f"{len(table.rows)} cases, {n_ok} complete. Run on {os.cpu_count()} CPU(s) with {run.workers} worker(s): "
+        f"{run.wall_time_s:.1f} s wall, {run.simulated} simulation(s) run (the rest from the cache), "
+        f"{run.cpu_time_s:.1f} s of simulation time, parallel efficiency "
+        f"{_pct(run.parallel_efficiency)}. cpva_mbs {__version__}, "
+        f"{_dt.datetime.now(_dt.timezone.utc).isoformat(timespec='seconds')}.")))
+    blocks.append(("p", _index_text(table)))
+
+    blocks.append(("h2", "Attenuation"))
+    header = ["case", "model", "%Att", "paper %Att", "difference", *[f"order {o}" for o in table.orders],
+              "max swing [deg]", "wall [s]"]
+    rows = []
+    for r in table.rows:
+        if r["status"] != "complete":
+            rows.append([r["name"], r["label"], r["status"], _f(r["paper_percent"], 0), "", *[""] * len(table.orders), "", ""])
+            continue
+        diff = r["percent"] - r["paper_percent"] if r["paper_percent"] is not None else None
+        rows.append([r["name"], r["label"], _f(r["percent"], 2), _f(r["paper_percent"], 0), _f(diff, 1, sign=True),
+                     *[_f(r["orderwise"].get(o), 2) for o in table.orders], _f(r["max_swing_deg"], 2),
+                     "cached" if r["cached"] else _f(r["wall_time_s"], 1)])
+    blocks.append(("table", header, rows))
+    blocks.append(("p", "Order columns: order-wise attenuation 100 (1 - A_with / A_without) of the rotor "
+                        "acceleration at each excitation order, %. Max swing: the largest pendulum swing "
+                        "over the steady window. Wall: the case's solver time (its baseline not included)."))
+    notes = [(r["name"], r["note"]) for r in table.rows if r["note"]]
+    if notes:
+        blocks.append(("h3", "Where ours and the paper's differ"))
+        blocks.append(("list", [f"{n}: {t}." for n, t in notes]))
+    if figures and n_ok:
+        fig = table.plot()
+        files["attenuation_bars"] = _save(fig, fig_dir / "attenuation.png", plt)
+        blocks.append(("img", files["attenuation_bars"], "%Att per case, ours beside the paper's."))
+
+    contact_rows = []
+    for r in table.rows:
+        c = r["contact"]
+        if c:
+            per = c.get("rollers", {}).values()
+            contact_rows.append([r["name"], _f(c["max_penetration_m"] * 1e6, 3),
+                                 _f(min(p["min_penetration_m"] for p in per) * 1e6, 3) if per else "",
+                                 _f(max(p["max_normal_force_n"] for p in per), 1) if per else "",
+                                 _f(c["max_slip_velocity_m_s"] * 1e3, 3), "yes" if c["lift_off"] else "no"])
+    if contact_rows:
+        blocks.append(("h2", "Roller contact"))
+        blocks.append(("table", ["case", "max penetration [um]", "min penetration after ramp [um]",
+                                 "max normal force [N]", "max slip speed after ramp [mm/s]", "lift-off"], contact_rows))
+        blocks.append(("p", "Penetration of the rollers into the outer slot edge (the Choi law's deflection); "
+                            "a minimum <= 0 after the excitation ramp is a lift-off. The normal force is that "
+                            "of one roller of the simulated (lumped) pendulum."))
+
+    groups: dict[str, list[tuple[str, dict]]] = {}
+    for name, s in run.summaries.items():
+        if s.get("status") != "complete":
+            continue
+        for title in s.get("figures", []) or []:
+            groups.setdefault(title, []).append((s.get("label", name), s))
+    if figures and groups:
+        blocks.append(("h2", "Time histories and spectra"))
+        for title, members in groups.items():
+            fig = plot_comparison(title, members, out / "cases")
+            path = _save(fig, fig_dir / f"{slug(title)}.png", plt)
+            files[f"figure:{title}"] = path
+            blocks.append(("img", path, title))
+
+    if study.swept_fields:
+        blocks.append(("h2", "Sweep"))
+        blocks.append(("p", f"Swept: {', '.join(study.swept_fields)}; every case is in summary.csv."))
+        fig = table.plot_sweep() if figures else None
+        if fig is not None:
+            files["sweep"] = _save(fig, fig_dir / "sweep.png", plt)
+            blocks.append(("img", files["sweep"], "%Att over the swept fields"))
+
+    failed = [r for r in table.rows if r["status"] != "complete"]
+    if failed:
+        blocks.append(("h2", "Failed cases"))
+        blocks.append(("list", [f"{r['name']} ({r['status']}): {r['error']}" for r in failed]))
+
+    files["markdown"] = write_text(out / "report.md", _markdown(blocks, out))
+    files["html"] = write_text(out / "report.html", _html(blocks, study.title))
+    return files
+
+
+def _index_text(table: StudyTable) -> str:
+    done = [r for r in table.rows if r["status"] == "complete"]
+    if not done:
+        return ""
+    r = done[0]
+    window = r.get("window_s") or [float("nan")] * 2
+    band = r.get("band_orders") or [0, float("nan")]
+    return (
+        "The index is the paper's eq. 9, %Att = (sum A_without - sum A_with) / sum A_without x 100, over the "
+        "amplitudes of the rotor's angular acceleration spectrum. The paper states neither the window nor the "
+        f"band; here the window starts after the ramp's transient (e.g. {window[0]:.2f}-{window[1]:.2f} s for "
+        f"{r['name']}) and is trimmed to whole periods of the base order, the band is orders (0, {band[1]:g}] "
+        "(4 x the highest excitation order, which includes the 2nd/4th-order harmonics circular pendula "
+        f"generate), and the sum runs over the {r.get('bins') or 'harmonics'} of the base order. The reference "
+        "run is the rotor with the absorbers removed, same excitation and step. Differences from the paper's "
+        "values come from these choices and from parameters it does not give (roller sizes), not from a "
+        "changed definition.")
+
+
+def _f(value, digits: int, sign: bool = False) -> str:
+    if value is None or (isinstance(value, float) and not math.isfinite(value)):
+        return ""
+    return f"{value:+.{digits}f}" if sign else f"{value:.{digits}f}"
+
+
+def _pct(value: float) -> str:
+    return "n/a" if not math.isfinite(value) else f"{100 * value:.0f} %"
+
+
+def _save(fig, path: Path, plt) -> Path:
+    with atomic_open(path, "wb") as fh:
+        fig.savefig(fh, dpi=110, format="png")
+    plt.close(fig)
+    return path
+
+
+def _markdown(blocks: list[tuple], out: Path) -> str:
+    lines: list[str] = []
+    for b in blocks:
+        kind = b[0]
+        if kind in ("h1", "h2", "h3"):
+            lines += ["#" * int(kind[1]) + " " + b[1], ""]
+        elif kind == "p":
+            lines += [b[1], ""] if b[1] else []
+        elif kind == "list":
+            lines += [f"- {item}" for item in b[1]] + [""]
+        elif kind == "table":
+            header, rows = b[1], b[2]
+            lines.append("| " + " | ".join(header) + " |")
+            lines.append("|" + "|".join("---" for _ in header) + "|")
+            lines += ["| " + " | ".join(str(c) for c in row) + " |" for row in rows]
+            lines.append("")
+        elif kind == "img":
+            rel = os.path.relpath(b[1], out)
+            lines += [f"![{b[2]}]({rel})", ""]
+    return "\n".join(lines)
+
+
+def _html(blocks: list[tuple], title: str) -> str:
+    parts = [
+        "<!DOCTYPE html><html><head><meta charset='utf-8'>",
+        f"<title>{html.escape(title)}</title>",
+        "<style>body{font-family:sans-serif;max-width:1100px;margin:2em auto;line-height:1.4}"
+        "table{border-collapse:collapse;font-size:0.9em}td,th{border:1px solid #bbb;padding:3px 7px;text-align:right}"
+        "th{background:#eee}td:first-child,td:nth-child(2){text-align:left}img{max-width:100%}</style></head><body>",
+    ]
+    for b in blocks:
+        kind = b[0]
+        if kind in ("h1", "h2", "h3"):
+            parts.append(f"<{kind}>{html.escape(b[1])}</{kind}>")
+        elif kind == "p" and b[1]:
+            parts.append(f"<p>{html.escape(b[1])}</p>")
+        elif kind == "list":
+            parts.append("<ul>" + "".join(f"<li>{html.escape(i)}</li>" for i in b[1]) + "</ul>")
+        elif kind == "table":
+            head = "".join(f"<th>{html.escape(h)}</th>" for h in b[1])
+            body = "".join("<tr>" + "".join(f"<td>{html.escape(str(c))}</td>" for c in row) + "</tr>" for row in b[2])
+            parts.append(f"<table><tr>{head}</tr>{body}</table>")
+        elif kind == "img":
+            data = base64.b64encode(Path(b[1]).read_bytes()).decode("ascii")
+            parts.append(f"<figure><img src='data:image/png;base64,{data}' alt='{html.escape(b[2])}'>"
+                         f"<figcaption>{html.escape(b[2])}</figcaption></figure>")
+    parts.append("</body></html>")
+    return "\n".join(parts)

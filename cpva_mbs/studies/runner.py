@@ -1,0 +1,466 @@
+"""Run every case of a study (and the baselines it needs) on local processes or a Dask cluster.
+
+Work flows in three kinds of task, all plain functions of picklable arguments, so one code
+path serves :class:`concurrent.futures.ProcessPoolExecutor` and Dask's
+``Client.get_executor()``:
+
+1. ``_simulate_task``: one simulation (a case, or a baseline shared by several cases),
+   written atomically to ``<cache>/<key>.npz``; the key hashes the model's content, the
+   step, the solver and the code version (:func:`cpva_mbs.studies.cache_key`), so a rerun
+   finds it and skips the work;
+2. ``_analyse_task``: once a case and its baseline are on disk, the attenuation, swing and
+   contact summary, written atomically to ``<out>/cases/<name>.json`` with the curves the
+   report plots (``<name>_curves.npz``, decimated);
+3. the report (:mod:`cpva_mbs.studies.report`), in the calling process from those files.
+
+A failed case (solver divergence, roller out of its slot, invalid parameters, a crashed
+worker) is recorded with its error and does not stop the others. Simulations are submitted
+longest first (estimated from steps x coordinates x solver), so two long cases do not end up
+last on the same worker.
+
+With Dask, the output and cache folders must be on a file system the workers share.
+"""
+from __future__ import annotations
+
+import concurrent.futures as cf
+import json
+import os
+import sys
+import time
+import traceback
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Callable
+
+import numpy as np
+
+from cpva_mbs.errors import CpvaError, ModelError
+from cpva_mbs.fileio import write_json
+from cpva_mbs.studies.spec import Study, StudyCase, slug
+
+CURVE_POINTS = 12000
+"""Samples kept per acceleration history for the report's figures (decimated evenly)."""
+
+
+# -- tasks (run in workers) ------------------------------------------------------------------
+def _simulate_task(kind: str, data: dict, source: str, cache_dir: str, key: str) -> dict:
+    """Simulate a case (``kind="case"``) or its baseline (``"baseline"``) unless ``key`` is
+    cached; return a small status dict (never raises for a failed simulation)."""
+    os.environ.setdefault("MPLBACKEND", "Agg")
+    from cpva_mbs.errors import SimulationError
+    from cpva_mbs.model.loader import model_from_dict
+    from cpva_mbs.simulate import simulate, simulate_baseline
+    from cpva_mbs.studies.cache import ResultCache
+
+    store = ResultCache(cache_dir)
+    started = time.perf_counter()
+    try:
+        if store.has(key):
+            return {"key": key, "status": "complete", "cached": True, "wall_time_s": 0.0, "sim_wall_time_s": None}
+        model = model_from_dict(data, source=source)
+        if kind == "baseline":
+            result = simulate_baseline(model, cache=store, progress=False)
+        else:
+            failed = Path(cache_dir) / f"{key}_failed.npz"
+            result = simulate(model, progress=False, failed_result_path=failed)
+            store.put(key, result)
+        return {"key": key, "status": "complete", "cached": False, "wall_time_s": time.perf_counter() - started,
+                "sim_wall_time_s": result.wall_time}
+    except SimulationError as exc:
+        return {"key": key, "status": "failed", "error": str(exc), "failed_at_s": exc.time,
+                "wall_time_s": time.perf_counter() - started}
+    except ModelError as exc:
+        return {"key": key, "status": "invalid", "error": str(exc), "wall_time_s": time.perf_counter() - started}
+    except Exception as exc:  # keep the study going; the traceback goes to the case file
+        return {"key": key, "status": "error", "error": f"{type(exc).__name__}: {exc}",
+                "traceback": traceback.format_exc(), "wall_time_s": time.perf_counter() - started}
+
+
+def _analyse_task(name: str, data: dict, source: str, cache_dir: str, case_key: str, baseline_key: str,
+                  cases_dir: str, extra: dict) -> dict:
+    """Attenuation, swing and contact summary of a finished case; writes the case's JSON and
+    curves files atomically and returns the summary."""
+    os.environ.setdefault("MPLBACKEND", "Agg")
+    from cpva_mbs.analysis.attenuation import attenuation
+    from cpva_mbs.analysis.contact import contact_summary
+    from cpva_mbs.model.loader import model_from_dict
+    from cpva_mbs.studies.cache import ResultCache
+
+    store = ResultCache(cache_dir)
+    summary: dict[str, Any] = {"name": name, "case_key": case_key, "baseline_key": baseline_key, **extra}
+    try:
+        model = model_from_dict(data, source=source)
+        result, baseline = store.get(case_key), store.get(baseline_key)
+        if result is None or baseline is None:
+            raise RuntimeError("result or baseline missing from the cache")
+        att = attenuation(result, baseline)
+        summary.update(att.to_dict())
+        summary.update({
+            "status": "complete",
+            "title": model.meta.title,
+            "orderwise_percent": {f"{o.order:g}": o.percent for o in att.orders},
+            "wall_time_s": result.wall_time,
+            "baseline_wall_time_s": baseline.wall_time,
+            "step_s": result.meta.get("step"),
+            "solver": result.meta.get("solver"),
+            "end_time_s": float(result.time[-1]),
+            "coordinates": len(result.coordinate_names),
+            "morphologies": [g.morphology for g in model.absorbers],
+        })
+        contact = contact_summary(result, model.excitation.ramp_time)
+        if contact is not None:
+            summary["contact_summary"] = contact
+        _save_curves(Path(cases_dir) / f"{slug(name)}_curves.npz", att, result)
+    except Exception as exc:
+        summary.update({"status": "error", "error": f"analysis: {type(exc).__name__}: {exc}",
+                        "traceback": traceback.format_exc()})
+    write_json(Path(cases_dir) / f"{slug(name)}.json", summary)
+    return summary
+
+
+def _save_curves(path: Path, att, result) -> None:
+    """What the report plots, decimated: acceleration histories, spectra, swing."""
+    from cpva_mbs.fileio import atomic_savez
+
+    step = max(1, len(att.time) // CURVE_POINTS)
+    step0 = max(1, len(att.time_without) // CURVE_POINTS)
+    top = att.band[1] * 1.25
+    sw, so = att.spectrum_with, att.spectrum_without
+    keep_w, keep_o = sw.order <= top, so.order <= top
+    swing = result.swing
+    atomic_savez(
+        path,
+        time=att.time[::step],
+        acceleration=att.acceleration_with[::step],
+        time_without=att.time_without[::step0],
+        acceleration_without=att.acceleration_without[::step0],
+        spectrum_order=sw.order[keep_w],
+        spectrum_frequency=sw.frequency[keep_w],
+        spectrum_amplitude=sw.amplitude[keep_w],
+        spectrum_order_without=so.order[keep_o],
+        spectrum_amplitude_without=so.amplitude[keep_o],
+        swing=swing[::step] if swing.size else np.zeros((0, 0)),
+        window=np.asarray(sw.window, dtype=float),
+    )
+
+
+# -- planning (in the calling process) -------------------------------------------------------
+@dataclass
+class _Plan:
+    case: StudyCase
+    key: str | None = None
+    baseline_key: str | None = None
+    cost: float = 1.0
+    error: str | None = None
+
+
+@dataclass
+class _Sim:
+    key: str
+    kind: str
+    data: dict
+    source: str
+    cost: float
+    dependents: list[str] = field(default_factory=list)
+
+
+def _estimate_cost(model, step: float) -> float:
+    """Relative cost of a simulation: steps x coordinates, x5 for the implicit solver
+    (Newton iterations; measured ~20 us per step and coordinate for the roller-slot model
+    against ~4 us for RK67)."""
+    from cpva_mbs.simulate import DEFAULT_SOLVER
+
+    steps = model.simulation.end_time / step
+    size = model.build_tree().size
+    preferred = [g.preferred_solver for g in model.absorbers if g.preferred_solver]
+    solver = model.simulation.solver or (preferred[0] if preferred else DEFAULT_SOLVER)
+    return steps * size * (5.0 if solver == "generalized_alpha" else 1.0)
+
+
+def plan_study(study: Study, cache_dir: Path) -> tuple[list[_Plan], dict[str, _Sim]]:
+    """Cache keys, baselines (deduplicated) and cost estimates of every case."""
+    from cpva_mbs.simulate import baseline_plan, default_step
+    from cpva_mbs.studies.cache import cache_key
+
+    plans: list[_Plan] = []
+    sims: dict[str, _Sim] = {}
+    for case in study.cases:
+        plan = _Plan(case)
+        plans.append(plan)
+        try:
+            model = case.model()
+            if not model.absorbers:
+                raise ModelError("the model has no [[absorbers]]: nothing to compare against its baseline",
+                                 source=case.source)
+            if not model.excitation.orders:
+                raise ModelError("the model has no [excitation]: attenuation is undefined", source=case.source)
+            step = model.simulation.step or default_step(model)
+            plan.key = cache_key(model)
+            base, base_step, plan.baseline_key = baseline_plan(model)
+            plan.cost = _estimate_cost(model, step)
+        except CpvaError as exc:
+            plan.error = str(exc)
+            continue
+        sims.setdefault(plan.key, _Sim(plan.key, "case", case.data, case.source, plan.cost)).dependents.append(case.name)
+        if plan.baseline_key not in sims:
+            sims[plan.baseline_key] = _Sim(plan.baseline_key, "baseline", case.data, case.source,
+                                           _estimate_cost(base, base_step))
+        sims[plan.baseline_key].dependents.append(case.name)
+    return plans, sims
+
+
+# -- executors -------------------------------------------------------------------------------
+def make_executor(kind: str = "local", *, workers: int | None = None, scheduler: str | None = None):
+    """``(executor, close, capacity)``: a local process pool of ``workers`` (default: CPU count) or a
+    Dask executor on the cluster at ``scheduler`` (``"tcp://host:8786"``; ``None`` starts a
+    ``LocalCluster`` of ``workers`` single-threaded processes)."""
+    if kind == "local":
+        n = workers or os.cpu_count() or 1
+        pool = cf.ProcessPoolExecutor(max_workers=n)
+        return pool, lambda: pool.shutdown(wait=True, cancel_futures=True), n
+    if kind == "dask":
+        try:
+            from distributed import Client, LocalCluster
+        except ImportError:  # pragma: no cover - depends on the environment
+            raise CpvaError("the Dask executor needs the 'distributed' package: pip install 'cpva_mbs[dask]'") from None
+        cluster = None
+        if scheduler:
+            client = Client(scheduler)
+        else:
+            cluster = LocalCluster(n_workers=workers or os.cpu_count() or 1, threads_per_worker=1,
+                                   processes=True, dashboard_address=None)
+            client = Client(cluster)
+
+        def close() -> None:
+            client.close()
+            if cluster is not None:
+                cluster.close()
+
+        capacity = sum(client.nthreads().values()) or 1
+        return client.get_executor(pure=False), close, capacity
+    raise ValueError(f"unknown executor {kind!r}; expected 'local' or 'dask'")
+
+
+# -- the run ---------------------------------------------------------------------------------
+@dataclass
+class StudyRun:
+    """What :func:`run_study` did.
+
+    Attributes
+    ----------
+    study : Study
+    out : Path
+        Output folder (cases/, figures, report).
+    summaries : dict
+        Case name -> summary dict (status ``"complete"``, ``"failed"``, ``"invalid"`` or
+        ``"error"`` with ``"error"``).
+    wall_time_s : float
+        Wall time of the whole run, s.
+    simulated : int
+        Simulations actually run (not found in the cache).
+    cpu_time_s : float
+        Sum of the wall times of the simulations run, s (parallel efficiency =
+        cpu_time_s / (wall_time_s x workers)).
+    workers : int
+    """
+
+    study: Study
+    out: Path
+    summaries: dict[str, dict]
+    wall_time_s: float
+    simulated: int
+    cpu_time_s: float
+    workers: int
+
+    @property
+    def failed(self) -> list[str]:
+        return [n for n, s in self.summaries.items() if s.get("status") != "complete"]
+
+    @property
+    def parallel_efficiency(self) -> float:
+        if self.wall_time_s <= 0 or self.workers <= 0:
+            return float("nan")
+        return self.cpu_time_s / (self.wall_time_s * self.workers)
+
+
+def run_study(
+    study: Study,
+    out: str | Path,
+    *,
+    workers: int | None = None,
+    executor: str = "local",
+    scheduler: str | None = None,
+    cache_dir: str | Path | None = None,
+    progress: bool | None = None,
+    log: Callable[[str], None] | None = None,
+) -> StudyRun:
+    """Run every case of ``study`` not already finished in ``out`` and return the summaries.
+
+    Parameters
+    ----------
+    out : path
+        Output folder: ``cases/<name>.json`` and ``cases/<name>_curves.npz`` per case; the
+        simulations go to ``cache_dir`` (default ``out/results``).
+    workers : int, optional
+        Worker processes (default: CPU count).
+    executor : {"local", "dask"}
+    scheduler : str, optional
+        Dask scheduler address; without it ``executor="dask"`` starts a local cluster.
+    progress : bool, optional
+        Progress bar with ETA on stderr; ``None`` shows it when stderr is a terminal.
+    log : callable, optional
+        Receives one line per finished or failed case.
+    """
+    out = Path(out)
+    cases_dir = out / "cases"
+    cache = Path(cache_dir) if cache_dir is not None else out / "results"
+    cases_dir.mkdir(parents=True, exist_ok=True)
+    cache.mkdir(parents=True, exist_ok=True)
+    started = time.perf_counter()
+    plans, sims = plan_study(study, cache)
+    summaries: dict[str, dict] = {}
+    say = log or (lambda line: None)
+
+    pending: dict[str, _Plan] = {}
+    for plan in plans:
+        name = plan.case.name
+        if plan.error is not None:
+            summaries[name] = _failure(plan, "invalid", plan.error)
+            write_json(cases_dir / f"{slug(name)}.json", summaries[name])
+            say(f"{name}: invalid: {plan.error}")
+            continue
+        previous = _read_summary(cases_dir / f"{slug(name)}.json")
+        if (previous and previous.get("status") == "complete" and previous.get("case_key") == plan.key
+                and previous.get("baseline_key") == plan.baseline_key
+                and (cases_dir / f"{slug(name)}_curves.npz").exists()):
+            previous["reused"] = True
+            summaries[name] = previous
+            continue
+        pending[name] = plan
+    needed = {p.key for p in pending.values()} | {p.baseline_key for p in pending.values()}
+    todo = sorted((s for k, s in sims.items() if k in needed), key=lambda s: -s.cost)
+    n_workers = workers or os.cpu_count() or 1
+    simulated, cpu_time = 0, 0.0
+    sim_status: dict[str, dict] = {}
+
+    bar = None
+    show = progress if progress is not None else sys.stderr.isatty()
+    if show and todo:
+        from tqdm import tqdm
+
+        bar = tqdm(total=sum(s.cost for s in todo) + len(pending), unit="", desc=study.name[:30], file=sys.stderr,
+                   bar_format="{l_bar}{bar}| {percentage:3.0f}% [{elapsed}<{remaining}] {postfix}")
+        bar.set_postfix_str(f"0/{len(pending)} cases")
+
+    if pending:
+        pool, close, capacity = make_executor(executor, workers=n_workers, scheduler=scheduler)
+        n_workers = capacity
+        try:
+            futures: dict[Any, tuple[str, Any]] = {}
+            queue = list(todo)
+
+            def feed() -> None:
+                # At most one simulation per worker in flight: an analysis submitted meanwhile
+                # runs next instead of queueing behind every remaining simulation.
+                while queue and sum(1 for w, _ in futures.values() if w == "sim") < capacity:
+                    sim = queue.pop(0)
+                    fut = pool.submit(_simulate_task, sim.kind, sim.data, sim.source, str(cache), sim.key)
+                    futures[fut] = ("sim", sim)
+
+            feed()
+            analysed: set[str] = set()
+            done_cases = 0
+            while futures:
+                finished, _ = cf.wait(list(futures), return_when=cf.FIRST_COMPLETED)
+                for fut in finished:
+                    what, item = futures.pop(fut)
+                    if what == "sim":
+                        status = _outcome(fut, item.key)
+                        sim_status[item.key] = status
+                        if not status.get("cached") and status.get("status") == "complete":
+                            simulated += 1
+                            cpu_time += status.get("wall_time_s", 0.0)
+                        if bar is not None:
+                            bar.update(item.cost)
+                        for name in item.dependents:
+                            plan = pending.get(name)
+                            if plan is None or name in analysed:
+                                continue
+                            states = [sim_status.get(plan.key), sim_status.get(plan.baseline_key)]
+                            bad = [(which, s) for which, s in zip(("simulation", "baseline"), states)
+                                   if s is not None and s.get("status") != "complete"]
+                            if bad:
+                                which, status = bad[0]
+                                summaries[name] = _failure(plan, status["status"], f"{which}: {status.get('error')}",
+                                                           status)
+                                write_json(cases_dir / f"{slug(name)}.json", summaries[name])
+                                analysed.add(name)
+                                done_cases += 1
+                                say(f"{name}: {summaries[name]['status']}: {summaries[name]['error']}")
+                                if bar is not None:
+                                    bar.update(1)
+                                    bar.set_postfix_str(f"{done_cases}/{len(pending)} cases")
+                            elif all(s is not None for s in states):
+                                analysed.add(name)
+                                extra = {"label": plan.case.label, "figures": list(plan.case.figures),
+                                         "values": plan.case.values, "source": plan.case.source,
+                                         "paper_percent": plan.case.paper.percent, "paper_note": plan.case.paper.note,
+                                         "case_wall_time_s": sim_status[plan.key].get("sim_wall_time_s"),
+                                         "case_cached": bool(sim_status[plan.key].get("cached"))}
+                                afut = pool.submit(_analyse_task, name, plan.case.data, plan.case.source, str(cache),
+                                                   plan.key, plan.baseline_key, str(cases_dir), extra)
+                                futures[afut] = ("analysis", plan)
+                    else:
+                        plan = item
+                        name = plan.case.name
+                        try:
+                            summaries[name] = fut.result()
+                        except Exception as exc:  # a crashed worker
+                            summaries[name] = _failure(plan, "error", f"analysis worker: {type(exc).__name__}: {exc}")
+                            write_json(cases_dir / f"{slug(name)}.json", summaries[name])
+                        done_cases += 1
+                        s = summaries[name]
+                        if s.get("status") == "complete":
+                            say(f"{name}: %Att {s['attenuation_percent']:.2f} % ({_fmt_s(s.get('case_wall_time_s'))})")
+                        else:
+                            say(f"{name}: {s.get('status')}: {s.get('error')}")
+                        if bar is not None:
+                            bar.update(1)
+                            bar.set_postfix_str(f"{done_cases}/{len(pending)} cases")
+                feed()
+        finally:
+            close()
+            if bar is not None:
+                bar.close()
+    ordered = {plan.case.name: summaries[plan.case.name] for plan in plans if plan.case.name in summaries}
+    return StudyRun(study, out, ordered, time.perf_counter() - started, simulated, cpu_time, n_workers)
+
+
+def _fmt_s(value) -> str:
+    return "cached" if value is None else f"{value:.1f} s"
+
+
+def _outcome(fut, key: str) -> dict:
+    try:
+        return fut.result()
+    except Exception as exc:  # the worker died (BrokenProcessPool, a Dask worker lost, ...)
+        return {"key": key, "status": "error", "error": f"worker: {type(exc).__name__}: {exc}"}
+
+
+def _failure(plan: _Plan, status: str, error: str, details: dict | None = None) -> dict:
+    out = {"name": plan.case.name, "status": status, "error": error, "case_key": plan.key,
+           "baseline_key": plan.baseline_key, "label": plan.case.label, "figures": list(plan.case.figures),
+           "values": plan.case.values, "source": plan.case.source, "paper_percent": plan.case.paper.percent,
+           "paper_note": plan.case.paper.note}
+    if details:
+        for k in ("failed_at_s", "traceback"):
+            if k in details:
+                out[k] = details[k]
+    return out
+
+
+def _read_summary(path: Path) -> dict | None:
+    try:
+        return json.loads(path.read_text())
+    except (OSError, ValueError):
+        return None
