@@ -56,6 +56,11 @@ class Section:
         return default
 
     # -- getters -------------------------------------------------------------------------
+    def raw(self, key: str, default: Any = _MISSING) -> Any:
+        """The field's TOML value unchecked (for fields of mixed type that the caller
+        validates itself), marked as used; ``default`` when absent."""
+        return self._get(key, default)
+
     def number(
         self,
         key: str,

@@ -1,0 +1,476 @@
+"""Engine driveline for start-up: a chain of inertias with a DMF, starter and cylinders.
+
+The start-up paper's eq. (7) (DOMAIN §7): inertias I1..In on one axis, neighbours joined by
+shafts (stiffness K_i, relative damping), each inertia damped to ground, and one neighbour
+pair joined by the DMF element of :mod:`cpva_mbs.rotors.dmf_elements` (multistage arc
+springs, stick-slip hysteresis, end stop) instead of a shaft. A shaft of infinite stiffness
+(``"rigid"``, the paper's K8 with the clutch open) lumps its two inertias into one body.
+
+Coordinates: every lumped body is a root joint of the tree whose coordinate is its absolute
+angle (rad); the mass matrix is diagonal, damping to ground is the joints' own viscous
+damping, and every coupling (shafts, DMF) is a force kernel. Absorbers ride on the DMF
+secondary, the ``"rotor"`` channel.
+
+Excitation is the driveline's own (no ``[excitation]`` table is needed):
+
+* the starter (:class:`~cpva_mbs.powertrain.starter.Starter`) on the ring-gear inertia (the
+  DMF primary, I7) until the crank speed first reaches its disengage speed (a latched
+  per-step state ``starter_engaged``);
+* the cylinders (:class:`~cpva_mbs.powertrain.engine_torque.Engine`) on the crank inertias
+  (I3..I6): gas torque from the cylinder-pressure model plus the reciprocating velocity
+  torque; combustion starts once the crank speed first reaches the firing speed (latched
+  state ``ignition``); the fuel command comes from
+* the idle governor (:class:`~cpva_mbs.powertrain.governor.IdleGovernor`), PI on the
+  ring-gear speed, whose integrator is the rate of a virtual uncoupled coordinate
+  ``governor_integral`` (unit inertia; its rate is the integral in rad).
+
+The chain's highest natural frequencies (crankshaft modes, ~2.6 kHz for the paper's chain)
+bound the explicit step: :meth:`DrivelineRotor.stable_step`.
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass, field, replace
+from typing import ClassVar
+
+import numpy as np
+
+from cpva_mbs.mechanics import Channel, DiscreteState, Link, TreeSystem
+from cpva_mbs.model.reader import Section
+from cpva_mbs.powertrain.engine_torque import CrankGeometry, Engine
+from cpva_mbs.powertrain.governor import IdleGovernor
+from cpva_mbs.powertrain.starter import Starter
+from cpva_mbs.rotors.base import Rotor, RotorMount
+from cpva_mbs.rotors.dmf import ArcSpring, _arc_spring
+from cpva_mbs.rotors.dmf_elements import play_update
+
+RK_STABILITY = {"rk44": 2.0 * math.sqrt(2.0), "rk67": 1.3}
+"""Stable omega*h on the imaginary axis of the explicit fixed-step solvers for the lightly
+damped chain: RK44's bound is 2 sqrt(2) = 2.83; Exudyn's RK67, measured on the paper's
+chain, diverges at omega h = 1.63 and runs at 1.31, so RK44 is the cheaper choice here."""
+STEP_SAFETY = 0.9
+"""Fraction of the stability bound used by :meth:`DrivelineRotor.stable_step`."""
+
+
+@dataclass(frozen=True)
+class DrivelineRotor(Rotor):
+    """Start-up driveline (SI; see the module docstring).
+
+    Parameters
+    ----------
+    inertias : tuple of float
+        I1..In, kg m^2.
+    shaft_stiffness : tuple of float
+        n-1 stiffnesses between neighbours, N m/rad; ``math.inf`` = rigid joint (lumped);
+        the DMF pair's entry is ignored (0.0).
+    dmf_pair : int
+        The DMF joins inertia ``dmf_pair`` (primary, 1-based) and ``dmf_pair + 1``.
+    arc_spring : ArcSpring
+        The DMF element.
+    speed_rpm : float
+        Nominal speed: the governor's idle target, rpm. The run starts at
+        ``initial_speed_rpm``.
+    shaft_damping : tuple of float
+        n-1 relative viscous dampings of the shafts, N m s/rad (the DMF pair's: 0; the DMF's
+        own damping is ``arc_spring.damping``).
+    ground_damping : tuple of float
+        n viscous dampings to ground, N m s/rad.
+    cylinder_inertias : tuple of int
+        1-based inertia carrying cylinder k's crank throw (k = 1..cylinders).
+    ring_gear : int or None
+        1-based inertia with the starter ring gear (default: the DMF primary).
+    starter, engine, governor : optional
+        None switches that excitation off (a free driveline).
+    initial_speed_rpm : float
+        Speed of every inertia at t = 0, rpm.
+    initial_crank_angle_deg : float
+        Crank angle at t = 0 (0 = cylinder 1 at its firing TDC), deg.
+    """
+
+    type: ClassVar[str] = "driveline"
+
+    inertias: tuple[float, ...]
+    shaft_stiffness: tuple[float, ...]
+    dmf_pair: int
+    arc_spring: ArcSpring
+    speed_rpm: float = 850.0
+    shaft_damping: tuple[float, ...] = ()
+    ground_damping: tuple[float, ...] = ()
+    cylinder_inertias: tuple[int, ...] = (3, 4, 5, 6)
+    ring_gear: int | None = None
+    starter: Starter | None = field(default_factory=Starter)
+    engine: Engine | None = field(default_factory=Engine)
+    governor: IdleGovernor | None = field(default_factory=IdleGovernor)
+    initial_speed_rpm: float = 0.0
+    initial_crank_angle_deg: float = 0.0
+
+    def __post_init__(self) -> None:
+        n = len(self.inertias)
+        if n < 2 or any(not (math.isfinite(i) and i > 0) for i in self.inertias):
+            raise ValueError(f"driveline: inertias: expected at least two numbers > 0 kg m^2, got {list(self.inertias)}")
+        if len(self.shaft_stiffness) != n - 1:
+            raise ValueError(f"driveline: shaft_stiffness: expected {n - 1} entries (one per neighbour pair)")
+        if not 1 <= self.dmf_pair <= n - 1:
+            raise ValueError(f"driveline: dmf_pair: expected an inertia number 1..{n - 1}, got {self.dmf_pair}")
+        for name, length in (("shaft_damping", n - 1), ("ground_damping", n)):
+            value = getattr(self, name)
+            if not value:
+                object.__setattr__(self, name, (0.0,) * length)
+            elif len(value) != length or any(not (math.isfinite(c) and c >= 0) for c in value):
+                raise ValueError(f"driveline: {name}: expected {length} numbers >= 0 N m s/rad")
+        for k, stiffness in enumerate(self.shaft_stiffness):
+            if k != self.dmf_pair - 1 and not stiffness > 0:
+                raise ValueError(f"driveline: shaft_stiffness[{k}]: expected a stiffness > 0 N m/rad or rigid")
+        ring = self.ring_gear if self.ring_gear is not None else self.dmf_pair
+        object.__setattr__(self, "ring_gear", ring)
+        if not 1 <= ring <= n:
+            raise ValueError(f"driveline: ring_gear: expected an inertia number 1..{n}, got {ring}")
+        if self.engine is not None:
+            if len(self.cylinder_inertias) != self.engine.cylinders:
+                raise ValueError(
+                    f"driveline: cylinder_inertias: expected {self.engine.cylinders} inertia numbers (one per cylinder)"
+                )
+            if any(not 1 <= c <= n for c in self.cylinder_inertias):
+                raise ValueError(f"driveline: cylinder_inertias: expected inertia numbers 1..{n}")
+        if not (math.isfinite(self.speed_rpm) and self.speed_rpm > 0):
+            raise ValueError(f"driveline: speed_rpm must be > 0, got {self.speed_rpm!r}")
+        if self.governor is not None and self.governor.idle_speed_rpm != self.speed_rpm:
+            # the rotor's nominal speed is the governor's target (one number in the model file)
+            object.__setattr__(self, "governor", replace(self.governor, idle_speed_rpm=self.speed_rpm))
+        if not (math.isfinite(self.initial_speed_rpm) and self.initial_speed_rpm >= 0):
+            raise ValueError("driveline: initial_speed_rpm must be >= 0")
+        groups = self.groups()
+        if groups.index(self._group_of(self.dmf_pair - 1)) == groups.index(self._group_of(self.dmf_pair)):
+            raise ValueError("driveline: the DMF pair cannot be rigid")
+
+    # -- structure -----------------------------------------------------------------------
+    def groups(self) -> list[tuple[int, ...]]:
+        """Rigidly joined inertias (0-based indices), in chain order: one body each."""
+        out: list[list[int]] = [[0]]
+        for k, stiffness in enumerate(self.shaft_stiffness):
+            if math.isinf(stiffness) and k != self.dmf_pair - 1:
+                out[-1].append(k + 1)
+            else:
+                out.append([k + 1])
+        return [tuple(g) for g in out]
+
+    def _group_of(self, inertia: int) -> tuple[int, ...]:
+        return next(g for g in self.groups() if inertia in g)
+
+    def body_of(self, inertia: int) -> int:
+        """Body (coordinate) index of the 1-based inertia number ``inertia``."""
+        return next(b for b, g in enumerate(self.groups()) if inertia - 1 in g)
+
+    def body_names(self) -> list[str]:
+        return ["+".join(f"I{i + 1}" for i in g) for g in self.groups()]
+
+    def chain_matrices(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(M, C, K) of the lumped chain linearised at zero twist (DMF: first stage
+        stiffness and its viscous damping; hysteresis and end stop left out), SI."""
+        groups = self.groups()
+        m = len(groups)
+        mass = np.diag([sum(self.inertias[i] for i in g) for g in groups])
+        damp = np.diag([sum(self.ground_damping[i] for i in g) for g in groups])
+        stiff = np.zeros((m, m))
+        for k, (a, b, stiffness, c) in enumerate(self._couplings()):
+            if k == self._dmf_coupling():
+                stiffness, c = self.arc_spring.stiffness[0], self.arc_spring.damping
+            for mat, value in ((stiff, stiffness), (damp, c)):
+                mat[a, a] += value
+                mat[b, b] += value
+                mat[a, b] -= value
+                mat[b, a] -= value
+        return mass, damp, stiff
+
+    def _couplings(self) -> list[tuple[int, int, float, float]]:
+        """(body a, body b, stiffness, relative damping) of every non-rigid neighbour pair."""
+        out = []
+        for k, stiffness in enumerate(self.shaft_stiffness):
+            a, b = self.body_of(k + 1), self.body_of(k + 2)
+            if a != b:
+                out.append((a, b, stiffness, self.shaft_damping[k]))
+        return out
+
+    def _dmf_coupling(self) -> int:
+        a = self.body_of(self.dmf_pair)
+        return next(k for k, c in enumerate(self._couplings()) if c[0] == a)
+
+    def natural_frequencies_hz(self) -> np.ndarray:
+        """Undamped natural frequencies of :meth:`chain_matrices`, Hz (ascending; the first
+        is the rigid-body zero)."""
+        mass, _, stiff = self.chain_matrices()
+        inv = 1.0 / np.sqrt(np.diag(mass))
+        values = np.linalg.eigvalsh(stiff * inv[:, None] * inv[None, :])
+        return np.sqrt(np.clip(values, 0.0, None)) / (2.0 * math.pi)
+
+    def stable_step(self, solver: str = "rk44") -> float:
+        """Fixed step (s) for an explicit solver: ``STEP_SAFETY`` x the stability bound
+        omega_max h of :data:`RK_STABILITY` at the highest natural frequency (stiffest DMF
+        stage, so the bound holds at any twist), rounded down to 2 significant digits."""
+        if solver not in RK_STABILITY:
+            raise ValueError(f"no stability bound for solver {solver!r}; expected one of {sorted(RK_STABILITY)}")
+        stiffest = replace(self, arc_spring=replace(self.arc_spring, stiffness=(max(self.arc_spring.stiffness),),
+                                                    stage_limits=(), hysteresis_torque=(0.0,)))
+        omega = 2.0 * math.pi * float(stiffest.natural_frequencies_hz()[-1])
+        raw = STEP_SAFETY * RK_STABILITY[solver] / omega
+        exponent = math.floor(math.log10(raw)) - 1
+        return math.floor(raw / 10.0**exponent) * 10.0**exponent
+
+    # -- Rotor interface -----------------------------------------------------------------
+    @classmethod
+    def from_section(cls, sec: Section) -> "DrivelineRotor":
+        inertias = sec.numbers("inertias", positive=True, unit="kg m^2")
+        n = len(inertias)
+        stiffness, dmf_pair = _read_shafts(sec, n)
+        speed = sec.number("speed_rpm", 850.0, positive=True, unit="rpm")
+        shaft_damping = sec.numbers("shaft_damping", (0.0,) * (n - 1), nonnegative=True, length=n - 1, unit="N m s/rad")
+        ground_damping = sec.numbers("ground_damping", (0.0,) * n, nonnegative=True, length=n, unit="N m s/rad")
+        if shaft_damping[dmf_pair - 1] != 0.0:
+            raise sec.error("shaft_damping", f"the DMF pair's entry (position {dmf_pair}) must be 0: "
+                            "the DMF's damping is arc_spring.damping")
+        initial_speed = sec.number("initial_speed_rpm", 0.0, nonnegative=True, unit="rpm")
+        initial_angle = sec.number("initial_crank_angle_deg", 0.0, unit="deg")
+        ring = _inertia_number(sec, "ring_gear", dmf_pair, n)
+        spring = _arc_spring(sec.section("arc_spring"))
+        starter = _read_starter(sec.section("starter", required=False))
+        engine_sec = sec.section("engine", required=False)
+        engine = _read_engine(engine_sec)
+        cylinders = (3, 4, 5, 6)
+        if engine_sec is not None:
+            cylinders = _cylinder_inertias(engine_sec, engine, n)
+            engine_sec.done()
+        governor = _read_governor(sec.section("governor", required=False), engine is not None)
+        sec.done(extra_allowed=("type",))
+        return cls(inertias, stiffness, dmf_pair, spring, speed, shaft_damping, ground_damping, cylinders, ring,
+                   starter, engine, governor, initial_speed, initial_angle)
+
+    def build(self, tree: TreeSystem) -> RotorMount:
+        groups = self.groups()
+        names = self.body_names()
+        omega0 = self.initial_speed_rpm * math.pi / 30.0
+        angle0 = math.radians(self.initial_crank_angle_deg)
+        bodies = []
+        for g, name in zip(groups, names):
+            bodies.append(tree.add_link(Link(
+                name, -1, "revolute_z", (0.0, 0.0), 0.0, (0.0, 0.0), sum(self.inertias[i] for i in g),
+                q0=angle0, v0=omega0, damping=sum(self.ground_damping[i] for i in g),
+            )))
+        for k in range(len(self.inertias)):
+            tree.add_channel(f"I{k + 1}", Channel(((bodies[self.body_of(k + 1)], 1.0),)))
+        primary, secondary = bodies[self.body_of(self.dmf_pair)], bodies[self.body_of(self.dmf_pair + 1)]
+        ring = bodies[self.body_of(self.ring_gear)]
+        tree.add_channel("rotor", Channel(((secondary, 1.0),)))
+        tree.add_channel("primary", Channel(((primary, 1.0),)))
+        tree.add_channel("dmf_angle", Channel(((secondary, 1.0), (primary, -1.0))))
+        couplings = [(bodies[a], bodies[b], k, c) for j, (a, b, k, c) in enumerate(self._couplings())
+                     if j != self._dmf_coupling()]
+        spring = self.arc_spring
+        width = spring.hysteresis_width
+        anchor = None
+        if any(spring.levels):
+            anchor = tree.add_state(DiscreteState(
+                "dmf_hysteresis_anchor", 0.0, lambda q, q_t, a: play_update(q[secondary] - q[primary], a, width)))
+        starter, engine, governor = self.starter, self.engine, self.governor
+        engaged = ignition = None
+        if starter is not None:
+            engaged = tree.add_state(DiscreteState(
+                "starter_engaged", 1.0, lambda q, q_t, v: starter.engaged_update(q_t[ring], v)))
+        cylinders = []
+        feedforward = 1.0
+        integral = None
+        if engine is not None:
+            firing, synced = engine.firing_speed, angle0 + 2.0 * math.pi * engine.sync_revolutions
+
+            def fires(q, q_t, v):
+                return 1.0 if (v > 0.5 or (q_t[ring] >= firing and q[ring] >= synced)) else 0.0
+
+            ignition = tree.add_state(DiscreteState("ignition", 0.0, fires))
+            cylinders = [(bodies[self.body_of(c)], a) for c, a in zip(self.cylinder_inertias, engine.firing_angles())]
+            if governor is not None:
+                feedforward = self.governor_feedforward()
+                integral = tree.add_link(Link("governor_integral", -1, "revolute_z", (0.0, 0.0), 0.0, (0.0, 0.0), 1.0))
+                tree.add_channel("governor_integral", Channel(((integral, 1.0),), unit="rad s", kind="state"))
+
+        def fuel_command(xm, q_t):
+            if governor is None:
+                return ignition.current
+            return ignition.current * governor.command(xm, q_t[ring], q_t[integral], feedforward)
+
+        def forces(xm, t, q, q_t):
+            out = []
+            for a, b, k, c in couplings:
+                torque = k * (q[b] - q[a]) + c * (q_t[b] - q_t[a])
+                out.append((a, torque))
+                out.append((b, -torque))
+            x = q[secondary] - q[primary]
+            torque = spring.torque(xm, x, q_t[secondary] - q_t[primary], anchor.current if anchor is not None else 0.0)
+            out.append((secondary, torque))
+            out.append((primary, -torque))
+            if starter is not None:
+                out.append((ring, starter.torque(xm, q_t[ring], engaged.current)))
+            if cylinders:
+                fuel = fuel_command(xm, q_t)
+                for body, angle in cylinders:
+                    out.append((body, engine.cylinder_torque(xm, q[body] - angle, q_t[body], fuel)))
+                if integral is not None:
+                    rate = governor.integrator_rate(xm, q_t[ring], q_t[integral], feedforward)
+                    out.append((integral, ignition.current * rate))
+            return out
+
+        tree.add_force(forces)
+        tree.diagnostics["dmf_torque"] = lambda xm, t, q, q_t: spring.torque(
+            xm, q[secondary] - q[primary], q_t[secondary] - q_t[primary], anchor.current if anchor is not None else 0.0)
+        if starter is not None:
+            tree.diagnostics["starter_torque"] = lambda xm, t, q, q_t: starter.torque(xm, q_t[ring], engaged.current)
+        if cylinders:
+            tree.diagnostics["fuel_command"] = lambda xm, t, q, q_t: fuel_command(xm, q_t)
+
+            def engine_torque(xm, t, q, q_t):
+                fuel = fuel_command(xm, q_t)
+                total = 0.0
+                for body, angle in cylinders:
+                    total = total + engine.cylinder_torque(xm, q[body] - angle, q_t[body], fuel)
+                return total
+
+            tree.diagnostics["engine_torque"] = engine_torque
+        return RotorMount(excited=primary, mount=secondary)
+
+    def governor_feedforward(self) -> float:
+        """The fuel command whose cycle-mean gas torque balances the drag to ground at idle
+        speed (the governor's feed-forward, unless given), clamped to [0, 1]."""
+        if self.governor is not None and self.governor.feedforward is not None:
+            return self.governor.feedforward
+        if self.engine is None:
+            return 0.0
+        drag = sum(self.ground_damping) * self.speed
+        motored = self.engine.mean_gas_torque(0.0)
+        per_fuel = self.engine.mean_gas_torque(1.0) - motored
+        if per_fuel <= 0:
+            return 1.0
+        return min(max((drag - motored) / per_fuel, 0.0), 1.0)
+
+    def linear_model(self):
+        """The two-inertia DMF reduction: everything up to the primary lumped rigidly (the
+        crankshaft modes lie two decades above the DMF mode), first-stage stiffness."""
+        from cpva_mbs.analysis.linear import LinearRotor
+
+        k = self.dmf_pair
+        primary = sum(self.inertias[:k])
+        secondary = sum(self.inertias[k:])
+        return LinearRotor.dmf(primary, secondary, self.arc_spring.stiffness[0], damping=self.arc_spring.damping,
+                               primary_damping=sum(self.ground_damping[:k]),
+                               secondary_damping=sum(self.ground_damping[k:]))
+
+    def linear_channels(self) -> tuple[str, ...]:
+        return ("primary", "rotor")
+
+    def with_added_inertia(self, inertia: float) -> "DrivelineRotor":
+        values = list(self.inertias)
+        values[self.dmf_pair] += inertia
+        return replace(self, inertias=tuple(values))
+
+    def to_dict(self) -> dict:
+        out = {"type": self.type}
+        out.update(dataclasses.asdict(self))
+        return out
+
+
+# -- model-file reading ----------------------------------------------------------------------
+def _read_shafts(sec: Section, n: int) -> tuple[tuple[float, ...], int]:
+    """``shaft_stiffness``: n-1 entries, numbers > 0 (N m/rad), ``"rigid"`` or one ``"dmf"``."""
+    raw = sec.raw("shaft_stiffness")
+    if not isinstance(raw, list) or len(raw) != n - 1:
+        raise sec.error("shaft_stiffness", f"expected a list of {n - 1} entries (one per neighbour pair of the {n} inertias)")
+    values, dmf = [], []
+    for k, entry in enumerate(raw):
+        if entry == "dmf":
+            dmf.append(k + 1)
+            values.append(0.0)
+        elif entry == "rigid":
+            values.append(math.inf)
+        elif isinstance(entry, (int, float)) and not isinstance(entry, bool) and math.isfinite(entry) and entry > 0:
+            values.append(float(entry))
+        else:
+            raise sec.error("shaft_stiffness", f"position {k}: expected a stiffness > 0 N m/rad, \"rigid\" or \"dmf\", got {entry!r}")
+    if len(dmf) != 1:
+        raise sec.error("shaft_stiffness", f"expected exactly one \"dmf\" entry (the DMF between primary and secondary), got {len(dmf)}")
+    return tuple(values), dmf[0]
+
+
+def _inertia_number(sec: Section, key: str, default: int, n: int) -> int:
+    value = sec.integer(key, default, minimum=1)
+    if value > n:
+        raise sec.error(key, f"expected an inertia number 1..{n}, got {value}")
+    return value
+
+
+def _read_starter(sec: Section | None) -> Starter | None:
+    if sec is None:
+        return None
+    d = Starter()
+    starter = Starter(
+        sec.number("pinion_stall_torque", d.pinion_stall_torque, positive=True, unit="N m"),
+        sec.number("pinion_no_load_speed_rpm", d.pinion_no_load_speed_rpm, positive=True, unit="rpm"),
+        sec.number("gear_ratio", d.gear_ratio, positive=True),
+        sec.number("disengage_speed_rpm", d.disengage_speed_rpm, positive=True, unit="rpm"),
+    )
+    sec.done()
+    return starter
+
+
+def _read_engine(sec: Section | None) -> Engine | None:
+    if sec is None:
+        return None
+    g, d = CrankGeometry(), Engine()
+    geometry = CrankGeometry(
+        sec.number("bore", g.bore, positive=True, unit="m"),
+        sec.number("stroke", g.stroke, positive=True, unit="m"),
+        sec.number("conrod_length", g.conrod_length, positive=True, unit="m"),
+        sec.number("compression_ratio", g.compression_ratio, minimum=1.0001),
+    )
+    order = sec.raw("firing_order", list(d.firing_order))
+    if not (isinstance(order, list) and all(isinstance(c, int) and not isinstance(c, bool) for c in order)
+            and sorted(order) == list(range(1, len(order) + 1))):
+        raise sec.error("firing_order", f"expected each cylinder number 1..n exactly once, got {order!r}")
+    try:
+        return Engine(
+            geometry,
+            tuple(order),
+            sec.number("reciprocating_mass", d.reciprocating_mass, nonnegative=True, unit="kg"),
+            sec.number("intake_pressure", d.intake_pressure, positive=True, unit="Pa"),
+            sec.number("exhaust_pressure", d.exhaust_pressure, positive=True, unit="Pa"),
+            sec.number("ambient_pressure", d.ambient_pressure, positive=True, unit="Pa"),
+            sec.number("polytropic_exponent", d.polytropic_exponent, minimum=1.0001),
+            sec.number("heat_per_cycle", d.heat_per_cycle, nonnegative=True, unit="J"),
+            sec.number("start_of_combustion_deg", d.start_of_combustion_deg, minimum=-179.0, maximum=179.0, unit="deg"),
+            sec.number("combustion_duration_deg", d.combustion_duration_deg, positive=True, unit="deg"),
+            sec.number("wiebe_a", d.wiebe_a, positive=True),
+            sec.number("wiebe_m", d.wiebe_m, nonnegative=True),
+            sec.number("firing_speed_rpm", d.firing_speed_rpm, positive=True, unit="rpm"),
+            sec.number("sync_revolutions", d.sync_revolutions, nonnegative=True, unit="revolutions"),
+        )
+    except ValueError as exc:
+        raise sec.error(None, str(exc)) from None
+
+
+def _cylinder_inertias(sec: Section, engine: Engine, n: int) -> tuple[int, ...]:
+    raw = sec.raw("cylinder_inertias", [3, 4, 5, 6])
+    if not (isinstance(raw, list) and len(raw) == engine.cylinders
+            and all(isinstance(c, int) and not isinstance(c, bool) and 1 <= c <= n for c in raw)):
+        raise sec.error("cylinder_inertias", f"expected {engine.cylinders} inertia numbers 1..{n} (one per cylinder), got {raw!r}")
+    return tuple(raw)
+
+
+def _read_governor(sec: Section | None, has_engine: bool) -> IdleGovernor | None:
+    if sec is None:
+        return IdleGovernor() if has_engine else None
+    d = IdleGovernor()
+    governor = IdleGovernor(
+        d.idle_speed_rpm,  # replaced by the rotor's speed_rpm
+        sec.number("proportional_gain", d.proportional_gain, nonnegative=True),
+        sec.number("integral_gain", d.integral_gain, nonnegative=True, unit="1/s"),
+        sec.number("feedforward", None, minimum=0.0, maximum=1.0),
+    )
+    sec.done()
+    return governor
