@@ -59,16 +59,10 @@ class RawSolution:
     """Diagnostic signals at the sample times (see ``TreeSystem.diagnostics``)."""
 
 
-def build_system(tree: TreeSystem):
-    """Create the Exudyn ``SystemContainer`` and ``MainSystem`` for ``tree``.
-
-    Returns ``(system_container, mbs, handles)``; ``handles`` keeps the symbolic user function
-    and the sensor indices alive.
-    """
-    container = exudyn.SystemContainer()
-    mbs = container.AddSystem()
-    n = tree.size
-    links = tree.links
+def _add_kinematic_tree(mbs, links, parents, copies=()):
+    """One ``NodeGenericODE2`` and ``ObjectKinematicTree`` for ``links`` (local ``parents``);
+    the links in ``copies`` are trunk copies of a split tree: no mass, inertia or damping."""
+    n = len(links)
     node = mbs.AddNode(
         eii.NodeGenericODE2(
             referenceCoordinates=[0.0] * n,
@@ -81,25 +75,26 @@ def build_system(tree: TreeSystem):
     transforms = exudyn.Matrix3DList()
     offsets = exudyn.Vector3DList()
     coms = exudyn.Vector3DList()
-    for link in links:
+    for j, link in enumerate(links):
         # Planar model: only I_zz acts for RevoluteZ joints; the other diagonal entries only
         # keep the 3D inertia tensor positive definite for the tree's internal algebra.
-        izz = link.inertia
+        izz = 0.0 if j in copies else link.inertia
         inertias.Append(np.diag([izz, izz, izz]))
         c, s_ = math.cos(link.joint_rotation), math.sin(link.joint_rotation)
         transforms.Append(np.array([[c, -s_, 0.0], [s_, c, 0.0], [0.0, 0.0, 1.0]]))
         offsets.Append([link.joint_position[0], link.joint_position[1], 0.0])
         coms.Append([link.com[0], link.com[1], 0.0])
-    damping = [link.damping for link in links]
+    damping = [0.0 if j in copies else link.damping for j, link in enumerate(links)]
     # A massless END link (the coordinate of a PoseBody) makes the kinematic tree's dynamics
     # NaN in Exudyn 1.13.6 (measured; a massless middle link with a massive child runs);
     # 1e-12 kg on the link's origin is invisible (on the rotor axis for PoseBody placeholders).
-    masses = [link.mass if (link.mass > 0 or link.parent < 0) else 1e-12 for link in links]
+    masses = [0.0 if j in copies else (link.mass if (link.mass > 0 or parent < 0) else 1e-12)
+              for j, (link, parent) in enumerate(zip(links, parents))]
     kt = mbs.AddObject(
         eii.ObjectKinematicTree(
             nodeNumber=node,
             jointTypes=[_JOINTS[link.joint] for link in links],
-            linkParents=[link.parent for link in links],
+            linkParents=list(parents),
             jointTransformations=transforms,
             jointOffsets=offsets,
             linkInertiasCOM=inertias,
@@ -114,8 +109,45 @@ def build_system(tree: TreeSystem):
             visualization={"show": False, "showLinks": False, "showJoints": False, "color": [-1.0] * 4, "graphicsDataList": []},
         )
     )
-    handles: dict = {"node": node, "object": kt}
-    python_forces = n >= SYMBOLIC_MAX_SIZE
+    return node, kt
+
+
+class _LocalView:
+    """Original-index access ``v[i]`` to a split tree's local coordinate vector."""
+
+    __slots__ = ("vector", "local")
+
+    def __init__(self, vector, local):
+        self.vector, self.local = vector, local
+
+    def __getitem__(self, i):
+        return self.vector[self.local[i]]
+
+
+def build_system(tree: TreeSystem, *, split: bool = False):
+    """Create the Exudyn ``SystemContainer`` and ``MainSystem`` for ``tree``.
+
+    With ``split`` and at least :data:`SYMBOLIC_MAX_SIZE` coordinates, the tree is built as
+    several kinematic trees of fewer coordinates (:mod:`cpva_mbs.engine.partition`), each
+    with a symbolic force function, the trunk copies tied to the trunk by coordinate
+    constraints (implicit solver only); otherwise as one tree, with a Python force function
+    from :data:`SYMBOLIC_MAX_SIZE` coordinates on.
+
+    Returns ``(system_container, mbs, handles)``; ``handles`` keeps the symbolic user function
+    and the sensor indices alive; ``handles["layout"][i] = (node, local index)`` locates
+    original coordinate ``i``.
+    """
+    container = exudyn.SystemContainer()
+    mbs = container.AddSystem()
+    n = tree.size
+    links = tree.links
+    layout = None
+    if split and n >= SYMBOLIC_MAX_SIZE:
+        from cpva_mbs.engine.partition import partition
+
+        layout = partition(tree, SYMBOLIC_MAX_SIZE - 1)
+    handles: dict = {"partition": layout}
+    python_forces = n >= SYMBOLIC_MAX_SIZE and layout is None
     handles["python_forces"] = python_forces
     # Discrete states are named symbolic variables: the recorded expressions read them, the
     # pre-step function sets them (with Python forces: plain floats read at call time).
@@ -131,24 +163,70 @@ def build_system(tree: TreeSystem):
         for state in tree.states:
             state.current = float(state.initial)
     handles["state_symbols"] = symbols
-    if (tree.forces or tree.bodies) and python_forces:
+    if layout is None:
+        node, kt = _add_kinematic_tree(mbs, links, [link.parent for link in links])
+        handles["node"], handles["object"] = node, kt
+        nodes, objects = [node], [kt]
+        where = [(0, i) for i in range(n)]
+        if (tree.forces or tree.bodies) and python_forces:
 
-        def python_force(mbs_, t, item_number, q, q_t):
-            return tree.generalised_forces(PYMATH, t, q, q_t)
+            def python_force(mbs_, t, item_number, q, q_t):
+                return tree.generalised_forces(PYMATH, t, q, q_t)
 
-        mbs.SetObjectParameter(kt, "forceUserFunction", python_force)
-        handles["user_function"] = python_force
-    elif tree.forces or tree.bodies:
-        recorded = record_vector_function(
-            mbs, kt, "forceUserFunction", lambda t, q, q_t: tree.generalised_forces(SYMBOLIC, t, q, q_t), n
-        )
-        mbs.SetObjectParameter(kt, "forceUserFunction", recorded.function)
-        handles["user_function"] = recorded
-    if tree.bodies:
-        handles["pose_bodies"] = _add_pose_bodies(mbs, node, tree)
+            mbs.SetObjectParameter(kt, "forceUserFunction", python_force)
+            handles["user_function"] = python_force
+        elif tree.forces or tree.bodies:
+            recorded = record_vector_function(
+                mbs, kt, "forceUserFunction", lambda t, q, q_t: tree.generalised_forces(SYMBOLIC, t, q, q_t), n
+            )
+            mbs.SetObjectParameter(kt, "forceUserFunction", recorded.function)
+            handles["user_function"] = recorded
+        if tree.bodies:
+            handles["pose_bodies"] = _add_pose_bodies(mbs, node, tree.bodies, n, {i: i for i in range(n)})
+    else:
+        nodes, objects, recorded_functions, pose_objects = [], [], [], []
+        trunk = set(layout.trunk)
+        for p, part in enumerate(layout.parts):
+            part_links = [links[i] for i in part.members]
+            parents = [part.local[links[i].parent] if links[i].parent >= 0 else -1 for i in part.members]
+            copies = {part.local[i] for i in trunk} if p > 0 else set()
+            node, kt = _add_kinematic_tree(mbs, part_links, parents, copies)
+            nodes.append(node)
+            objects.append(kt)
+            size = len(part.members)
+            if part.kernels or part.bodies:
+
+                def part_forces(t, q, q_t, part=part, size=size):
+                    qv, vv = _LocalView(q, part.local), _LocalView(q_t, part.local)
+                    total: list = [SYMBOLIC.real(0.0)] * size
+                    for kernel in part.kernels:
+                        for index, value in kernel(SYMBOLIC, t, qv, vv):
+                            total[part.local[index]] = total[part.local[index]] + value
+                    for body in part.bodies:
+                        for index, value in body.forces(SYMBOLIC, t, qv, vv):
+                            total[part.local[index]] = total[part.local[index]] + value
+                    return total
+
+                recorded = record_vector_function(mbs, kt, "forceUserFunction", part_forces, size)
+                mbs.SetObjectParameter(kt, "forceUserFunction", recorded.function)
+                recorded_functions.append(recorded)
+            if part.bodies:
+                pose_objects.append(_add_pose_bodies(mbs, node, part.bodies, size, part.local))
+            if p > 0:  # the trunk copies follow the trunk: q_copy - q_trunk = 0
+                for i in layout.trunk:
+                    markers = [mbs.AddMarker(eii.MarkerNodeCoordinate(nodeNumber=nd, coordinate=j))
+                               for nd, j in ((nodes[0], layout.parts[0].local[i]), (node, part.local[i]))]
+                    mbs.AddObject(eii.ObjectConnectorCoordinate(
+                        markerNumbers=markers, visualization={"show": False, "drawSize": -1.0, "color": [-1.0] * 4}))
+        handles["node"], handles["object"] = nodes[0], objects[0]
+        handles["user_function"] = recorded_functions
+        handles["pose_bodies"] = pose_objects
+        where = [layout.home(i) for i in range(n)]
+    handles["nodes"], handles["objects"], handles["layout"] = nodes, objects, where
     for pin in tree.pins:
         markers = [
-            mbs.AddMarker(eii.MarkerKinematicTreeRigid(objectNumber=kt, linkNumber=link, localPosition=[p[0], p[1], 0.0]))
+            mbs.AddMarker(eii.MarkerKinematicTreeRigid(objectNumber=objects[where[link][0]], linkNumber=where[link][1],
+                                                       localPosition=[p[0], p[1], 0.0]))
             for link, p in ((pin.link_a, pin.point_a), (pin.link_b, pin.point_b))
         ]
         # Only in-plane x and y: the other axes hold identically in a planar tree and
@@ -161,29 +239,35 @@ def build_system(tree: TreeSystem):
             )
         )
     handles["sensors"] = [
-        mbs.AddSensor(eii.SensorNode(nodeNumber=node, outputVariableType=kind, storeInternal=True))
-        for kind in (
-            exudyn.OutputVariableType.Coordinates,
-            exudyn.OutputVariableType.Coordinates_t,
-            exudyn.OutputVariableType.Coordinates_tt,
-        )
+        [
+            mbs.AddSensor(eii.SensorNode(nodeNumber=node, outputVariableType=kind, storeInternal=True))
+            for kind in (
+                exudyn.OutputVariableType.Coordinates,
+                exudyn.OutputVariableType.Coordinates_t,
+                exudyn.OutputVariableType.Coordinates_tt,
+            )
+        ]
+        for node in nodes
     ]
     mbs.Assemble()
+    # Position of every original coordinate in the system's ODE2 vector (pre-step function).
+    handles["ode2_index"] = [mbs.GetNodeODE2Index(nodes[p]) + j for p, j in where]
     return container, mbs, handles
 
 
-def _add_pose_bodies(mbs, node, tree: TreeSystem):
+def _add_pose_bodies(mbs, node, bodies, n, local):
     """Mass matrix of every :class:`~cpva_mbs.mechanics.PoseBody` as an ``ObjectGenericODE2``
     on the tree's node (its entries add to the tree's). Exudyn 1.13.6 has no symbolic mass
     matrix user function, so this one is Python: a few Horner polynomials per body per call.
-    The bodies' velocity forces are in the tree's symbolic force function."""
-    n = tree.size
+    The bodies' velocity forces are in the tree's symbolic force function. ``local`` maps
+    original coordinates to the node's (``n`` coordinates)."""
     # Per body: its coordinate, its polynomial table and the flat indices it writes (the
     # pattern of PoseBody.mass_entries), so each call only interpolates and fills.
     plan = []
-    for body in tree.bodies:
+    for body in bodies:
         entries = body.mass_entries(0.0)
-        plan.append((body.coordinate, body.inertia, [(i * n + j) for (i, j), _ in entries], body.carrier))
+        carrier = tuple((local[i], c) for i, c in body.carrier)
+        plan.append((local[body.coordinate], body.inertia, [(local[i] * n + local[j]) for (i, j), _ in entries], carrier))
     flat = np.zeros(n * n)
 
     def mass_matrix(mbs_, t, item_number, q, q_t):
@@ -224,16 +308,24 @@ def solve(
     progress_interval: float = 0.5,
     spectral_radius: float = 0.9,
     newton_tolerance: float = 1e-6,
+    split: bool = True,
 ) -> RawSolution:
     """Integrate ``tree`` from t = 0 to ``end_time`` (s) with a fixed ``step`` (s).
 
     ``progress(t)`` is called about every ``progress_interval`` simulated seconds (s).
     A solver failure does not raise here: the returned :class:`RawSolution` has ``ok=False``
     and the samples up to the failure.
+
+    ``split``: with the implicit solver, build trees of :data:`SYMBOLIC_MAX_SIZE` or more
+    coordinates as several smaller trees with symbolic force functions (same equations,
+    about 2x faster for the roller-slot model; :func:`build_system`); ``False`` keeps one tree
+    with a Python force function.
     """
     if solver not in _SOLVERS:
         raise ValueError(f"unknown solver {solver!r}; expected one of {sorted(_SOLVERS)}")
-    container, mbs, handles = build_system(tree)
+    # Trees of 8+ coordinates are split for symbolic force functions; the trunk copies are
+    # constraints, which only the implicit solver takes.
+    container, mbs, handles = build_system(tree, split=split and solver == "generalized_alpha")
     steps = int(round(end_time / step))
     settings = exudyn.SimulationSettings()
     ti = settings.timeIntegration
@@ -267,6 +359,16 @@ def solve(
     clock = {"next": 0.0, "count": 0}
     system_data = mbs.systemData
     checks = tree.checks
+    ode2_index = handles["ode2_index"]
+    if ode2_index == list(range(len(ode2_index))):
+
+        def coordinates():
+            return list(system_data.GetODE2Coordinates()), list(system_data.GetODE2Coordinates_t())
+    else:
+
+        def coordinates():
+            q_all, v_all = system_data.GetODE2Coordinates(), system_data.GetODE2Coordinates_t()
+            return [q_all[k] for k in ode2_index], [v_all[k] for k in ode2_index]
 
     def pre_step(mbs_, t):
         if checks:
@@ -274,8 +376,7 @@ def solve(
             # run is then evaluated and cut at the first violation as usual.
             clock["count"] += 1
             if clock["count"] % 10 == 0:
-                q_now = list(system_data.GetODE2Coordinates())
-                v_now = list(system_data.GetODE2Coordinates_t())
+                q_now, v_now = coordinates()
                 for s in states:
                     s.current = values[s.name]
                 if any(kernel(PYMATH, t, q_now, v_now) > 0 for _, kernel in checks):
@@ -284,8 +385,7 @@ def solve(
                     for s in states:
                         s.current = symbols[s.name]
         if states:
-            q = list(system_data.GetODE2Coordinates())
-            q_t = list(system_data.GetODE2Coordinates_t())
+            q, q_t = coordinates()
             row = []
             for s in states:
                 value = s.update(q, q_t, values[s.name])
@@ -318,12 +418,15 @@ def solve(
     finally:
         exudyn.config.printToConsole = True
     wall = time.perf_counter() - start
-    data = [np.asarray(mbs.GetSensorStoredData(s)) for s in handles["sensors"]]
-    length = min(len(d) for d in data)
+    stored = [[np.asarray(mbs.GetSensorStoredData(s)) for s in node_sensors] for node_sensors in handles["sensors"]]
+    length = min(len(d) for node_data in stored for d in node_data)
     if length:
-        data = [d[:length].reshape(length, -1) for d in data]
-        t = data[0][:, 0]
-        q, q_t, q_tt = (d[:, 1:] for d in data)
+        stored = [[d[:length].reshape(length, -1) for d in node_data] for node_data in stored]
+        t = stored[0][0][:, 0]
+        if len(stored) == 1:
+            q, q_t, q_tt = (d[:, 1:] for d in stored[0])
+        else:  # columns of the original coordinates from the split trees
+            q, q_t, q_tt = (np.column_stack([stored[p][k][:, 1 + j] for p, j in handles["layout"]]) for k in range(3))
     else:
         t = np.zeros(0)
         q = q_t = q_tt = np.zeros((0, tree.size))
