@@ -86,7 +86,7 @@ def test_throttling_loss_is_the_pumping_work():
 
 
 def test_fired_cycle_work_grows_with_fuel_and_the_heat_release_follows_wiebe():
-    engine = Engine()
+    engine = replace(Engine(), intake_pressure=1e5, exhaust_pressure=1e5)
     w0, w1, w2 = (engine.mean_gas_torque(u) for u in (0.0, 0.5, 1.0))
     assert w0 == pytest.approx(0.0, abs=1e-9)
     assert w2 == pytest.approx(2 * w1, rel=1e-9)  # the pressure rise is linear in the heat
