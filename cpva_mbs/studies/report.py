@@ -156,47 +156,54 @@ def _num(value) -> str:
 
 
 def plot_comparison(title: str, members: list[tuple[str, dict]], cases_dir: Path):
-    """A figure in the style of the paper's Figs 13-18: the rotor acceleration of the bare
-    rotor and of each morphology vs time (top) and their spectra (bottom).
+    """A figure in the style of the paper's Figs 13-18: one panel per morphology with its
+    rotor acceleration vs time over the bare rotor's (grey), and their spectra below.
 
     ``members``: ``(label, summary)`` of the cases in the figure; curves are read from the
     ``_curves.npz`` files the runner wrote.
     """
     import matplotlib.pyplot as plt
 
-    fig, (ax_t, ax_f) = plt.subplots(2, 1, figsize=(8.5, 7.0))
-    baseline_drawn = False
-    window = None
-    for k, (label, summary) in enumerate(members):
+    curves = []
+    for label, summary in members:
         path = cases_dir / f"{slug(summary['name'])}_curves.npz"
-        if not path.exists():
-            continue
-        with np.load(path) as c:
-            color = _COLORS.get(label, f"C{k}")
+        if path.exists():
+            with np.load(path) as c:
+                curves.append((label, summary, {k: c[k] for k in c.files}))
+    n = max(1, len(curves))
+    fig = plt.figure(figsize=(8.5, 2.0 * n + 3.4))
+    grid = fig.add_gridspec(n + 1, 1, height_ratios=[1.0] * n + [1.6])
+    ax_f = fig.add_subplot(grid[n])
+    first = None
+    for k, (label, summary, c) in enumerate(curves):
+        ax_t = fig.add_subplot(grid[k], sharex=first, sharey=first)
+        first = first or ax_t
+        color = _COLORS.get(label, f"C{k}")
+        ax_t.plot(c["time_without"], c["acceleration_without"], lw=0.4, color="0.7", label="without CPVA")
+        ax_t.plot(c["time"], c["acceleration"], lw=0.4, color=color, label=f"{label}: %Att {summary['attenuation_percent']:.1f} %")
+        ax_t.set_ylabel("[rad/s$^2$]", fontsize=8)
+        ax_t.grid(True, alpha=0.3)
+        ax_t.legend(fontsize=7, loc="upper left")
+        if k < n - 1:
+            ax_t.tick_params(labelbottom=False)
+        else:
+            ax_t.set_xlabel("time [s]")
+        if k == 0:
             hz_per_order = c["spectrum_frequency"][-1] / c["spectrum_order"][-1]
-            if not baseline_drawn:
-                ax_t.plot(c["time_without"], c["acceleration_without"], lw=0.5, color="0.6", label="without CPVA")
-                ax_f.plot(c["spectrum_order_without"] * hz_per_order, c["spectrum_amplitude_without"], lw=1.0,
-                          color="0.6", label="without CPVA")
-                baseline_drawn = True
-                window = c["window"]
-            style = "--" if label.startswith("DIV") else "-"
-            ax_t.plot(c["time"], c["acceleration"], lw=0.5, color=color, ls=style,
-                      label=f"{label} ({summary['attenuation_percent']:.1f} %)")
-            ax_f.plot(c["spectrum_frequency"], c["spectrum_amplitude"], lw=0.9, color=color, ls=style, label=label)
-    ax_t.set_xlabel("time [s]")
-    ax_t.set_ylabel("rotor acceleration [rad/s$^2$]")
-    ax_t.grid(True, alpha=0.3)
-    ax_t.legend(fontsize=8, loc="upper right")
+            ax_f.plot(c["spectrum_order_without"] * hz_per_order, c["spectrum_amplitude_without"], lw=1.0,
+                      color="0.6", label="without CPVA")
+            window = c["window"]
+            ax_f.set_title(f"rotor acceleration spectra over the steady window {window[0]:.2f}-{window[1]:.2f} s",
+                           fontsize=9)
+        ax_f.plot(c["spectrum_frequency"], c["spectrum_amplitude"], lw=0.9, color=color,
+                  ls="--" if label.startswith("DIV") else "-", label=label)
     ax_f.set_xlabel("frequency [Hz]")
     ax_f.set_ylabel("amplitude [rad/s$^2$]")
     ax_f.set_yscale("log")
     ax_f.set_ylim(bottom=1e-3)
     ax_f.grid(True, alpha=0.3)
     ax_f.legend(fontsize=8, loc="upper right")
-    if window is not None:
-        ax_f.set_title(f"spectra over the steady window {window[0]:.2f}-{window[1]:.2f} s", fontsize=9)
-    fig.suptitle(title, fontsize=11)
+    fig.suptitle(f"{title}: rotor angular acceleration", fontsize=11)
     fig.tight_layout()
     return fig
 
