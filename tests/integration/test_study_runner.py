@@ -130,3 +130,23 @@ def test_cli_study_json(tmp_path):
     bad = subprocess.run([sys.executable, "-m", "cpva_mbs", "study", str(path), "--set", "nonsense"],
                          capture_output=True, text=True)
     assert bad.returncode == 2 and "FIELD=VALUE" in bad.stderr and "Traceback" not in bad.stderr
+
+
+def test_shipped_sweep_swing_scales_as_one_over_mass_speed_squared(tmp_path):
+    """models/.../study_pm_sweep.toml, 9 cases of 40 s (about 0.3 s each).
+
+    A tuned pendulum cancels the excitation torque T with its reaction, which for a point mass
+    is linear in m Omega^2 Phi (DOMAIN §2), so the steady swing amplitude Phi scales as
+    1 / (m Omega^2) at fixed T. The amplitude-dependent detuning (Phi^2/16, at most 0.4 rad
+    here: 1 %) and the 2nd harmonic bend that by a few per cent; 10 % is allowed."""
+    study = load_study(MODELS / "study_pm_sweep.toml")
+    assert len(study.cases) == 9 and study.swept_fields == ("absorbers.0.mass", "rotor.speed_rpm")
+    run = run_study(study, tmp_path / "out", workers=2, progress=False)
+    assert run.failed == []
+    ref = next(s for s in run.summaries.values() if s["values"] == {"absorbers.0.mass": 1.435, "rotor.speed_rpm": 875.0})
+    for s in run.summaries.values():
+        m, rpm = s["values"]["absorbers.0.mass"], s["values"]["rotor.speed_rpm"]
+        expected = ref["max_swing_rad"] * (1.435 / m) * (875.0 / rpm) ** 2
+        assert s["max_swing_rad"] == pytest.approx(expected, rel=0.10), s["name"]
+    files = write_report(run)
+    assert "sweep" in files and files["csv"].read_text().count("\n") == 10
