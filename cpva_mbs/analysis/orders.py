@@ -5,7 +5,9 @@ order over a band. Order tracking resamples the signal onto a uniform grid of th
 (crank) angle instead; over a window of N whole revolutions an order k that is a multiple of
 1/N is then exactly periodic, and its single-sided amplitude is
 ``A_k = |2/M sum_j s_j exp(-i k theta_j)|`` (M samples, window start excluded from the end).
-The window's mean and linear trend (the run-up's slowly changing level) are removed first.
+No trend is removed: over whole revolutions a constant level is orthogonal to every order, but
+a fitted linear trend is not (removing it would take 15 % off a sine of order 2); a slow trend
+of the signal leaks into order k by about its change over the window / (pi k).
 Time and speed of a window are those at its centre and its mean speed.
 """
 from __future__ import annotations
@@ -109,14 +111,6 @@ def window_starts(n_samples: int, samples_per_revolution: int, window_revolution
     return np.arange(0, n_samples - length + 1, hop), length
 
 
-def detrend(block: np.ndarray) -> np.ndarray:
-    """Remove the mean and the least-squares linear trend along the last axis."""
-    n = block.shape[-1]
-    x = np.arange(n) - 0.5 * (n - 1)
-    slope = (block * x).sum(axis=-1, keepdims=True) / (x * x).sum()
-    return block - block.mean(axis=-1, keepdims=True) - slope * x
-
-
 def order_track(
     time: np.ndarray,
     angle: np.ndarray,
@@ -157,7 +151,7 @@ def order_track(
     if not len(starts):
         raise ValueError("order_track: the signal covers less than one window")
     index = starts[:, None] + np.arange(length)[None, :]
-    block = detrend(values[index])
+    block = values[index]
     phase = theta[index]
     amplitude = np.empty((len(starts), len(orders)))
     for k, order in enumerate(orders):

@@ -15,7 +15,7 @@ Metrics per phase, primary (1: the DMF primary, I7) and secondary (2: the DMF se
   the absolute value of the relative rotation);
 * ``speed_fluctuation_rpm`` (primary, secondary) -- the paper's "difference between peak
   value and valley value of the speed": within every one-revolution crank-angle window the
-  peak-to-valley of the speed after removing the window's linear trend (the run-up's own
+  peak-to-valley of the speed after removing the chord between the window's ends (the run-up's own
   speed change is not a fluctuation), maximum over the windows of the phase, rpm.
 
 The paper's Table 2 speed fluctuations (about 9 rpm at idle next to a 2nd-order primary
@@ -32,7 +32,7 @@ from typing import Any
 
 import numpy as np
 
-from cpva_mbs.analysis.orders import OrderTrack, detrend, order_track, resample_to_angle, window_starts
+from cpva_mbs.analysis.orders import OrderTrack, order_track, resample_to_angle, window_starts
 
 RPM = 30.0 / math.pi
 
@@ -145,11 +145,11 @@ class StartupReport:
     def table(self) -> str:
         """Plain-text table of the metrics per phase."""
         rows = [f"{'phase':<6}{'interval [s]':>16}{'metric':>14}{'primary':>11}{'secondary':>11}{'gamma':>8}"
-                f"{'max DMF angle':>16}{'speed p-p prim/sec [rpm]':>26}"]
+                f"{'max DMF angle [rad]':>22}{'speed p-p prim/sec [rpm]':>26}"]
         for m in self.metrics.values():
             rows.append(
                 f"{m.name:<6}{f'{m.start:.3f}-{m.end:.3f}':>16}{m.metric:>14}{m.primary:11.1f}{m.secondary:11.1f}"
-                f"{m.gamma:8.3f}{f'{m.max_dmf_angle:.4f} ({m.max_dmf_angle / math.pi:.4f}pi)':>16}"
+                f"{m.gamma:8.3f}{f'{m.max_dmf_angle:.4f} ({m.max_dmf_angle / math.pi:.4f}pi)':>22}"
                 f"{f'{m.speed_fluctuation_rpm[0]:.1f} / {m.speed_fluctuation_rpm[1]:.1f}':>26}"
             )
         return "\n".join(rows)
@@ -204,10 +204,14 @@ class StartupReport:
 
 def speed_fluctuation(theta: np.ndarray, speed: np.ndarray, samples_per_revolution: int, hop: float = 0.125):
     """Per one-revolution window of a uniform angle grid: (window start index, length,
-    detrended peak-to-valley of ``speed``)."""
-    starts, length = window_starts(len(theta), samples_per_revolution, 1.0, hop)
-    index = starts[:, None] + np.arange(length)[None, :]
-    block = detrend(speed[index])
+    peak-to-valley of ``speed`` after removing the chord between the window's ends). The ends
+    are one revolution apart, so a ripple periodic in the revolution is untouched and a linear
+    run-up trend is removed exactly (a least-squares line would distort the ripple)."""
+    starts, length = window_starts(len(theta) - 1, samples_per_revolution, 1.0, hop)
+    index = starts[:, None] + np.arange(length + 1)[None, :]
+    block = speed[index]
+    chord = block[:, :1] + (block[:, -1:] - block[:, :1]) * (np.arange(length + 1) / length)[None, :]
+    block = block - chord
     return starts, length, block.max(axis=1) - block.min(axis=1)
 
 
@@ -252,7 +256,7 @@ def startup_metrics(
     metrics = {}
     for name, metric in (("A", "max |accel|"), ("B", f"max O{order:g}"), ("C", f"mean O{order:g}")):
         lo, hi = phases.bounds(name)
-        in_time = (time >= lo) & (time <= hi)
+        in_time = (time >= lo) & ((time < hi) if name != "C" else (time <= hi))
         values = []
         for side, (_, acc) in (("primary", primary), ("secondary", secondary)):
             if name == "A":

@@ -37,10 +37,12 @@ a 4-cylinder engine at constant speed this is the start-up paper's eq. (4) up to
 
 Defaults: a 2.0 L petrol four-cylinder (bore 86 mm, stroke 86 mm, rod 143.5 mm, compression
 ratio 10.5, 0.6 kg reciprocating mass per cylinder), firing order 1-3-4-2, polytropic
-exponent 1.3, intake 0.8 bar (part-throttle), exhaust and crankcase at 1 bar; Wiebe a = 5, m = 2 over 50 deg from 5 deg before
+exponent 1.3, intake 0.6 bar (throttled idle), exhaust and crankcase at 1 bar; Wiebe a = 5, m = 2 over 50 deg from 5 deg before
 TDC; fires once the crank has turned one revolution (synchronisation) and its speed exceeds
-200 rpm; 1000 J of heat per cylinder and cycle at full
-start fuel (about 23 mg of petrol, 60 % of the stoichiometric charge of a 0.5 L cylinder).
+200 rpm; 1200 J of heat per cylinder and cycle at full
+start fuel (about 28 mg of petrol, slightly rich for the 0.35 g of air a 0.5 L cylinder traps
+at 0.6 bar: start enrichment). Intake pressures of 0.8 bar and more lock the run-up in the
+DMF resonance (the secondary hammers the end stop; measured), 0.6 bar passes it.
 """
 from __future__ import annotations
 
@@ -180,11 +182,11 @@ class Engine:
     geometry: CrankGeometry = field(default_factory=CrankGeometry)
     firing_order: tuple[int, ...] = (1, 3, 4, 2)
     reciprocating_mass: float = 0.6
-    intake_pressure: float = 0.8e5
+    intake_pressure: float = 0.6e5
     exhaust_pressure: float = 1.0e5
     ambient_pressure: float = 1.0e5
     polytropic_exponent: float = 1.3
-    heat_per_cycle: float = 1000.0
+    heat_per_cycle: float = 1200.0
     start_of_combustion_deg: float = -5.0
     combustion_duration_deg: float = 50.0
     wiebe_a: float = 5.0

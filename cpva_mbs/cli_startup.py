@@ -1,0 +1,118 @@
+"""``cpva-mbs startup MODEL [--out DIR] [--json]``: simulate an engine start-up of a
+``driveline`` model, print the phase metrics (the start-up paper's a_A1max ... gamma, max DMF
+angle, speed fluctuation) and write the figures (speeds, DMF angle, 2nd-order acceleration vs
+time and vs speed, like the paper's Figs 7-17).
+
+Exit codes as :mod:`cpva_mbs.cli`: 0 success, 2 bad input, 3 simulation failed; errors are one
+line on stderr.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+from pathlib import Path
+
+from cpva_mbs.errors import CpvaError, ModelError, SimulationError
+
+EXIT_OK = 0
+EXIT_BAD_INPUT = 2
+EXIT_SIMULATION_FAILED = 3
+
+
+def add_parser(subparsers) -> argparse.ArgumentParser:
+    """Add the ``startup`` sub-command to an argparse sub-parser collection."""
+    p = subparsers.add_parser("startup", help="engine start-up of a driveline model: phases A/B/C and their metrics")
+    p.add_argument("model", help="model file (TOML) with [rotor] type = \"driveline\"")
+    p.add_argument("--out", type=Path, default=None, help="output folder (default: results/<model name>_startup)")
+    p.add_argument("--json", action="store_true", help="print one JSON object on stdout instead of the table")
+    p.add_argument("--end-time", type=float, default=None, help="override simulation.end_time, s")
+    p.add_argument("--step", type=float, default=None, help="override the fixed time step, s")
+    p.add_argument("--phases", default=None, metavar="A_END:C_START",
+                   help="give the phase boundaries in s instead of detecting them (e.g. 0.4:3)")
+    p.add_argument("--no-plots", action="store_true", help="skip the figures")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(run=run)
+    return p
+
+
+def _phases(text: str | None, end_time: float):
+    from cpva_mbs.analysis.startup import Phases
+
+    if text is None:
+        return None
+    try:
+        a_end, c_start = (float(v) for v in text.split(":"))
+        return Phases(a_end, c_start, end_time, detected=False)
+    except ValueError as exc:
+        raise ValueError(f"--phases: expected A_END:C_START in s with 0 < A_END < C_START < end time ({exc})") from None
+
+
+def run(args) -> int:
+    """Run the sub-command; returns the exit code."""
+    try:
+        return _run(args)
+    except ModelError as exc:
+        print(f"cpva-mbs: error: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except SimulationError as exc:
+        print(f"cpva-mbs: simulation failed: {exc}", file=sys.stderr)
+        return EXIT_SIMULATION_FAILED
+    except (CpvaError, ValueError) as exc:
+        print(f"cpva-mbs: error: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+
+
+def _run(args) -> int:
+    import cpva_mbs as cm
+    from cpva_mbs.startup import simulate_startup
+
+    for name in ("end_time", "step"):
+        value = getattr(args, name, None)
+        if value is not None and not (math.isfinite(value) and value > 0):
+            raise ValueError(f"--{name.replace('_', '-')}: expected a number > 0, got {value}")
+    model = cm.load_model(args.model)
+    end_time = args.end_time or model.simulation.end_time
+    phases = _phases(args.phases, end_time)
+    result, report = simulate_startup(model, end_time=args.end_time, step=args.step, phases=phases,
+                                      progress=False if args.quiet or args.json else None)
+    out = args.out or Path("results") / f"{Path(args.model).stem}_startup"
+    out.mkdir(parents=True, exist_ok=True)
+    result.save(out / "result.npz")
+    report.save_json(out / "startup.json")
+    figures = []
+    if not args.no_plots:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+
+        for fig in report.plot(out):
+            plt.close(fig)
+        figures = sorted(str(p) for p in out.glob("startup_*.png"))
+    if args.json:
+        print(json.dumps({**report.to_dict(), "out": str(out), "figures": figures}, allow_nan=True))
+    else:
+        print(model.meta.title)
+        print(report.table())
+        print("paper metrics: " + ", ".join(f"{k} = {v:.4g}" for k, v in report.paper_metrics().items()))
+        swing = report.extra.get("absorbers") or {}
+        if swing:
+            print("pendula max |swing| per phase [rad]: "
+                  + ", ".join(f"{k}: {max(v):.3f}" for k, v in swing["max_swing_rad"].items()))
+        print(f"written to {out}/")
+    return EXIT_OK
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Stand-alone entry (``python -m cpva_mbs.cli_startup MODEL``) until cli.py wires it."""
+    parser = argparse.ArgumentParser(prog="cpva-mbs")
+    sub = parser.add_subparsers(dest="command", required=True)
+    add_parser(sub)
+    args = parser.parse_args(["startup", *(sys.argv[1:] if argv is None else argv)])
+    return args.run(args)
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

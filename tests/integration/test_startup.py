@@ -1,0 +1,137 @@
+"""Start-up driveline: natural frequencies of the simulated chain vs an eigen-solve written
+here, the shipped baseline start-up, and the start-up command."""
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+import pytest
+import scipy.linalg
+
+import cpva_mbs as cm
+from cpva_mbs.cli_startup import main as startup_main
+from cpva_mbs.engine import solve
+from cpva_mbs.errors import ModelError
+from cpva_mbs.rotors.dmf import ArcSpring
+
+MODEL = Path(__file__).resolve().parents[2] / "models" / "zeng_dmf_startup" / "startup_baseline.toml"
+PAPER_I = [0.00515, 0.00978, 0.0072, 0.0075, 0.0081, 0.009, 0.133, 0.062 + 0.0781]  # I8 + I9 lumped
+PAPER_K = [19519.0, 252.7e3, 583.7e3, 581.2e3, 592.6e3, 710.3e3, 44.1]  # K1..K6, DMF stage 1
+
+
+def _paper_frequencies_hz():
+    """Undamped chain of eq. (7) with K8 infinite, solved here with SciPy."""
+    n = len(PAPER_I)
+    k = np.zeros((n, n))
+    for i, ki in enumerate(PAPER_K):
+        k[i:i + 2, i:i + 2] += ki * np.array([[1.0, -1.0], [-1.0, 1.0]])
+    w2 = scipy.linalg.eigh(k, np.diag(PAPER_I), eigvals_only=True)
+    return np.sqrt(np.clip(w2, 0, None)) / (2 * math.pi)
+
+
+def _free_chain():
+    model = cm.load_model(MODEL)
+    rotor = replace(model.rotor, starter=None, engine=None, governor=None, ground_damping=(),
+                    shaft_damping=(), arc_spring=ArcSpring((44.1,)))
+    return replace(model, rotor=rotor)
+
+
+def _spectrum_peak(signal, dt, f0):
+    window = np.hanning(len(signal))
+    spec = np.abs(np.fft.rfft((signal - signal.mean()) * window))
+    freqs = np.fft.rfftfreq(len(signal), dt)
+    band = np.flatnonzero(np.abs(freqs - f0) < 0.04 * f0)
+    i = band[np.argmax(spec[band])]
+    a, b, c = np.log(spec[i - 1:i + 2])
+    return freqs[i] + 0.5 * (a - c) / (a - 2 * b + c) * (freqs[1] - freqs[0]), spec[i] / np.median(spec[band])
+
+
+def test_simulated_chain_rings_at_the_eigenfrequencies():
+    expected = _paper_frequencies_hz()
+    model = _free_chain()
+    np.testing.assert_allclose(model.rotor.natural_frequencies_hz(), expected, rtol=1e-10, atol=1e-4)
+    tree = model.build_tree()
+    for link, v in zip(tree.links, (3.0, -2.0, 1.0, -1.5, 2.0, -1.0, 0.5, 0.0)):
+        link.v0 = v  # a kick that excites every mode
+    dt = 2.5e-5
+    raw = solve(tree, end_time=1.0, step=dt, solver="rk44")
+    assert raw.ok
+    twist = np.diff(raw.q, axis=1)  # shaft twists: every elastic mode shows in some of them
+    for f0 in expected[2:]:
+        peaks = [_spectrum_peak(twist[:, j], dt, f0) for j in range(twist.shape[1])]
+        f, prominence = max(peaks, key=lambda p: p[1])
+        assert prominence > 20, f"no clear peak near {f0:.1f} Hz"
+        assert f == pytest.approx(f0, rel=2e-3)  # 1 Hz bins, interpolated
+    # the DMF mode (3.77 Hz): period from the zero crossings of the DMF angle
+    tree = model.build_tree()
+    for link in tree.links:
+        link.v0 = 1.0 if link.name != "I8+I9" else -1.0
+    raw = solve(tree, end_time=3.0, step=1.5e-4, solver="rk44")
+    angle = raw.q[:, -1] - raw.q[:, -2]
+    up = np.flatnonzero((angle[:-1] < 0) & (angle[1:] >= 0))
+    crossings = raw.time[up] - angle[up] * (raw.time[up + 1] - raw.time[up]) / (angle[up + 1] - angle[up])
+    period = np.diff(crossings).mean()
+    assert 1.0 / period == pytest.approx(expected[1], rel=1e-3)
+
+
+@pytest.fixture(scope="module")
+def baseline_run():
+    from cpva_mbs.startup import simulate_startup
+
+    model = cm.load_model(MODEL)
+    return simulate_startup(model, end_time=1.5, progress=False)
+
+
+def test_baseline_start_up_reaches_idle_through_the_resonance(baseline_run):
+    result, report = baseline_run
+    speed = result.channel("primary", 1) * 30 / math.pi
+    late = result.time > 1.2
+    assert abs(speed[late].mean() - 850.0) < 10.0  # the governor holds idle
+    assert result.extra["state:starter_engaged"][-1] == 0.0 and result.extra["state:ignition"][-1] == 1.0
+    a, b, c = (report.metrics[k] for k in "ABC")
+    assert 0.1 < report.phases.a_end < 0.6
+    # B passes the DMF resonance: the largest relative angle and the least attenuation
+    assert b.max_dmf_angle > a.max_dmf_angle > c.max_dmf_angle
+    assert b.max_dmf_angle < result.meta["model"]["rotor"]["arc_spring"]["max_angle"]
+    assert c.gamma > 0.9 and b.gamma < c.gamma
+    # the DMF torque diagnostic is the spring + hysteresis torque the kernel applied
+    torque = result.extra["dmf_torque"]
+    assert np.isfinite(torque).all() and np.abs(torque).max() > 50.0
+
+
+def test_startup_command_writes_metrics_and_figures(tmp_path, capsys):
+    code = startup_main([str(MODEL), "--end-time", "1.5", "--out", str(tmp_path), "--json"])
+    assert code == 0
+    out = json.loads(capsys.readouterr().out)
+    assert set(out["paper_metrics"]) >= {"a_A1max", "a_B2max_O2", "a_C1ave_O2", "gamma_C"}
+    assert len(out["figures"]) == 4 and all(Path(f).exists() for f in out["figures"])
+    assert (tmp_path / "startup.json").exists()
+
+
+def test_startup_command_bad_input_is_one_line(tmp_path, capsys):
+    rigid = Path(__file__).resolve().parents[2] / "models" / "cirelli_morphologies" / "pm_order1.toml"
+    assert startup_main([str(rigid), "--out", str(tmp_path)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "driveline" in err
+    assert startup_main([str(MODEL), "--phases", "2:1", "--out", str(tmp_path)]) == 2
+
+
+@pytest.mark.parametrize("patch, field", [
+    ('shaft_stiffness = [19519.0, 252.7e3, 583.7e3, 581.2e3, 592.6e3, 710.3e3, "dmf", "dmf"]', "rotor.shaft_stiffness"),
+    ("firing_order = [1, 3, 3, 2]", "rotor.engine.firing_order"),
+    ("bore_mm = 86", "rotor.engine.bore_mm"),
+])
+def test_driveline_model_file_errors_name_the_field(tmp_path, patch, field):
+    text = MODEL.read_text()
+    if patch.startswith("shaft_stiffness"):
+        text = "\n".join(patch if line.startswith("shaft_stiffness") else line for line in text.splitlines())
+    else:
+        text = text.replace("[rotor.engine]\n", f"[rotor.engine]\n{patch}\n")
+    path = tmp_path / "bad.toml"
+    path.write_text(text)
+    with pytest.raises(ModelError) as info:
+        cm.load_model(path)
+    assert info.value.field == field and str(path) in str(info.value)
