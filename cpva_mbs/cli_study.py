@@ -78,7 +78,7 @@ def run(args) -> int:
         print(_table(run_))
         print(f"{len(run_.summaries)} cases in {run_.wall_time_s:.1f} s wall on {run_.workers} worker(s) "
               f"({run_.simulated} simulations run, parallel efficiency {100 * run_.parallel_efficiency:.0f} %)"
-              if math.isfinite(run_.parallel_efficiency) else
+              if run_.simulated else
               f"{len(run_.summaries)} cases in {run_.wall_time_s:.1f} s wall (all from the cache)")
         print(f"report: {files['markdown']} and {files['html']}")
     if run_.failed:
@@ -88,6 +88,17 @@ def run(args) -> int:
 
 
 def _table(run_) -> str:
+    if run_.study.analysis == "startup":
+        keys = ("a_A1max", "a_A2max", "a_B1max_O2", "a_B2max_O2", "a_C1ave_O2", "a_C2ave_O2",
+                "max_dmf_angle_B_pi", "speed_pp_primary_C_rpm")
+        lines = [f"{'case':<28} " + " ".join(f"{k:>18}" for k in keys)]
+        for name, s in run_.summaries.items():
+            if s.get("status") != "complete":
+                lines.append(f"{name:<28} {s.get('status', '?')}: {s.get('error', '')}")
+                continue
+            out = s.get("values_out", {})
+            lines.append(f"{name:<28} " + " ".join(f"{out.get(k, float('nan')):18.4g}" for k in keys))
+        return "\n".join(lines)
     lines = [f"{'case':<28} {'%Att':>7} {'paper':>6}  order-wise"]
     for name, s in run_.summaries.items():
         if s.get("status") != "complete":

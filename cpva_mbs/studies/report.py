@@ -41,16 +41,23 @@ class StudyTable:
     rows: list[dict]
     swept_fields: tuple[str, ...] = ()
     orders: tuple[str, ...] = ()
+    metrics: tuple[str, ...] = ()
 
     @classmethod
     def from_summaries(cls, summaries: dict[str, dict], swept_fields=()) -> "StudyTable":
-        rows, orders = [], []
+        rows, orders, metrics = [], [], []
         for name, s in summaries.items():
             ow = s.get("orderwise_percent", {}) or {}
             for o in ow:
                 if o not in orders:
                     orders.append(o)
+            out = s.get("values_out", {}) or {}
+            for k in out:
+                if k not in metrics:
+                    metrics.append(k)
             swing = s.get("max_swing_rad")
+            if swing is None and isinstance(s.get("absorbers"), dict) and "max_swing_deg" in s["absorbers"]:
+                swing = math.radians(s["absorbers"]["max_swing_deg"])
             rows.append({
                 "name": name,
                 "label": s.get("label", name),
@@ -71,23 +78,32 @@ class StudyTable:
                 "step_s": s.get("step_s"),
                 "solver": s.get("solver"),
                 "figures": s.get("figures", []),
+                "metrics": out,
+                "paper_values": s.get("paper_values", {}) or {},
             })
         orders.sort(key=float)
-        return cls(rows, tuple(swept_fields), tuple(orders))
+        return cls(rows, tuple(swept_fields), tuple(orders), tuple(metrics))
 
     def to_csv(self, path: str | Path) -> Path:
         """All rows as CSV (%, deg, s), written atomically."""
         path = Path(path)
-        header = ["name", "label", "status", *self.swept_fields, "attenuation_percent", "paper_percent",
-                  *[f"orderwise_percent_order_{o}" for o in self.orders], "max_swing_deg", "wall_time_s", "error"]
+        attenuation = any(r["percent"] is not None for r in self.rows) or not self.metrics
+        paper_keys = [k for k in self.metrics if any(k in r["paper_values"] for r in self.rows)]
+        header = ["name", "label", "status", *self.swept_fields]
+        if attenuation:
+            header += ["attenuation_percent", "paper_percent", *[f"orderwise_percent_order_{o}" for o in self.orders]]
+        header += [*self.metrics, *[f"paper_{k}" for k in paper_keys], "max_swing_deg", "wall_time_s", "error"]
         buf = io.StringIO()
         writer = csv.writer(buf)
         writer.writerow(header)
         for r in self.rows:
-            writer.writerow([r["name"], r["label"], r["status"], *[r["values"].get(f) for f in self.swept_fields],
-                             _num(r["percent"]), _num(r["paper_percent"]),
-                             *[_num(r["orderwise"].get(o)) for o in self.orders], _num(r["max_swing_deg"]),
-                             _num(r["wall_time_s"]), r["error"] or ""])
+            row = [r["name"], r["label"], r["status"], *[r["values"].get(f) for f in self.swept_fields]]
+            if attenuation:
+                row += [_num(r["percent"]), _num(r["paper_percent"]), *[_num(r["orderwise"].get(o)) for o in self.orders]]
+            row += [*[_num(r["metrics"].get(k)) for k in self.metrics],
+                    *[_num(r["paper_values"].get(k)) for k in paper_keys],
+                    _num(r["max_swing_deg"]), _num(r["wall_time_s"]), r["error"] or ""]
+            writer.writerow(row)
         return write_text(path, buf.getvalue())
 
     def plot(self):
@@ -208,36 +224,10 @@ def plot_comparison(title: str, members: list[tuple[str, dict]], cases_dir: Path
     return fig
 
 
-# -- writing ---------------------------------------------------------------------------------
-def write_report(run, *, figures: bool = True) -> dict[str, Path]:
-    """Write ``report.md``, ``report.html``, ``summary.csv`` and the figures into ``run.out``.
-
-    ``run`` is the :class:`cpva_mbs.studies.runner.StudyRun`. Returns name -> path.
-    """
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    out = Path(run.out)
-    fig_dir = out / "figures"
-    fig_dir.mkdir(parents=True, exist_ok=True)
-    study = run.study
-    table = StudyTable.from_summaries(run.summaries, study.swept_fields)
-    files: dict[str, Path] = {"csv": table.to_csv(out / "summary.csv")}
+def _attenuation_blocks(run, table: "StudyTable", out: Path, fig_dir: Path, files: dict, figures: bool, plt) -> list:
+    """Report sections of an attenuation study."""
     blocks: list[tuple] = []
-    blocks.append(("h1", study.title))
-    if study.source:
-        blocks.append(("p", f"Source: {study.source}"))
-    if study.description:
-        blocks.append(("p", study.description))
     n_ok = sum(1 for r in table.rows if r["status"] == "complete")
-    blocks.append(("p", (
-        f"{len(table.rows)} cases, {n_ok} complete. Run on {os.cpu_count()} CPU(s) with {run.workers} worker(s): "
-        f"{run.wall_time_s:.1f} s wall, {run.simulated} simulation(s) run (the rest from the cache), "
-        f"{run.cpu_time_s:.1f} s of simulation time, parallel efficiency "
-        f"{_pct(run.parallel_efficiency)}. cpva_mbs {__version__}, "
-        f"{_dt.datetime.now(_dt.timezone.utc).isoformat(timespec='seconds')}.")))
     blocks.append(("p", _index_text(table)))
 
     blocks.append(("h2", "Attenuation"))
@@ -295,6 +285,121 @@ def write_report(run, *, figures: bool = True) -> dict[str, Path]:
             path = _save(fig, fig_dir / f"{slug(title)}.png", plt)
             files[f"figure:{title}"] = path
             blocks.append(("img", path, title))
+
+    return blocks
+
+
+STARTUP_METRICS = ("a_A1max", "a_A2max", "gamma_A", "a_B1max_O2", "a_B2max_O2", "gamma_B", "a_C1ave_O2",
+                   "a_C2ave_O2", "gamma_C")
+STARTUP_EXTREMES = tuple(f"max_dmf_angle_{p}_pi" for p in "ABC") + tuple(
+    f"speed_pp_{w}_{p}_rpm" for w in ("primary", "secondary") for p in "ABC")
+
+
+def _startup_blocks(run, table: "StudyTable", out: Path, fig_dir: Path, files: dict, figures: bool, plt) -> list:
+    """Report sections of a start-up study: the paper's metrics and extremes per phase, ours
+    beside the paper's where the study file gives them, and overlaid histories."""
+    blocks: list[tuple] = [("p", (
+        "Phases: A from the start to the starter's disengagement, B until the idle speed settles "
+        "(within 1 %), C the idle after it. a_*1 primary, a_*2 secondary flywheel angular acceleration "
+        "[rad/s^2]: A the maximum, B the maximum of the 2nd-order amplitude, C its average; "
+        "gamma = secondary / primary. DMF angle in units of pi rad; speed fluctuation peak-to-valley, rpm."))]
+    for title, keys in (("Start-up metrics", STARTUP_METRICS), ("DMF angle and speed fluctuation", STARTUP_EXTREMES)):
+        keys = [k for k in keys if k in table.metrics]
+        if not keys:
+            continue
+        rows = []
+        for r in table.rows:
+            if r["status"] != "complete":
+                rows.append([r["name"], r["status"], *[""] * len(keys)])
+                continue
+            cells = []
+            for k in keys:
+                ours, paper = r["metrics"].get(k), r["paper_values"].get(k)
+                digits = 3 if ("gamma" in k or k.endswith("_pi")) else 1
+                cells.append(_f(ours, digits) + (f" ({_f(paper, digits)})" if paper is not None else ""))
+            rows.append([r["name"], "complete", *cells])
+        blocks.append(("h2", title))
+        blocks.append(("table", ["case", "status", *keys], rows))
+    blocks.append(("p", "In parentheses: the paper's value, where the study file gives it."))
+    swings = [(r["name"], run.summaries[r["name"]].get("absorbers") or {}) for r in table.rows if r["status"] == "complete"]
+    swings = [(n, a) for n, a in swings if a.get("max_swing_rad")]
+    if swings:
+        blocks.append(("h2", "Pendula during the start-up"))
+        blocks.append(("table", ["case", "max swing A [deg]", "max swing B [deg]", "max swing C [deg]"],
+                       [[n, *[_f(math.degrees(max(a["max_swing_rad"][p])), 2) for p in "ABC"]] for n, a in swings]))
+    done = [(r["label"], run.summaries[r["name"]]) for r in table.rows if r["status"] == "complete"]
+    if figures and done:
+        fig = plot_startup_comparison(done, out / "cases")
+        files["startup_figure"] = _save(fig, fig_dir / "startup.png", plt)
+        blocks.append(("img", files["startup_figure"], "Speeds, DMF angle and 2nd-order secondary acceleration"))
+    return blocks
+
+
+def plot_startup_comparison(members: list[tuple[str, dict]], cases_dir: Path):
+    """Secondary speed, DMF relative angle and the 2nd-order amplitude of the secondary's
+    acceleration vs time for several start-ups (from the runner's curves files)."""
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(3, 1, figsize=(8.5, 8.5), sharex=True)
+    for k, (label, summary) in enumerate(members):
+        path = cases_dir / f"{slug(summary['name'])}_curves.npz"
+        if not path.exists():
+            continue
+        with np.load(path) as c:
+            speeds = [n for n in c.files if n.startswith("speed_rpm__")]
+            tracks = [n for n in c.files if n.startswith("track_amplitude__")]
+            color = f"C{k % 10}"
+            if speeds:
+                axes[0].plot(c["time"], c[speeds[-1]], lw=0.6, color=color, label=label)
+            axes[1].plot(c["time"], c["dmf_angle"] / math.pi, lw=0.6, color=color)
+            if tracks:
+                name = tracks[-1].split("__", 1)[1]
+                axes[2].plot(c[f"track_time__{name}"], c[tracks[-1]], lw=0.8, color=color)
+    axes[0].set_ylabel("secondary speed [rpm]")
+    axes[1].set_ylabel("DMF angle [pi rad]")
+    axes[2].set_ylabel("2nd-order accel. [rad/s$^2$]")
+    axes[2].set_xlabel("time [s]")
+    for ax in axes:
+        ax.grid(True, alpha=0.3)
+    axes[0].legend(fontsize=7, ncol=2)
+    fig.tight_layout()
+    return fig
+
+
+# -- writing ---------------------------------------------------------------------------------
+def write_report(run, *, figures: bool = True) -> dict[str, Path]:
+    """Write ``report.md``, ``report.html``, ``summary.csv`` and the figures into ``run.out``.
+
+    ``run`` is the :class:`cpva_mbs.studies.runner.StudyRun`. Returns name -> path.
+    """
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    out = Path(run.out)
+    fig_dir = out / "figures"
+    fig_dir.mkdir(parents=True, exist_ok=True)
+    study = run.study
+    table = StudyTable.from_summaries(run.summaries, study.swept_fields)
+    files: dict[str, Path] = {"csv": table.to_csv(out / "summary.csv")}
+    blocks: list[tuple] = []
+    blocks.append(("h1", study.title))
+    if study.source:
+        blocks.append(("p", f"Source: {study.source}"))
+    if study.description:
+        blocks.append(("p", study.description))
+    n_ok = sum(1 for r in table.rows if r["status"] == "complete")
+    blocks.append(("p", (
+        f"{len(table.rows)} cases, {n_ok} complete. Run on {os.cpu_count()} CPU(s) with {run.workers} worker(s): "
+        f"{run.wall_time_s:.1f} s wall, {run.simulated} simulation(s) run (the rest from the cache), "
+        f"{run.cpu_time_s:.1f} s of simulation time, parallel efficiency "
+        f"{_pct(run.parallel_efficiency)}. cpva_mbs {__version__}, "
+        f"{_dt.datetime.now(_dt.timezone.utc).isoformat(timespec='seconds')}.")))
+    if study.analysis == "startup":
+        blocks += _startup_blocks(run, table, out, fig_dir, files, figures, plt)
+    else:
+        blocks += _attenuation_blocks(run, table, out, fig_dir, files, figures, plt)
 
     if study.swept_fields:
         blocks.append(("h2", "Sweep"))

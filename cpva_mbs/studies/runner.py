@@ -32,24 +32,20 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Callable
 
-import numpy as np
 
 from cpva_mbs.errors import CpvaError, ModelError
 from cpva_mbs.fileio import write_json
 from cpva_mbs.studies.spec import Study, StudyCase, slug
 
-CURVE_POINTS = 12000
-"""Samples kept per acceleration history for the report's figures (decimated evenly)."""
-
-
 # -- tasks (run in workers) ------------------------------------------------------------------
-def _simulate_task(kind: str, data: dict, source: str, cache_dir: str, key: str) -> dict:
+def _simulate_task(kind: str, data: dict, source: str, cache_dir: str, key: str, analysis: str = "attenuation") -> dict:
     """Simulate a case (``kind="case"``) or its baseline (``"baseline"``) unless ``key`` is
     cached; return a small status dict (never raises for a failed simulation)."""
     os.environ.setdefault("MPLBACKEND", "Agg")
     from cpva_mbs.errors import SimulationError
     from cpva_mbs.model.loader import model_from_dict
-    from cpva_mbs.simulate import simulate, simulate_baseline
+    from cpva_mbs.simulate import simulate_baseline
+    from cpva_mbs.studies.analyses import ANALYSES
     from cpva_mbs.studies.cache import ResultCache
 
     store = ResultCache(cache_dir)
@@ -61,8 +57,7 @@ def _simulate_task(kind: str, data: dict, source: str, cache_dir: str, key: str)
         if kind == "baseline":
             result = simulate_baseline(model, cache=store, progress=False)
         else:
-            failed = Path(cache_dir) / f"{key}_failed.npz"
-            result = simulate(model, progress=False, failed_result_path=failed)
+            result = ANALYSES[analysis].simulate(model, Path(cache_dir) / f"{key}_failed.npz")
             store.put(key, result)
         return {"key": key, "status": "complete", "cached": False, "wall_time_s": time.perf_counter() - started,
                 "sim_wall_time_s": result.wall_time}
@@ -76,72 +71,29 @@ def _simulate_task(kind: str, data: dict, source: str, cache_dir: str, key: str)
                 "traceback": traceback.format_exc(), "wall_time_s": time.perf_counter() - started}
 
 
-def _analyse_task(name: str, data: dict, source: str, cache_dir: str, case_key: str, baseline_key: str,
-                  cases_dir: str, extra: dict) -> dict:
-    """Attenuation, swing and contact summary of a finished case; writes the case's JSON and
-    curves files atomically and returns the summary."""
+def _analyse_task(name: str, data: dict, source: str, cache_dir: str, case_key: str, baseline_key: str | None,
+                  cases_dir: str, extra: dict, analysis: str = "attenuation") -> dict:
+    """Summarise a finished case (:mod:`cpva_mbs.studies.analyses`); writes the case's JSON
+    and curves files atomically and returns the summary."""
     os.environ.setdefault("MPLBACKEND", "Agg")
-    from cpva_mbs.analysis.attenuation import attenuation
-    from cpva_mbs.analysis.contact import contact_summary
     from cpva_mbs.model.loader import model_from_dict
+    from cpva_mbs.studies.analyses import ANALYSES
     from cpva_mbs.studies.cache import ResultCache
 
     store = ResultCache(cache_dir)
     summary: dict[str, Any] = {"name": name, "case_key": case_key, "baseline_key": baseline_key, **extra}
     try:
         model = model_from_dict(data, source=source)
-        result, baseline = store.get(case_key), store.get(baseline_key)
-        if result is None or baseline is None:
+        result = store.get(case_key)
+        baseline = store.get(baseline_key) if baseline_key else None
+        if result is None or (baseline_key and baseline is None):
             raise RuntimeError("result or baseline missing from the cache")
-        att = attenuation(result, baseline)
-        summary.update(att.to_dict())
-        summary.update({
-            "status": "complete",
-            "title": model.meta.title,
-            "orderwise_percent": {f"{o.order:g}": o.percent for o in att.orders},
-            "wall_time_s": result.wall_time,
-            "baseline_wall_time_s": baseline.wall_time,
-            "step_s": result.meta.get("step"),
-            "solver": result.meta.get("solver"),
-            "end_time_s": float(result.time[-1]),
-            "coordinates": len(result.coordinate_names),
-            "morphologies": [g.morphology for g in model.absorbers],
-        })
-        contact = contact_summary(result, model.excitation.ramp_time)
-        if contact is not None:
-            summary["contact_summary"] = contact
-        _save_curves(Path(cases_dir) / f"{slug(name)}_curves.npz", att, result)
+        summary.update(ANALYSES[analysis].summarise(model, result, baseline, Path(cases_dir) / f"{slug(name)}_curves.npz"))
     except Exception as exc:
         summary.update({"status": "error", "error": f"analysis: {type(exc).__name__}: {exc}",
                         "traceback": traceback.format_exc()})
     write_json(Path(cases_dir) / f"{slug(name)}.json", summary)
     return summary
-
-
-def _save_curves(path: Path, att, result) -> None:
-    """What the report plots, decimated: acceleration histories, spectra, swing."""
-    from cpva_mbs.fileio import atomic_savez
-
-    step = max(1, len(att.time) // CURVE_POINTS)
-    step0 = max(1, len(att.time_without) // CURVE_POINTS)
-    top = att.band[1] * 1.25
-    sw, so = att.spectrum_with, att.spectrum_without
-    keep_w, keep_o = sw.order <= top, so.order <= top
-    swing = result.swing
-    atomic_savez(
-        path,
-        time=att.time[::step],
-        acceleration=att.acceleration_with[::step],
-        time_without=att.time_without[::step0],
-        acceleration_without=att.acceleration_without[::step0],
-        spectrum_order=sw.order[keep_w],
-        spectrum_frequency=sw.frequency[keep_w],
-        spectrum_amplitude=sw.amplitude[keep_w],
-        spectrum_order_without=so.order[keep_o],
-        spectrum_amplitude_without=so.amplitude[keep_o],
-        swing=swing[::step] if swing.size else np.zeros((0, 0)),
-        window=np.asarray(sw.window, dtype=float),
-    )
 
 
 # -- planning (in the calling process) -------------------------------------------------------
@@ -164,24 +116,13 @@ class _Sim:
     dependents: list[str] = field(default_factory=list)
 
 
-def _estimate_cost(model, step: float) -> float:
-    """Relative cost of a simulation: steps x coordinates, x5 for the implicit solver
-    (Newton iterations; measured ~20 us per step and coordinate for the roller-slot model
-    against ~4 us for RK67)."""
-    from cpva_mbs.simulate import DEFAULT_SOLVER
-
-    steps = model.simulation.end_time / step
-    size = model.build_tree().size
-    preferred = [g.preferred_solver for g in model.absorbers if g.preferred_solver]
-    solver = model.simulation.solver or (preferred[0] if preferred else DEFAULT_SOLVER)
-    return steps * size * (5.0 if solver == "generalized_alpha" else 1.0)
-
-
 def plan_study(study: Study, cache_dir: Path) -> tuple[list[_Plan], dict[str, _Sim]]:
     """Cache keys, baselines (deduplicated) and cost estimates of every case."""
-    from cpva_mbs.simulate import baseline_plan, default_step
+    from cpva_mbs.simulate import baseline_plan
+    from cpva_mbs.studies.analyses import ANALYSES
     from cpva_mbs.studies.cache import cache_key
 
+    analysis = ANALYSES[study.analysis]
     plans: list[_Plan] = []
     sims: dict[str, _Sim] = {}
     for case in study.cases:
@@ -189,22 +130,20 @@ def plan_study(study: Study, cache_dir: Path) -> tuple[list[_Plan], dict[str, _S
         plans.append(plan)
         try:
             model = case.model()
-            if not model.absorbers:
-                raise ModelError("the model has no [[absorbers]]: nothing to compare against its baseline",
-                                 source=case.source)
-            if not model.excitation.orders:
-                raise ModelError("the model has no [excitation]: attenuation is undefined", source=case.source)
-            step = model.simulation.step or default_step(model)
-            plan.key = cache_key(model)
-            base, base_step, plan.baseline_key = baseline_plan(model)
-            plan.cost = _estimate_cost(model, step)
+            analysis.check(model)
+            plan.key = cache_key(model, analysis=study.analysis if study.analysis != "attenuation" else None)
+            plan.cost = analysis.estimate(model)
+            if analysis.needs_baseline:
+                base, base_step, plan.baseline_key = baseline_plan(model)
+                base_cost = ANALYSES["attenuation"].estimate(base.with_end_time(model.simulation.end_time))
         except CpvaError as exc:
             plan.error = str(exc)
             continue
         sims.setdefault(plan.key, _Sim(plan.key, "case", case.data, case.source, plan.cost)).dependents.append(case.name)
+        if plan.baseline_key is None:
+            continue
         if plan.baseline_key not in sims:
-            sims[plan.baseline_key] = _Sim(plan.baseline_key, "baseline", case.data, case.source,
-                                           _estimate_cost(base, base_step))
+            sims[plan.baseline_key] = _Sim(plan.baseline_key, "baseline", case.data, case.source, base_cost)
         sims[plan.baseline_key].dependents.append(case.name)
     return plans, sims
 
@@ -337,7 +276,7 @@ def run_study(
             summaries[name] = previous
             continue
         pending[name] = plan
-    needed = {p.key for p in pending.values()} | {p.baseline_key for p in pending.values()}
+    needed = {p.key for p in pending.values()} | {p.baseline_key for p in pending.values() if p.baseline_key}
     todo = sorted((s for k, s in sims.items() if k in needed), key=lambda s: -s.cost)
     n_workers = workers or os.cpu_count() or 1
     simulated, cpu_time = 0, 0.0
@@ -364,7 +303,8 @@ def run_study(
                 # runs next instead of queueing behind every remaining simulation.
                 while queue and sum(1 for w, _ in futures.values() if w == "sim") < capacity:
                     sim = queue.pop(0)
-                    fut = pool.submit(_simulate_task, sim.kind, sim.data, sim.source, str(cache), sim.key)
+                    fut = pool.submit(_simulate_task, sim.kind, sim.data, sim.source, str(cache), sim.key,
+                                      study.analysis)
                     futures[fut] = ("sim", sim)
 
             feed()
@@ -386,7 +326,9 @@ def run_study(
                             plan = pending.get(name)
                             if plan is None or name in analysed:
                                 continue
-                            states = [sim_status.get(plan.key), sim_status.get(plan.baseline_key)]
+                            states = [sim_status.get(plan.key)]
+                            if plan.baseline_key is not None:
+                                states.append(sim_status.get(plan.baseline_key))
                             bad = [(which, s) for which, s in zip(("simulation", "baseline"), states)
                                    if s is not None and s.get("status") != "complete"]
                             if bad:
@@ -405,10 +347,11 @@ def run_study(
                                 extra = {"label": plan.case.label, "figures": list(plan.case.figures),
                                          "values": plan.case.values, "source": plan.case.source,
                                          "paper_percent": plan.case.paper.percent, "paper_note": plan.case.paper.note,
+                                         "paper_values": plan.case.paper.values,
                                          "case_wall_time_s": sim_status[plan.key].get("sim_wall_time_s"),
                                          "case_cached": bool(sim_status[plan.key].get("cached"))}
                                 afut = pool.submit(_analyse_task, name, plan.case.data, plan.case.source, str(cache),
-                                                   plan.key, plan.baseline_key, str(cases_dir), extra)
+                                                   plan.key, plan.baseline_key, str(cases_dir), extra, study.analysis)
                                 futures[afut] = ("analysis", plan)
                     else:
                         plan = item
@@ -421,7 +364,8 @@ def run_study(
                         done_cases += 1
                         s = summaries[name]
                         if s.get("status") == "complete":
-                            say(f"{name}: %Att {s['attenuation_percent']:.2f} % ({_fmt_s(s.get('case_wall_time_s'))})")
+                            head = f"%Att {s['attenuation_percent']:.2f} %" if "attenuation_percent" in s else "complete"
+                            say(f"{name}: {head} ({_fmt_s(s.get('case_wall_time_s'))})")
                         else:
                             say(f"{name}: {s.get('status')}: {s.get('error')}")
                         if bar is not None:
@@ -451,7 +395,7 @@ def _failure(plan: _Plan, status: str, error: str, details: dict | None = None) 
     out = {"name": plan.case.name, "status": status, "error": error, "case_key": plan.key,
            "baseline_key": plan.baseline_key, "label": plan.case.label, "figures": list(plan.case.figures),
            "values": plan.case.values, "source": plan.case.source, "paper_percent": plan.case.paper.percent,
-           "paper_note": plan.case.paper.note}
+           "paper_note": plan.case.paper.note, "paper_values": plan.case.paper.values}
     if details:
         for k in ("failed_at_s", "traceback"):
             if k in details:

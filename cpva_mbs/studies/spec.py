@@ -40,10 +40,14 @@ class PaperValue:
         The paper's %Att, %.
     note : str or None
         Why our value may differ (window, band, parameters the paper does not give).
+    values : dict
+        Other named values the paper gives (e.g. a start-up's ``a_A1max``), in the units of
+        the case summary's same-named values.
     """
 
     percent: float | None = None
     note: str | None = None
+    values: dict = field(default_factory=dict)
 
 
 @dataclass(frozen=True)
@@ -96,6 +100,9 @@ class Study:
         The sweep's fields (dotted paths), empty without a sweep.
     path : str or None
         The study file.
+    analysis : str
+        What each case computes (:data:`cpva_mbs.studies.analyses.ANALYSES`):
+        ``"attenuation"`` (default) or ``"startup"``.
     """
 
     name: str
@@ -105,6 +112,7 @@ class Study:
     description: str | None = None
     swept_fields: tuple[str, ...] = ()
     path: str | None = None
+    analysis: str = "attenuation"
 
     def models(self) -> list[Model]:
         """Every case's model, validated (the first invalid case raises)."""
@@ -231,6 +239,9 @@ def load_study(path: str | Path, *, overrides: dict | None = None) -> Study:
     title = head.string("title", name)
     cite = head.string("source", None)
     description = head.string("description", None)
+    from cpva_mbs.studies.analyses import ANALYSES
+
+    analysis = head.string("analysis", "attenuation", choices=sorted(ANALYSES))
     common = _flat_overrides(head, "overrides")
     replace = head.section("replace", required=False)
     tables = dict(replace.data) if replace is not None else {}
@@ -252,8 +263,13 @@ def load_study(path: str | Path, *, overrides: dict | None = None) -> Study:
         name_ = sec.string("name", model_path.stem)
         label = sec.string("label", name_)
         figures = _strings(sec, "figures")
+        paper_sec = sec.section("paper", required=False)
+        paper_values = {}
+        if paper_sec is not None:
+            paper_values = {k: paper_sec.number(k) for k in list(paper_sec.data)}
+            paper_sec.done()
         paper = PaperValue(sec.number("paper_percent", None, minimum=-1e9, maximum=100.0, unit="%"),
-                           sec.string("paper_note", None))
+                           sec.string("paper_note", None), paper_values)
         sec.done()
         cases.append(StudyCase(name_, case_data, _described(model_path, case_changes), label, figures, paper))
 
@@ -271,7 +287,7 @@ def load_study(path: str | Path, *, overrides: dict | None = None) -> Study:
             raise ModelError(f"duplicate case name {case.name!r} (also case {seen[case.name]}); give each a unique 'name'",
                              source=source, field=f"cases[{i}].name")
         seen[case.name] = i
-    study = Study(name, title, cases, cite, description, swept, source)
+    study = Study(name, title, cases, cite, description, swept, source, analysis)
     for case in study.cases:  # validate now: a typo fails before hours of computing
         case.model()
     return study

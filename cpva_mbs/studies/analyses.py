@@ -1,0 +1,174 @@
+"""What a study computes per case: one entry per kind of study, behind one interface.
+
+``attenuation`` (the default): each case against its baseline (absorbers removed or
+locked), %Att and order-wise attenuation, swing, roller contact. ``startup``: a driveline
+start-up, its phases and the start-up paper's metrics; no baseline.
+
+The runner (:mod:`cpva_mbs.studies.runner`) only calls :meth:`CaseAnalysis.check`,
+:meth:`~CaseAnalysis.simulate`, :meth:`~CaseAnalysis.estimate` and
+:meth:`~CaseAnalysis.summarise`, so it never asks which kind of study it runs.
+"""
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any, ClassVar
+
+import numpy as np
+
+from cpva_mbs.errors import ModelError
+from cpva_mbs.fileio import atomic_savez
+
+CURVE_POINTS = 12000
+"""Samples kept per history for the report's figures (decimated evenly)."""
+
+
+def _decimate(n: int) -> int:
+    return max(1, n // CURVE_POINTS)
+
+
+class CaseAnalysis:
+    """Interface of a kind of study (subclasses are stateless)."""
+
+    kind: ClassVar[str]
+    needs_baseline: ClassVar[bool] = False
+
+    def check(self, model) -> None:
+        """Raise :class:`ModelError` if ``model`` cannot be analysed this way."""
+
+    def settings(self, model) -> tuple[float, str | None]:
+        """The fixed step (s) and solver (``None``: the model's rule) of a case's run."""
+        from cpva_mbs.simulate import default_step
+
+        return model.simulation.step or default_step(model), None
+
+    def simulate(self, model, failed_path: Path):
+        """Run the case; a failure raises :class:`cpva_mbs.SimulationError`."""
+        from cpva_mbs.simulate import simulate
+
+        step, solver = self.settings(model)
+        return simulate(model, step=step, solver=solver, progress=False, failed_result_path=failed_path)
+
+    def estimate(self, model) -> float:
+        """Relative cost: steps x coordinates, x5 for the implicit solver (Newton iterations;
+        measured ~20 us per step and coordinate for the roller-slot model against ~4 us for
+        RK67)."""
+        from cpva_mbs.simulate import DEFAULT_SOLVER
+
+        step, solver = self.settings(model)
+        preferred = [g.preferred_solver for g in model.absorbers if g.preferred_solver]
+        solver = solver or model.simulation.solver or (preferred[0] if preferred else DEFAULT_SOLVER)
+        return model.simulation.end_time / step * model.build_tree().size * (5.0 if solver == "generalized_alpha" else 1.0)
+
+    def summarise(self, model, result, baseline, curves_path: Path) -> dict[str, Any]:
+        """The case's summary (JSON-ready) and its curves file for the report."""
+        raise NotImplementedError
+
+    @staticmethod
+    def _common(model, result) -> dict[str, Any]:
+        return {
+            "status": "complete",
+            "title": model.meta.title,
+            "wall_time_s": result.wall_time,
+            "step_s": result.meta.get("step"),
+            "solver": result.meta.get("solver"),
+            "end_time_s": float(result.time[-1]),
+            "coordinates": len(result.coordinate_names),
+            "morphologies": [g.morphology for g in model.absorbers],
+        }
+
+
+class AttenuationAnalysis(CaseAnalysis):
+    """Each case against its baseline: the paper's %Att (eq. 9) and order-wise attenuation."""
+
+    kind = "attenuation"
+    needs_baseline = True
+
+    def check(self, model) -> None:
+        if not model.absorbers:
+            raise ModelError("the model has no [[absorbers]]: nothing to compare against its baseline", source=model.path)
+        if not model.excitation.orders:
+            raise ModelError("the model has no [excitation]: attenuation is undefined", source=model.path)
+
+    def summarise(self, model, result, baseline, curves_path: Path) -> dict[str, Any]:
+        from cpva_mbs.analysis.attenuation import attenuation
+        from cpva_mbs.analysis.contact import contact_summary
+
+        att = attenuation(result, baseline)
+        summary = {**att.to_dict(), **self._common(model, result)}
+        summary["orderwise_percent"] = {f"{o.order:g}": o.percent for o in att.orders}
+        summary["baseline_wall_time_s"] = baseline.wall_time
+        contact = contact_summary(result, model.excitation.ramp_time)
+        if contact is not None:
+            summary["contact_summary"] = contact
+        step, step0 = _decimate(len(att.time)), _decimate(len(att.time_without))
+        top = att.band[1] * 1.25
+        sw, so = att.spectrum_with, att.spectrum_without
+        keep_w, keep_o = sw.order <= top, so.order <= top
+        swing = result.swing
+        atomic_savez(
+            curves_path,
+            time=att.time[::step],
+            acceleration=att.acceleration_with[::step],
+            time_without=att.time_without[::step0],
+            acceleration_without=att.acceleration_without[::step0],
+            spectrum_order=sw.order[keep_w],
+            spectrum_frequency=sw.frequency[keep_w],
+            spectrum_amplitude=sw.amplitude[keep_w],
+            spectrum_order_without=so.order[keep_o],
+            spectrum_amplitude_without=so.amplitude[keep_o],
+            swing=swing[::step] if swing.size else np.zeros((0, 0)),
+            window=np.asarray(sw.window, dtype=float),
+        )
+        return summary
+
+
+class StartupAnalysis(CaseAnalysis):
+    """A driveline start-up: phases A/B/C and the start-up paper's metrics per phase."""
+
+    kind = "startup"
+
+    def check(self, model) -> None:
+        from cpva_mbs.rotors.driveline import DrivelineRotor
+
+        if not isinstance(model.rotor, DrivelineRotor):
+            raise ModelError(f'a start-up study needs [rotor] type = "driveline", got {model.rotor.type!r}',
+                             source=model.path, field="rotor.type")
+
+    def settings(self, model) -> tuple[float, str | None]:
+        from cpva_mbs.startup import STARTUP_SOLVER, startup_step
+
+        solver = model.simulation.solver or STARTUP_SOLVER
+        return startup_step(model, solver), solver
+
+    def estimate(self, model) -> float:
+        step, _ = self.settings(model)
+        return model.simulation.end_time / step * model.build_tree().size
+
+    def summarise(self, model, result, baseline, curves_path: Path) -> dict[str, Any]:
+        from cpva_mbs.analysis.startup import analyse_startup
+        from cpva_mbs.startup import absorber_summary
+
+        report = analyse_startup(result)
+        summary = {**report.to_dict(), **self._common(model, result)}
+        summary["absorbers"] = absorber_summary(result, report.phases)
+        flat = dict(report.paper_metrics())
+        for name, m in report.metrics.items():
+            flat[f"max_dmf_angle_{name}_pi"] = m.max_dmf_angle / np.pi
+            flat[f"speed_pp_primary_{name}_rpm"] = m.speed_fluctuation_rpm[0]
+            flat[f"speed_pp_secondary_{name}_rpm"] = m.speed_fluctuation_rpm[1]
+        summary["values_out"] = flat
+        step = _decimate(len(report.time))
+        arrays = {"time": report.time[::step], "dmf_angle": report.dmf_angle[::step],
+                  "phases": np.array([report.phases.a_end, report.phases.c_start, report.phases.end])}
+        for name, values in report.speed_rpm.items():
+            arrays[f"speed_rpm__{name}"] = np.asarray(values)[::step]
+        for name, track in report.tracks.items():
+            arrays[f"track_time__{name}"] = track.time
+            arrays[f"track_speed__{name}"] = track.speed_rpm
+            arrays[f"track_amplitude__{name}"] = track.order(report.order)
+        atomic_savez(curves_path, **arrays)
+        return summary
+
+
+ANALYSES: dict[str, CaseAnalysis] = {a.kind: a for a in (AttenuationAnalysis(), StartupAnalysis())}
+"""Study kind (``[study] analysis``) -> its analysis."""
