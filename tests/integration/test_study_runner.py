@@ -150,3 +150,20 @@ def test_shipped_sweep_swing_scales_as_one_over_mass_speed_squared(tmp_path):
         assert s["max_swing_rad"] == pytest.approx(expected, rel=0.10), s["name"]
     files = write_report(run)
     assert "sweep" in files and files["csv"].read_text().count("\n") == 10
+
+
+def test_a_truncated_result_is_recomputed_and_stray_temp_files_are_ignored(tmp_path):
+    """What an interrupt can leave behind: temporary files (writes go to a temporary file and
+    are renamed) and, from a foreign writer, a truncated result. Neither may be taken as a
+    finished simulation."""
+    path = _study(tmp_path)
+    first = run_study(load_study(path), tmp_path / "out", workers=1, progress=False)
+    results = tmp_path / "out" / "results"
+    key = first.summaries["pm_order1"]["case_key"]
+    (results / f"{key}.npz").write_bytes((results / f"{key}.npz").read_bytes()[:200])
+    (results / f".{key}.npz.abc.tmp").write_bytes(b"partial")
+    (tmp_path / "out" / "cases" / "pm_order1.json").unlink()  # the case did not finish
+    again = run_study(load_study(path), tmp_path / "out", workers=1, progress=False)
+    assert again.simulated == 1 and again.failed == []
+    assert again.summaries["pm_order1"]["attenuation_percent"] == first.summaries["pm_order1"]["attenuation_percent"]
+    assert again.summaries["t_conv_order1"].get("reused")
