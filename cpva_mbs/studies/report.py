@@ -302,7 +302,7 @@ def _startup_blocks(run, table: "StudyTable", out: Path, fig_dir: Path, files: d
         "Phases: A from the start to the starter's disengagement, B until the idle speed settles "
         "(within 1 %), C the idle after it. a_*1 primary, a_*2 secondary flywheel angular acceleration "
         "[rad/s^2]: A the maximum, B the maximum of the 2nd-order amplitude, C its average; "
-        "gamma = secondary / primary. DMF angle in units of pi rad; speed fluctuation peak-to-valley, rpm."))]
+        "gamma = (primary - secondary) / primary (attenuation degree). DMF angle in units of pi rad; speed fluctuation peak-to-valley, rpm."))]
     for title, keys in (("Start-up metrics", STARTUP_METRICS), ("DMF angle and speed fluctuation", STARTUP_EXTREMES)):
         keys = [k for k in keys if k in table.metrics]
         if not keys:
