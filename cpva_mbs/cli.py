@@ -57,9 +57,10 @@ def _parser() -> argparse.ArgumentParser:
     des.add_argument("--json", action="store_true", help="print one JSON object on stdout")
     des.add_argument("--out", type=Path, default=None,
                      help="write design figures here (order vs swing amplitude of trapezoidal groups)")
-    from cpva_mbs import cli_study
+    from cpva_mbs import cli_startup, cli_study
 
     cli_study.add_parser(sub)
+    cli_startup.add_parser(sub)
     return parser
 
 
@@ -82,6 +83,10 @@ def main(argv: list[str] | None = None) -> int:
             from cpva_mbs import cli_study
 
             return cli_study.run(args)
+        if args.command == "startup":
+            from cpva_mbs import cli_startup
+
+            return cli_startup.run(args)
     except ModelError as exc:
         print(f"cpva-mbs: error: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
