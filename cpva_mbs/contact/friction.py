@@ -284,9 +284,11 @@ def friction_force(xm, v, creep, F_n, p: FrictionParameters):
     # Flat at v = 0 (not Table 1's |v| corner): the force must not fall with slip speed in stick.
     beta = cubic_step(xm, xm.abs(v), 0.0, 0.0, p.transition_velocity, 1.0)
     xi = (creep + p.stiction_time * v) / p.max_stiction_deformation
-    sliding = -p.dynamic * fn * beta * xm.sign(v)  # continuous: beta = 0 where sign jumps
-    stiction = -(1.0 - beta) * p.static * fn * regularized_sign(xm, xi, 1.0)
-    return stiction + sliding
+    sliding = p.dynamic * beta * xm.sign(v)  # continuous: beta = 0 where sign jumps
+    stiction = (1.0 - beta) * p.static * regularized_sign(xm, xi, 1.0)
+    # F_n factored out: a recorded expression evaluates every use of a subexpression again
+    # (Exudyn has no sharing), and the normal force is the costly one.
+    return -fn * (stiction + sliding)
 
 
 def creep_rate(xm, v, creep, p: FrictionParameters):

@@ -184,7 +184,10 @@ def normal_force(xm, delta, delta_dot, p: ContactParameters):
             rate = delta_dot  # sgn(x)|x|^1 == x; saves two nodes per call
         else:
             rate = xm.sign(delta_dot) * xm.abs(delta_dot) ** p.damping_exponent
-        force = elastic + p.damping * rate * dp**p.indentation_exponent
+        # dp * dp for the paper's m3 = 2: the recorded expression is evaluated at every use
+        # (no subexpression sharing), and a product is cheaper than pow (same value).
+        indentation = dp * dp if p.indentation_exponent == 2.0 else dp**p.indentation_exponent
+        force = elastic + p.damping * rate * indentation
     # No pulling: a separating contact with strong damping must not attract.
     force = xm.maximum(force, xm.real(0.0))
     return xm.where(delta > 0.0, force, xm.real(0.0))

@@ -4,7 +4,7 @@ solved headless; returns plain NumPy arrays. Exudyn's API stays in this package.
 from __future__ import annotations
 
 import math
-
+import operator
 import time
 from dataclasses import dataclass, field
 from typing import Callable
@@ -360,15 +360,16 @@ def solve(
     system_data = mbs.systemData
     checks = tree.checks
     ode2_index = handles["ode2_index"]
+    get_q, get_v = system_data.GetODE2Coordinates, system_data.GetODE2Coordinates_t
     if ode2_index == list(range(len(ode2_index))):
 
         def coordinates():
-            return list(system_data.GetODE2Coordinates()), list(system_data.GetODE2Coordinates_t())
+            return get_q().tolist(), get_v().tolist()
     else:
+        pick = operator.itemgetter(*ode2_index)  # original order from the split trees' vector
 
         def coordinates():
-            q_all, v_all = system_data.GetODE2Coordinates(), system_data.GetODE2Coordinates_t()
-            return [q_all[k] for k in ode2_index], [v_all[k] for k in ode2_index]
+            return pick(get_q().tolist()), pick(get_v().tolist())
 
     def pre_step(mbs_, t):
         if checks:

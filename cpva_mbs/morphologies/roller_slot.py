@@ -434,7 +434,7 @@ class _RollerContact:
             tree.checks.append((
                 f"{self.name}: penetration {{value:.3g}} m beyond max_penetration = {bound:g} m into the {what} "
                 f"at t = {{time:.6g}} s (roller leaving its slot, or contact too soft)",
-                lambda xm, t, q, q_t, key=key: self.quantities(xm, q, q_t)[key] - bound,
+                lambda xm, t, q, q_t, key=key: self.penetration(xm, q, key) - bound,
             ))
 
     def _cap(self, xm, rho, phi):
@@ -454,6 +454,16 @@ class _RollerContact:
         ur = xm.where(phi > self.phi_hi, hi[1], lo[1])
         up = xm.where(phi > self.phi_hi, hi[2], lo[2])
         return pen, ur, up
+
+    def penetration(self, xm, q, key: str):
+        """One of the penetrations of :meth:`quantities` (m), without the rest: the engine's
+        run-time checks evaluate it in Python every 10th step."""
+        rho = q[self.i_rho]
+        if key == "penetration":
+            return rho - self.lk
+        if key == "inner_penetration":
+            return (self.lk - self.group.slot_clearance) - rho
+        return self._cap(xm, rho, q[self.i_phi])[0]
 
     def quantities(self, xm, q, q_t):
         """Penetrations (m), outer normal force per real roller (N), outer slip (m/s)."""
@@ -486,12 +496,18 @@ class _RollerContact:
         creep = xm.minimum(xm.maximum(self.sigma(phi, psi) - self.anchor.current, xm.real(-width)), xm.real(width))
         ft = friction_force(xm, rho * phi_t + r * omega, creep, fo, g.friction)
         # inner edge: normal force away from the centre, regularised Coulomb friction
-        fi = normal_force(xm, (self.lk - clr) - rho, -rho_t, g.contact)
-        fti = coulomb_force(xm, rho * phi_t - r * omega, fi, g.friction.dynamic, g.friction.transition_velocity)
-        # end caps: pushed back toward the cap centre
+        inner = (self.lk - clr) - rho
+        fi = normal_force(xm, inner, -rho_t, g.contact)
+        # Out of contact fi = 0 and so is the friction: where() skips evaluating it in the
+        # recorded expression (Exudyn's IfThenElse is lazy; no subexpression sharing, so each
+        # use costs a full evaluation). Same value (up to the sign of a zero) on every backend.
+        fti = xm.where(inner > 0.0, coulomb_force(xm, rho * phi_t - r * omega, fi, g.friction.dynamic,
+                                                  g.friction.transition_velocity), xm.real(0.0))
+        # end caps: pushed back toward the cap centre (only inside a cap: elsewhere fc = 0)
         cap, ur, up = self._cap(xm, rho, phi)
         fc = normal_force(xm, cap, xm.real(0.0), g.contact)
-        q_rho = -fo + fi - fc * ur
-        q_phi = (rho + r) * ft + (rho - r) * fti - fc * up * rho
+        in_cap = cap > 0.0
+        q_rho = -fo + fi - xm.where(in_cap, fc * ur, xm.real(0.0))
+        q_phi = (rho + r) * ft + (rho - r) * fti - xm.where(in_cap, fc * up * rho, xm.real(0.0))
         q_psi = r * ft - r * fti
         return [(self.i_rho, s * q_rho), (self.i_phi, s * q_phi), (self.i_psi, s * q_psi)]

@@ -36,7 +36,7 @@ def _pm_model(end):
 def test_partition_of_the_roller_slot_trees(models_dir):
     """Each part has at most 7 coordinates, the rotor is the trunk, every link is stored once,
     and every force kernel reads and writes coordinates of its own part only."""
-    for name, parts in (("cs_conv_order1", 2), ("cs_conv_orders12", 3)):
+    for name, parts in (("cs_conv_order1", 2), ("cs_conv_orders12", 4)):
         tree = cm.load_model(models_dir / "cirelli_morphologies" / f"{name}.toml").build_tree()
         layout = partition(tree, SYMBOLIC_MAX_SIZE - 1)
         assert layout is not None and layout.trunk == [0] and len(layout.parts) == parts
