@@ -34,13 +34,18 @@ _NICE = (1.0, 1.25, 2.0, 2.5, 4.0, 5.0)
 
 def default_step(model: Model) -> float:
     """Fixed step (s): the period of the model's highest order divided by
-    :data:`STEPS_PER_PERIOD`, rounded down to 1, 1.25, 2, 2.5, 4 or 5 x 10^k s."""
+    :data:`STEPS_PER_PERIOD`, bounded by every absorber group's ``max_step`` and by a stiff
+    rotor's explicit stability limit (``rotor.stable_step(solver)``, e.g. a driveline's crank
+    shafts), rounded down to 1, 1.25, 2, 2.5, 4 or 5 x 10^k s."""
     period = 2.0 * math.pi / (model.speed * model.highest_order())
     raw = period / STEPS_PER_PERIOD
     for group in model.absorbers:
         bound = group.max_step(model.speed)
         if bound is not None:
             raw = min(raw, bound)
+    stable = getattr(model.rotor, "stable_step", None)  # stiff rotors (a driveline's crank shafts)
+    if stable is not None:
+        raw = min(raw, stable(model_solver(model)))
     exponent = math.floor(math.log10(raw))
     best = 10.0**exponent
     for mantissa in _NICE:
@@ -48,6 +53,13 @@ def default_step(model: Model) -> float:
         if candidate <= raw * (1 + 1e-12):
             best = candidate
     return best
+
+
+def model_solver(model: Model) -> str:
+    """The solver a model runs with: ``simulation.solver``, else its absorbers' preferred
+    solver, else :data:`DEFAULT_SOLVER`."""
+    preferred = [g.preferred_solver for g in model.absorbers if g.preferred_solver]
+    return model.simulation.solver or (preferred[0] if preferred else DEFAULT_SOLVER)
 
 
 def default_band_max_order(model: Model) -> float:
@@ -91,8 +103,7 @@ def simulate(
     sim = model.simulation
     end_time = end_time if end_time is not None else sim.end_time
     step = step if step is not None else (sim.step or default_step(model))
-    preferred = [g.preferred_solver for g in model.absorbers if g.preferred_solver]
-    solver = solver or sim.solver or (preferred[0] if preferred else DEFAULT_SOLVER)
+    solver = solver or model_solver(model)
     output_step = sim.output_step
     if output_step is not None and output_step < step:
         output_step = None

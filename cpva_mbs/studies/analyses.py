@@ -52,11 +52,10 @@ class CaseAnalysis:
         """Relative cost: steps x coordinates, x5 for the implicit solver (Newton iterations;
         measured ~20 us per step and coordinate for the roller-slot model against ~4 us for
         RK67)."""
-        from cpva_mbs.simulate import DEFAULT_SOLVER
+        from cpva_mbs.simulate import model_solver
 
         step, solver = self.settings(model)
-        preferred = [g.preferred_solver for g in model.absorbers if g.preferred_solver]
-        solver = solver or model.simulation.solver or (preferred[0] if preferred else DEFAULT_SOLVER)
+        solver = solver or model_solver(model)
         return model.simulation.end_time / step * model.build_tree().size * (5.0 if solver == "generalized_alpha" else 1.0)
 
     def summarise(self, model, result, baseline, curves_path: Path) -> dict[str, Any]:
