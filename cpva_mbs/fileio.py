@@ -53,8 +53,12 @@ def write_text(path: str | Path, text: str) -> Path:
     return Path(path)
 
 
-def atomic_savez(path: str | Path, **arrays) -> Path:
-    """``np.savez_compressed`` to ``path``, atomically."""
+def atomic_savez(path: str | Path, *, compress: bool = False, **arrays) -> Path:
+    """``np.savez`` (or ``np.savez_compressed``) to ``path``, atomically.
+
+    Uncompressed by default: simulation histories are float noise to zlib (measured on a
+    160 000-sample roller-slot result: 70 MB compressed against 95 MB stored, but 3.7 s to
+    write against 0.12 s, and 5x slower to read)."""
     with atomic_open(path, "wb") as fh:
-        np.savez_compressed(fh, **arrays)
+        (np.savez_compressed if compress else np.savez)(fh, **arrays)
     return Path(path)

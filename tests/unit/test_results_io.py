@@ -44,6 +44,7 @@ def test_save_is_atomic(tmp_path, monkeypatch):
         raise OSError("disk full")
 
     monkeypatch.setattr(np, "savez_compressed", boom)
+    monkeypatch.setattr(np, "savez", boom)
     with pytest.raises(OSError):
         res.save(path)
     assert path.read_bytes() == before
