@@ -38,8 +38,10 @@ a 4-cylinder engine at constant speed this is the start-up paper's eq. (4) up to
 Defaults: a 2.0 L petrol four-cylinder (bore 86 mm, stroke 86 mm, rod 143.5 mm, compression
 ratio 10.5, 0.6 kg reciprocating mass per cylinder), firing order 1-3-4-2, polytropic
 exponent 1.3, intake 0.6 bar (throttled idle), exhaust and crankcase at 1 bar; Wiebe a = 5, m = 2 over 50 deg from 5 deg before
-TDC; fires once the crank has turned one revolution (synchronisation) and its speed exceeds
-200 rpm; 1200 J of heat per cylinder and cycle at full
+TDC; fires once the crank has turned 1.25 revolutions (crank/cam synchronisation: the ECU
+needs the reference gap of the crank wheel and a cam edge; with the default starter this puts
+the first firing at about 0.41 s, the end of the start-up paper's phase A, 0-0.4 s) and its
+speed exceeds 200 rpm; 1200 J of heat per cylinder and cycle at full
 start fuel (about 28 mg of petrol, slightly rich for the 0.35 g of air a 0.5 L cylinder traps
 at 0.6 bar: start enrichment). Intake pressures of 0.8 bar and more lock the run-up in the
 DMF resonance (the secondary hammers the end stop; measured), 0.6 bar passes it.
@@ -192,7 +194,7 @@ class Engine:
     wiebe_a: float = 5.0
     wiebe_m: float = 2.0
     firing_speed_rpm: float = 200.0
-    sync_revolutions: float = 1.0
+    sync_revolutions: float = 1.25
 
     def __post_init__(self) -> None:
         n = len(self.firing_order)

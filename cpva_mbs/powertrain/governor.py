@@ -3,8 +3,14 @@
 The engine's fuel command u in [0, 1] scales the heat released per cycle (u = 1: the full
 start quantity). The governor holds the idle speed omega_i:
 
-    u = clamp(u_ff + k_p e / omega_i + k_i I / omega_i, 0, 1),   e = omega_i - omega,
+    u = clamp(u_ff + k_p e / omega_i + k_i I / omega_i, 0, 1),   e = omega_t(t) - omega,
     dI/dt = e, except while u is saturated and e would drive it further (anti-windup).
+
+The set-point omega_t is the ECU's after-start speed trajectory: from ``start_speed_rpm`` at
+the first firing it moves linearly to idle omega_i over ``run_up_time`` (s), then stays there
+(``run_up_time = 0``: idle from the first firing). Production ECUs shape the run-up this way
+(an after-start flare target decaying to idle) instead of jumping to the idle target: the
+engine flares above idle and settles over a couple of seconds.
 
 ``u_ff`` is a model-based feed-forward (the command whose mean indicated torque balances the
 driveline's drag at idle, computed by the driveline from its own engine and dampers), so the
@@ -15,7 +21,12 @@ exactly integrated by the same Runge-Kutta steps).
 
 Defaults: k_p = 2 (2 % fuel per 1 % speed error), k_i = 5 1/s -- a loop settling within about
 a second on a 0.3 kg m^2 driveline, like an ECU idle controller (which acts on the cycle's
-torque request).
+torque request); after-start set-point 1100 rpm at the first firing (a warm petrol engine's
+start flare, 1000-1300 rpm), falling linearly to idle over 2.5 s, so idle is reached about
+2.9 s after the key (the start-up paper's phase C begins at about 3 s). The flare target
+keeps the fuel at its limit until the run-up has crossed the DMF resonance (300-600 rpm):
+a set-point rising slowly through the resonance instead locks the hardening DMF on its
+resonant branch (end-stop hammering up to idle; measured, docs/dev/startup-calibration.md).
 """
 from __future__ import annotations
 
@@ -39,12 +50,19 @@ class IdleGovernor:
         k_i, 1/s.
     feedforward : float or None
         u_ff in [0, 1]; None: computed by the driveline from the idle load.
+    run_up_time : float
+        Duration of the set-point ramp from ``start_speed_rpm`` to idle after the first
+        firing, s (0: no ramp).
+    start_speed_rpm : float
+        Set-point at the first firing, rpm.
     """
 
     idle_speed_rpm: float = 850.0
     proportional_gain: float = 2.0
     integral_gain: float = 5.0
     feedforward: float | None = None
+    run_up_time: float = 2.5
+    start_speed_rpm: float = 1100.0
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.idle_speed_rpm) and self.idle_speed_rpm > 0):
@@ -53,6 +71,10 @@ class IdleGovernor:
             value = getattr(self, name)
             if not (math.isfinite(value) and value >= 0):
                 raise ValueError(f"governor.{name}: expected a number >= 0, got {value!r}")
+        if not (math.isfinite(self.run_up_time) and self.run_up_time >= 0):
+            raise ValueError(f"governor.run_up_time: expected a number >= 0 s, got {self.run_up_time!r}")
+        if not (math.isfinite(self.start_speed_rpm) and self.start_speed_rpm > 0):
+            raise ValueError(f"governor.start_speed_rpm: expected a number > 0 rpm, got {self.start_speed_rpm!r}")
         if self.feedforward is not None and not 0.0 <= self.feedforward <= 1.0:
             raise ValueError(f"governor.feedforward: expected a number in [0, 1], got {self.feedforward!r}")
 
@@ -61,21 +83,32 @@ class IdleGovernor:
         """rad/s."""
         return rpm_to_rad_s(self.idle_speed_rpm)
 
-    def unclamped(self, xm, speed, integral, feedforward: float):
-        """u before saturation, from the speed (rad/s) and the integrator state (rad)."""
-        inv = 1.0 / self.idle_speed
-        return feedforward + self.proportional_gain * (self.idle_speed - speed) * inv + self.integral_gain * integral * inv
+    def setpoint(self, xm, since_firing=None):
+        """Speed set-point omega_t (rad/s) at ``since_firing`` s after the first firing
+        (None: idle)."""
+        if since_firing is None or self.run_up_time <= 0:
+            return self.idle_speed
+        start = rpm_to_rad_s(self.start_speed_rpm)
+        remaining = xm.maximum(1.0 - since_firing * (1.0 / self.run_up_time), xm.real(0.0))
+        return self.idle_speed - (self.idle_speed - start) * remaining
 
-    def command(self, xm, speed, integral, feedforward: float):
+    def unclamped(self, xm, speed, integral, feedforward: float, since_firing=None):
+        """u before saturation, from the speed (rad/s), the integrator state (rad) and the
+        time since the first firing (s; None: set-point = idle)."""
+        inv = 1.0 / self.idle_speed
+        error = self.setpoint(xm, since_firing) - speed
+        return feedforward + self.proportional_gain * error * inv + self.integral_gain * integral * inv
+
+    def command(self, xm, speed, integral, feedforward: float, since_firing=None):
         """Fuel command u in [0, 1]."""
-        raw = self.unclamped(xm, speed, integral, feedforward)
+        raw = self.unclamped(xm, speed, integral, feedforward, since_firing)
         return xm.minimum(xm.maximum(raw, xm.real(0.0)), xm.real(1.0))
 
-    def integrator_rate(self, xm, speed, integral, feedforward: float):
+    def integrator_rate(self, xm, speed, integral, feedforward: float, since_firing=None):
         """dI/dt (rad/s): the speed error, held at 0 while u is saturated and the error
         pushes it further into saturation."""
-        error = self.idle_speed - speed
-        raw = self.unclamped(xm, speed, integral, feedforward)
+        error = self.setpoint(xm, since_firing) - speed
+        raw = self.unclamped(xm, speed, integral, feedforward, since_firing)
         high = xm.where(raw > 1.0, xm.where(error > 0.0, 0.0, 1.0), 1.0)
         low = xm.where(raw < 0.0, xm.where(error < 0.0, 0.0, 1.0), 1.0)
         return error * high * low

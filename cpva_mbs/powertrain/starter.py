@@ -8,10 +8,13 @@ The pinion drives through an overrunning clutch: the torque never turns negative
 is disengaged (torque 0 from then on) once the engine runs, i.e. the crank speed first exceeds
 ``disengage_speed_rpm`` (a per-step latched state in the driveline).
 
-Defaults: a 1.4 kW class passenger-car reduction starter (pinion stall torque 20 N m, pinion
-no-load speed 3000 rpm, maximum power T_stall omega_0 / 4 = 1.57 kW) on a 135/10 ring gear:
-270 N m at the ring gear at rest, no-load crank speed 222 rpm -- cranking speeds of
-150-250 rpm as usual for petrol engines.
+Defaults: a 1.0 kW class passenger-car reduction starter (pinion stall torque 11 N m, pinion
+no-load speed 3300 rpm, maximum power T_stall omega_0 / 4 = 0.95 kW) on a 135/10 ring gear:
+148.5 N m at the ring gear at rest, no-load crank speed 244 rpm; against the paper's crank
+dampings and the compression of the default engine it cranks at about 190 rpm (petrol
+engines crank at 150-250 rpm). Calibrated (docs/dev/startup-calibration.md): the stall torque
+sets the engagement jerk, a_A1max ~ T_ring / I7 = 1.1e3 rad/s^2 (the paper: 850-890), and the
+DMF's phase-A twist (0.081 pi, the paper 0.092 pi); the previous 20 N m gave 1.9e3 rad/s^2.
 """
 from __future__ import annotations
 
@@ -37,8 +40,8 @@ class Starter:
         Crank speed at which the starter is released (engine runs), rpm.
     """
 
-    pinion_stall_torque: float = 20.0
-    pinion_no_load_speed_rpm: float = 3000.0
+    pinion_stall_torque: float = 11.0
+    pinion_no_load_speed_rpm: float = 3300.0
     gear_ratio: float = 13.5
     disengage_speed_rpm: float = 500.0
 

@@ -22,7 +22,9 @@ Excitation is the driveline's own (no ``[excitation]`` table is needed):
   state ``ignition``); the fuel command comes from
 * the idle governor (:class:`~cpva_mbs.powertrain.governor.IdleGovernor`), PI on the
   ring-gear speed, whose integrator is the rate of a virtual uncoupled coordinate
-  ``governor_integral`` (unit inertia; its rate is the integral in rad).
+  ``governor_integral`` (unit inertia; its rate is the integral in rad), towards the
+  after-start set-point, which needs the time since the first firing: the rate of a second
+  virtual coordinate ``since_firing`` (unit inertia, unit force once fired; s).
 
 The chain's highest natural frequencies (crankshaft modes, ~2.6 kHz for the paper's chain)
 bound the explicit step: :meth:`DrivelineRotor.stable_step`.
@@ -278,7 +280,7 @@ class DrivelineRotor(Rotor):
                 "starter_engaged", 1.0, lambda q, q_t, v: starter.engaged_update(q_t[ring], v)))
         cylinders = []
         feedforward = 1.0
-        integral = None
+        integral = clock = None
         if engine is not None:
             firing, synced = engine.firing_speed, angle0 + 2.0 * math.pi * engine.sync_revolutions
 
@@ -291,11 +293,17 @@ class DrivelineRotor(Rotor):
                 feedforward = self.governor_feedforward()
                 integral = tree.add_link(Link("governor_integral", -1, "revolute_z", (0.0, 0.0), 0.0, (0.0, 0.0), 1.0))
                 tree.add_channel("governor_integral", Channel(((integral, 1.0),), unit="rad s", kind="state"))
+                if governor.run_up_time > 0:
+                    clock = tree.add_link(Link("since_firing", -1, "revolute_z", (0.0, 0.0), 0.0, (0.0, 0.0), 1.0))
+                    tree.add_channel("since_firing", Channel(((clock, 1.0),), unit="s^2", kind="state"))
+
+        def since_firing(q_t):
+            return q_t[clock] if clock is not None else None
 
         def fuel_command(xm, q_t):
             if governor is None:
                 return ignition.current
-            return ignition.current * governor.command(xm, q_t[ring], q_t[integral], feedforward)
+            return ignition.current * governor.command(xm, q_t[ring], q_t[integral], feedforward, since_firing(q_t))
 
         def forces(xm, t, q, q_t):
             out = []
@@ -314,8 +322,10 @@ class DrivelineRotor(Rotor):
                 for body, angle in cylinders:
                     out.append((body, engine.cylinder_torque(xm, q[body] - angle, q_t[body], fuel)))
                 if integral is not None:
-                    rate = governor.integrator_rate(xm, q_t[ring], q_t[integral], feedforward)
+                    rate = governor.integrator_rate(xm, q_t[ring], q_t[integral], feedforward, since_firing(q_t))
                     out.append((integral, ignition.current * rate))
+                if clock is not None:
+                    out.append((clock, ignition.current))  # unit inertia: its rate is the time since firing
             return out
 
         tree.add_force(forces)
@@ -471,6 +481,8 @@ def _read_governor(sec: Section | None, has_engine: bool) -> IdleGovernor | None
         sec.number("proportional_gain", d.proportional_gain, nonnegative=True),
         sec.number("integral_gain", d.integral_gain, nonnegative=True, unit="1/s"),
         sec.number("feedforward", None, minimum=0.0, maximum=1.0),
+        sec.number("run_up_time", d.run_up_time, nonnegative=True, unit="s"),
+        sec.number("start_speed_rpm", d.start_speed_rpm, positive=True, unit="rpm"),
     )
     sec.done()
     return governor

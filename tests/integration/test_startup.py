@@ -82,14 +82,20 @@ def baseline_run():
     from cpva_mbs.startup import simulate_startup
 
     model = cm.load_model(MODEL)
-    return simulate_startup(model, end_time=1.5, progress=False)
+    return simulate_startup(model, end_time=3.5, progress=False)
 
 
 def test_baseline_start_up_reaches_idle_through_the_resonance(baseline_run):
     result, report = baseline_run
     speed = result.channel("primary", 1) * 30 / math.pi
-    late = result.time > 1.2
+    late = result.time > 3.1
     assert abs(speed[late].mean() - 850.0) < 10.0  # the governor holds idle
+    # the after-start flare: the governor follows its set-point (1100 rpm falling to idle)
+    clock = result.channel("since_firing", 1)
+    flare = (clock > 1.0) & (clock < 1.5)
+    target = 1100.0 - 250.0 * clock[flare] / 2.5
+    assert abs((speed[flare] - target).mean()) < 15.0
+    assert 2.5 < report.phases.c_start < 3.2  # idle settles near the paper's 3 s
     assert result.extra["state:starter_engaged"][-1] == 0.0 and result.extra["state:ignition"][-1] == 1.0
     a, b, c = (report.metrics[k] for k in "ABC")
     assert 0.1 < report.phases.a_end < 0.6
@@ -102,8 +108,32 @@ def test_baseline_start_up_reaches_idle_through_the_resonance(baseline_run):
     assert np.isfinite(torque).all() and np.abs(torque).max() > 50.0
 
 
+# The paper's Table 2 (test values), phases A 0-0.4 s, B 0.4-3 s, C after 3 s; speed
+# fluctuation of the secondary (gearbox input), peak to valley per revolution.
+TABLE2_ANGLE_PI = {"A": 0.0917, "B": 0.2361, "C": 0.0131}
+TABLE2_SPEED_RPM = {"A": 124.3, "B": 203.7, "C": 9.0}
+
+
+def test_calibrated_baseline_lands_near_the_papers_table_2(baseline_run):
+    """The calibration of docs/dev/startup-calibration.md: DMF angles within a factor 1.5 of
+    the measurement in every phase, the idle fluctuation within 1.5; the A and B speed
+    fluctuations are the documented misses (factor < 2)."""
+    from cpva_mbs.analysis.startup import Phases, analyse_startup
+
+    result, _ = baseline_run
+    report = analyse_startup(result, phases=Phases(0.4, 3.0, float(result.time[-1]), detected=False))
+    for name, paper in TABLE2_ANGLE_PI.items():
+        ours = report.metrics[name].max_dmf_angle / math.pi
+        assert 1 / 1.5 < ours / paper < 1.5, (name, ours)
+    for name, factor in (("A", 2.0), ("B", 2.0), ("C", 1.5)):
+        ours = report.metrics[name].speed_fluctuation_rpm[1]
+        assert 1 / factor < ours / TABLE2_SPEED_RPM[name] < factor, (name, ours)
+    # the engine side at idle: the paper's ~130 rpm, inhibited to ~9 rpm on the secondary
+    assert 80.0 < report.metrics["C"].speed_fluctuation_rpm[0] < 160.0
+
+
 def test_startup_command_writes_metrics_and_figures(tmp_path, capsys):
-    code = startup_main([str(MODEL), "--end-time", "1.5", "--out", str(tmp_path), "--json"])
+    code = startup_main([str(MODEL), "--end-time", "1.5", "--phases", "0.4:1.0", "--out", str(tmp_path), "--json"])
     assert code == 0
     out = json.loads(capsys.readouterr().out)
     assert set(out["paper_metrics"]) >= {"a_A1max", "a_B2max_O2", "a_C1ave_O2", "gamma_C"}

@@ -107,9 +107,9 @@ def test_kernels_agree_between_python_and_numpy_backends():
 
 def test_starter_line_and_latch():
     s = Starter()
-    assert s.torque(PYMATH, 0.0) == pytest.approx(13.5 * 20.0)
-    no_load = 3000.0 * math.pi / 30 / 13.5
-    assert s.torque(PYMATH, 0.5 * no_load) == pytest.approx(0.5 * 270.0)
+    assert s.torque(PYMATH, 0.0) == pytest.approx(13.5 * 11.0)
+    no_load = 3300.0 * math.pi / 30 / 13.5
+    assert s.torque(PYMATH, 0.5 * no_load) == pytest.approx(0.5 * 148.5)
     assert s.torque(PYMATH, 2 * no_load) == 0.0  # overrunning clutch
     assert s.torque(PYMATH, 10.0, 0.0) == 0.0
     assert s.engaged_update(10.0, 1.0) == 1.0
@@ -129,3 +129,20 @@ def test_governor_pi_and_anti_windup():
     assert g.integrator_rate(PYMATH, 2.0 * w, 0.0, 0.4) == 0.0  # saturated low
     with pytest.raises(ValueError, match="feedforward"):
         IdleGovernor(feedforward=1.5)
+
+
+def test_governor_after_start_set_point_falls_linearly_to_idle():
+    g = IdleGovernor(850.0, 2.0, 5.0, run_up_time=2.5, start_speed_rpm=1100.0)
+    rpm = 30.0 / math.pi
+    assert g.setpoint(PYMATH, 0.0) * rpm == pytest.approx(1100.0)
+    assert g.setpoint(PYMATH, 1.0) * rpm == pytest.approx(1100.0 - 250.0 * 1.0 / 2.5)
+    assert g.setpoint(PYMATH, 2.5) * rpm == pytest.approx(850.0)
+    assert g.setpoint(PYMATH, 9.0) * rpm == pytest.approx(850.0)  # stays at idle
+    assert g.setpoint(PYMATH, None) == g.idle_speed
+    # at the set-point the command is the feed-forward plus the integral term alone
+    w = g.setpoint(PYMATH, 1.0)
+    assert g.command(PYMATH, w, 0.0, 0.4, 1.0) == pytest.approx(0.4)
+    assert g.integrator_rate(PYMATH, w, 0.0, 0.4, 1.0) == pytest.approx(0.0, abs=1e-12)
+    assert IdleGovernor(850.0, run_up_time=0.0).setpoint(PYMATH, 0.3) == IdleGovernor(850.0).idle_speed
+    with pytest.raises(ValueError, match="run_up_time"):
+        IdleGovernor(run_up_time=-1.0)
