@@ -100,7 +100,12 @@ def _run(args) -> int:
         swing = report.extra.get("absorbers") or {}
         if swing:
             print("pendula max |swing| per phase [rad]: "
-                  + ", ".join(f"{k}: {max(v):.3f}" for k, v in swing["max_swing_rad"].items()))
+                  + ", ".join(f"{k}: {max(v):.3f}" for k, v in swing["max_swing_rad"].items())
+                  + "; turns over the pivot: "
+                  + ", ".join(f"{k}: {max(v)}" for k, v in swing["turns_over_pivot"].items()))
+            contact = swing.get("contact_max")
+            print("end stop / contact: " + (", ".join(f"{k} max {v:.3g}" for k, v in contact.items()) if contact
+                                            else "none (the morphology has no swing limit)"))
         print(f"written to {out}/")
     return EXIT_OK
 

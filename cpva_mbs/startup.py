@@ -66,17 +66,34 @@ def simulate_startup(
 
 
 def absorber_summary(result: Result, phases: Phases) -> dict[str, Any]:
-    """What the pendula do per phase: max |swing| (rad) of each pendulum channel, and the
-    largest value of every diagnostic that reports contact or an end stop."""
+    """What the pendula do per phase.
+
+    Returns
+    -------
+    dict
+        Empty without pendula; else ``pendula`` (labels), per phase ``"A"``, ``"B"``, ``"C"``:
+        ``max_swing_rad`` -- max |swing| of each pendulum with the swing wrapped to
+        (-pi, pi] (rad; a pendulum without swing limits may turn over its pivot while the
+        rotor is slow and its centrifugal stiffness small), ``turns_over_pivot`` -- how many
+        times each pendulum passed its upside-down position (swing through +-pi);
+        ``max_swing_deg`` -- the largest wrapped swing of the run, deg; ``contact_max`` --
+        the largest |value| of every diagnostic that reports contact or an end stop
+        (``end``, ``stop``, ``penetration``, ``normal`` in its name), absent when the
+        morphology has none.
+    """
     labels = result.pendulum_labels
     if not labels:
         return {}
-    swing = result.swing
-    out: dict[str, Any] = {"pendula": labels, "max_swing_rad": {}}
+    swing = np.asarray(result.swing, float)
+    wrapped = np.angle(np.exp(1j * swing))
+    over = np.abs(np.diff(wrapped, axis=0)) > math.pi  # a wrap: the swing passed +-pi
+    out: dict[str, Any] = {"pendula": labels, "max_swing_rad": {}, "turns_over_pivot": {}}
     for name in "ABC":
         lo, hi = phases.bounds(name)
         sel = (result.time >= lo) & (result.time <= hi)
-        out["max_swing_rad"][name] = [float(np.abs(swing[sel, k]).max()) for k in range(swing.shape[1])]
+        out["max_swing_rad"][name] = [float(np.abs(wrapped[sel, k]).max()) for k in range(swing.shape[1])]
+        step = sel[1:] & sel[:-1]
+        out["turns_over_pivot"][name] = [int(over[step, k].sum()) for k in range(swing.shape[1])]
     contact = {k: float(np.nanmax(np.abs(v))) for k, v in result.extra.items()
                if not k.startswith("state:") and any(w in k for w in ("end", "stop", "penetration", "normal"))}
     if contact:

@@ -165,3 +165,39 @@ def test_driveline_model_file_errors_name_the_field(tmp_path, patch, field):
     with pytest.raises(ModelError) as info:
         cm.load_model(path)
     assert info.value.field == field and str(path) in str(info.value)
+
+
+CPVA_MODEL = MODEL.with_name("startup_cpva.toml")
+
+
+def test_order2_cpva_on_the_secondary_through_the_start_up(baseline_run, capsys):
+    """The same start-up with a tuned order-2 CPVA on the secondary: at idle the absorber
+    cancels the order-2 torque reaching the secondary, so its 2nd-order acceleration drops;
+    the pendulum summary is what the result's swing history says."""
+    from cpva_mbs.analysis.startup import Phases, analyse_startup
+    from cpva_mbs.startup import absorber_summary, simulate_startup
+
+    base, _ = baseline_run
+    end = float(base.time[-1])
+    phases = Phases(0.4, 3.0, end, detected=False)
+    result, report = simulate_startup(cm.load_model(CPVA_MODEL), end_time=end, phases=phases, progress=False)
+    without = analyse_startup(base, phases=phases)
+    assert report.metrics["C"].secondary < 0.8 * without.metrics["C"].secondary
+    # the engine side hardly changes (the DMF isolates it from the absorber)
+    assert report.metrics["C"].primary == pytest.approx(without.metrics["C"].primary, rel=0.05)
+    summary = report.extra["absorbers"]
+    assert summary == absorber_summary(result, phases)
+    swing = result.swing
+    assert swing.shape[1] == 2 and np.allclose(swing[:, 0], swing[:, 1])  # identical pendula, synchronous
+    wrapped = np.mod(swing[:, 0] + math.pi, 2 * math.pi) - math.pi  # independent of the summary's wrap
+    for name in "ABC":
+        lo, hi = phases.bounds(name)
+        sel = (result.time >= lo) & (result.time <= hi)
+        assert summary["max_swing_rad"][name][0] == pytest.approx(np.abs(wrapped[sel]).max(), abs=1e-9)
+        turns = np.abs(np.floor(swing[sel, 0] / (2 * math.pi) + 0.5))  # nearest whole turn
+        assert summary["turns_over_pivot"][name][0] >= int(np.ptp(turns))
+    # at rest the pendula have no centrifugal stiffness: the starter jerk turns them over
+    # their pivots during cranking; at idle they swing small, near the tuned-absorber amplitude
+    assert summary["turns_over_pivot"]["A"][0] >= 1
+    assert summary["turns_over_pivot"]["C"][0] == 0 and summary["max_swing_rad"]["C"][0] < 0.4
+    assert "contact_max" not in summary  # a point mass has no end stop
