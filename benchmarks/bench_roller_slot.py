@@ -1,13 +1,25 @@
-"""Roller-in-slot (CS) CPVA: speed, step convergence, the paper's six CS cases and the
-sensitivity of the attenuation to roller mass (the paper gives no roller sizes).
+"""Roller-in-slot (CS) CPVA: speed against a reference run, step convergence, the paper's six
+CS cases and the sensitivity of the attenuation to roller mass (the paper gives no roller
+sizes).
 
-Targets (roller-slot issue): the convergent order-1 case, 40 s with friction, in <= 10 s wall
-on one core, step-converged (halving the step changes %Att by < 0.5 points).
+Speed: every case runs twice, back to back on the same (possibly shared) machine: with the
+engine as shipped, and as the *reference* in a child process with the engine as it was before
+the speed-up (one kinematic tree with a Python force function, Exudyn's regular module:
+``CPVA_MBS_EXUDYN=regular`` and ``solve(split=False)``). The ratio of the two wall times is
+what to compare between machines; the absolute times vary with the load of the other core.
+Both runs must give the same %Att (to solver tolerance: the difference is printed).
 
-    python benchmarks/bench_roller_slot.py [--quick]
+Targets: the six CS cases 3-4x faster than the reference; convergent order 1, 40 s, in <= 10
+s wall on one core; step-converged (halving the step changes %Att by < 0.5 points).
+
+    python benchmarks/bench_roller_slot.py [--quick] [--repeat N] [--no-reference]
 """
 from __future__ import annotations
 
+import json
+import os
+import subprocess
+import sys
 from dataclasses import replace
 
 from _common import MODELS, parser, pin_one_core, timed
@@ -18,6 +30,22 @@ from cpva_mbs.cli import contact_summary
 CASES = ["cs_conv_order1", "cs_conv_order2", "cs_dive_order1", "cs_dive_order2", "cs_conv_orders12", "cs_dive_orders12"]
 PAPER = {"cs_conv_order1": 92, "cs_conv_order2": 85, "cs_dive_order1": 86, "cs_dive_order2": 62}
 
+REFERENCE = """
+import json, sys, time
+from dataclasses import replace
+import cpva_mbs as cm
+import cpva_mbs.engine.tree as tree
+tree.solve.__kwdefaults__["split"] = False  # one tree, Python force function
+name, end, steady = sys.argv[1], float(sys.argv[2]), float(sys.argv[3])
+model = cm.load_model(sys.argv[4]).with_end_time(end)
+model = replace(model, analysis=replace(model.analysis, steady_from=steady))
+start = time.perf_counter()
+result = cm.simulate(model, progress=False)
+wall = time.perf_counter() - start
+att = cm.attenuation(result, cm.simulate_baseline(model, cache=False, progress=False))
+print(json.dumps({"wall": wall, "att": att.percent, "module": result.meta["exudyn_module"]}))
+"""
+
 
 def run(model, step=None):
     result, wall = timed(cm.simulate, model, step=step, progress=False)
@@ -25,8 +53,21 @@ def run(model, step=None):
     return result, cm.attenuation(result, base), wall
 
 
+def reference(name, end, steady):
+    """The reference run of ``name`` in a child process (pinned to this process's core)."""
+    env = dict(os.environ, CPVA_MBS_EXUDYN="regular")
+    env.pop("EXUDYN_MODULE", None)
+    path = str(MODELS / "cirelli_morphologies" / f"{name}.toml")
+    proc = subprocess.run([sys.executable, "-c", REFERENCE, name, str(end), str(steady), path],
+                          capture_output=True, text=True, env=env, check=True)
+    return json.loads(proc.stdout.strip().splitlines()[-1])
+
+
 def main() -> int:
-    args = parser(__doc__).parse_args()
+    p = parser(__doc__)
+    p.add_argument("--repeat", type=int, default=1, help="runs per case and engine; the best wall time counts")
+    p.add_argument("--no-reference", action="store_true", help="skip the reference runs")
+    args = p.parse_args()
     pin_one_core()
     end = 8.0 if args.quick else 40.0
     steady = 6.0 if args.quick else 20.0
@@ -37,21 +78,40 @@ def main() -> int:
         return replace(model, analysis=replace(model.analysis, steady_from=steady))
 
     print(f"roller-in-slot benchmark, {end:g} s simulated, one core (generalized-alpha)")
-    print(f"{'case':<18} {'step [s]':>9} {'wall [s]':>9} {'%Att':>8} {'paper':>6} {'order-wise [%]':>15} "
-          f"{'max pen [um]':>12} {'max slip [m/s]':>14} {'lift-off':>8}")
+    print(f"{'case':<18} {'step [s]':>9} {'wall [s]':>9} {'ref [s]':>8} {'ratio':>6} {'%Att':>8} {'ref-new':>8} "
+          f"{'paper':>6} {'order-wise [%]':>15} {'max pen [um]':>12} {'max slip [m/s]':>14} {'lift-off':>8}")
+    total = total_ref = 0.0
     for name in cases:
         model = load(name)
-        result, att, wall = run(model)
+        walls, refs = [], []
+        for _ in range(max(args.repeat, 1)):  # alternate: both see the same machine load
+            result, att, wall = run(model)
+            walls.append(wall)
+            if not args.no_reference:
+                refs.append(reference(name, end, steady))
+        wall = min(walls)
         c = contact_summary(result, model.excitation.ramp_time)
         orders = " ".join(f"{o.percent:.1f}" for o in att.orders)
-        print(f"{name:<18} {result.meta['step']:9.1e} {wall:9.2f} {att.percent:8.2f} {PAPER.get(name, '-'):>6} {orders:>15} "
-              f"{c['max_penetration_m'] * 1e6:12.3f} {c['max_slip_velocity_m_s']:14.2e} {str(c['lift_off']):>8}")
+        if refs:
+            ref_wall = min(r["wall"] for r in refs)
+            ref_cols = f"{ref_wall:8.2f} {ref_wall / wall:6.2f}"
+            diff = f"{refs[0]['att'] - att.percent:8.1e}"
+            total += wall
+            total_ref += ref_wall
+        else:
+            ref_cols, diff = f"{'-':>8} {'-':>6}", f"{'-':>8}"
+        print(f"{name:<18} {result.meta['step']:9.1e} {wall:9.2f} {ref_cols} {att.percent:8.2f} {diff} "
+              f"{PAPER.get(name, '-'):>6} {orders:>15} {c['max_penetration_m'] * 1e6:12.3f} "
+              f"{c['max_slip_velocity_m_s']:14.2e} {str(c['lift_off']):>8}")
         if name == "cs_conv_order1":
             half, att_half, wall_half = run(model, step=result.meta["step"] / 2)
-            print(f"{'':<18} {half.meta['step']:9.1e} {wall_half:9.2f} {att_half.percent:8.2f}   step halved: "
+            print(f"{'':<18} {half.meta['step']:9.1e} {wall_half:9.2f} {'':>15} {att_half.percent:8.2f}   step halved: "
                   f"%Att changes by {abs(att.percent - att_half.percent):.3f} points (target < 0.5)")
             if not args.quick:
                 print(f"target: cs_conv_order1 wall {wall:.2f} s <= 10 s: {'met' if wall <= 10 else 'NOT met'}")
+    if total_ref:
+        print(f"all cases: wall {total:.1f} s, reference {total_ref:.1f} s, speed-up {total_ref / total:.2f}x "
+              f"(exudyn module: {result.meta['exudyn_module']}; reference: {refs[0]['module']})")
     print("roller-mass sensitivity (mass and inertia scaled together):")
     # Twice the roller mass detunes the divergent order-2 pendulum to order 1.970: it swings
     # into its slot ends and the end-stop impacts make the run ~20x slower (measured 173 s for

@@ -1,4 +1,38 @@
-"""The Exudyn adapter: the only package that imports Exudyn."""
-from cpva_mbs.engine.tree import EXPLICIT, RawSolution, build_system, solve
+"""The Exudyn adapter: the only package that imports Exudyn.
+
+Exudyn 1.13.6 ships two compiled modules: ``exudynCPP`` (range checks) and ``exudynCPPfast``
+(no range checks, AVX2). The engine loads the fast one when it is the first to import Exudyn
+in the process, the CPU has AVX2 and nothing else was asked for (``sys.exudynFast`` or
+``EXUDYN_MODULE`` set; ``CPVA_MBS_EXUDYN=regular`` keeps the regular module). Measured on the
+roller-slot model: a Newton residual costs 12.5 instead of 17.1 us, and the results equal the
+regular module's to round-off (1e-9 over 4 s of the CS cases; tests/integration/
+test_split_trees.py). Which module ran is recorded in every result (``exudyn_module``).
+"""
+import contextlib
+import io
+import os
+import sys
+
+
+def _import_exudyn() -> None:
+    if "exudyn" in sys.modules:  # already chosen by whoever imported it first
+        return
+    wanted = os.environ.get("CPVA_MBS_EXUDYN", "fast").strip().lower() != "regular"
+    ask = wanted and not hasattr(sys, "exudynFast") and not os.environ.get("EXUDYN_MODULE")
+    if ask:
+        sys.exudynFast = True
+    try:
+        # Exudyn announces the fast module on stdout, which belongs to the caller
+        # (``cpva-mbs simulate --json`` prints exactly one JSON object there).
+        with contextlib.redirect_stdout(io.StringIO()):
+            import exudyn  # noqa: F401
+    finally:
+        if ask:
+            del sys.exudynFast
+
+
+_import_exudyn()
+
+from cpva_mbs.engine.tree import EXPLICIT, RawSolution, build_system, solve  # noqa: E402
 
 __all__ = ["EXPLICIT", "RawSolution", "build_system", "solve"]

@@ -466,6 +466,7 @@ def solve(
         "steps": steps,
         "output_step": output_step or step,
         "exudyn_version": exudyn.__version__,
+        "exudyn_module": getattr(exudyn, "_compiledModuleName", "exudynCPP"),
     }
     del container  # release the C++ system before returning plain arrays
     return RawSolution(t, q, q_t, q_tt, ok, message, wall, info, state_history, diagnostics)
