@@ -11,6 +11,7 @@ from __future__ import annotations
 from _common import MODELS, parser, pin_one_core, timed
 
 import cpva_mbs as cm
+from cpva_mbs.analysis.startup import Phases
 from cpva_mbs.startup import simulate_startup, startup_step
 
 
@@ -21,10 +22,12 @@ def main() -> int:
     end = 1.5 if args.quick else model.simulation.end_time
     model = model.with_end_time(end)
     step = startup_step(model, model.simulation.solver or "rk44")
+    # the paper's phase bounds (A 0-0.4 s, C from 3 s); --quick ends before idle settles
+    phases = Phases(0.4, 1.0 if args.quick else 3.0, end, detected=False)
     print(f"start-up benchmark, {end:g} s simulated, one core (target <= 10 s wall for 5 s)")
     rows = []
     for h in (step, step / 2):
-        (result, report), wall = timed(simulate_startup, model, step=h, progress=False)
+        (result, report), wall = timed(simulate_startup, model, step=h, phases=phases, progress=False)
         rows.append((h, wall, report))
         angle = max(m.max_dmf_angle for m in report.metrics.values())
         print(f"step {h:.3e} s: wall {wall:.2f} s (solver {result.wall_time:.2f} s), max DMF angle {angle:.4f} rad, "
