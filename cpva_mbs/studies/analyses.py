@@ -31,6 +31,8 @@ class CaseAnalysis:
 
     kind: ClassVar[str]
     needs_baseline: ClassVar[bool] = False
+    options: ClassVar[dict[str, str]] = {}
+    """The ``[study.options]`` this kind reads, with their meaning."""
 
     def check(self, model) -> None:
         """Raise :class:`ModelError` if ``model`` cannot be analysed this way."""
@@ -58,8 +60,9 @@ class CaseAnalysis:
         solver = solver or model_solver(model)
         return model.simulation.end_time / step * model.build_tree().size * (5.0 if solver == "generalized_alpha" else 1.0)
 
-    def summarise(self, model, result, baseline, curves_path: Path) -> dict[str, Any]:
-        """The case's summary (JSON-ready) and its curves file for the report."""
+    def summarise(self, model, result, baseline, curves_path: Path, options: dict | None = None) -> dict[str, Any]:
+        """The case's summary (JSON-ready) and its curves file for the report; ``options``
+        from the study file's ``[study.options]``."""
         raise NotImplementedError
 
     @staticmethod
@@ -88,7 +91,7 @@ class AttenuationAnalysis(CaseAnalysis):
         if not model.excitation.orders:
             raise ModelError("the model has no [excitation]: attenuation is undefined", source=model.path)
 
-    def summarise(self, model, result, baseline, curves_path: Path) -> dict[str, Any]:
+    def summarise(self, model, result, baseline, curves_path: Path, options: dict | None = None) -> dict[str, Any]:
         from cpva_mbs.analysis.attenuation import attenuation
         from cpva_mbs.analysis.contact import contact_summary
 
@@ -125,6 +128,7 @@ class StartupAnalysis(CaseAnalysis):
     """A driveline start-up: phases A/B/C and the start-up paper's metrics per phase."""
 
     kind = "startup"
+    options = {"phases": "[a_end, c_start] in s: fixed phase bounds instead of detected ones"}
 
     def check(self, model) -> None:
         from cpva_mbs.rotors.driveline import DrivelineRotor
@@ -143,11 +147,16 @@ class StartupAnalysis(CaseAnalysis):
         step, _ = self.settings(model)
         return model.simulation.end_time / step * model.build_tree().size
 
-    def summarise(self, model, result, baseline, curves_path: Path) -> dict[str, Any]:
-        from cpva_mbs.analysis.startup import analyse_startup
+    def summarise(self, model, result, baseline, curves_path: Path, options: dict | None = None) -> dict[str, Any]:
+        """``options["phases"] = [a_end, c_start]`` (s) fixes the phase bounds (the paper's
+        "about 0-0.4 s", "0.4-3 s", "after 3 s"); default: detected from the starter's
+        disengagement and the idle settling."""
+        from cpva_mbs.analysis.startup import Phases, analyse_startup
         from cpva_mbs.startup import absorber_summary
 
-        report = analyse_startup(result)
+        bounds = (options or {}).get("phases")
+        phases = Phases(float(bounds[0]), float(bounds[1]), float(result.time[-1]), detected=False) if bounds else None
+        report = analyse_startup(result, phases=phases)
         summary = {**report.to_dict(), **self._common(model, result)}
         summary["absorbers"] = absorber_summary(result, report.phases)
         flat = dict(report.paper_metrics())

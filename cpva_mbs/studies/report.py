@@ -298,9 +298,12 @@ STARTUP_EXTREMES = tuple(f"max_dmf_angle_{p}_pi" for p in "ABC") + tuple(
 def _startup_blocks(run, table: "StudyTable", out: Path, fig_dir: Path, files: dict, figures: bool, plt) -> list:
     """Report sections of a start-up study: the paper's metrics and extremes per phase, ours
     beside the paper's where the study file gives them, and overlaid histories."""
+    bounds = run.study.options.get("phases")
+    phase_text = (f"Phases (given): A 0-{bounds[0]:g} s, B {bounds[0]:g}-{bounds[1]:g} s, C after {bounds[1]:g} s. "
+                  if bounds else "Phases (detected): A from the start to the starter's disengagement, B until the "
+                  "idle speed settles (within 1 %), C the idle after it. ")
     blocks: list[tuple] = [("p", (
-        "Phases: A from the start to the starter's disengagement, B until the idle speed settles "
-        "(within 1 %), C the idle after it. a_*1 primary, a_*2 secondary flywheel angular acceleration "
+        phase_text + "a_*1 primary, a_*2 secondary flywheel angular acceleration "
         "[rad/s^2]: A the maximum, B the maximum of the 2nd-order amplitude, C its average; "
         "gamma = (primary - secondary) / primary (attenuation degree). DMF angle in units of pi rad; speed fluctuation peak-to-valley, rpm."))]
     for title, keys in (("Start-up metrics", STARTUP_METRICS), ("DMF angle and speed fluctuation", STARTUP_EXTREMES)):

@@ -72,7 +72,7 @@ def _simulate_task(kind: str, data: dict, source: str, cache_dir: str, key: str,
 
 
 def _analyse_task(name: str, data: dict, source: str, cache_dir: str, case_key: str, baseline_key: str | None,
-                  cases_dir: str, extra: dict, analysis: str = "attenuation") -> dict:
+                  cases_dir: str, extra: dict, analysis: str = "attenuation", options: dict | None = None) -> dict:
     """Summarise a finished case (:mod:`cpva_mbs.studies.analyses`); writes the case's JSON
     and curves files atomically and returns the summary."""
     os.environ.setdefault("MPLBACKEND", "Agg")
@@ -88,7 +88,8 @@ def _analyse_task(name: str, data: dict, source: str, cache_dir: str, case_key: 
         baseline = store.get(baseline_key) if baseline_key else None
         if result is None or (baseline_key and baseline is None):
             raise RuntimeError("result or baseline missing from the cache")
-        summary.update(ANALYSES[analysis].summarise(model, result, baseline, Path(cases_dir) / f"{slug(name)}_curves.npz"))
+        summary.update(ANALYSES[analysis].summarise(model, result, baseline, Path(cases_dir) / f"{slug(name)}_curves.npz",
+                                                    options))
     except Exception as exc:
         summary.update({"status": "error", "error": f"analysis: {type(exc).__name__}: {exc}",
                         "traceback": traceback.format_exc()})
@@ -270,6 +271,7 @@ def run_study(
             continue
         previous = _read_summary(cases_dir / f"{slug(name)}.json")
         if (previous and previous.get("status") == "complete" and previous.get("case_key") == plan.key
+                and previous.get("options", {}) == study.options
                 and previous.get("baseline_key") == plan.baseline_key
                 and (cases_dir / f"{slug(name)}_curves.npz").exists()):
             previous["reused"] = True
@@ -344,14 +346,15 @@ def run_study(
                                     bar.set_postfix_str(f"{done_cases}/{len(pending)} cases")
                             elif all(s is not None for s in states):
                                 analysed.add(name)
-                                extra = {"label": plan.case.label, "figures": list(plan.case.figures),
+                                extra = {"options": study.options, "label": plan.case.label, "figures": list(plan.case.figures),
                                          "values": plan.case.values, "source": plan.case.source,
                                          "paper_percent": plan.case.paper.percent, "paper_note": plan.case.paper.note,
                                          "paper_values": plan.case.paper.values,
                                          "case_wall_time_s": sim_status[plan.key].get("sim_wall_time_s"),
                                          "case_cached": bool(sim_status[plan.key].get("cached"))}
                                 afut = pool.submit(_analyse_task, name, plan.case.data, plan.case.source, str(cache),
-                                                   plan.key, plan.baseline_key, str(cases_dir), extra, study.analysis)
+                                                   plan.key, plan.baseline_key, str(cases_dir), extra, study.analysis,
+                                                   study.options)
                                 futures[afut] = ("analysis", plan)
                     else:
                         plan = item

@@ -103,6 +103,8 @@ class Study:
     analysis : str
         What each case computes (:data:`cpva_mbs.studies.analyses.ANALYSES`):
         ``"attenuation"`` (default) or ``"startup"``.
+    options : dict
+        ``[study.options]``, read by the analysis (e.g. a start-up's fixed ``phases``).
     """
 
     name: str
@@ -113,6 +115,7 @@ class Study:
     swept_fields: tuple[str, ...] = ()
     path: str | None = None
     analysis: str = "attenuation"
+    options: dict = field(default_factory=dict)
 
     def models(self) -> list[Model]:
         """Every case's model, validated (the first invalid case raises)."""
@@ -242,6 +245,19 @@ def load_study(path: str | Path, *, overrides: dict | None = None) -> Study:
     from cpva_mbs.studies.analyses import ANALYSES
 
     analysis = head.string("analysis", "attenuation", choices=sorted(ANALYSES))
+    opt_sec = head.section("options", required=False)
+    options: dict = {}
+    if opt_sec is not None:
+        known = ANALYSES[analysis].options
+        for key in list(opt_sec.data):
+            if key not in known:
+                raise opt_sec.error(key, f"unknown option for analysis {analysis!r} (known: {', '.join(known) or 'none'})")
+        if "phases" in opt_sec.data:
+            phases = opt_sec.numbers("phases", length=2, nonnegative=True, unit="s")
+            if not phases[0] < phases[1]:
+                raise opt_sec.error("phases", f"expected [a_end, c_start] with a_end < c_start, got {list(phases)}")
+            options["phases"] = list(phases)
+        opt_sec.done()
     common = _flat_overrides(head, "overrides")
     replace = head.section("replace", required=False)
     tables = dict(replace.data) if replace is not None else {}
@@ -287,7 +303,7 @@ def load_study(path: str | Path, *, overrides: dict | None = None) -> Study:
             raise ModelError(f"duplicate case name {case.name!r} (also case {seen[case.name]}); give each a unique 'name'",
                              source=source, field=f"cases[{i}].name")
         seen[case.name] = i
-    study = Study(name, title, cases, cite, description, swept, source, analysis)
+    study = Study(name, title, cases, cite, description, swept, source, analysis, options)
     for case in study.cases:  # validate now: a typo fails before hours of computing
         case.model()
     return study
