@@ -20,6 +20,7 @@ import json
 import os
 import subprocess
 import sys
+import time
 from dataclasses import replace
 
 from _common import MODELS, parser, pin_one_core, timed
@@ -39,11 +40,11 @@ tree.solve.__kwdefaults__["split"] = False  # one tree, Python force function
 name, end, steady = sys.argv[1], float(sys.argv[2]), float(sys.argv[3])
 model = cm.load_model(sys.argv[4]).with_end_time(end)
 model = replace(model, analysis=replace(model.analysis, steady_from=steady))
-start = time.perf_counter()
+start, cpu = time.perf_counter(), time.process_time()
 result = cm.simulate(model, progress=False)
-wall = time.perf_counter() - start
+wall, cpu = time.perf_counter() - start, time.process_time() - cpu
 att = cm.attenuation(result, cm.simulate_baseline(model, cache=False, progress=False))
-print(json.dumps({"wall": wall, "att": att.percent, "module": result.meta["exudyn_module"]}))
+print(json.dumps({"wall": wall, "cpu": cpu, "att": att.percent, "module": result.meta["exudyn_module"]}))
 """
 
 
@@ -51,6 +52,16 @@ def run(model, step=None):
     result, wall = timed(cm.simulate, model, step=step, progress=False)
     base = cm.simulate_baseline(model, cache=False, step=step, progress=False)
     return result, cm.attenuation(result, base), wall
+
+
+def run_cpu(model):
+    """As :func:`run`, also returning the process CPU time of the simulation (s): less
+    sensitive than wall time to the other core's load."""
+    cpu = time.process_time()
+    result, wall = timed(cm.simulate, model, progress=False)
+    cpu = time.process_time() - cpu
+    base = cm.simulate_baseline(model, cache=False, progress=False)
+    return result, cm.attenuation(result, base), wall, cpu
 
 
 def reference(name, end, steady):
@@ -67,6 +78,7 @@ def main() -> int:
     p = parser(__doc__)
     p.add_argument("--repeat", type=int, default=1, help="runs per case and engine; the best wall time counts")
     p.add_argument("--no-reference", action="store_true", help="skip the reference runs")
+    p.add_argument("--no-sweep", action="store_true", help="skip the roller-mass sensitivity")
     args = p.parse_args()
     pin_one_core()
     end = 8.0 if args.quick else 40.0
@@ -78,40 +90,46 @@ def main() -> int:
         return replace(model, analysis=replace(model.analysis, steady_from=steady))
 
     print(f"roller-in-slot benchmark, {end:g} s simulated, one core (generalized-alpha)")
-    print(f"{'case':<18} {'step [s]':>9} {'wall [s]':>9} {'ref [s]':>8} {'ratio':>6} {'%Att':>8} {'ref-new':>8} "
+    print(f"{'case':<18} {'step [s]':>9} {'wall [s]':>9} {'ref [s]':>8} {'ratio':>6} {'cpu ratio':>9} {'%Att':>8} {'ref-new':>8} "
           f"{'paper':>6} {'order-wise [%]':>15} {'max pen [um]':>12} {'max slip [m/s]':>14} {'lift-off':>8}")
-    total = total_ref = 0.0
+    total = total_ref = total_cpu = total_ref_cpu = 0.0
     for name in cases:
         model = load(name)
-        walls, refs = [], []
+        walls, cpus, refs = [], [], []
         for _ in range(max(args.repeat, 1)):  # alternate: both see the same machine load
-            result, att, wall = run(model)
+            result, att, wall, cpu = run_cpu(model)
             walls.append(wall)
+            cpus.append(cpu)
             if not args.no_reference:
                 refs.append(reference(name, end, steady))
-        wall = min(walls)
+        wall, cpu = min(walls), min(cpus)
         c = contact_summary(result, model.excitation.ramp_time)
         orders = " ".join(f"{o.percent:.1f}" for o in att.orders)
         if refs:
-            ref_wall = min(r["wall"] for r in refs)
-            ref_cols = f"{ref_wall:8.2f} {ref_wall / wall:6.2f}"
+            ref_wall, ref_cpu = min(r["wall"] for r in refs), min(r["cpu"] for r in refs)
+            ref_cols = f"{ref_wall:8.2f} {ref_wall / wall:6.2f} {ref_cpu / cpu:9.2f}"
             diff = f"{refs[0]['att'] - att.percent:8.1e}"
             total += wall
             total_ref += ref_wall
+            total_cpu += cpu
+            total_ref_cpu += ref_cpu
         else:
-            ref_cols, diff = f"{'-':>8} {'-':>6}", f"{'-':>8}"
+            ref_cols, diff = f"{'-':>8} {'-':>6} {'-':>9}", f"{'-':>8}"
         print(f"{name:<18} {result.meta['step']:9.1e} {wall:9.2f} {ref_cols} {att.percent:8.2f} {diff} "
               f"{PAPER.get(name, '-'):>6} {orders:>15} {c['max_penetration_m'] * 1e6:12.3f} "
               f"{c['max_slip_velocity_m_s']:14.2e} {str(c['lift_off']):>8}")
         if name == "cs_conv_order1":
             half, att_half, wall_half = run(model, step=result.meta["step"] / 2)
-            print(f"{'':<18} {half.meta['step']:9.1e} {wall_half:9.2f} {'':>15} {att_half.percent:8.2f}   step halved: "
+            print(f"{'':<18} {half.meta['step']:9.1e} {wall_half:9.2f} {'':>25} {att_half.percent:8.2f}   step halved: "
                   f"%Att changes by {abs(att.percent - att_half.percent):.3f} points (target < 0.5)")
             if not args.quick:
                 print(f"target: cs_conv_order1 wall {wall:.2f} s <= 10 s: {'met' if wall <= 10 else 'NOT met'}")
     if total_ref:
         print(f"all cases: wall {total:.1f} s, reference {total_ref:.1f} s, speed-up {total_ref / total:.2f}x "
-              f"(exudyn module: {result.meta['exudyn_module']}; reference: {refs[0]['module']})")
+              f"(CPU time: {total_cpu:.1f} s, reference {total_ref_cpu:.1f} s, {total_ref_cpu / total_cpu:.2f}x; "
+              f"exudyn module: {result.meta['exudyn_module']}; reference: {refs[0]['module']})")
+    if args.no_sweep:
+        return 0
     print("roller-mass sensitivity (mass and inertia scaled together):")
     # Twice the roller mass detunes the divergent order-2 pendulum to order 1.970: it swings
     # into its slot ends and the end-stop impacts make the run ~20x slower (measured 173 s for

@@ -1,5 +1,7 @@
-"""Exudyn adapter: a :class:`cpva_mbs.mechanics.TreeSystem` -> one ``ObjectKinematicTree``,
-solved headless; returns plain NumPy arrays. Exudyn's API stays in this package.
+"""Exudyn adapter: a :class:`cpva_mbs.mechanics.TreeSystem` -> one ``ObjectKinematicTree``
+(or, from :data:`SYMBOLIC_MAX_SIZE` coordinates on with the implicit solver, several tied
+together: :mod:`cpva_mbs.engine.partition`), solved headless; returns plain NumPy arrays.
+Exudyn's API stays in this package.
 """
 from __future__ import annotations
 
@@ -24,9 +26,11 @@ _JOINTS = {
 }
 
 SYMBOLIC_MAX_SIZE = 8
-"""From this many tree coordinates on, the force function is a Python user function: in
-Exudyn 1.13.6 any operation on a named symbolic vector of 8 or more entries aborts the
-process (``free(): invalid pointer``, measured). Same kernels, plain-Python backend."""
+"""In Exudyn 1.13.6 any operation on a symbolic vector of 8 or more entries aborts the process
+(``free(): invalid pointer``, measured), so a tree of this many coordinates either is split
+into trees of fewer (implicit solver: :func:`build_system` with ``split``; symbolic force
+functions) or gets a Python force function (same kernels, plain-Python backend; explicit
+solvers, which refuse the split's constraints)."""
 
 _SOLVERS = {
     "rk67": exudyn.DynamicSolverType.RK67,
