@@ -7,28 +7,9 @@ import pytest
 
 from cpva_mbs.errors import ModelError
 from cpva_mbs.studies import StudyTable, load_study, set_field
+from tests.conftest import MODELS
 
-PM = textwrap.dedent("""
-    [meta]
-    title = "PM test"
-    [rotor]
-    type = "rigid"
-    inertia = 0.06
-    speed_rpm = 875.0
-    [excitation]
-    orders = [1.0]
-    amplitudes = [5.698]
-    [[absorbers]]
-    morphology = "point_mass"
-    count = 2
-    mass = 1.435
-    pivot_radius = 0.03621
-    length = 0.03621
-    [simulation]
-    end_time = 40.0
-    [analysis]
-    steady_from = 20.0
-""")
+PM = (MODELS / "cirelli_morphologies" / "pm_order1.toml").read_text()  # 1.435 kg, 875 rpm, 40 s
 
 
 def _write(tmp_path, study: str, model: str = PM):
