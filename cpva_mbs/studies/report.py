@@ -393,11 +393,14 @@ def write_report(run, *, figures: bool = True) -> dict[str, Path]:
     if study.description:
         blocks.append(("p", study.description))
     n_ok = sum(1 for r in table.rows if r["status"] == "complete")
+    if run.simulated:
+        work = (f"{run.wall_time_s:.1f} s wall, {run.simulated} simulation(s) run (the rest from the cache), "
+                f"{run.cpu_time_s:.1f} s of simulation time, parallel efficiency {_pct(run.parallel_efficiency)}")
+    else:
+        work = f"every simulation from the cache of an earlier run ({run.wall_time_s:.1f} s to collect)"
     blocks.append(("p", (
         f"{len(table.rows)} cases, {n_ok} complete. Run on {os.cpu_count()} CPU(s) with {run.workers} worker(s): "
-        f"{run.wall_time_s:.1f} s wall, {run.simulated} simulation(s) run (the rest from the cache), "
-        f"{run.cpu_time_s:.1f} s of simulation time, parallel efficiency "
-        f"{_pct(run.parallel_efficiency)}. cpva_mbs {__version__}, "
+        f"{work}. cpva_mbs {__version__}, "
         f"{_dt.datetime.now(_dt.timezone.utc).isoformat(timespec='seconds')}.")))
     if study.analysis == "startup":
         blocks += _startup_blocks(run, table, out, fig_dir, files, figures, plt)
