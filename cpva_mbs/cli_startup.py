@@ -11,14 +11,9 @@ from __future__ import annotations
 import argparse
 import json
 import math
-import sys
 from pathlib import Path
 
-from cpva_mbs.errors import CpvaError, ModelError, SimulationError
-
 EXIT_OK = 0
-EXIT_BAD_INPUT = 2
-EXIT_SIMULATION_FAILED = 3
 
 
 def add_parser(subparsers) -> argparse.ArgumentParser:
@@ -50,18 +45,9 @@ def _phases(text: str | None, end_time: float):
 
 
 def run(args) -> int:
-    """Run the sub-command; returns the exit code."""
-    try:
-        return _run(args)
-    except ModelError as exc:
-        print(f"cpva-mbs: error: {exc}", file=sys.stderr)
-        return EXIT_BAD_INPUT
-    except SimulationError as exc:
-        print(f"cpva-mbs: simulation failed: {exc}", file=sys.stderr)
-        return EXIT_SIMULATION_FAILED
-    except (CpvaError, ValueError) as exc:
-        print(f"cpva-mbs: error: {exc}", file=sys.stderr)
-        return EXIT_BAD_INPUT
+    """Run the sub-command; returns the exit code. Errors propagate to :func:`cpva_mbs.cli.main`,
+    which turns them into one line and exit code 2 (bad input) or 3 (simulation failed)."""
+    return _run(args)
 
 
 def _run(args) -> int:
@@ -108,16 +94,3 @@ def _run(args) -> int:
                                             else "none (the morphology has no swing limit)"))
         print(f"written to {out}/")
     return EXIT_OK
-
-
-def main(argv: list[str] | None = None) -> int:
-    """Stand-alone entry (``python -m cpva_mbs.cli_startup MODEL``) until cli.py wires it."""
-    parser = argparse.ArgumentParser(prog="cpva-mbs")
-    sub = parser.add_subparsers(dest="command", required=True)
-    add_parser(sub)
-    args = parser.parse_args(["startup", *(sys.argv[1:] if argv is None else argv)])
-    return args.run(args)
-
-
-if __name__ == "__main__":
-    raise SystemExit(main())

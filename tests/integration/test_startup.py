@@ -12,7 +12,7 @@ import pytest
 import scipy.linalg
 
 import cpva_mbs as cm
-from cpva_mbs.cli_startup import main as startup_main
+from cpva_mbs.cli import main as cli_main
 from cpva_mbs.engine import solve
 from cpva_mbs.errors import ModelError
 from cpva_mbs.rotors.dmf import ArcSpring
@@ -133,7 +133,7 @@ def test_calibrated_baseline_lands_near_the_papers_table_2(baseline_run):
 
 
 def test_startup_command_writes_metrics_and_figures(tmp_path, capsys):
-    code = startup_main([str(MODEL), "--end-time", "1.5", "--phases", "0.4:1.0", "--out", str(tmp_path), "--json"])
+    code = cli_main(["startup", str(MODEL), "--end-time", "1.5", "--phases", "0.4:1.0", "--out", str(tmp_path), "--json"])
     assert code == 0
     out = json.loads(capsys.readouterr().out)
     assert set(out["paper_metrics"]) >= {"a_A1max", "a_B2max_O2", "a_C1ave_O2", "gamma_C"}
@@ -143,10 +143,10 @@ def test_startup_command_writes_metrics_and_figures(tmp_path, capsys):
 
 def test_startup_command_bad_input_is_one_line(tmp_path, capsys):
     rigid = Path(__file__).resolve().parents[2] / "models" / "cirelli_morphologies" / "pm_order1.toml"
-    assert startup_main([str(rigid), "--out", str(tmp_path)]) == 2
+    assert cli_main(["startup", str(rigid), "--out", str(tmp_path)]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "driveline" in err
-    assert startup_main([str(MODEL), "--phases", "2:1", "--out", str(tmp_path)]) == 2
+    assert cli_main(["startup", str(MODEL), "--phases", "2:1", "--out", str(tmp_path)]) == 2
 
 
 @pytest.mark.parametrize("patch, field", [
