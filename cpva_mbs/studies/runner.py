@@ -149,6 +149,10 @@ def plan_study(study: Study, cache_dir: Path) -> tuple[list[_Plan], dict[str, _S
     return plans, sims
 
 
+DASK_CONNECT_TIMEOUT_S = 20.0
+"""How long to wait for a Dask scheduler before giving up, s."""
+
+
 # -- executors -------------------------------------------------------------------------------
 def make_executor(kind: str = "local", *, workers: int | None = None, scheduler: str | None = None):
     """``(executor, close, capacity)``: a local process pool of ``workers`` (default: CPU count) or a
@@ -165,7 +169,11 @@ def make_executor(kind: str = "local", *, workers: int | None = None, scheduler:
             raise CpvaError("the Dask executor needs the 'distributed' package: pip install 'cpva_mbs[dask]'") from None
         cluster = None
         if scheduler:
-            client = Client(scheduler)
+            try:
+                client = Client(scheduler, timeout=DASK_CONNECT_TIMEOUT_S)
+            except (OSError, TimeoutError) as exc:
+                raise CpvaError(f"cannot connect to the Dask scheduler at {scheduler!r} "
+                                f"(within {DASK_CONNECT_TIMEOUT_S:g} s): {exc}") from None
         else:
             cluster = LocalCluster(n_workers=workers or os.cpu_count() or 1, threads_per_worker=1,
                                    processes=True, dashboard_address=None)
