@@ -110,10 +110,15 @@ def test_sweep_writes_csv_and_a_line_plot(tmp_path):
 
 
 def test_dask_local_cluster_gives_the_same_results(tmp_path):
-    pytest.importorskip("distributed")
+    """The cluster path (``--executor dask --scheduler ADDRESS``) on a LocalCluster of two
+    single-threaded worker processes: the same numbers as local processes."""
+    distributed = pytest.importorskip("distributed")
     path = _study(tmp_path)
     local = run_study(load_study(path), tmp_path / "local", workers=2, progress=False)
-    dask = run_study(load_study(path), tmp_path / "dask", workers=2, executor="dask", progress=False)
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster:
+        dask = run_study(load_study(path), tmp_path / "dask", executor="dask", scheduler=cluster.scheduler_address,
+                         progress=False)
+    assert dask.workers == 2
     assert dask.failed == [] and dask.simulated == 3
     for name, s in local.summaries.items():
         assert dask.summaries[name]["attenuation_percent"] == pytest.approx(s["attenuation_percent"], abs=1e-12)
