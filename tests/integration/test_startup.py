@@ -117,7 +117,8 @@ TABLE2_SPEED_RPM = {"A": 124.3, "B": 203.7, "C": 9.0}
 def test_calibrated_baseline_lands_near_the_papers_table_2(baseline_run):
     """The calibration of docs/dev/startup-calibration.md: DMF angles within a factor 1.5 of
     the measurement in every phase, the idle fluctuation within 1.5; the A and B speed
-    fluctuations are the documented misses (factor < 2)."""
+    fluctuations are the documented misses (factor < 2: the first window from rest in A, the
+    first firings' non-linear run-up in B; see the next test and the calibration notes)."""
     from cpva_mbs.analysis.startup import Phases, analyse_startup
 
     result, _ = baseline_run
@@ -130,6 +131,24 @@ def test_calibrated_baseline_lands_near_the_papers_table_2(baseline_run):
         assert 1 / factor < ours / TABLE2_SPEED_RPM[name] < factor, (name, ours)
     # the engine side at idle: the paper's ~130 rpm, inhibited to ~9 rpm on the secondary
     assert 80.0 < report.metrics["C"].speed_fluctuation_rpm[0] < 160.0
+
+
+def test_phase_a_excess_is_the_window_that_starts_at_rest(baseline_run):
+    """docs/dev/startup-calibration.md, attempts: phase A's 224 rpm is the one-revolution
+    window that begins at rest (the run-up from 0 rpm is not a straight line, so the chord
+    leaves it in); every later cranking window lies near the paper's 124.3 rpm."""
+    from cpva_mbs.analysis.orders import resample_to_angle
+    from cpva_mbs.analysis.startup import RPM, speed_fluctuation
+
+    result, _ = baseline_run
+    theta, t_grid, (secondary,) = resample_to_angle(result.time, result.channel("primary"),
+                                                    [result.channel("rotor", 1)], 256)
+    starts, length, pp = speed_fluctuation(theta, secondary, 256)
+    centre = t_grid[starts + length // 2]
+    in_a = centre <= 0.4
+    first, cranking = pp[in_a][0] * RPM, pp[in_a][1:] * RPM
+    assert t_grid[starts[0]] == 0.0 and first > 1.5 * TABLE2_SPEED_RPM["A"]
+    assert 1 / 1.2 < cranking.max() / TABLE2_SPEED_RPM["A"] < 1.2, cranking.max()
 
 
 def test_startup_command_writes_metrics_and_figures(tmp_path, capsys):
