@@ -185,7 +185,7 @@ def test_hertz_fit_for_the_paper_roller(cs_model):
     assert params.stiffness * delta**params.exponent == pytest.approx(load, rel=fit.max_relative_error + 1e-9)
     # A real check (it fails for a point or flat contact): Hertz line contact is slightly
     # stiffer than linear, local exponent 1/(1 - 1/lambda) with lambda ~ 10-20 here.
-    assert 1.0 < params.exponent < 1.2
+    assert params.exponent > 1.0 and params.exponent < 1.2
     paper = cs_model.absorbers[0].contact
     delta_paper = (load / paper.stiffness) ** (1 / paper.exponent)
     assert 0.2 < delta / delta_paper < 5

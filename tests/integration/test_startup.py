@@ -73,8 +73,8 @@ def test_simulated_chain_rings_at_the_eigenfrequencies():
     angle = raw.q[:, -1] - raw.q[:, -2]
     up = np.flatnonzero((angle[:-1] < 0) & (angle[1:] >= 0))
     crossings = raw.time[up] - angle[up] * (raw.time[up + 1] - raw.time[up]) / (angle[up + 1] - angle[up])
-    period = np.diff(crossings).mean()
-    assert 1.0 / period == pytest.approx(expected[1], rel=1e-3)
+    frequency = 1.0 / np.diff(crossings).mean()
+    assert frequency == pytest.approx(expected[1], rel=1e-3)
 
 
 @pytest.fixture(scope="module")
@@ -125,10 +125,10 @@ def test_calibrated_baseline_lands_near_the_papers_table_2(baseline_run):
     report = analyse_startup(result, phases=Phases(0.4, 3.0, float(result.time[-1]), detected=False))
     for name, paper in TABLE2_ANGLE_PI.items():
         ours = report.metrics[name].max_dmf_angle / math.pi
-        assert 1 / 1.5 < ours / paper < 1.5, (name, ours)
+        assert abs(math.log(ours / paper)) < math.log(1.5), (name, ours)  # within a factor 1.5
     for name, factor in (("A", 2.0), ("B", 2.0), ("C", 1.5)):
         ours = report.metrics[name].speed_fluctuation_rpm[1]
-        assert 1 / factor < ours / TABLE2_SPEED_RPM[name] < factor, (name, ours)
+        assert abs(math.log(ours / TABLE2_SPEED_RPM[name])) < math.log(factor), (name, ours)
     # the engine side at idle: the paper's ~130 rpm, inhibited to ~9 rpm on the secondary
     assert 80.0 < report.metrics["C"].speed_fluctuation_rpm[0] < 160.0
 
@@ -148,7 +148,7 @@ def test_phase_a_excess_is_the_window_that_starts_at_rest(baseline_run):
     in_a = centre <= 0.4
     first, cranking = pp[in_a][0] * RPM, pp[in_a][1:] * RPM
     assert t_grid[starts[0]] == 0.0 and first > 1.5 * TABLE2_SPEED_RPM["A"]
-    assert 1 / 1.2 < cranking.max() / TABLE2_SPEED_RPM["A"] < 1.2, cranking.max()
+    assert abs(math.log(cranking.max() / TABLE2_SPEED_RPM["A"])) < math.log(1.2), cranking.max()
 
 
 def test_startup_command_writes_metrics_and_figures(tmp_path, capsys):

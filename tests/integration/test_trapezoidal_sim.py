@@ -115,7 +115,8 @@ def test_free_vibration_order_matches_table2(name, record_property):
     # k Phi0^2 to within 10 % for the strongly softening convergent order-1 row.
     if k * phi0**2 > 5e-7:
         # fails if the measured order drifts from the amplitude correction (a real check)
-        assert 1 - order / n_lin == pytest.approx(k * phi0**2, rel=0.1)
+        softening = 1 - order / n_lin
+        assert softening == pytest.approx(k * phi0**2, rel=0.1)
 
 
 # --------------------------------------------------------------------------------------------

@@ -387,7 +387,7 @@ def test_power_law_fit_of_example_roller():
     assert isinstance(fit, HertzFit)
     assert (fit.load_min, fit.load_max, fit.fit_load) == pytest.approx((200.0, 2000.0, 2000.0))
     # real range check: line contact is between linear (1) and the ~1.1 of Hertz's log law
-    assert 1.0 < fit.exponent < 1.2
+    assert fit.exponent > 1.0 and fit.exponent < 1.2
     # the fitted exponent lies between the local exponents at the ends of the range
     lo, hi = local_exponent(np.array([fit.load_min, fit.load_max]), **ROLLER, **STEEL)
     assert lo < fit.exponent < hi
@@ -433,7 +433,7 @@ def test_paper_stiffness_is_of_the_order_of_a_plausible_roller():
     d_paper = static_penetration(900.0, paper)
     assert 1e-6 < d_fit < 2e-5 and 1e-6 < d_paper < 2e-5
     # real range check: line contact is between linear (1) and the ~1.1 of Hertz's log law
-    assert 1.0 < fit.exponent < 1.2
+    assert fit.exponent > 1.0 and fit.exponent < 1.2
 
 
 # --------------------------------------------------------------------------- symbolic backend
