@@ -26,7 +26,7 @@ from dataclasses import replace
 from _common import MODELS, parser, pin_one_core, timed
 
 import cpva_mbs as cm
-from cpva_mbs.cli import contact_summary
+from cpva_mbs.analysis.contact import contact_summary
 
 CASES = ["cs_conv_order1", "cs_conv_order2", "cs_dive_order1", "cs_dive_order2", "cs_conv_orders12", "cs_dive_orders12"]
 PAPER = {"cs_conv_order1": 92, "cs_conv_order2": 85, "cs_dive_order1": 86, "cs_dive_order2": 62}

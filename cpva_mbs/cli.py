@@ -11,7 +11,6 @@ import math
 import sys
 from pathlib import Path
 
-from cpva_mbs.analysis.contact import contact_summary  # re-exported for scripts that import it from here
 from cpva_mbs.errors import CpvaError, ModelError, SimulationError
 from cpva_mbs.fileio import write_json
 
@@ -151,6 +150,8 @@ def _simulate(args) -> int:
     files = {"result": str(run_path), "baseline": str(base_path)}
     if not args.no_plots:
         files.update(_figures(att, result, out, stem))
+    from cpva_mbs.analysis.contact import contact_summary
+
     contact = contact_summary(result, model.excitation.ramp_time)
     summary = {
         "model": str(args.model),

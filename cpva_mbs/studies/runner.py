@@ -319,7 +319,21 @@ def run_study(
 
             feed()
             analysed: set[str] = set()
-            done_cases = 0
+            finished_cases = [0]
+
+            def done(name: str) -> None:
+                """One line and a progress tick per finished case (complete or not)."""
+                finished_cases[0] += 1
+                s = summaries[name]
+                if s.get("status") == "complete":
+                    head = f"%Att {s['attenuation_percent']:.2f} %" if "attenuation_percent" in s else "complete"
+                    say(f"{name}: {head} ({_fmt_s(s.get('case_wall_time_s'))})")
+                else:
+                    say(f"{name}: {s.get('status')}: {s.get('error')}")
+                if bar is not None:
+                    bar.update(1)
+                    bar.set_postfix_str(f"{finished_cases[0]}/{len(pending)} cases")
+
             while futures:
                 finished, _ = cf.wait(list(futures), return_when=cf.FIRST_COMPLETED)
                 for fut in finished:
@@ -347,17 +361,10 @@ def run_study(
                                                            status)
                                 write_json(cases_dir / f"{slug(name)}.json", summaries[name])
                                 analysed.add(name)
-                                done_cases += 1
-                                say(f"{name}: {summaries[name]['status']}: {summaries[name]['error']}")
-                                if bar is not None:
-                                    bar.update(1)
-                                    bar.set_postfix_str(f"{done_cases}/{len(pending)} cases")
+                                done(name)
                             elif all(s is not None for s in states):
                                 analysed.add(name)
-                                extra = {"options": study.options, "label": plan.case.label, "figures": list(plan.case.figures),
-                                         "values": plan.case.values, "source": plan.case.source,
-                                         "paper_percent": plan.case.paper.percent, "paper_note": plan.case.paper.note,
-                                         "paper_values": plan.case.paper.values,
+                                extra = {**_case_info(plan), "options": study.options,
                                          "case_wall_time_s": sim_status[plan.key].get("sim_wall_time_s"),
                                          "case_cached": bool(sim_status[plan.key].get("cached"))}
                                 afut = pool.submit(_analyse_task, name, plan.case.data, plan.case.source, str(cache),
@@ -372,16 +379,7 @@ def run_study(
                         except Exception as exc:  # a crashed worker
                             summaries[name] = _failure(plan, "error", f"analysis worker: {type(exc).__name__}: {exc}")
                             write_json(cases_dir / f"{slug(name)}.json", summaries[name])
-                        done_cases += 1
-                        s = summaries[name]
-                        if s.get("status") == "complete":
-                            head = f"%Att {s['attenuation_percent']:.2f} %" if "attenuation_percent" in s else "complete"
-                            say(f"{name}: {head} ({_fmt_s(s.get('case_wall_time_s'))})")
-                        else:
-                            say(f"{name}: {s.get('status')}: {s.get('error')}")
-                        if bar is not None:
-                            bar.update(1)
-                            bar.set_postfix_str(f"{done_cases}/{len(pending)} cases")
+                        done(name)
                 feed()
         finally:
             close()
@@ -402,11 +400,16 @@ def _outcome(fut, key: str) -> dict:
         return {"key": key, "status": "error", "error": f"worker: {type(exc).__name__}: {exc}"}
 
 
+def _case_info(plan: _Plan) -> dict:
+    """What the study file says of a case, carried into its summary."""
+    case = plan.case
+    return {"label": case.label, "figures": list(case.figures), "values": case.values, "source": case.source,
+            "paper_percent": case.paper.percent, "paper_note": case.paper.note, "paper_values": case.paper.values}
+
+
 def _failure(plan: _Plan, status: str, error: str, details: dict | None = None) -> dict:
     out = {"name": plan.case.name, "status": status, "error": error, "case_key": plan.key,
-           "baseline_key": plan.baseline_key, "label": plan.case.label, "figures": list(plan.case.figures),
-           "values": plan.case.values, "source": plan.case.source, "paper_percent": plan.case.paper.percent,
-           "paper_note": plan.case.paper.note, "paper_values": plan.case.paper.values}
+           "baseline_key": plan.baseline_key, **_case_info(plan)}
     if details:
         for k in ("failed_at_s", "traceback"):
             if k in details:
