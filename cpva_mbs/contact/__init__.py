@@ -12,6 +12,7 @@ from cpva_mbs.contact.hertz import (
     STEEL_E,
     STEEL_NU,
     HertzFit,
+    contact_length_for_stiffness,
     fit_hertz_contact,
     fit_power_law,
     line_contact_approach,
@@ -41,6 +42,7 @@ __all__ = [
     "local_exponent",
     "fit_power_law",
     "fit_hertz_contact",
+    "contact_length_for_stiffness",
     "STEEL_E",
     "STEEL_NU",
 ]

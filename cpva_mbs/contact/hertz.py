@@ -34,6 +34,14 @@ i.e. loads from ``0.2`` to ``2`` times the static load. The fit reports its maxi
 error on the fit grid. The local exponent ``d ln F / d ln δ = λ/(λ - 1)`` (``λ`` the bracket of
 eq. 6) drifts slowly with load, so the fit holds only over the range it was made for.
 
+With ``exponent`` given, the fit keeps ``m1`` fixed and only ``ln k`` is fitted (the mean of
+``ln F_i - m1 ln δ_i``): the best power law of that exponent, in the same least-squares sense.
+
+Sizing (:func:`contact_length_for_stiffness`): the inverse problem, the contact length ``L`` for
+which the fit gives a prescribed law ``F = k_t δ^m_t`` (e.g. the paper's ``k_t = 2.4e5
+N/mm^1.08``). ``L`` enters ``δ`` as ``(1/L) λ`` with ``dλ/d ln L = +1``, so the fitted stiffness
+grows almost in proportion to ``L`` (``d ln k / d ln L = m1 (1 - <1/λ>)``, about 1.0 here).
+
 Units: SI throughout (N, m, Pa). Defaults: steel, ``E = 210 GPa``, ``ν = 0.3``.
 """
 from __future__ import annotations
@@ -55,6 +63,7 @@ __all__ = [
     "local_exponent",
     "fit_power_law",
     "fit_hertz_contact",
+    "contact_length_for_stiffness",
 ]
 
 STEEL_E = 210e9
@@ -243,11 +252,14 @@ def fit_power_law(
     span: tuple[float, float] = (0.1, 1.0),
     points: int = 200,
     convention: WidthConvention = "roark",
+    exponent: float | None = None,
 ) -> HertzFit:
     """Fit ``F = k δ^m1`` to the Hertz curve over loads ``[span[0], span[1]] * load``.
 
     Method: ``points`` log-spaced loads, ``δ_i`` from :func:`line_contact_approach`, linear least
-    squares of ``ln F_i = ln k + m1 ln δ_i`` (equal weight per decade, ~ relative error).
+    squares of ``ln F_i = ln k + m1 ln δ_i`` (equal weight per decade, ~ relative error). With
+    ``exponent`` given, ``m1`` is fixed to it and ``ln k = mean(ln F_i - m1 ln δ_i)`` (the same
+    least squares with one unknown).
 
     Parameters
     ----------
@@ -263,6 +275,8 @@ def fit_power_law(
         Number of fit loads (>= 3).
     convention : {"roark", "paper"}
         Contact-width convention (module docstring).
+    exponent : float or None
+        Fixed ``m1`` (> 0), or None (default) to fit it.
 
     Returns
     -------
@@ -275,7 +289,13 @@ def fit_power_law(
         raise ValueError(f"need at least 3 fit points, got {points}")
     forces = np.geomspace(lo * load, hi * load, points)
     deltas = np.asarray(line_contact_approach(forces, D1, D2, L, E, nu, convention))
-    m1, ln_k = np.polyfit(np.log(deltas), np.log(forces), 1)
+    if exponent is None:
+        m1, ln_k = np.polyfit(np.log(deltas), np.log(forces), 1)
+    else:
+        if not exponent > 0.0:
+            raise ValueError(f"exponent must be > 0, got {exponent}")
+        m1 = float(exponent)
+        ln_k = float(np.mean(np.log(forces) - m1 * np.log(deltas)))
     k = math.exp(ln_k)
     error = float(np.max(np.abs(k * deltas**m1 / forces - 1.0)))
     return HertzFit(
@@ -299,11 +319,12 @@ def fit_hertz_contact(
     span: tuple[float, float] = (0.1, 1.0),
     points: int = 200,
     convention: WidthConvention = "roark",
+    exponent: float | None = None,
 ) -> HertzFit:
     """The paper's fit: power law over ``span * (2 * static_load)`` (default 0.2-2 x static).
 
     Twice the static load allows for dynamic amplification (paper §2.2.2). See
-    :func:`fit_power_law` for the method and the parameters (SI).
+    :func:`fit_power_law` for the method and the parameters (SI; ``exponent`` fixes ``m1``).
 
     Parameters
     ----------
@@ -313,5 +334,134 @@ def fit_hertz_contact(
     if not static_load > 0.0:
         raise ValueError(f"static_load must be > 0 N, got {static_load}")
     return fit_power_law(
-        D1, D2, L, E, nu, load=2.0 * static_load, span=span, points=points, convention=convention
+        D1, D2, L, E, nu, load=2.0 * static_load, span=span, points=points, convention=convention,
+        exponent=exponent,
     )
+
+
+LengthCriterion = Literal["fixed_exponent", "fit_load"]
+
+
+def contact_length_for_stiffness(
+    target_stiffness: float,
+    exponent: float,
+    D_groove: float,
+    D_roller: float,
+    E: float = STEEL_E,
+    nu: float = STEEL_NU,
+    *,
+    static_load: float,
+    criterion: LengthCriterion = "fixed_exponent",
+    span: tuple[float, float] = (0.1, 1.0),
+    points: int = 200,
+    convention: WidthConvention = "roark",
+    rtol: float = 1e-12,
+) -> float:
+    """Contact length ``L`` (m) for which :func:`fit_hertz_contact` gives ``F = k_t δ^m_t``.
+
+    The Hertz fit of a roller of given diameters is made, as in :func:`fit_hertz_contact`, over
+    ``span * (2 * static_load)``; ``L`` is found by a bracketed root search (Brent) on ``ln L``.
+    The fitted exponent of line contact depends on the geometry and the load (about 1.07-1.08
+    for the CS rollers) and is in general not the target's ``m_t``, so "the fit gives the target
+    stiffness" needs a definition; two are offered, both independent of the length unit
+    (comparing a ``k`` in N/m^1.074 with one in N/m^1.08 is not: in N/mm the answer would change
+    by ``1000^0.006``, 4 %):
+
+    * ``"fixed_exponent"`` (default): the fit with its exponent fixed at ``m_t``
+      (``fit_hertz_contact(..., exponent=m_t)``, same loads, same least squares) gives
+      ``k = k_t``. The target law is then the best power law of its exponent for this roller
+      over the fit range.
+    * ``"fit_load"``: the free fit (``fit_hertz_contact(...)`` as is, ``m1`` fitted) carries the
+      fit load ``2 * static_load`` at the penetration where the target law carries it,
+      ``δ_t = (2 static_load / k_t)^(1/m_t)``; the two laws cross at the fit load.
+
+    For the CS rollers the two lengths differ by less than 1 %.
+
+    Parameters
+    ----------
+    target_stiffness : float
+        ``k_t``, N/m^exponent (> 0). The paper's 2.4e5 N/mm^1.08 is ``2.4e5 * 1000**1.08``.
+    exponent : float
+        ``m_t``, dimensionless (> 0).
+    D_groove, D_roller : float
+        Groove (slot edge) and roller diameters, m, ``D_groove > D_roller > 0``.
+    E, nu : float
+        Young's modulus (Pa) and Poisson's ratio of both bodies (default steel).
+    static_load : float
+        Static load on the contact, N (> 0); the fit is made at twice this load.
+    criterion : {"fixed_exponent", "fit_load"}
+        Matching condition, see above.
+    span, points, convention
+        As in :func:`fit_power_law` (the fit range as fractions of the fit load, grid size,
+        contact-width convention).
+    rtol : float
+        Relative tolerance on ``L``.
+
+    Returns
+    -------
+    float
+        Contact length ``L``, m. The caller checks that it is a sensible roller (e.g. ``L`` not
+        far above the diameter, Hertz's ``b << D_roller``); nothing here limits it.
+
+    Raises
+    ------
+    ValueError
+        For invalid arguments, or if no length between 1e-9 m and 1e3 m matches.
+    """
+    if not (target_stiffness > 0.0 and exponent > 0.0):
+        raise ValueError(f"need target_stiffness > 0 and exponent > 0, got {target_stiffness}, {exponent}")
+    if criterion not in ("fixed_exponent", "fit_load"):
+        raise ValueError(f"criterion must be 'fixed_exponent' or 'fit_load', got {criterion!r}")
+    _check_geometry(D_groove, D_roller, 1.0, E, nu)
+    if not static_load > 0.0:
+        raise ValueError(f"static_load must be > 0 N, got {static_load}")
+    fit_load = 2.0 * static_load
+    ln_target = math.log(target_stiffness)
+    ln_delta_t = (math.log(fit_load) - ln_target) / exponent  # target law's penetration at the fit load
+
+    def residual(ln_L: float) -> float:
+        """ln(fitted / target) in the chosen sense; increasing in ln L."""
+        L = math.exp(ln_L)
+        if criterion == "fixed_exponent":
+            fit = fit_hertz_contact(D_groove, D_roller, L, E, nu, static_load=static_load, span=span,
+                                    points=points, convention=convention, exponent=exponent)
+            return math.log(fit.stiffness) - ln_target
+        fit = fit_hertz_contact(D_groove, D_roller, L, E, nu, static_load=static_load, span=span,
+                                points=points, convention=convention)
+        return math.log(fit.stiffness) + fit.exponent * ln_delta_t - math.log(fit_load)
+
+    # The residual is increasing in ln L with slope about 1 (module docstring): step from
+    # L = D_roller by the residual itself (a Newton step), doubling the step until the sign
+    # changes; where the fit fails (L so short that Hertz breaks down) step back by halves.
+    lo_lim, hi_lim = math.log(1e-9), math.log(1e3)
+    x_prev = math.log(D_roller)
+    r_prev = _safe_residual(residual, x_prev)
+    if r_prev is None:
+        raise ValueError("the Hertz fit fails at L = D_roller (load far too large for line contact)")
+    step = -r_prev
+    while r_prev != 0.0:
+        x = min(max(x_prev + step, lo_lim), hi_lim)
+        if x == x_prev:
+            raise ValueError("no contact length between 1e-9 m and 1e3 m gives the target stiffness")
+        r = _safe_residual(residual, x)
+        if r is None:  # too short for line contact: retreat toward the last valid length
+            step *= 0.5
+            if abs(step) < rtol:
+                raise ValueError("the target stiffness needs a contact length too short for Hertz line contact")
+            continue
+        if (r > 0.0) != (r_prev > 0.0) or r == 0.0:
+            from scipy.optimize import brentq
+
+            a, b = sorted((x_prev, x))
+            return math.exp(brentq(residual, a, b, xtol=rtol, rtol=4 * np.finfo(float).eps))
+        x_prev, r_prev = x, r
+        step *= 2.0
+    return math.exp(x_prev)
+
+
+def _safe_residual(fn, x: float):
+    """``fn(x)``, or None where Hertz line contact breaks down (approach no longer increasing)."""
+    try:
+        return fn(x)
+    except ValueError:
+        return None
