@@ -178,11 +178,134 @@ class InertiaPolynomials:
             out.append(acc)
         return out[0], out[1], out[2]
 
+    def eliminated(self, *, tolerance: float = 1e-10, max_degree: int = 60) -> "EliminatedBody":
+        """The body's equations solved for its own acceleration (:class:`EliminatedBody`),
+        fitted once and cached."""
+        cached = getattr(self, "_eliminated", None)
+        if cached is None:
+            cached = EliminatedBody.fit(self, tolerance=tolerance, max_degree=max_degree)
+            object.__setattr__(self, "_eliminated", cached)
+        return cached
+
     def linear_order_squared(self) -> float:
         """``-A''(0) / (2 C(0))``: the small-swing order^2 of the body at constant carrier
         speed (potential -1/2 A w^2), valid when s = 0 is the central pose."""
         a2 = 2.0 * self.coefficients[0][2]
         return -a2 / (2.0 * self.coefficients[2][0])
+
+
+def _power_series(values, lo: float, hi: float, tolerance: float, max_degree: int, names, absolute: bool = False):
+    """Chebyshev interpolation of ``values(s) -> (k, ...)`` on [lo, hi], converted to powers of
+    s; the degree rises until every row's error on a fine grid is below ``tolerance`` times
+    that row's largest magnitude."""
+    import numpy as np
+    from numpy.polynomial import Polynomial
+    from numpy.polynomial import chebyshev as cheb
+
+    centre, half = 0.5 * (hi + lo), 0.5 * (hi - lo)
+    check = np.linspace(lo, hi, 1201)
+    exact = np.asarray(values(check), float)
+    scale = np.ones(len(exact)) if absolute else np.maximum(np.abs(exact).max(axis=1), 1e-300)
+    to_u = Polynomial([-centre / half, 1.0 / half])
+    error = float("inf")
+    for degree in range(6, max_degree + 1, 2):
+        nodes = np.cos(np.pi * (np.arange(degree + 1) + 0.5) / (degree + 1))
+        at = np.asarray(values(centre + half * nodes), float)
+        power = [Polynomial(cheb.cheb2poly(cheb.chebfit(nodes, row, degree)))(to_u).coef for row in at]
+        approx = np.array([np.polynomial.polynomial.polyval(check, c) for c in power])
+        error = float((np.abs(approx - exact).max(axis=1) / scale).max())
+        if error < tolerance:
+            return tuple(tuple(float(x) for x in c) for c in power), error
+    raise ValueError(f"{', '.join(names)} not resolved to {tolerance:g} by degree {max_degree} (error {error:.2g})")
+
+
+def horner(coefficients, s):
+    """Power series ``sum c_k s^k`` (lowest order first) by Horner's rule; works on floats,
+    arrays and symbolic expressions."""
+    acc = coefficients[-1]
+    for c in reversed(coefficients[:-1]):
+        acc = acc * s + c
+    return acc
+
+
+@dataclass(frozen=True)
+class EliminatedBody:
+    """A one-coordinate body's Lagrange equation solved for its own acceleration.
+
+    With the kinetic energy of :class:`InertiaPolynomials` (carrier rate w, coordinate s), the
+    body's equation ``B w' + C s'' = 1/2 A' w^2 - 1/2 C' s'^2 + Q_s`` gives
+
+    ``s'' = R1 w^2 + R2 s'^2 + G Q_s - beta w'``,
+
+    and its effect on the carrier's equations, once s'' is substituted, is an added inertia
+    ``D`` (on w') and the force ``h = P1 s'^2 + P2 w s' + P3 w^2 - beta Q_s``, with
+
+    ``D = A - B^2/C``, ``beta = B/C``, ``G = 1/C``, ``R1 = A'/(2C)``, ``R2 = -C'/(2C)``,
+    ``P1 = -B' + beta C'/2``, ``P2 = -A'``, ``P3 = -beta A'/2``.
+
+    Each is a piecewise power series in s on :attr:`PIECES` equal intervals of the body's
+    range (fitted to ``tolerance`` relative to the function's largest magnitude), so that an
+    explicit integrator needs no mass matrix: the engine evaluates them in its recorded
+    (symbolic) right-hand side, where a piece is picked by nested ``where`` (lazy in Exudyn)
+    and low-degree pieces cost ~3x less than one high-degree series over the whole range.
+    Units: kg m^2 (D, P1, P2), 1 (beta), 1/(kg m^2) (G), 1/rad (R1, R2), kg m^2 (P3).
+    """
+
+    lo: float
+    hi: float
+    pieces: tuple
+    """``(lower bound, {name: coefficients})`` per interval, lowest first."""
+    max_error: float
+
+    NAMES = ("D", "beta", "G", "R1", "R2", "P1", "P2", "P3")
+    PIECES = 8
+
+    @classmethod
+    def fit(cls, inertia: "InertiaPolynomials", *, tolerance: float = 1e-10, max_degree: int = 60,
+            pieces: int | None = None) -> "EliminatedBody":
+        import numpy as np
+
+        coefs = [np.asarray(c, float) for c in inertia.coefficients]
+        ders = [np.polynomial.polynomial.polyder(c) if len(c) > 1 else np.zeros(1) for c in coefs]
+
+        def values(s):
+            a, b, c = (np.polynomial.polynomial.polyval(s, k) for k in coefs)
+            da, db, dc = (np.polynomial.polynomial.polyval(s, k) for k in ders)
+            beta = b / c
+            return np.stack([a - b * b / c, beta, 1.0 / c, 0.5 * da / c, -0.5 * dc / c,
+                             -db + 0.5 * beta * dc, -da, -0.5 * beta * da])
+
+        count = pieces or cls.PIECES
+        edges = np.linspace(inertia.lo, inertia.hi, count + 1)
+        # the error is measured against each function's magnitude over the WHOLE range
+        scale = np.abs(values(np.linspace(inertia.lo, inertia.hi, 2001))).max(axis=1)
+        out, worst = [], 0.0
+
+        def scaled(s, a=None):
+            return values(s) / scale[:, None]
+
+        for k in range(count):
+            series, error = _power_series(scaled, float(edges[k]), float(edges[k + 1]), tolerance, max_degree, cls.NAMES,
+                                          absolute=True)
+            out.append((float(edges[k]), {n: tuple(x * sc for x in c) for n, c, sc in zip(cls.NAMES, series, scale)}))
+            worst = max(worst, error)
+        return cls(inertia.lo, inertia.hi, tuple(out), worst)
+
+    def __call__(self, name: str, s, xm=None):
+        """Value of one of :attr:`NAMES` at s (float, array or expression): the piece is
+        chosen by a balanced tree of ``xm.where`` (``xm`` None: NumPy/Python semantics by
+        comparison, for plain floats only)."""
+        pieces = self.pieces
+
+        def pick(first: int, last: int):
+            if first == last:
+                return horner(pieces[first][1][name], s)
+            middle = (first + last + 1) // 2
+            if xm is None:
+                return pick(first, middle - 1) if s < pieces[middle][0] else pick(middle, last)
+            return xm.where(s < pieces[middle][0], pick(first, middle - 1), pick(middle, last))
+
+        return pick(0, len(pieces) - 1)
 
 
 @dataclass
@@ -296,6 +419,14 @@ class TreeSystem:
     checks: list = field(default_factory=list)
     """``(message, kernel)``: the run has failed from the first sample where
     ``kernel(xm, t, q, q_t) > 0``; ``message`` may use ``{time}`` and ``{value}``."""
+    recoveries: list = field(default_factory=list)
+    """``recover(t, q, q_t, q_tt) -> {name: array}``: quantities that need the accelerations
+    (reactions recovered from the motion, e.g. rolling contact forces), evaluated on the stored
+    run with NumPy (columns ``q[i]``) and saved in ``Result.extra`` like :attr:`diagnostics`."""
+    motion_checks: list = field(default_factory=list)
+    """``check(t, signals) -> (first sample index, details dict) or None``, run after
+    :attr:`recoveries` on the stored run (``signals``: every diagnostic by name); the run has
+    failed from the first violating sample, ``details["message"]`` says why."""
     channels: dict[str, Channel] = field(default_factory=dict)
     groups: dict[str, list[str]] = field(default_factory=dict)
     """Channel names collected under a role, e.g. ``{"swing": ["pm[0].0", ...]}``."""

@@ -7,6 +7,7 @@ import math
 import os
 import sys
 import warnings
+from dataclasses import replace
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -40,7 +41,7 @@ def default_step(model: Model) -> float:
     period = 2.0 * math.pi / (model.speed * model.highest_order())
     raw = period / STEPS_PER_PERIOD
     for group in model.absorbers:
-        bound = group.max_step(model.speed)
+        bound = group.max_step(model.speed, tuple(model.excitation.orders))
         if bound is not None:
             raw = min(raw, bound)
     stable = getattr(model.rotor, "stable_step", None)  # stiff rotors (a driveline's crank shafts)
@@ -92,12 +93,49 @@ def simulate(
     failed_result_path : path, optional
         Where to save the partial result if the simulation fails.
 
+    Absorber groups with more than one model (:meth:`AbsorberGroup.attempts`, e.g. a roller
+    slot with ``contact_model = "auto"``) run with their first; if that run reports that the
+    model's assumption broke (a roller lifting off, sliding or reaching its slot end), the
+    whole run is repeated with the next. ``meta["contact_models"]`` says which ran and
+    ``meta["handover"]`` why and when the first stopped (None without a hand-over).
+    ``meta["numerical_detuning"]`` holds each group's relative period error from the step.
+
     Raises
     ------
     SimulationError
-        When the solver fails or the state becomes non-finite; ``.partial`` holds the
+        When the solver fails, the state becomes non-finite or a model's validity is violated
+        with no model left to hand over to; ``.partial`` holds the
         result up to the failure (also saved to ``failed_result_path`` when given).
     """
+    plans = [group.attempts() for group in model.absorbers]
+    attempt = [0] * len(plans)
+    handover = None
+    while True:
+        current = replace(model, absorbers=tuple(p[k] for p, k in zip(plans, attempt)))
+        result, raw = _simulate_once(current, end_time=end_time, step=step, solver=solver, progress=progress)
+        violation = raw.info.get("violation") if not raw.ok else None
+        further = [g for g, p in enumerate(plans) if attempt[g] + 1 < len(p)]
+        if violation is None or violation.get("kind") != "rolling" or not further:
+            break
+        # The simplified model's assumption broke: run the whole model again with the next
+        # model of every group that has one (e.g. a rolling roller slot -> penalty contact).
+        handover = {"reason": violation["message"], "time_s": violation["time"], "pendulum": violation.get("pendulum"),
+                    "roller": violation.get("roller"), "condition": violation.get("condition"),
+                    "wall_time_s": raw.wall_time}
+        for g in further:
+            attempt[g] += 1
+    result.meta["contact_models"] = [getattr(p[k], "contact_model", None) for p, k in zip(plans, attempt)]
+    result.meta["handover"] = handover
+    if not raw.ok:
+        if failed_result_path is not None:
+            result.save(failed_result_path)
+        where = f" (partial result saved to {failed_result_path})" if failed_result_path else ""
+        raise SimulationError(f"{model.meta.title}: {raw.message}{where}", partial=result, time=raw.time[-1] if len(raw.time) else 0.0)
+    return result
+
+
+def _simulate_once(model: Model, *, end_time, step, solver, progress):
+    """One run of ``model`` as it is (every group a single model): ``(Result, RawSolution)``."""
     from cpva_mbs.engine import solve  # the Exudyn adapter, imported only when simulating
 
     sim = model.simulation
@@ -113,7 +151,7 @@ def simulate(
             f"{model.meta.title}: step {step:g} s gives only {resolve:.1f} steps per period of order "
             f"{model.highest_order():g}; results will be inaccurate or diverge (default: {STEPS_PER_PERIOD})",
             RuntimeWarning,
-            stacklevel=2,
+            stacklevel=3,
         )
     tree = model.build_tree()
 
@@ -140,12 +178,13 @@ def simulate(
         bar.n = bar.total
         bar.close()
     result = _to_result(model, tree, raw)
-    if not raw.ok:
-        if failed_result_path is not None:
-            result.save(failed_result_path)
-        where = f" (partial result saved to {failed_result_path})" if failed_result_path else ""
-        raise SimulationError(f"{model.meta.title}: {raw.message}{where}", partial=result, time=raw.time[-1] if len(raw.time) else 0.0)
-    return result
+    from cpva_mbs.engine import period_error
+
+    # each group's swing period error from the fixed step (measured on the test oscillator)
+    result.meta["numerical_detuning"] = [
+        period_error(solver, step * model.speed * g.highest_frequency_order()) for g in model.absorbers
+    ]
+    return result, raw
 
 
 def simulate_baseline(

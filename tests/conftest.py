@@ -23,3 +23,11 @@ def _private_cache(tmp_path_factory):
 @pytest.fixture
 def models_dir() -> Path:
     return MODELS
+
+
+def with_contact_model(model, contact_model: str):
+    """``model`` with every roller-slot group switched to ``contact_model``."""
+    from dataclasses import replace
+
+    return replace(model, absorbers=tuple(
+        g.with_contact_model(contact_model) if g.morphology == "roller_slot" else g for g in model.absorbers))

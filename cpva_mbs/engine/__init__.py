@@ -33,6 +33,6 @@ def _import_exudyn() -> None:
 
 _import_exudyn()
 
-from cpva_mbs.engine.tree import EXPLICIT, RawSolution, build_system, solve  # noqa: E402
+from cpva_mbs.engine.tree import EXPLICIT, RawSolution, build_system, period_error, solve  # noqa: E402
 
-__all__ = ["EXPLICIT", "RawSolution", "build_system", "solve"]
+__all__ = ["EXPLICIT", "RawSolution", "build_system", "period_error", "solve"]

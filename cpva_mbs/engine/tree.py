@@ -5,6 +5,7 @@ Exudyn's API stays in this package.
 """
 from __future__ import annotations
 
+import functools
 import math
 import operator
 import time
@@ -128,7 +129,40 @@ class _LocalView:
         return self.vector[self.local[i]]
 
 
-def build_system(tree: TreeSystem, *, split: bool = False):
+def _add_eliminated_ode(mbs, tree: TreeSystem):
+    """One ``NodeGenericODE2`` + ``ObjectGenericODE2`` with identity mass matrix whose
+    symbolic force is the accelerations of :func:`cpva_mbs.engine.reduced.accelerations`."""
+    from cpva_mbs.engine.reduced import accelerations
+
+    n = tree.size
+    node = mbs.AddNode(
+        eii.NodeGenericODE2(
+            referenceCoordinates=[0.0] * n,
+            initialCoordinates=[link.q0 for link in tree.links],
+            initialCoordinates_t=[link.v0 for link in tree.links],
+            numberOfODE2Coordinates=n,
+        )
+    )
+    zeros = np.zeros((n, n))
+    obj = mbs.AddObject(
+        eii.ObjectGenericODE2(
+            nodeNumbers=[node],
+            massMatrix=np.eye(n),
+            stiffnessMatrix=zeros,
+            dampingMatrix=zeros,
+            forceVector=[0.0] * n,
+            visualization={"show": False, "color": [-1.0] * 4, "triangleMesh": [], "showNodes": False,
+                           "graphicsDataUserFunction": 0},
+        )
+    )
+    recorded = record_vector_function(
+        mbs, obj, "forceUserFunction", lambda t, q, q_t: accelerations(SYMBOLIC, tree, t, q, q_t), n
+    )
+    mbs.SetObjectParameter(obj, "forceUserFunction", recorded.function)
+    return node, obj, recorded
+
+
+def build_system(tree: TreeSystem, *, split: bool = False, eliminate: bool = False):
     """Create the Exudyn ``SystemContainer`` and ``MainSystem`` for ``tree``.
 
     With ``split`` and at least :data:`SYMBOLIC_MAX_SIZE` coordinates, the tree is built as
@@ -167,7 +201,19 @@ def build_system(tree: TreeSystem, *, split: bool = False):
         for state in tree.states:
             state.current = float(state.initial)
     handles["state_symbols"] = symbols
-    if layout is None:
+    handles["eliminated"] = False
+    if eliminate and not python_forces and layout is None:
+        from cpva_mbs.engine.reduced import eligible
+
+        eliminate = eligible(tree, SYMBOLIC_MAX_SIZE)
+    else:
+        eliminate = False
+    if eliminate:
+        node, obj, recorded = _add_eliminated_ode(mbs, tree)
+        handles.update(node=node, object=obj, user_function=recorded, eliminated=True)
+        nodes, objects = [node], [obj]
+        where = [(0, i) for i in range(n)]
+    elif layout is None:
         node, kt = _add_kinematic_tree(mbs, links, [link.parent for link in links])
         handles["node"], handles["object"] = node, kt
         nodes, objects = [node], [kt]
@@ -313,6 +359,7 @@ def solve(
     spectral_radius: float = 0.9,
     newton_tolerance: float = 1e-6,
     split: bool = True,
+    eliminate: bool = True,
 ) -> RawSolution:
     """Integrate ``tree`` from t = 0 to ``end_time`` (s) with a fixed ``step`` (s).
 
@@ -324,12 +371,17 @@ def solve(
     coordinates as several smaller trees with symbolic force functions (same equations,
     about 2x faster for the roller-slot model; :func:`build_system`); ``False`` keeps one tree
     with a Python force function.
+
+    ``eliminate``: with an explicit solver, run a tree of axial links and pose bodies as one
+    ODE solved for its accelerations (:mod:`cpva_mbs.engine.reduced`: no Python mass-matrix
+    call per stage); ``False`` keeps the kinematic tree with the Python mass matrix.
     """
     if solver not in _SOLVERS:
         raise ValueError(f"unknown solver {solver!r}; expected one of {sorted(_SOLVERS)}")
     # Trees of 8+ coordinates are split for symbolic force functions; the trunk copies are
     # constraints, which only the implicit solver takes.
-    container, mbs, handles = build_system(tree, split=split and solver == "generalized_alpha")
+    container, mbs, handles = build_system(tree, split=split and solver == "generalized_alpha",
+                                           eliminate=eliminate and solver in EXPLICIT)
     steps = int(round(end_time / step))
     settings = exudyn.SimulationSettings()
     ti = settings.timeIntegration
@@ -459,8 +511,9 @@ def solve(
         table = np.array([h[1] for h in history]) if history else np.array([[s.initial for s in states]])
         index = np.clip(np.searchsorted(times, t, side="right") - 1, 0, len(times) - 1)
         state_history = {s.name: table[index, k] for k, s in enumerate(states)}
+    violation: dict = {}
     diagnostics, (t, q, q_t, q_tt, state_history, ok, message) = _evaluate(
-        tree, t, q, q_t, q_tt, state_history, ok, message
+        tree, t, q, q_t, q_tt, state_history, ok, message, violation
     )
     for s in states:
         s.current = s.initial  # leave the system description reusable
@@ -471,15 +524,21 @@ def solve(
         "output_step": output_step or step,
         "exudyn_version": exudyn.__version__,
         "exudyn_module": getattr(exudyn, "_compiledModuleName", "exudynCPP"),
+        "formulation": "eliminated_ode" if handles.get("eliminated") else "kinematic_tree",
     }
+    if violation:
+        info["violation"] = dict(violation)
     del container  # release the C++ system before returning plain arrays
     return RawSolution(t, q, q_t, q_tt, ok, message, wall, info, state_history, diagnostics)
 
 
-def _evaluate(tree: TreeSystem, t, q, q_t, q_tt, history, ok, message):
+def _evaluate(tree: TreeSystem, t, q, q_t, q_tt, history, ok, message, violation=None):
     """Diagnostics and checks of a stored run with the NumPy backend (the same kernels the
-    solver used); a failed check truncates the run at its first violation."""
-    if not (tree.diagnostics or tree.checks) or not len(t):
+    solver used); a failed check truncates the run at its first violation (a motion check
+    also fills ``violation`` with its details)."""
+    if violation is None:
+        violation = {}
+    if not (tree.diagnostics or tree.checks or tree.recoveries) or not len(t):
         return {}, (t, q, q_t, q_tt, history, ok, message)
     for s in tree.states:
         s.current = history.get(s.name, np.full(len(t), s.initial))
@@ -489,15 +548,79 @@ def _evaluate(tree: TreeSystem, t, q, q_t, q_tt, history, ok, message):
             name: np.broadcast_to(np.asarray(kernel(NUMPY, t, cols, cols_t), float), t.shape).copy()
             for name, kernel in tree.diagnostics.items()
         }
+        cols_tt = [q_tt[:, i] for i in range(q_tt.shape[1])]
+        for recover in tree.recoveries:
+            for name, value in recover(t, cols, cols_t, cols_tt).items():
+                diagnostics[name] = np.broadcast_to(np.asarray(value, float), t.shape).copy()
         cut = len(t)
+        for check in tree.motion_checks:
+            found = check(t, diagnostics)
+            if found is not None and found[0] < cut:
+                cut = int(found[0])
+                ok, message = False, found[1]["message"]
+                violation.clear()
+                violation.update(found[1], time=float(t[cut]))
         for template, kernel in tree.checks:
             values = np.broadcast_to(np.asarray(kernel(NUMPY, t, cols, cols_t), float), t.shape)
             bad = np.flatnonzero(values > 0)
             if bad.size and bad[0] < cut:
                 cut = int(bad[0])
                 ok, message = False, template.format(time=t[cut], value=values[cut])
+                violation.clear()
     if cut < len(t):
         t, q, q_t, q_tt = t[:cut], q[:cut], q_t[:cut], q_tt[:cut]
         history = {k: v[:cut] for k, v in history.items()}
         diagnostics = {k: v[:cut] for k, v in diagnostics.items()}
     return diagnostics, (t, q, q_t, q_tt, history, ok, message)
+
+
+@functools.lru_cache(maxsize=256)
+def period_error(solver: str, omega_h: float, spectral_radius: float = 0.9, periods: int = 200) -> float:
+    """Relative period error of ``solver`` at fixed step on the undamped oscillator
+    ``x'' = -omega^2 x`` with ``omega h = omega_h``: ``T_numerical / T - 1`` (> 0: the
+    numerical swing is slower, i.e. a pendulum is detuned toward a lower order).
+
+    Measured, not assumed: Exudyn integrates the oscillator for ``periods`` periods (with
+    the settings :func:`solve` uses) and the phase of the final state gives the frequency.
+    For generalized-alpha the result is close to ``(omega h)^2/12``; for RK67 it is of
+    order ``(omega h)^6`` and often below round-off (then 0 within ~1e-14).
+    """
+    if not omega_h > 0:
+        raise ValueError(f"omega_h must be > 0, got {omega_h!r}")
+    container = exudyn.SystemContainer()
+    mbs = container.AddSystem()
+    node = mbs.AddNode(eii.NodeGenericODE2(referenceCoordinates=[0.0], initialCoordinates=[1.0],
+                                           initialCoordinates_t=[0.0], numberOfODE2Coordinates=1))
+    mbs.AddObject(eii.ObjectGenericODE2(nodeNumbers=[node], massMatrix=np.eye(1), stiffnessMatrix=np.eye(1),
+                                        dampingMatrix=np.zeros((1, 1)), forceVector=[0.0],
+                                        visualization={"show": False, "color": [-1.0] * 4, "triangleMesh": [],
+                                                       "showNodes": False, "graphicsDataUserFunction": 0}))
+    mbs.Assemble()
+    # keep the expected phase drift below ~1 rad so that the wrapped phase is unambiguous
+    guess = max(omega_h**2 / 12.0 if solver == "generalized_alpha" else omega_h**4, 1e-300)
+    periods = int(min(periods, max(2, 0.15 / guess)))
+    steps = int(math.ceil(periods * 2.0 * math.pi / omega_h))
+    settings = exudyn.SimulationSettings()
+    ti = settings.timeIntegration
+    ti.numberOfSteps = steps
+    ti.endTime = steps * omega_h  # omega = 1
+    ti.verboseMode = 0
+    ti.stepInformation = 0
+    if solver == "generalized_alpha":
+        ti.generalizedAlpha.spectralRadius = spectral_radius
+        ti.newton.useModifiedNewton = True
+    settings.solution.file.write = False
+    settings.solution.sensors.active = False
+    settings.linearSolver.solverType = exudyn.LinearSolverType.EXUdense
+    exudyn.config.printToConsole = False
+    try:
+        mbs.SolveDynamic(settings, solverType=_SOLVERS[solver], showHints=False)
+    finally:
+        exudyn.config.printToConsole = True
+    x = mbs.systemData.GetODE2Coordinates()[0]
+    v = mbs.systemData.GetODE2Coordinates_t()[0]
+    phase = math.atan2(-v, x)  # numerical phase omega_num t, wrapped
+    exact = ti.endTime
+    drift = (phase - exact + math.pi) % (2.0 * math.pi) - math.pi  # omega_num t - omega t
+    del container
+    return -drift / (exact + drift)

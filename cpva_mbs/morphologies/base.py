@@ -103,10 +103,17 @@ class AbsorberGroup(ABC):
     preferred_solver: ClassVar[str | None] = None
     """Solver this morphology needs by default (None: the global default)."""
 
-    def max_step(self, speed: float) -> float | None:
-        """Largest fixed step (s) the group's fast dynamics (contact) allow at rotor speed
-        ``speed`` (rad/s); None when only the swing frequency matters."""
+    def max_step(self, speed: float, excitation_orders=()) -> float | None:
+        """Largest fixed step (s) the group's fast dynamics (contact) or its integrator's
+        period error allow at rotor speed ``speed`` (rad/s), given the model's excitation
+        orders; None when only the swing frequency matters."""
         return None
+
+    def attempts(self) -> tuple["AbsorberGroup", ...]:
+        """The models of this group to simulate in turn (default: itself only). A run that
+        reports a violation of its model's validity (``violation["kind"] == "rolling"``, see
+        :attr:`cpva_mbs.mechanics.TreeSystem.motion_checks`) is repeated with the next."""
+        return (self,)
 
     def to_dict(self) -> dict[str, Any]:
         """The group's fields (SI), with its morphology, for saving and hashing."""

@@ -37,6 +37,7 @@ inertias and contact forces are scaled by ``count``: exact for that synchronous 
 """
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass, field
 from typing import ClassVar
@@ -46,7 +47,7 @@ import numpy as np
 from cpva_mbs.contact.friction import FrictionParameters, coulomb_force, friction_force
 from cpva_mbs.contact.normal import ContactParameters, normal_force
 from cpva_mbs.design.trapezoidal import TrapezoidGeometry, _derivatives, pose, swing_limits
-from cpva_mbs.mechanics import Channel, DiscreteState, InertiaPolynomials, Link, PinJoint, TreeSystem
+from cpva_mbs.mechanics import Channel, DiscreteState, InertiaPolynomials, Link, PinJoint, PoseBody, TreeSystem
 from cpva_mbs.model.reader import Section
 from cpva_mbs.morphologies.base import AbsorberGroup, DesignSummary
 from cpva_mbs.morphologies.trapezoidal import FIT_FRACTION, FIT_LIMIT, TrapezoidalGroup, inertia_functions
@@ -98,9 +99,20 @@ class RollerSlotGroup(AbsorberGroup):
     simulate_each: bool = False
     angle_offset: float = 0.0
     initial_swing: float = 0.0
+    contact_model: str = "auto"
+    tuning_order: float | None = None
     _cache: dict = field(default_factory=dict, repr=False, compare=False, hash=False)
 
+    CONTACT_MODELS: ClassVar[tuple[str, ...]] = ("auto", "rolling", "penalty")
+    """``"rolling"``: ideal rolling, one coordinate per pendulum, contact forces recovered from
+    the motion (:mod:`cpva_mbs.contact.rolling`); ``"penalty"``: rollers held by penalty
+    contact and stick-slip friction (three coordinates per roller); ``"auto"`` (default):
+    rolling, and the whole run again with penalty contact if a roller would lift off, slide
+    or reach a slot end (:func:`cpva_mbs.simulate.simulate`)."""
+
     def __post_init__(self) -> None:
+        if self.contact_model not in self.CONTACT_MODELS:
+            raise ValueError(f"contact_model: expected one of {', '.join(self.CONTACT_MODELS)}, got {self.contact_model!r}")
         g = self.geometry
         if not (0 < self.roller_radius < g.link_length):
             raise ValueError(f"roller_radius: expected 0 < r < link_length = {g.link_length} m, got {self.roller_radius}")
@@ -120,13 +132,33 @@ class RollerSlotGroup(AbsorberGroup):
         # a copy without the roller fields, then the rest here.
         roller_keys = {
             "roller_radius", "roller_mass", "roller_inertia", "slot_clearance", "contact", "friction",
-            "max_swing", "max_penetration", "simulate_each",
+            "max_swing", "max_penetration", "simulate_each", "contact_model", "tuning_order",
         }
-        body = Section({k: v for k, v in sec.data.items() if k not in roller_keys | {"initial_swing"}}, sec.path, sec.source)
-        t_group = TrapezoidalGroup.from_section(body)
+        body_data = {k: v for k, v in sec.data.items() if k not in roller_keys | {"initial_swing"}}
         radius = sec.number("roller_radius", positive=True, unit="m")
         mass = sec.number("roller_mass", positive=True, unit="kg")
         inertia = sec.number("roller_inertia", 0.5 * mass * radius**2, positive=True, unit="kg m^2")
+        target = sec.number("tuning_order", None, positive=True, maximum=20.0)
+        if target is not None:
+            # The slots are sized with their rollers: l' solves the complete pendulum's order
+            # for the target, every other trapezoid field as given (mass_offset required).
+            if sec.has("link_length"):
+                raise sec.error("tuning_order", "give exactly one of 'link_length' (m) or 'tuning_order'")
+            if not sec.has("mass_offset"):
+                raise sec.error("mass_offset", "a roller_slot group with 'tuning_order' needs 'mass_offset' (m): "
+                                               "only the slot path radius l' is solved for")
+            body_data["tuning_order"] = target
+        body = Section(body_data, sec.path, sec.source)
+        t_group = TrapezoidalGroup.from_section(body)
+        geometry = t_group.geometry
+        if target is not None:
+            from cpva_mbs.design.roller_tuning import link_length_for_order
+
+            try:
+                geometry = dataclasses.replace(geometry, link_length=link_length_for_order(target, geometry, radius, mass, inertia))
+            except ValueError as exc:
+                raise sec.error("tuning_order", str(exc)) from None
+        contact_model = sec.string("contact_model", "auto", choices=cls.CONTACT_MODELS)
         clearance = sec.number("slot_clearance", 2e-5, nonnegative=True, unit="m")
         contact = ContactParameters.paper()
         c_sec = sec.section("contact", required=False)
@@ -160,8 +192,8 @@ class RollerSlotGroup(AbsorberGroup):
         sec.done(extra_allowed=("morphology",))
         try:
             return cls(
-                t_group.count, t_group.geometry, radius, mass, inertia, clearance, contact, friction, max_swing,
-                max_pen, each, t_group.angle_offset, swing0,
+                t_group.count, geometry, radius, mass, inertia, clearance, contact, friction, max_swing,
+                max_pen, each, t_group.angle_offset, swing0, contact_model, target,
             )
         except ValueError as exc:
             raise sec.error(None, str(exc)) from None
@@ -185,42 +217,74 @@ class RollerSlotGroup(AbsorberGroup):
 
     def ideal_rolling_inertia(self) -> InertiaPolynomials:
         """A, B, C of the equivalent one-degree-of-freedom mechanism: the T body plus rollers
-        rolling without slip (translation of m_r at A and B, spin (l'/r) x each link's rate).
-        Gives the analytic prediction of the CS linear order (DOMAIN §4)."""
+        rolling without slip (translation of m_r at A and B, spin -(l'/r) x each link's rate;
+        :func:`cpva_mbs.design.roller_tuning.rolling_inertia_functions`), fitted over the T
+        pendulum's range (linear analysis, locked inertia)."""
         if "ideal" not in self._cache:
-            g = self.geometry
-            base = inertia_functions(g)
-            m_r, i_r, ratio = self.roller_mass, self.roller_inertia, g.link_length / self.roller_radius
-
-            def f(beta):
-                beta = np.asarray(beta, float)
-                a, b, c = base(beta)
-                p = pose(g, beta, strict=False)
-                d = _derivatives(g, beta)
-                lk = g.link_length
-                b0 = np.array([g.half_chord, g.chord_distance])
-                # joint velocities per unit beta: A on its circle (rate 1), B from the coupler
-                phi_a = 0.5 * np.pi - g.link_angle + beta
-                dA = lk * np.stack([-np.sin(phi_a), np.cos(phi_a)], -1)
-                th = d["gamma"]
-                dB = dA + g.coupler_length * d["dgamma"][..., None] * np.stack([-np.sin(th), np.cos(th)], -1)
-                armb = p.B - b0
-                rate_b = (dB * np.stack([-armb[..., 1], armb[..., 0]], -1)).sum(-1) / lk**2
-                for point, dpoint, rate in ((p.A, dA, np.ones_like(beta)), (p.B, dB, rate_b)):
-                    spin = -ratio * rate  # rolling on the outer edge: spin rel. rotor = -(l'/r) link rate
-                    a = a + m_r * (point**2).sum(-1) + i_r
-                    b = b + m_r * (point[..., 0] * dpoint[..., 1] - point[..., 1] * dpoint[..., 0]) + i_r * spin
-                    c = c + m_r * (dpoint**2).sum(-1) + i_r * spin**2
-                return np.stack([a, b, c])
-
-            lo, hi = swing_limits(g)
-            self._cache["ideal"] = InertiaPolynomials.fit(f, max(FIT_FRACTION * lo, -FIT_LIMIT), min(FIT_FRACTION * hi, FIT_LIMIT))
+            lo, hi = swing_limits(self.geometry)
+            self._cache["ideal"] = InertiaPolynomials.fit(
+                self._rolling_functions(), max(FIT_FRACTION * lo, -FIT_LIMIT), min(FIT_FRACTION * hi, FIT_LIMIT))
         return self._cache["ideal"]
+
+    def _rolling_functions(self):
+        from cpva_mbs.design.roller_tuning import rolling_inertia_functions
+
+        return rolling_inertia_functions(self.geometry, self.roller_radius, self.roller_mass, self.roller_inertia)
+
+    ROLLING_MARGIN = 0.05
+    """rad beyond the slot ends covered by the rolling model's fit, so that a swing reaching a
+    slot end is reported as that (and handed over) rather than as leaving the fit."""
+
+    def rolling_range(self) -> tuple[float, float]:
+        """Swing range (rad of link A) of the rolling model's inertia fit: the slot ends plus
+        :attr:`ROLLING_MARGIN`, within 0.85 x the four-bar's toggle limits."""
+        lo, hi = self.swing_range()
+        t_lo, t_hi = swing_limits(self.geometry)
+        return max(lo - self.ROLLING_MARGIN, 0.85 * t_lo), min(hi + self.ROLLING_MARGIN, 0.85 * t_hi)
+
+    def rolling_inertia(self) -> InertiaPolynomials:
+        """A, B, C of the rolling pendulum over :meth:`rolling_range` (the simulated model)."""
+        if "rolling" not in self._cache:
+            self._cache["rolling"] = InertiaPolynomials.fit(self._rolling_functions(), *self.rolling_range())
+        return self._cache["rolling"]
+
+    def rolling_kinematics(self, beta):
+        """Positions of G, A, B, the body rotation and link B's rotation with their first and
+        second derivatives at swing ``beta`` (rad, array): a
+        :class:`cpva_mbs.contact.rolling.RollingKinematics` (Chebyshev fits of the four-bar
+        pose over :meth:`rolling_range`, error < 1e-11 m)."""
+        from numpy.polynomial import Chebyshev
+
+        from cpva_mbs.contact.rolling import RollingKinematics
+
+        if "kinematics" not in self._cache:
+            lo, hi = self.rolling_range()
+            grid = np.cos(np.pi * (np.arange(61) + 0.5) / 61) * 0.5 * (hi - lo) + 0.5 * (hi + lo)
+            p = pose(self.geometry, grid, strict=False)
+            rows = [p.G[:, 0], p.G[:, 1], p.A[:, 0], p.A[:, 1], p.B[:, 0], p.B[:, 1], p.coupler_rotation, p.link_b_rotation]
+            fits = [Chebyshev.fit(grid, row, 60, domain=[lo, hi]) for row in rows]
+            self._cache["kinematics"] = [(f, f.deriv(), f.deriv(2)) for f in fits]
+        fits = self._cache["kinematics"]
+        beta = np.asarray(beta, float)
+        vals = [tuple(f(beta) for f in triple) for triple in fits]
+
+        def vec(k):
+            return tuple(np.stack([vals[k][i], vals[k + 1][i]], axis=-1) for i in range(3))
+
+        g = self.geometry
+        return RollingKinematics(vec(0), vec(2), vec(4), vals[6], vals[7],
+                                 np.array([-g.half_chord, g.chord_distance]), np.array([g.half_chord, g.chord_distance]))
 
     def predicted_linear_order(self) -> float:
         """Linear order with rolling rollers (kinetic energy of roller translation and spin,
-        centrifugal potential of the roller masses): sqrt(-A''(0)/(2 C(0)))."""
-        return math.sqrt(self.ideal_rolling_inertia().linear_order_squared())
+        centrifugal potential of the roller masses): sqrt(-A''(0)/(2 C(0)))
+        (:func:`cpva_mbs.design.roller_tuning.rolling_linear_order`)."""
+        if "order" not in self._cache:
+            from cpva_mbs.design.roller_tuning import rolling_linear_order
+
+            self._cache["order"] = rolling_linear_order(self.geometry, self.roller_radius, self.roller_mass,
+                                                        self.roller_inertia)
+        return self._cache["order"]
 
     def static_loads(self, speed: float) -> tuple[float, float]:
         """Static penetration (m) and normal force per roller (N) of a pendulum at rest in its
@@ -235,29 +299,92 @@ class RollerSlotGroup(AbsorberGroup):
         p = self.contact
         return float((force / p.stiffness) ** (1.0 / p.exponent)), float(force)
 
-    preferred_solver: ClassVar[str | None] = "generalized_alpha"
+    @property
+    def preferred_solver(self) -> str | None:  # type: ignore[override]
+        """Penalty contact needs the implicit generalized-alpha solver (the pins close the
+        four-bar loops); the rolling model runs on the explicit default."""
+        return "generalized_alpha" if self.contact_model == "penalty" else None
 
-    STEPS_PER_PERIOD = 64
-    """Default generalized-alpha steps per swing period. Its period error ~(omega h)^2/12
-    detunes the pendulum; measured (docs/dev/roller-slot-study.md and bench_roller_slot.py):
-    convergent order 1 at 1e-3 s (64/period) moves %Att by 0.33 points when halved, but the
-    order-2 pendulum, tuned within 0.1 % of its order, needs 2.5e-4 s (the shipped order-2
-    model files set it). The stiff contact modes (~12 kHz) are stepped over and damped."""
+    NUMERICAL_DETUNING_FRACTION = 0.1
+    """The penalty model's step keeps generalized-alpha's numerical detuning below this
+    fraction of the design's own mistuning |n/n_target - 1| ..."""
+    NUMERICAL_DETUNING_MAX = 2e-5
+    """... and never above this (the %Att of a pendulum tuned within 0.1 % of its order moves
+    by ~6500 points per unit detuning, measured: docs/dev/roller-slot-study.md §7) ..."""
+    NUMERICAL_DETUNING_MIN = 1e-5
+    """... nor below this (a floor, so that a perfectly tuned design keeps a finite step)."""
 
-    def max_step(self, speed: float) -> float:
-        return 2.0 * math.pi / (speed * self.predicted_linear_order()) / self.STEPS_PER_PERIOD
+    def target_order(self, excitation_orders=()) -> float | None:
+        """The order this group is tuned to: ``tuning_order`` when given, else the excitation
+        order nearest to its linear order (None without either)."""
+        if self.tuning_order is not None:
+            return float(self.tuning_order)
+        if not excitation_orders:
+            return None
+        n = self.predicted_linear_order()
+        return float(min(excitation_orders, key=lambda o: abs(o - n)))
+
+    def numerical_detuning_budget(self, excitation_orders=()) -> float:
+        """Largest relative period error (omega h)^2/12 the penalty model's step may cause:
+        :attr:`NUMERICAL_DETUNING_FRACTION` x the mistuning, within
+        [:attr:`NUMERICAL_DETUNING_MIN`, :attr:`NUMERICAL_DETUNING_MAX`]."""
+        target = self.target_order(excitation_orders)
+        mistuning = abs(self.predicted_linear_order() / target - 1.0) if target else math.inf
+        return min(max(self.NUMERICAL_DETUNING_FRACTION * mistuning, self.NUMERICAL_DETUNING_MIN),
+                   self.NUMERICAL_DETUNING_MAX)
+
+    def max_step(self, speed: float, excitation_orders=()) -> float | None:
+        """Penalty model: the step whose numerical detuning (n Omega h)^2/12 equals
+        :meth:`numerical_detuning_budget`. Rolling model: None (the swing's resolution)."""
+        if self.contact_model != "penalty":
+            return None
+        budget = self.numerical_detuning_budget(excitation_orders)
+        # generalized-alpha (spectral radius 0.9): period error 1.012 (omega h)^2/12, measured
+        # by cpva_mbs.engine.period_error
+        return math.sqrt(12.0 * budget / 1.012) / (self.predicted_linear_order() * speed)
 
     # -- building ------------------------------------------------------------------------
     def build(self, tree: TreeSystem, mount: int, label: str) -> None:
+        if self.contact_model == "auto":  # its first attempt; simulate() hands over if needed
+            self.attempts()[0].build(tree, mount, label)
+            return
         angles = self.pendulum_angles()
         if not self.simulate_each:
             angles = angles[:1]
             scale = float(self.count)
         else:
             scale = 1.0
+        if self.contact_model == "rolling":
+            for k, _angle in enumerate(angles):
+                self._build_rolling(tree, mount, f"{label}.{k}", scale)
+            return
         delta0, _ = self.static_loads(_carrier_speed(tree, mount))
         for k, angle in enumerate(angles):
             self._build_one(tree, mount, f"{label}.{k}", angle, scale, delta0)
+
+    def attempts(self) -> tuple["RollerSlotGroup", ...]:
+        """``"auto"``: the rolling model, then the penalty model; otherwise this group."""
+        if self.contact_model == "auto":
+            return (self.with_contact_model("rolling"), self.with_contact_model("penalty"))
+        return (self,)
+
+    def with_contact_model(self, contact_model: str) -> "RollerSlotGroup":
+        """This group with another contact model."""
+        return dataclasses.replace(self, contact_model=contact_model, _cache=self._cache)
+
+    def _build_rolling(self, tree: TreeSystem, mount: int, name: str, scale: float) -> None:
+        """One rolling pendulum (or a representative of ``scale`` synchronous ones): a
+        :class:`PoseBody` with the rolling inertia functions, its contact forces recovered
+        from the motion after the run."""
+        base = self.rolling_inertia()
+        inertia = InertiaPolynomials(base.lo, base.hi, tuple(tuple(scale * c for c in row) for row in base.coefficients),
+                                     base.max_error)
+        index = tree.add_link(Link(name=name, parent=mount, joint="revolute_z", joint_position=(0.0, 0.0), mass=0.0,
+                                   com=(0.0, 0.0), inertia=0.0, q0=self.initial_swing))
+        carrier = tree.channels["rotor"].terms
+        tree.add_body(PoseBody(name, carrier, index, inertia, (base.lo, base.hi)))
+        tree.add_channel(name, Channel(((index, 1.0),)), role="swing")
+        _RollingContact(self, name, index, carrier).register(tree)
 
     def _build_one(self, tree: TreeSystem, mount: int, name: str, angle: float, scale: float, delta0: float) -> None:
         g = self.geometry
@@ -511,3 +638,79 @@ class _RollerContact:
         q_phi = (rho + r) * ft + (rho - r) * fti - xm.where(in_cap, fc * up * rho, xm.real(0.0))
         q_psi = r * ft - r * fti
         return [(self.i_rho, s * q_rho), (self.i_phi, s * q_phi), (self.i_psi, s * q_psi)]
+
+
+class _RollingContact:
+    """The two rollers of one rolling pendulum: contact forces recovered from the motion
+    (:func:`cpva_mbs.contact.rolling.rolling_contact_forces`, per real pendulum) and the
+    conditions under which rolling holds."""
+
+    CONDITIONS = (
+        ("normal_force", "lifts off its slot edge (normal force {value:.4g} N <= 0)"),
+        ("friction_use", "would slide (friction use |F_t|/(mu_s F_n) = {value:.4g} >= 1)"),
+        ("slot_travel", "reaches its slot end (travel {value:.4g} of the way to the end cap)"),
+    )
+
+    def __init__(self, group: RollerSlotGroup, name: str, index: int, carrier):
+        self.group, self.name, self.index, self.carrier = group, name, index, carrier
+        (self.lo_a, self.hi_a), (self.lo_b, self.hi_b) = group.slot_ranges()
+
+    def register(self, tree: TreeSystem) -> None:
+        tree.recoveries.append(self.recover)
+        tree.motion_checks.append(self.check)
+        for roller in "AB":
+            tree.groups.setdefault("rollers", []).append(f"{self.name}.{roller}")
+
+    @staticmethod
+    def _travel(phi, lo, hi):
+        """Fraction of the way from the central pose to the nearer slot end (1 = at the end)."""
+        return np.where(phi >= 0.0, phi / hi, phi / lo)
+
+    def recover(self, t, q, q_t, q_tt) -> dict:
+        from cpva_mbs.contact.rolling import rolling_contact_forces
+
+        g = self.group
+        w = sum(c * q_t[i] for i, c in self.carrier)
+        w_t = sum(c * q_tt[i] for i, c in self.carrier)
+        beta, b_t, b_tt = q[self.index], q_t[self.index], q_tt[self.index]
+        kin = g.rolling_kinematics(beta)
+        geom = g.geometry
+        f = rolling_contact_forces(kin, w, w_t, b_t, b_tt, body_mass=geom.mass, body_inertia=geom.inertia,
+                                   roller_mass=g.roller_mass, roller_inertia=g.roller_inertia,
+                                   roller_radius=g.roller_radius, link_length=geom.link_length)
+        p, mu = g.contact, g.friction.static
+        out = {f"{self.name}.moment_residual": f["moment_residual"]}
+        travel = {"A": self._travel(beta, self.lo_a, self.hi_a), "B": self._travel(kin.link_b_rotation[0], self.lo_b, self.hi_b)}
+        for roller in "AB":
+            normal, tangential = f[f"normal_{roller}"], f[f"tangential_{roller}"]
+            key = f"{self.name}.{roller}"
+            out[f"{key}.normal_force"] = normal
+            out[f"{key}.tangential_force"] = tangential
+            with np.errstate(divide="ignore", invalid="ignore"):
+                use = np.where(normal > 0.0, np.abs(tangential) / (mu * np.maximum(normal, 1e-300)), np.inf)
+            out[f"{key}.friction_use"] = use
+            out[f"{key}.slot_travel"] = travel[roller]
+            # the contact law's deflection under that force (the rolling model is rigid)
+            out[f"{key}.penetration"] = (np.maximum(normal, 0.0) / p.stiffness) ** (1.0 / p.exponent)
+            out[f"{key}.slip_velocity"] = np.zeros_like(normal)
+        return out
+
+    def check(self, t, signals):
+        first = None
+        for roller in "AB":
+            key = f"{self.name}.{roller}"
+            for signal, text in self.CONDITIONS:
+                values = signals[f"{key}.{signal}"]
+                bad = np.flatnonzero(values <= 0.0) if signal == "normal_force" else np.flatnonzero(values >= 1.0)
+                if bad.size and (first is None or bad[0] < first[0]):
+                    i = int(bad[0])
+                    condition = text.format(value=float(values[i]))
+                    first = (i, {
+                        "kind": "rolling",
+                        "pendulum": self.name,
+                        "roller": roller,
+                        "condition": signal,
+                        "message": (f"{self.name}: roller {roller} {condition} at t = {t[i]:.6g} s: ideal rolling does "
+                                    "not hold (contact_model = 'penalty' or 'auto' simulates it)"),
+                    })
+        return first

@@ -100,6 +100,11 @@ class TrapezoidalGroup(AbsorberGroup):
         Angular position of the group's first pendulum in the rotor frame, rad.
     initial_swing : float
         beta of every pendulum at t = 0, rad.
+    simulate_each : bool
+        Simulate every pendulum. By default the group is ONE representative pendulum whose
+        inertia functions are ``count`` times one pendulum's: identical pendula started
+        alike move alike (the rotor is their only coupling), so this is exact for that
+        synchronous motion and keeps the eliminated ODE small (engine/reduced.py).
     """
 
     morphology: ClassVar[str] = "trapezoidal"
@@ -110,6 +115,7 @@ class TrapezoidalGroup(AbsorberGroup):
     link_mass: float = 0.0
     angle_offset: float = 0.0
     initial_swing: float = 0.0
+    simulate_each: bool = False
     _cache: dict = field(default_factory=dict, repr=False, compare=False, hash=False)
 
     @classmethod
@@ -141,8 +147,9 @@ class TrapezoidalGroup(AbsorberGroup):
         link_mass = sec.number("link_mass", 0.0, nonnegative=True, unit="kg")
         offset_deg = sec.number("angle_offset_deg", 0.0, unit="deg")
         swing0 = sec.number("initial_swing", 0.0, unit="rad")
+        each = sec.boolean("simulate_each", False)
         sec.done(extra_allowed=("morphology",))
-        group = cls(count, geometry, damping, link_mass, math.radians(offset_deg), swing0)
+        group = cls(count, geometry, damping, link_mass, math.radians(offset_deg), swing0, each)
         lo, hi = group.swing_range()
         if not lo < swing0 < hi:
             raise sec.error("initial_swing", f"expected a value inside the swing range ({lo:.4g}, {hi:.4g}) rad")
@@ -165,7 +172,13 @@ class TrapezoidalGroup(AbsorberGroup):
         polys = self.inertia_polynomials()
         carrier = tree.channels["rotor"].terms
         lo, hi = self.swing_range()
-        for k, _angle in enumerate(self.pendulum_angles()):
+        angles = self.pendulum_angles()
+        if not self.simulate_each:  # one representative of the synchronous pendula
+            angles = angles[:1]
+            polys = InertiaPolynomials(polys.lo, polys.hi, tuple(tuple(self.count * c for c in row)
+                                                                 for row in polys.coefficients), polys.max_error)
+        damping = self.bearing_damping * (1 if self.simulate_each else self.count)
+        for k, _angle in enumerate(angles):
             # The inertia functions are invariant under the pendulum's angular position, so the
             # placeholder joint sits on the axis; positions for plots come from design.pose().
             index = tree.add_link(
@@ -178,7 +191,7 @@ class TrapezoidalGroup(AbsorberGroup):
                     com=(0.0, 0.0),
                     inertia=0.0,
                     q0=self.initial_swing,
-                    damping=self.bearing_damping,
+                    damping=damping,
                 )
             )
             tree.add_body(PoseBody(f"{label}.{k}", carrier, index, polys, (lo, hi)))
@@ -229,5 +242,6 @@ class TrapezoidalGroup(AbsorberGroup):
         out = {"morphology": self.morphology, "count": self.count}
         out.update({f"geometry.{k}": v for k, v in dataclasses.asdict(self.geometry).items()})
         out.update(bearing_damping=self.bearing_damping, link_mass=self.link_mass,
-                   angle_offset=self.angle_offset, initial_swing=self.initial_swing)
+                   angle_offset=self.angle_offset, initial_swing=self.initial_swing,
+                   simulate_each=self.simulate_each)
         return out

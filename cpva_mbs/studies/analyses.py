@@ -26,6 +26,25 @@ def _decimate(n: int) -> int:
     return max(1, n // CURVE_POINTS)
 
 
+def design_summary(model) -> list[dict[str, Any]]:
+    """Per absorber group, from the model alone (no simulation): ``morphology``, ``count``,
+    ``linear_order`` (``group.design().linear_order``: every inertia of the morphology, the
+    rollers' translation and spin for roller-slot groups) and ``target_order``, the excitation
+    order nearest to it (``None`` without excitation orders, or both ``None`` where the design
+    cannot be computed)."""
+    orders = list(model.excitation.orders or ())
+    out = []
+    for group in model.absorbers:
+        try:
+            n: float | None = float(group.design().linear_order)
+        except (ValueError, ArithmeticError):
+            n = None
+        target = float(min(orders, key=lambda o: abs(o - n))) if orders and n is not None else None
+        out.append({"morphology": group.morphology, "count": group.count, "linear_order": n,
+                    "target_order": target})
+    return out
+
+
 class CaseAnalysis:
     """Interface of a kind of study (subclasses are stateless)."""
 
@@ -99,6 +118,7 @@ class AttenuationAnalysis(CaseAnalysis):
         summary = {**att.to_dict(), **self._common(model, result)}
         summary["orderwise_percent"] = {f"{o.order:g}": o.percent for o in att.orders}
         summary["baseline_wall_time_s"] = baseline.wall_time
+        summary["absorber_design"] = design_summary(model)
         contact = contact_summary(result, model.excitation.ramp_time)
         if contact is not None:
             summary["contact_summary"] = contact

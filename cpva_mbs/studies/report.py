@@ -21,7 +21,11 @@ from cpva_mbs import __version__
 from cpva_mbs.fileio import atomic_open, write_text
 from cpva_mbs.studies.spec import slug
 
-_COLORS = {"PM": "C0", "CONV-T": "C1", "DIV-T": "C1", "CONV-CS": "C2", "DIV-CS": "C2"}
+_COLORS = {"PM": "C0", "CONV-T": "C1", "DIV-T": "C1", "CONV-CS": "C2", "DIV-CS": "C2", "CONV-CS tuned": "C3",
+           "DIV-CS tuned": "C3"}
+
+TUNED_SUFFIX = "_tuned"
+"""A case named ``X_tuned`` is the variant of case ``X`` whose slots are sized with the rollers."""
 
 
 @dataclass
@@ -167,6 +171,83 @@ class StudyTable:
         return fig
 
 
+def _cs_orders(summary: dict) -> list[dict]:
+    """The roller-slot groups of a case summary's ``absorber_design``: linear order, target and
+    error (order - target)."""
+    out = []
+    for d in summary.get("absorber_design") or []:
+        if d.get("morphology") != "roller_slot":
+            continue
+        n, target = d.get("linear_order"), d.get("target_order")
+        error = n - target if n is not None and target is not None else None
+        out.append({"linear_order": n, "target_order": target, "error": error})
+    return out
+
+
+def tuning_pairs(summaries: dict[str, dict]) -> list[dict]:
+    """Paper-faithful CS cases beside their variants with slots sized with the rollers.
+
+    A case ``X`` and a case ``X_tuned`` (:data:`TUNED_SUFFIX`) form a pair when both have
+    roller-slot groups in their summaries' ``absorber_design``.
+
+    Returns
+    -------
+    list of dict
+        In the summaries' order: ``case`` (X), and ``paper`` / ``tuned``, each with ``name``,
+        ``status``, ``percent`` (%Att or None) and ``groups`` (list of ``linear_order``,
+        ``target_order`` and ``error = linear_order - target_order``, one per roller-slot group).
+    """
+    pairs = []
+    for name, s in summaries.items():
+        tuned = summaries.get(name + TUNED_SUFFIX)
+        if name.endswith(TUNED_SUFFIX) or tuned is None:
+            continue
+        sides = {}
+        for key, summary, case in (("paper", s, name), ("tuned", tuned, name + TUNED_SUFFIX)):
+            sides[key] = {"name": case, "status": summary.get("status", "?"),
+                          "percent": summary.get("attenuation_percent") if summary.get("status") == "complete" else None,
+                          "groups": _cs_orders(summary)}
+        if not (sides["paper"]["groups"] or sides["tuned"]["groups"]):
+            continue
+        pairs.append({"case": name, **sides})
+    return pairs
+
+
+def _tuning_blocks(summaries: dict[str, dict]) -> list[tuple]:
+    """The report's table of :func:`tuning_pairs` (nothing without pairs)."""
+    pairs = tuning_pairs(summaries)
+    if not pairs:
+        return []
+
+    def orders(side):
+        return ", ".join(_f(g["linear_order"], 4) or "?" for g in side["groups"])
+
+    def errors(side):
+        return ", ".join(_f(g["error"], 4, sign=True) or "?" for g in side["groups"])
+
+    def percent(side):
+        return _f(side["percent"], 2) if side["percent"] is not None else side["status"]
+
+    rows = []
+    for p in pairs:
+        a, b = p["paper"], p["tuned"]
+        change = b["percent"] - a["percent"] if a["percent"] is not None and b["percent"] is not None else None
+        rows.append([p["case"], orders(a), errors(a), percent(a), orders(b), errors(b), percent(b),
+                     _f(change, 1, sign=True)])
+    header = ["case", "CS orders, paper's slots", "error vs target", "%Att", "CS orders, tuned slots",
+              "error vs target", "%Att", "change [%Att]"]
+    return [
+        ("h2", "Slots sized with the rollers"),
+        ("table", header, rows),
+        ("p", "The paper's CS pendula reuse the T slots (Table 2), so the rollers' translation and spin "
+              "detune them. Each paper-faithful CS case (slot path radius l' of the T row) beside its "
+              f"'{TUNED_SUFFIX}' variant, whose l' is solved so that body, roller translation and spin "
+              "together have the target order, every other T field kept. Orders: the linear order of each "
+              "roller-slot group (rollers rolling without slip), in the model's group order; error: order "
+              "minus the target, the excitation order nearest to it. Change: tuned minus paper-faithful %Att."),
+    ]
+
+
 def _num(value) -> str:
     return "" if value is None or (isinstance(value, float) and not math.isfinite(value)) else f"{value:.6g}"
 
@@ -250,6 +331,7 @@ def _attenuation_blocks(run, table: "StudyTable", out: Path, fig_dir: Path, file
     if notes:
         blocks.append(("h3", "Where ours and the paper's differ"))
         blocks.append(("list", [f"{n}: {t}." for n, t in notes]))
+    blocks += _tuning_blocks(run.summaries)
     if figures and n_ok:
         fig = table.plot()
         files["attenuation_bars"] = _save(fig, fig_dir / "attenuation.png", plt)

@@ -283,6 +283,14 @@ def run_study(
                 and previous.get("baseline_key") == plan.baseline_key
                 and (cases_dir / f"{slug(name)}_curves.npz").exists()):
             previous["reused"] = True
+            if study.analysis == "attenuation" and "absorber_design" not in previous:
+                # a summary written before it held the groups' design orders: add them (model only)
+                from cpva_mbs.studies.analyses import design_summary
+
+                try:
+                    previous["absorber_design"] = design_summary(plan.case.model())
+                except Exception:  # the report then leaves the orders blank
+                    pass
             summaries[name] = previous
             continue
         pending[name] = plan

@@ -16,13 +16,15 @@ from cpva_mbs.engine.tree import solve
 from cpva_mbs.errors import SimulationError
 from cpva_mbs.model import AnalysisSpec, Excitation, Meta, Model, SimulationSpec
 from cpva_mbs.rotors import RigidRotor
+from tests.conftest import with_contact_model
 
 OMEGA = 875 * math.pi / 30
 
 
 @pytest.fixture
 def cs_model(models_dir):
-    return cm.load_model(models_dir / "cirelli_morphologies" / "cs_conv_order1.toml")
+    # the penalty model (the tests below check its contact physics)
+    return with_contact_model(cm.load_model(models_dir / "cirelli_morphologies" / "cs_conv_order1.toml"), "penalty")
 
 
 def _free(group, *, inertia=1e6, end=0.05, excitation=Excitation()):

@@ -19,6 +19,7 @@ from cpva_mbs.mechanics import Link, TreeSystem
 from cpva_mbs.model import AnalysisSpec, Excitation, Meta, Model, SimulationSpec
 from cpva_mbs.morphologies import PointMassGroup
 from cpva_mbs.rotors import RigidRotor
+from tests.conftest import with_contact_model
 from tests.reference.pm_ode import Pendulum, simulate_reference
 
 J, RPM = 0.06, 875.0
@@ -37,7 +38,7 @@ def test_partition_of_the_roller_slot_trees(models_dir):
     """Each part has at most 7 coordinates, the rotor is the trunk, every link is stored once,
     and every force kernel reads and writes coordinates of its own part only."""
     for name, parts in (("cs_conv_order1", 2), ("cs_conv_orders12", 4)):
-        tree = cm.load_model(models_dir / "cirelli_morphologies" / f"{name}.toml").build_tree()
+        tree = with_contact_model(cm.load_model(models_dir / "cirelli_morphologies" / f"{name}.toml"), "penalty").build_tree()
         layout = partition(tree, SYMBOLIC_MAX_SIZE - 1)
         assert layout is not None and layout.trunk == [0] and len(layout.parts) == parts
         assert all(len(p.members) <= SYMBOLIC_MAX_SIZE - 1 for p in layout.parts)
@@ -95,7 +96,7 @@ def test_split_trees_match_the_single_tree_and_an_independent_reference():
 def test_split_roller_slot_run_equals_the_single_tree(models_dir):
     """The roller-slot tree (8 coordinates, pin between the two polar chains): the split run
     equals the single-tree run to Newton tolerance."""
-    model = cm.load_model(models_dir / "cirelli_morphologies" / "cs_conv_order1.toml")
+    model = with_contact_model(cm.load_model(models_dir / "cirelli_morphologies" / "cs_conv_order1.toml"), "penalty")
     (group,) = model.absorbers
     model = replace(model, absorbers=(replace(group, initial_swing=0.05, _cache={}),))
     tree = model.build_tree()

@@ -155,7 +155,9 @@ def test_trapezoidal_and_point_mass_groups_mix(tmp_path):
     assert t.morphology == "trapezoidal" and pm.morphology == "point_mass"
     assert t.design().linear_order == pytest.approx(0.9987, abs=1e-4)  # Table 2 row
     run = cm.simulate(model.with_end_time(0.2), progress=False)
-    assert run.swing.shape == (len(run.time), 4)
+    # the two synchronous T pendula run as one representative (simulate_each = false), the
+    # two point-mass pendula each
+    assert run.swing.shape == (len(run.time), 3)
 
 
 @pytest.mark.parametrize(
