@@ -1,148 +1,154 @@
-"""Roller-in-slot (CS) CPVA: speed against a reference run, step convergence, the paper's six
-CS cases and the sensitivity of the attenuation to roller mass (the paper gives no roller
-sizes).
+"""Roller-in-slot (CS) CPVA: the rolling contact model against the penalty model, and the
+penalty model's step convergence, on the paper's six CS cases.
 
-Speed: every case runs twice, back to back on the same (possibly shared) machine: with the
-engine as shipped, and as the *reference* in a child process with the engine as it was before
-the speed-up (one kinematic tree with a Python force function, Exudyn's regular module:
-``CPVA_MBS_EXUDYN=regular`` and ``solve(split=False)``). The ratio of the two wall times is
-what to compare between machines; the absolute times vary with the load of the other core.
-Both runs must give the same %Att (to solver tolerance: the difference is printed).
+Per case, one after the other in this process (so that they see the same machine load):
 
-Targets: the six CS cases 3-4x faster than the reference; convergent order 1, 40 s, in <= 10
-s wall on one core; step-converged (halving the step changes %Att by < 0.5 points).
+* the ideal-rolling model (``contact_model = "rolling"``, explicit RK67 at its default step);
+* the penalty model (``contact_model = "penalty"``, generalized-alpha) at its DEFAULT step h
+  (:meth:`RollerSlotGroup.max_step` rounded by :func:`cpva_mbs.simulate.default_step`) and at
+  h/2. Richardson extrapolation, second order: P_ext = P(h/2) + (P(h/2) - P(h)) / 3.
 
-    python benchmarks/bench_roller_slot.py [--quick] [--repeat N] [--no-reference]
+Each %Att is against a baseline at the same step (``simulate_baseline(step=..., cache=False)``).
+Requirement: |P(h) - P_ext| <= 0.2 points on every case. The last column is the rolling %Att
+minus the penalty's extrapolated one (what is left is the model difference, not the step).
+The ratio penalty-wall / rolling-wall per case is printed after the table (both runs in this
+process, back to back); the absolute walls vary with the other core's load, printed at the
+start and end (``os.getloadavg``).
+
+    python benchmarks/bench_roller_slot.py [--quick] [--cases a,b] [--no-half] [--json PATH]
 """
 from __future__ import annotations
 
 import json
 import os
-import subprocess
-import sys
 import time
 from dataclasses import replace
 
-from _common import MODELS, parser, pin_one_core, timed
+from _common import MODELS, parser, pin_one_core
 
 import cpva_mbs as cm
-from cpva_mbs.analysis.contact import contact_summary
+from cpva_mbs.errors import SimulationError
+from cpva_mbs.morphologies.roller_slot import RollerSlotGroup
 
 CASES = ["cs_conv_order1", "cs_conv_order2", "cs_dive_order1", "cs_dive_order2", "cs_conv_orders12", "cs_dive_orders12"]
-PAPER = {"cs_conv_order1": 92, "cs_conv_order2": 85, "cs_dive_order1": 86, "cs_dive_order2": 62}
+REQUIREMENT = 0.2  # points: |P(h) - P_ext|
 
-REFERENCE = """
-import json, sys, time
-from dataclasses import replace
-import cpva_mbs as cm
-import cpva_mbs.engine.tree as tree
-tree.solve.__kwdefaults__["split"] = False  # one tree, Python force function
-name, end, steady = sys.argv[1], float(sys.argv[2]), float(sys.argv[3])
-model = cm.load_model(sys.argv[4]).with_end_time(end)
-model = replace(model, analysis=replace(model.analysis, steady_from=steady))
-start, cpu = time.perf_counter(), time.process_time()
-result = cm.simulate(model, progress=False)
-wall, cpu = time.perf_counter() - start, time.process_time() - cpu
-att = cm.attenuation(result, cm.simulate_baseline(model, cache=False, progress=False))
-print(json.dumps({"wall": wall, "cpu": cpu, "att": att.percent, "module": result.meta["exudyn_module"]}))
-"""
+
+def load_avg() -> str:
+    try:
+        return " ".join(f"{x:.2f}" for x in os.getloadavg())
+    except OSError:
+        return "n/a"
+
+
+def with_contact_model(model, name):
+    return replace(model, absorbers=tuple(g.with_contact_model(name) for g in model.absorbers))
 
 
 def run(model, step=None):
-    result, wall = timed(cm.simulate, model, step=step, progress=False)
-    base = cm.simulate_baseline(model, cache=False, step=step, progress=False)
-    return result, cm.attenuation(result, base), wall
+    """Simulate ``model`` (and its baseline at the same step): dict of %Att, step, walls."""
+    cpu, start = time.process_time(), time.perf_counter()
+    result = cm.simulate(model, step=step, progress=False)
+    wall, cpu = time.perf_counter() - start, time.process_time() - cpu
+    base = cm.simulate_baseline(model, step=result.meta["step"], cache=False, progress=False)
+    return {
+        "att": cm.attenuation(result, base).percent,
+        "step": result.meta["step"],
+        "wall": wall,
+        "cpu": cpu,
+        "detuning": result.meta.get("numerical_detuning"),
+        "contact_models": result.meta.get("contact_models"),
+    }
 
 
-def run_cpu(model):
-    """As :func:`run`, also returning the process CPU time of the simulation (s): less
-    sensitive than wall time to the other core's load."""
-    cpu = time.process_time()
-    result, wall = timed(cm.simulate, model, progress=False)
-    cpu = time.process_time() - cpu
-    base = cm.simulate_baseline(model, cache=False, progress=False)
-    return result, cm.attenuation(result, base), wall, cpu
-
-
-def reference(name, end, steady):
-    """The reference run of ``name`` in a child process (pinned to this process's core)."""
-    env = dict(os.environ, CPVA_MBS_EXUDYN="regular")
-    env.pop("EXUDYN_MODULE", None)
-    path = str(MODELS / "cirelli_morphologies" / f"{name}.toml")
-    proc = subprocess.run([sys.executable, "-c", REFERENCE, name, str(end), str(steady), path],
-                          capture_output=True, text=True, env=env, check=True)
-    return json.loads(proc.stdout.strip().splitlines()[-1])
+def try_run(model, step=None):
+    try:
+        return run(model, step)
+    except SimulationError as exc:
+        print(f"  ! {model.meta.title}: {exc}", flush=True)
+        return None
 
 
 def main() -> int:
     p = parser(__doc__)
-    p.add_argument("--repeat", type=int, default=1, help="runs per case and engine; the best wall time counts")
-    p.add_argument("--no-reference", action="store_true", help="skip the reference runs")
-    p.add_argument("--no-sweep", action="store_true", help="skip the roller-mass sensitivity")
+    p.add_argument("--cases", help=f"comma-separated case names (default: all six: {','.join(CASES)})")
+    p.add_argument("--no-half", action="store_true", help="skip the penalty run at h/2 (and so the extrapolation)")
+    p.add_argument("--json", help="also write the per-case numbers to this JSON file")
     args = p.parse_args()
     pin_one_core()
-    end = 8.0 if args.quick else 40.0
-    steady = 6.0 if args.quick else 20.0
-    cases = CASES[:1] if args.quick else CASES
+    end = 4.0 if args.quick else 40.0
+    steady = 2.0 if args.quick else 20.0
+    if args.cases:
+        cases = [c.strip() for c in args.cases.split(",") if c.strip()]
+        unknown = [c for c in cases if not (MODELS / "cirelli_morphologies" / f"{c}.toml").exists()]
+        if unknown:
+            p.error(f"unknown case(s): {', '.join(unknown)}")
+    else:
+        cases = CASES[:1] if args.quick else CASES
 
     def load(name):
         model = cm.load_model(MODELS / "cirelli_morphologies" / f"{name}.toml").with_end_time(end)
         return replace(model, analysis=replace(model.analysis, steady_from=steady))
 
-    print(f"roller-in-slot benchmark, {end:g} s simulated, one core (generalized-alpha)")
-    print(f"{'case':<18} {'step [s]':>9} {'wall [s]':>9} {'ref [s]':>8} {'ratio':>6} {'cpu ratio':>9} {'%Att':>8} {'ref-new':>8} "
-          f"{'paper':>6} {'order-wise [%]':>15} {'max pen [um]':>12} {'max slip [m/s]':>14} {'lift-off':>8}")
-    total = total_ref = total_cpu = total_ref_cpu = 0.0
+    budget = RollerSlotGroup
+    print(f"roller-in-slot: rolling vs penalty and the penalty step convergence, {end:g} s simulated "
+          f"(steady from {steady:g} s), one core", flush=True)
+    print(f"numerical detuning budget: {budget.NUMERICAL_DETUNING_FRACTION:g} x mistuning in "
+          f"[{budget.NUMERICAL_DETUNING_MIN:g}, {budget.NUMERICAL_DETUNING_MAX:g}]", flush=True)
+    print(f"load average at start: {load_avg()}", flush=True)
+    head = (f"{'case':<18} {'roll %Att':>9} {'roll wall':>9} {'pen h [s]':>9} {'P(h)':>8} {'P(h/2)':>8} {'P_ext':>8} "
+            f"{'|P(h)-Pext|':>11} {'wall h':>8} {'wall h/2':>8} {'detuning h':>11} {'roll-Pext':>9}")
+    print(head, flush=True)
+    rows = []
     for name in cases:
         model = load(name)
-        walls, cpus, refs = [], [], []
-        for _ in range(max(args.repeat, 1)):  # alternate: both see the same machine load
-            result, att, wall, cpu = run_cpu(model)
-            walls.append(wall)
-            cpus.append(cpu)
-            if not args.no_reference:
-                refs.append(reference(name, end, steady))
-        wall, cpu = min(walls), min(cpus)
-        c = contact_summary(result, model.excitation.ramp_time)
-        orders = " ".join(f"{o.percent:.1f}" for o in att.orders)
-        if refs:
-            ref_wall, ref_cpu = min(r["wall"] for r in refs), min(r["cpu"] for r in refs)
-            ref_cols = f"{ref_wall:8.2f} {ref_wall / wall:6.2f} {ref_cpu / cpu:9.2f}"
-            diff = f"{refs[0]['att'] - att.percent:8.1e}"
-            total += wall
-            total_ref += ref_wall
-            total_cpu += cpu
-            total_ref_cpu += ref_cpu
-        else:
-            ref_cols, diff = f"{'-':>8} {'-':>6} {'-':>9}", f"{'-':>8}"
-        print(f"{name:<18} {result.meta['step']:9.1e} {wall:9.2f} {ref_cols} {att.percent:8.2f} {diff} "
-              f"{PAPER.get(name, '-'):>6} {orders:>15} {c['max_penetration_m'] * 1e6:12.3f} "
-              f"{c['max_slip_velocity_m_s']:14.2e} {str(c['lift_off']):>8}")
-        if name == "cs_conv_order1":
-            half, att_half, wall_half = run(model, step=result.meta["step"] / 2)
-            print(f"{'':<18} {half.meta['step']:9.1e} {wall_half:9.2f} {'':>25} {att_half.percent:8.2f}   step halved: "
-                  f"%Att changes by {abs(att.percent - att_half.percent):.3f} points (target < 0.5)")
-            if not args.quick:
-                print(f"target: cs_conv_order1 wall {wall:.2f} s <= 10 s: {'met' if wall <= 10 else 'NOT met'}")
-    if total_ref:
-        print(f"all cases: wall {total:.1f} s, reference {total_ref:.1f} s, speed-up {total_ref / total:.2f}x "
-              f"(CPU time: {total_cpu:.1f} s, reference {total_ref_cpu:.1f} s, {total_ref_cpu / total_cpu:.2f}x; "
-              f"exudyn module: {result.meta['exudyn_module']}; reference: {refs[0]['module']})")
-    if args.no_sweep:
-        return 0
-    print("roller-mass sensitivity (mass and inertia scaled together):")
-    # Twice the roller mass detunes the divergent order-2 pendulum to order 1.970: it swings
-    # into its slot ends and the end-stop impacts make the run ~20x slower (measured 173 s for
-    # 8 s simulated), so that point is left out.
-    sweeps = {"cs_conv_order1": (0.25, 0.5, 1.0, 2.0), "cs_dive_order2": (0.25, 0.5, 1.0)}
-    for name in (["cs_conv_order1"] if args.quick else list(sweeps)):
-        model = load(name)
-        (group,) = model.absorbers
-        for factor in ((1.0,) if args.quick else sweeps[name]):
-            g = replace(group, roller_mass=group.roller_mass * factor, roller_inertia=group.roller_inertia * factor, _cache={})
-            result, att, wall = run(replace(model, absorbers=(g,)))
-            print(f"  {name:<16} roller mass x{factor:<5g} ({g.roller_mass * 1e3:.2f} g): predicted order "
-                  f"{g.predicted_linear_order():.4f}, %Att {att.percent:7.2f}, order-wise {att.orders[0].percent:7.2f} %, wall {wall:.2f} s")
+        roll = try_run(with_contact_model(model, "rolling"))
+        penalty = with_contact_model(model, "penalty")
+        pen = try_run(penalty)
+        half = try_run(penalty, step=pen["step"] / 2) if (pen and not args.no_half) else None
+        row = {"case": name, "rolling": roll, "penalty_h": pen, "penalty_h2": half, "load_after": load_avg()}
+        ext = err = diff = None
+        if pen and half:
+            ext = half["att"] + (half["att"] - pen["att"]) / 3.0
+            err = abs(pen["att"] - ext)
+        if roll and (ext is not None or pen):
+            diff = roll["att"] - (ext if ext is not None else pen["att"])
+        row.update(extrapolated=ext, error=err, rolling_minus_ext=diff)
+        rows.append(row)
+
+        def f(x, fmt, width):
+            sign, fmt = ("+", fmt[1:]) if fmt.startswith("+") else ("", fmt)
+            return f"{x:{sign}{width}{fmt}}" if x is not None else f"{'-':>{width}}"
+
+        det = max(pen["detuning"]) if pen and pen["detuning"] else None
+        print(f"{name:<18} {f(roll and roll['att'], '.2f', 9)} {f(roll and roll['wall'], '.2f', 9)} "
+              f"{f(pen and pen['step'], '.3g', 9)} {f(pen and pen['att'], '.2f', 8)} {f(half and half['att'], '.2f', 8)} "
+              f"{f(ext, '.2f', 8)} {f(err, '.3f', 11)} {f(pen and pen['wall'], '.1f', 8)} "
+              f"{f(half and half['wall'], '.1f', 8)} {f(det, '.2e', 11)} {f(diff, '+.2f', 9)}", flush=True)
+
+    print("penalty wall / rolling wall (same process, back to back; CPU-time ratio in brackets):")
+    for row in rows:
+        roll, pen, half = row["rolling"], row["penalty_h"], row["penalty_h2"]
+        if not (roll and pen):
+            continue
+        text = f"  {row['case']:<18} at h: {pen['wall'] / roll['wall']:7.1f} ({pen['cpu'] / roll['cpu']:.1f})"
+        if half:
+            text += f"   at h/2: {half['wall'] / roll['wall']:7.1f} ({half['cpu'] / roll['cpu']:.1f})"
+        print(text)
+    checked = [r for r in rows if r["error"] is not None]
+    if checked:
+        worst = max(checked, key=lambda r: r["error"])
+        failing = [r["case"] for r in checked if r["error"] > REQUIREMENT]
+        print(f"requirement |P(h) - P_ext| <= {REQUIREMENT} points: "
+              f"{'met' if not failing else 'NOT met by ' + ', '.join(failing)} "
+              f"(worst {worst['error']:.3f} points, {worst['case']})")
+    total = sum((r["rolling"] or {}).get("wall", 0.0) for r in rows)
+    total_pen = sum((r["penalty_h"] or {}).get("wall", 0.0) for r in rows)
+    print(f"total wall: rolling {total:.1f} s, penalty at the default step {total_pen:.1f} s")
+    print(f"load average at end: {load_avg()}", flush=True)
+    if args.json:
+        with open(args.json, "w") as fh:
+            json.dump({"end_time": end, "steady_from": steady, "rows": rows}, fh, indent=1)
     return 0
 
 

@@ -339,6 +339,10 @@ class PoseBody:
     coordinate: int
     inertia: InertiaPolynomials
     limits: tuple[float, float]
+    limit_violation: dict | None = None
+    """When set, leaving :attr:`limits` is reported as this violation of the body model's
+    validity (``kind``, ``message`` with ``{time}`` and ``{value}``, ...; see
+    :attr:`TreeSystem.motion_checks`), e.g. a rolling roller past its slot end."""
 
     def forces(self, xm, t, q, q_t):
         """Velocity-dependent generalised forces (see class docstring)."""

@@ -495,7 +495,9 @@ def solve(
         t, q, q_t, q_tt = t[:first_bad], q[:first_bad], q_t[:first_bad], q_tt[:first_bad]
     elif ok and length and t[-1] < ti.endTime - 0.5 * (output_step or step):
         ok, message = False, f"the solver stopped early at t = {t[-1]:.6g} s"
-    for index, lo, hi, name in tree.coordinate_limits():
+    violation: dict = {}
+    for body in tree.bodies:
+        index, (lo, hi), name = body.coordinate, body.limits, body.name
         outside = np.flatnonzero((q[:, index] < lo) | (q[:, index] > hi)) if len(t) else []
         if len(outside):
             cut = int(outside[0])
@@ -504,6 +506,11 @@ def solve(
                 f"{name} left the valid range of its coordinate [{lo:.4g}, {hi:.4g}] at t = {t[cut]:.6g} s "
                 f"(value {q[cut, index]:.4g})"
             )
+            violation.clear()
+            if body.limit_violation is not None:  # leaving the range breaks the body model's assumption
+                violation.update(body.limit_violation, time=float(t[cut]))
+                message = body.limit_violation["message"].format(time=t[cut], value=q[cut, index])
+                violation["message"] = message
             t, q, q_t, q_tt = t[:cut], q[:cut], q_t[:cut], q_tt[:cut]
     state_history = {}
     if states and len(t):
@@ -511,7 +518,6 @@ def solve(
         table = np.array([h[1] for h in history]) if history else np.array([[s.initial for s in states]])
         index = np.clip(np.searchsorted(times, t, side="right") - 1, 0, len(times) - 1)
         state_history = {s.name: table[index, k] for k, s in enumerate(states)}
-    violation: dict = {}
     diagnostics, (t, q, q_t, q_tt, state_history, ok, message) = _evaluate(
         tree, t, q, q_t, q_tt, state_history, ok, message, violation
     )

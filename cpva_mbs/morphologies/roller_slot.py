@@ -382,7 +382,11 @@ class RollerSlotGroup(AbsorberGroup):
         index = tree.add_link(Link(name=name, parent=mount, joint="revolute_z", joint_position=(0.0, 0.0), mass=0.0,
                                    com=(0.0, 0.0), inertia=0.0, q0=self.initial_swing))
         carrier = tree.channels["rotor"].terms
-        tree.add_body(PoseBody(name, carrier, index, inertia, (base.lo, base.hi)))
+        beyond = {"kind": "rolling", "pendulum": name, "roller": "A", "condition": "slot_travel",
+                  "message": (f"{name}: roller A passes its slot end (swing {{value:.4g}} rad beyond the slot's "
+                              f"+-{self.swing_range()[1]:.4g} rad) at t = {{time:.6g}} s: ideal rolling does not hold "
+                              "(contact_model = 'penalty' or 'auto' simulates it)")}
+        tree.add_body(PoseBody(name, carrier, index, inertia, (base.lo, base.hi), beyond))
         tree.add_channel(name, Channel(((index, 1.0),)), role="swing")
         _RollingContact(self, name, index, carrier).register(tree)
 

@@ -306,8 +306,9 @@ def test_paper_case_attenuation(name, record_property):
     columns = 0
     groups = []
     for group in model.absorbers:
-        beta = swing[:, columns:columns + group.count]
-        columns += group.count
+        width = group.count if group.simulate_each else 1  # one representative per group
+        beta = swing[:, columns:columns + width]
+        columns += width
         phi = float(np.abs(equivalent_swing_angle(group.geometry, beta)).max())
         n = float(order_vs_amplitude(group.geometry, [phi])[0])
         eq = group.design()
