@@ -22,6 +22,7 @@ from tests.reference.t_constraint_model import TPendulum, simulate_constraint_mo
 
 CASES = ("t_conv_order1", "t_conv_order2", "t_dive_order1", "t_dive_order2", "t_conv_orders12", "t_dive_orders12")
 TARGET_WALL = 2.0  # s, for a 40 s T paper case
+TARGET_WALL_CASE = {"t_conv_order2": 1.0, "t_dive_order2": 1.0}  # s: the order-2 cases (roller-slot issue)
 TARGET_DELTA = 0.3  # %Att points when the step is halved
 
 
@@ -65,6 +66,16 @@ def main() -> int:
             orders = " ".join(f"{o.percent:.3f}" for o in att.orders)
             print(f"{name:<18} {step:9.3e} {wall:9.3f} {att.percent:8.3f} {orders:>16}")
             rows[step] = (wall, att.percent, [o.percent for o in att.orders])
+        # reference in the same process: the kinematic tree with the Python mass-matrix
+        # callback (the engine's path before the eliminated ODE), same model and step
+        from cpva_mbs.engine import solve
+
+        tree = model.build_tree()
+        ref_raw, _ = timed(solve, tree, end_time=end, step=h, solver="rk67", eliminate=False, repeat=1)
+        elim_raw, _ = timed(solve, tree, end_time=end, step=h, solver="rk67", eliminate=True, repeat=1)
+        print(f"{'':<18} solver wall: eliminated ODE {elim_raw.wall_time:.3f} s vs kinematic tree + Python mass "
+              f"matrix {ref_raw.wall_time:.3f} s: ratio {ref_raw.wall_time / elim_raw.wall_time:.2f}x; max |rotor "
+              f"acceleration difference| {abs(elim_raw.q_tt[:, 0] - ref_raw.q_tt[:, 0]).max():.2e} rad/s^2")
         delta = abs(rows[h][1] - rows[h / 2][1])
         print(f"{'':<18} step halved: %Att changes by {delta:.4f} points "
               f"(target < {TARGET_DELTA}: {'met' if delta < TARGET_DELTA else 'NOT met'})")
@@ -120,7 +131,8 @@ def main() -> int:
         print(f"{name:<18} {h:9.3e} {wall:9.3f} {percent:8.3f} {' '.join(f'{o:.3f}' for o in orders):>16} {delta:10.4f}")
     if not args.quick:
         for name, (h, wall, *_rest) in summary.items():
-            print(f"target: {name} wall {wall:.3f} s <= {TARGET_WALL:g} s: {'met' if wall <= TARGET_WALL else 'NOT met'}")
+            limit = TARGET_WALL_CASE.get(name, TARGET_WALL)
+            print(f"target: {name} wall {wall:.3f} s <= {limit:g} s: {'met' if wall <= limit else 'NOT met'}")
     met = all(s[4] < TARGET_DELTA for s in summary.values())
     print(f"target: step halving moves %Att by < {TARGET_DELTA} points in every case: {'met' if met else 'NOT met'}")
     return 0

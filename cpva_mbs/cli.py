@@ -306,7 +306,7 @@ def _design(args) -> int:
     import cpva_mbs as cm
 
     model = cm.load_model(args.model)
-    rows = [group.design().to_dict() for group in model.absorbers]
+    rows = [group.design_for(tuple(model.excitation.orders)).to_dict() for group in model.absorbers]
     files = _design_figures(model, args.out, Path(args.model).stem) if args.out is not None else {}
     if args.json:
         out = {"model": str(args.model), "speed_rpm": model.rotor.speed_rpm, "absorbers": rows}
@@ -321,6 +321,14 @@ def _design(args) -> int:
         print(f"[{i}] {row['morphology']} x{row['count']}: linear order {row['linear_order']:.5f} "
               f"(point mass {row['linear_order_point_mass']:.5f}); equivalent r' = {row['equivalent_pivot_radius'] * 1e3:.3f} mm, "
               f"rho = {row['equivalent_length'] * 1e3:.3f} mm, m = {row['equivalent_mass']:.4f} kg")
+        if "linear_order_without_rollers" in row:
+            line = f"    without rollers {row['linear_order_without_rollers']:.5f}"
+            if row.get("target_order") is not None:
+                line += f"; target {row['target_order']:g} ({100 * row['order_error']:+.3f} %)"
+                if row.get("link_length_for_target") is not None:
+                    line += (f"; slot radius l' {row['link_length'] * 1e3:.3f} mm -> "
+                             f"{row['link_length_for_target'] * 1e3:.3f} mm meets it")
+            print(line)
     for path in files.values():
         print(f"figure: {path}")
     return 0

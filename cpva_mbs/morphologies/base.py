@@ -86,6 +86,11 @@ class AbsorberGroup(ABC):
     def design(self) -> DesignSummary:
         """Design quantities (pure computation, no simulation)."""
 
+    def design_for(self, excitation_orders=()) -> DesignSummary:
+        """:meth:`design` in the context of a model's excitation orders (a morphology may add
+        what needs a target order, e.g. the slot radius that would meet it)."""
+        return self.design()
+
     @abstractmethod
     def linear_model(self):
         """The group linearised about its central pose: a

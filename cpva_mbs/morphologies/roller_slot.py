@@ -496,12 +496,34 @@ class RollerSlotGroup(AbsorberGroup):
             extra={
                 **base.extra,
                 "linear_order_without_rollers": base.linear_order,
+                "contact_model": self.contact_model,
+                "tuning_order": self.tuning_order,
                 "roller_radius": self.roller_radius,
                 "roller_mass": self.roller_mass,
                 "roller_inertia": self.roller_inertia,
                 "slot_swing_range_rad": list(self.swing_range()),
             },
         )
+
+    def design_for(self, excitation_orders=()) -> DesignSummary:
+        """:meth:`design` plus, when a target order is known (``tuning_order``, else the
+        excitation order nearest to the linear order): ``target_order``, ``order_error``
+        (n/target - 1) and ``link_length_for_target``, the slot path radius l' (m) that gives
+        the complete pendulum, rollers included, the target order."""
+        out = self.design()
+        target = self.target_order(excitation_orders)
+        if target is None:
+            return out
+        from cpva_mbs.design.roller_tuning import link_length_for_order
+
+        extra = dict(out.extra, target_order=target, order_error=out.linear_order / target - 1.0)
+        try:
+            extra["link_length_for_target"] = link_length_for_order(target, self.geometry, self.roller_radius,
+                                                                    self.roller_mass, self.roller_inertia)
+        except ValueError as exc:
+            extra["link_length_for_target"] = None
+            extra["link_length_for_target_error"] = str(exc)
+        return dataclasses.replace(out, extra=extra)
 
     def highest_frequency_order(self) -> float:
         return self.predicted_linear_order()

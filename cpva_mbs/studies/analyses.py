@@ -36,10 +36,13 @@ def design_summary(model) -> list[dict[str, Any]]:
     out = []
     for group in model.absorbers:
         try:
-            n: float | None = float(group.design().linear_order)
+            design = group.design_for(tuple(orders))
+            n: float | None = float(design.linear_order)
         except (ValueError, ArithmeticError):
-            n = None
-        target = float(min(orders, key=lambda o: abs(o - n))) if orders and n is not None else None
+            design, n = None, None
+        target = design.extra.get("target_order") if design is not None else None
+        if target is None:
+            target = float(min(orders, key=lambda o: abs(o - n))) if orders and n is not None else None
         out.append({"morphology": group.morphology, "count": group.count, "linear_order": n,
                     "target_order": target})
     return out
