@@ -50,7 +50,7 @@ def _order(group) -> int:
 def with_roller(group, radius: float, length: float):
     """The group with a solid steel roller of ``radius`` x ``length`` (m): mass, ½ m r²."""
     mass = DENSITY * math.pi * radius**2 * length
-    return replace(group, roller_radius=radius, roller_mass=mass, roller_inertia=0.5 * mass * radius**2, _cache={})
+    return replace(group, roller_radius=radius, roller_mass=mass, roller_inertia=0.5 * mass * radius**2)
 
 
 def diameters(group) -> tuple[float, float]:

@@ -84,6 +84,10 @@ def exudyn_linearization(model: Model, speed: float | None = None) -> ExudynLine
 
     if speed is not None:
         model = _at_speed(model, speed)
+    # every pendulum on its own coordinate, as the analytic model has them
+    from dataclasses import replace
+
+    model = replace(model, absorbers=tuple(g.with_every_pendulum() for g in model.absorbers))
     tree = model.build_tree()
     container, mbs, _handles = build_system(tree)
     exudyn.config.printToConsole = False

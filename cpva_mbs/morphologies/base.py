@@ -86,6 +86,13 @@ class AbsorberGroup(ABC):
     def design(self) -> DesignSummary:
         """Design quantities (pure computation, no simulation)."""
 
+    def with_every_pendulum(self) -> "AbsorberGroup":
+        """This group with each pendulum simulated on its own coordinate (a morphology that
+        runs synchronous pendula as one representative returns a copy that does not)."""
+        if getattr(self, "simulate_each", True):
+            return self
+        return dataclasses.replace(self, simulate_each=True)  # type: ignore[type-var]
+
     def design_for(self, excitation_orders=()) -> DesignSummary:
         """:meth:`design` in the context of a model's excitation orders (a morphology may add
         what needs a target order, e.g. the slot radius that would meet it)."""

@@ -101,7 +101,7 @@ class RollerSlotGroup(AbsorberGroup):
     initial_swing: float = 0.0
     contact_model: str = "auto"
     tuning_order: float | None = None
-    _cache: dict = field(default_factory=dict, repr=False, compare=False, hash=False)
+    _cache: dict = field(default_factory=dict, init=False, repr=False, compare=False, hash=False)
 
     CONTACT_MODELS: ClassVar[tuple[str, ...]] = ("auto", "rolling", "penalty")
     """``"rolling"``: ideal rolling, one coordinate per pendulum, contact forces recovered from
@@ -370,7 +370,7 @@ class RollerSlotGroup(AbsorberGroup):
 
     def with_contact_model(self, contact_model: str) -> "RollerSlotGroup":
         """This group with another contact model."""
-        return dataclasses.replace(self, contact_model=contact_model, _cache=self._cache)
+        return dataclasses.replace(self, contact_model=contact_model)
 
     def _build_rolling(self, tree: TreeSystem, mount: int, name: str, scale: float) -> None:
         """One rolling pendulum (or a representative of ``scale`` synchronous ones): a

@@ -116,7 +116,7 @@ class TrapezoidalGroup(AbsorberGroup):
     angle_offset: float = 0.0
     initial_swing: float = 0.0
     simulate_each: bool = False
-    _cache: dict = field(default_factory=dict, repr=False, compare=False, hash=False)
+    _cache: dict = field(default_factory=dict, init=False, repr=False, compare=False, hash=False)
 
     @classmethod
     def from_section(cls, sec: Section) -> "TrapezoidalGroup":

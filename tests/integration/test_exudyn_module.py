@@ -22,7 +22,7 @@ import cpva_mbs as cm
 from cpva_mbs.engine.tree import solve
 model = cm.load_model(sys.argv[1])
 (group,) = model.absorbers
-model = replace(model, absorbers=(replace(group, initial_swing=0.05, _cache={}),))
+model = replace(model, absorbers=(replace(group, initial_swing=0.05),))
 raw = solve(model.build_tree(), end_time=0.05, step=2.5e-4, solver="generalized_alpha", newton_tolerance=1e-10)
 print(json.dumps({"module": raw.info["exudyn_module"], "q": raw.q.tolist(), "q_tt": raw.q_tt[:, 0].tolist()}))
 """

@@ -21,7 +21,7 @@ def test_eight_pendula_equal_two_of_four_times_the_mass(models_dir, name):
         many = replace(group, count=8, mass=group.mass / 4)
     else:
         geom = replace(group.geometry, mass=group.geometry.mass / 4, inertia=group.geometry.inertia / 4)
-        many = replace(group, count=8, geometry=geom, _cache={})
+        many = replace(group, count=8, geometry=geom)
     big = replace(model, absorbers=(many,))
     assert big.build_tree().size >= SYMBOLIC_MAX_SIZE  # takes the Python force path
     a, b = cm.simulate(model, progress=False), cm.simulate(big, progress=False)

@@ -57,7 +57,7 @@ def test_rolling_pendulum_order_is_the_predicted_roller_inertia_shift(cs_model):
     roller centrifugal potential) within 0.5 % (the issue's criterion), and differs from the
     trapezoidal order without rollers by more than that (the effect is real)."""
     (group,) = cs_model.absorbers
-    group = replace(group, initial_swing=0.01, _cache={})
+    group = replace(group, initial_swing=0.01)
     model = _free(group, end=1.0)
     run = cm.simulate(model, step=2.5e-4, progress=False)  # (omega h)^2/12 < 1e-4 period error
     beta = run.swing[:, 0]
@@ -83,7 +83,7 @@ def test_frictionless_undamped_energy_is_conserved(cs_model):
     (group,) = cs_model.absorbers
     contact = replace(group.contact, damping=0.0)
     friction = FrictionParameters(0.0, 0.0, 0.01, 1e-4)
-    group = replace(group, contact=contact, friction=friction, initial_swing=0.1, _cache={})
+    group = replace(group, contact=contact, friction=friction, initial_swing=0.1)
     model = _free(group, inertia=0.06, end=0.3)
     drift = [_energy_drift(group, model, step) for step in (1e-4, 5e-5)]
     assert drift[0] < 1e-4
@@ -157,7 +157,7 @@ def test_penetration_beyond_the_bound_fails_clearly_and_keeps_the_result(cs_mode
     and time, and the result up to there is kept in memory and on disk."""
     (group,) = cs_model.absorbers
     static = group.static_loads(OMEGA)[0]
-    tight = replace(group, max_penetration=1.02 * static, _cache={})
+    tight = replace(group, max_penetration=1.02 * static)
     model = _free(tight, inertia=0.06, end=0.3, excitation=Excitation((1.0,), (30.0,), (), 0.05))
     with pytest.raises(SimulationError, match=r"roller_slot\[0\]\.0\.[AB]: penetration .* at t = ") as info:
         cm.simulate(model, failed_result_path=tmp_path / "failed.npz", progress=False)

@@ -27,7 +27,7 @@ def _load(models_dir, name):
 
 def _free(group, *, inertia=1e9, end=1.0, swing=1e-3, step=None):
     """One pendulum group on a rotor so heavy that its speed is constant, no excitation."""
-    group = replace(group.with_contact_model("rolling"), initial_swing=swing, _cache={})
+    group = replace(group.with_contact_model("rolling"), initial_swing=swing)
     return Model(RigidRotor(inertia, RPM), Excitation(), (group,), SimulationSpec(end_time=end, step=step),
                  AnalysisSpec(steady_from=0.0), Meta(title="rolling test"))
 

@@ -98,7 +98,7 @@ def test_split_roller_slot_run_equals_the_single_tree(models_dir):
     equals the single-tree run to Newton tolerance."""
     model = with_contact_model(cm.load_model(models_dir / "cirelli_morphologies" / "cs_conv_order1.toml"), "penalty")
     (group,) = model.absorbers
-    model = replace(model, absorbers=(replace(group, initial_swing=0.05, _cache={}),))
+    model = replace(model, absorbers=(replace(group, initial_swing=0.05),))
     tree = model.build_tree()
     runs = [solve(tree, end_time=0.05, step=2.5e-4, solver="generalized_alpha", split=s, newton_tolerance=1e-10)
             for s in (True, False)]
