@@ -21,11 +21,16 @@ def test_eight_pendula_equal_two_of_four_times_the_mass(models_dir, name):
         many = replace(group, count=8, mass=group.mass / 4)
     else:
         geom = replace(group.geometry, mass=group.geometry.mass / 4, inertia=group.geometry.inertia / 4)
-        many = replace(group, count=8, geometry=geom)
+        many = replace(group, count=8, geometry=geom, simulate_each=True)  # each on its own coordinate
     big = replace(model, absorbers=(many,))
     assert big.build_tree().size >= SYMBOLIC_MAX_SIZE  # takes the Python force path
     a, b = cm.simulate(model, progress=False), cm.simulate(big, progress=False)
     scale = np.abs(a.rotor_acceleration).max()
-    # same equations, different evaluation order: round-off level differences only
-    assert np.abs(a.rotor_acceleration - b.rotor_acceleration).max() < 1e-9 * scale
+    # same equations; for the PM both runs are the same tree (round-off only); for the T the
+    # two-pendulum model runs as the eliminated ODE (fits to 1e-10) and the eight-pendulum one
+    # as the tree with the tabulated mass matrix (interpolation < 1e-8): 1e-7 for that
+    tol = 1e-9 if group.morphology == "point_mass" else 1e-7
+    assert a.meta["formulation"] == ("kinematic_tree" if group.morphology == "point_mass" else "eliminated_ode")
+    assert b.meta["formulation"] == "kinematic_tree"
+    assert np.abs(a.rotor_acceleration - b.rotor_acceleration).max() < tol * scale
     assert np.abs(a.swing[:, 0] - b.swing[:, 0]).max() < 1e-9

@@ -69,7 +69,7 @@ def test_a_failed_case_is_reported_and_does_not_stop_the_others(tmp_path):
         [[cases]]
         model = "{cs}"
         name = "cs_too_strict"
-        overrides = {{ "absorbers.0.max_penetration" = 1e-9 }}
+        overrides = {{ "absorbers.0.max_penetration" = 1e-9, "absorbers.0.contact_model" = "penalty" }}
     """)
     run = run_study(load_study(path), tmp_path / "out", workers=2, progress=False)
     assert run.failed == ["cs_too_strict"]
