@@ -164,6 +164,8 @@ def _simulate(args) -> int:
         "step_s": result.meta["step"],
         "solver": result.meta["solver"],
         "end_time_s": float(result.time[-1]),
+        "formulation": result.meta.get("formulation"),
+        "numerical_detuning": result.meta.get("numerical_detuning"),
         "files": files,
     }
     if contact is not None:
@@ -174,12 +176,20 @@ def _simulate(args) -> int:
     else:
         print(att.table())
         if contact is not None:
-            print(
-                f"contact: max penetration {contact['max_penetration_m'] * 1e6:.3f} um, "
-                f"max slip {contact['max_slip_velocity_m_s']:.3g} m/s, lift-off: {'yes' if contact['lift_off'] else 'no'}"
-            )
+            used = contact.get("model_used")
+            line = (f"contact ({', '.join(used) if isinstance(used, list) else used} model): "
+                    f"normal force {contact['min_normal_force_n']:.4g} N min, max penetration "
+                    f"{contact['max_penetration_m'] * 1e6:.3f} um, max slip {contact['max_slip_velocity_m_s']:.3g} m/s, "
+                    f"lift-off: {'yes' if contact['lift_off'] else 'no'}")
+            if "max_friction_use" in contact:
+                line += (f", friction use {contact['max_friction_use']:.3g}, "
+                         f"slot travel {contact['max_slot_travel']:.3g}")
+            print(line)
+            if contact.get("handover"):
+                print(f"hand-over to penalty contact: {contact['handover']['reason']}")
         print(
-            f"solver {summary['solver']} step {summary['step_s']:g} s; wall time {result.wall_time:.3f} s "
+            f"solver {summary['solver']} step {summary['step_s']:g} s (numerical detuning "
+            f"{', '.join(f'{d:.2g}' for d in summary['numerical_detuning'] or [])}); wall time {result.wall_time:.3f} s "
             f"(baseline {baseline.wall_time:.3f} s{', cached' if summary['baseline_cached'] else ''})"
         )
         print(f"written to {out}/")

@@ -341,18 +341,28 @@ def _attenuation_blocks(run, table: "StudyTable", out: Path, fig_dir: Path, file
     for r in table.rows:
         c = r["contact"]
         if c:
-            per = c.get("rollers", {}).values()
-            contact_rows.append([r["name"], _f(c["max_penetration_m"] * 1e6, 3),
-                                 _f(min(p["min_penetration_m"] for p in per) * 1e6, 3) if per else "",
+            per = list(c.get("rollers", {}).values())
+            used = c.get("model_used")
+            used = ", ".join(used) if isinstance(used, list) else (used or "")
+            if c.get("handover"):
+                used += f" (handed over at {c['handover'].get('time_s', float('nan')):.3g} s: {c['handover'].get('condition')})"
+            contact_rows.append([r["name"], used, _f(c["max_penetration_m"] * 1e6, 3),
+                                 _f(min(p.get("min_normal_force_n", float("nan")) for p in per), 1) if per else "",
                                  _f(max(p["max_normal_force_n"] for p in per), 1) if per else "",
+                                 _f(c.get("max_friction_use", float("nan")), 4),
+                                 _f(c.get("max_slot_travel", float("nan")), 3),
                                  _f(c["max_slip_velocity_m_s"] * 1e3, 3), "yes" if c["lift_off"] else "no"])
     if contact_rows:
         blocks.append(("h2", "Roller contact"))
-        blocks.append(("table", ["case", "max penetration [um]", "min penetration after ramp [um]",
-                                 "max normal force [N]", "max slip speed after ramp [mm/s]", "lift-off"], contact_rows))
-        blocks.append(("p", "Penetration of the rollers into the outer slot edge (the Choi law's deflection); "
-                            "a minimum <= 0 after the excitation ramp is a lift-off. The normal force is that "
-                            "of one roller of the simulated (lumped) pendulum."))
+        blocks.append(("table", ["case", "contact model", "max penetration [um]", "min normal force [N]",
+                                 "max normal force [N]", "max friction use", "max slot travel",
+                                 "max slip speed after ramp [mm/s]", "lift-off"], contact_rows))
+        blocks.append(("p", "Per roller of one real pendulum. Rolling model: forces recovered from the motion "
+                            "(penetration = the contact law's deflection under that force, slip 0 by "
+                            "construction); friction use = max |F_t| / (mu_s F_n), slot travel = the largest "
+                            "fraction of the way to a slot end (1 = at the end cap). Penalty model: the Choi "
+                            "law's penetration into the outer edge; a normal force <= 0 after the excitation "
+                            "ramp is a lift-off."))
 
     groups: dict[str, list[tuple[str, dict]]] = {}
     for name, s in run.summaries.items():
