@@ -137,3 +137,28 @@ def test_tuned_group_swings_at_its_target_order(models_dir, name):
     target = group.tuning_order
     run = cm.simulate(_free(group, end=100 * 2 * math.pi / (target * OMEGA)), progress=False)
     assert _order_from_zero_crossings(run.time, run.swing[:, 0]) == pytest.approx(target, rel=5e-4)
+
+
+@pytest.mark.parametrize("signal, value, words", [
+    ("normal_force", -1.0, "lifts off"),
+    ("friction_use", 1.5, "would slide"),
+    ("slot_travel", 1.01, "reaches its slot end"),
+])
+def test_each_rolling_condition_names_roller_condition_and_time(models_dir, signal, value, words):
+    """The rolling model's validity check on recovered signals: the first sample where a
+    normal force is <= 0, a friction use >= 1 or the travel reaches a slot end stops rolling,
+    and the message names pendulum, roller, condition and time."""
+    from cpva_mbs.mechanics import TreeSystem
+    from cpva_mbs.morphologies.roller_slot import _RollingContact
+
+    (group,) = _load(models_dir, "cs_conv_order1").absorbers
+    contact = _RollingContact(group.with_contact_model("rolling"), "roller_slot[0].0", 1, ((0, 1.0),))
+    contact.register(TreeSystem())
+    t = np.linspace(0.0, 1.0, 11)
+    signals = {f"roller_slot[0].0.{r}.{k}": np.full(11, v) for r in "AB"
+               for k, v in (("normal_force", 100.0), ("friction_use", 0.01), ("slot_travel", 0.3))}
+    assert contact.check(t, signals) is None
+    signals[f"roller_slot[0].0.B.{signal}"][7:] = value
+    index, details = contact.check(t, signals)
+    assert index == 7 and details["roller"] == "B" and details["condition"] == signal
+    assert words in details["message"] and "roller B" in details["message"] and "t = 0.7 s" in details["message"]
