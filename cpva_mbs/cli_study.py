@@ -10,13 +10,18 @@ from pathlib import Path
 from cpva_mbs.errors import ModelError
 
 EXIT_SOME_FAILED = 3
+EXIT_INTERRUPTED = 130
 
 
 def add_parser(sub) -> None:
+    from cpva_mbs.studies.runner import MAX_WORKERS
+
     p = sub.add_parser("study", help="run every case of a study file (in parallel) and write its report")
     p.add_argument("study", help="study file (TOML)")
     p.add_argument("--out", type=Path, default=None, help="output folder (default: results/<study name>)")
-    p.add_argument("--workers", type=int, default=None, help="worker processes (default: all CPUs)")
+    p.add_argument("--workers", type=int, default=None,
+                   help="worker processes (default: all CPUs; at most one per CPU and per simulation is started; "
+                        f"above {MAX_WORKERS} is refused)")
     p.add_argument("--executor", choices=("local", "dask"), default="local",
                    help="local processes (default) or a Dask cluster")
     p.add_argument("--scheduler", default=None, metavar="ADDRESS",
@@ -28,7 +33,12 @@ def add_parser(sub) -> None:
                    help="override simulation.end_time, s (the steady window then starts at half of it)")
     p.add_argument("--json", action="store_true", help="print the case summaries as one JSON object")
     p.add_argument("--no-plots", action="store_true", help="skip the figures")
+    from cpva_mbs.cli import FULL_HISTORY_HELP, NO_LIMITS_HELP, RAMP_WINDOW_HELP
+
+    p.add_argument("--no-limits", action="store_true", help=NO_LIMITS_HELP)
+    p.add_argument("--allow-ramp-window", action="store_true", help=RAMP_WINDOW_HELP)
     p.add_argument("--quiet", action="store_true", help="no progress bar, no per-case lines")
+    p.add_argument("--full-history", action="store_true", help=FULL_HISTORY_HELP)
 
 
 def _parse_set(items: list[str]) -> dict:
@@ -47,8 +57,8 @@ def _parse_set(items: list[str]) -> dict:
 
 def run(args) -> int:
     from cpva_mbs.studies.report import write_report
-    from cpva_mbs.studies.runner import run_study
-    from cpva_mbs.studies.spec import load_study
+    from cpva_mbs.studies.runner import check_workers, run_study, sigterm_as_interrupt
+    from cpva_mbs.studies.spec import load_study, slug
 
     overrides = _parse_set(args.set)
     if args.end_time is not None:
@@ -56,30 +66,45 @@ def run(args) -> int:
             raise ModelError(f"expected a positive number of seconds, got {args.end_time!r}", field="--end-time")
         overrides.setdefault("simulation.end_time", args.end_time)
         overrides.setdefault("analysis.steady_from", 0.5 * args.end_time)
-    if args.workers is not None and args.workers < 1:
-        raise ModelError(f"expected at least 1 worker, got {args.workers}", field="--workers")
+    check_workers(args.workers, field="--workers")
     if args.scheduler and args.executor != "dask":
         raise ModelError("--scheduler needs --executor dask", field="--scheduler")
     study = load_study(args.study, overrides=overrides)
-    out = args.out if args.out is not None else Path("results") / study.name
+    out = args.out if args.out is not None else Path("results") / slug(study.name)
     quiet = args.quiet or args.json
+    from cpva_mbs.guards import check_study, json_safe
+
+    # every case's size, window and step, and the folders, before anything runs
+    check_study(study, out=out, cache=args.cache, limits=not args.no_limits, allow_ramp_window=args.allow_ramp_window)
 
     def log(line: str) -> None:
         print(f"  {line}", file=sys.stderr)
 
-    run_ = run_study(study, out, workers=args.workers, executor=args.executor, scheduler=args.scheduler,
-                     cache_dir=args.cache, progress=False if quiet else None, log=None if quiet else log)
-    files = write_report(run_, figures=not args.no_plots)
+    try:
+        with sigterm_as_interrupt():  # SIGTERM stops like Ctrl-C: workers stopped, finished files kept
+            run_ = run_study(study, out, workers=args.workers, executor=args.executor, scheduler=args.scheduler,
+                             cache_dir=args.cache, progress=False if quiet else None, log=None if quiet else log,
+                             full_history=args.full_history)
+            files = write_report(run_, figures=not args.no_plots)
+    except KeyboardInterrupt:
+        cache = args.cache if args.cache is not None else out / "results"
+        print(f"cpva-mbs: interrupted: the finished cases are kept in {out / 'cases'} and their simulations in "
+              f"{cache}; run the same command again to resume", file=sys.stderr)
+        return EXIT_INTERRUPTED
     if args.json:
-        print(json.dumps({"study": study.name, "wall_time_s": run_.wall_time_s, "workers": run_.workers,
-                          "parallel_efficiency": run_.parallel_efficiency, "cases": run_.summaries,
-                          "files": {k: str(v) for k, v in files.items()}}, default=str, allow_nan=True))
+        print(json.dumps(json_safe({"study": study.name, "wall_time_s": run_.wall_time_s, "workers": run_.workers,
+                                    "parallel_efficiency": run_.parallel_efficiency, "cases": run_.summaries,
+                                    "files": {k: str(v) for k, v in files.items()}}), default=str, allow_nan=False))
     else:
         print(_table(run_))
-        print(f"{len(run_.summaries)} cases in {run_.wall_time_s:.1f} s wall on {run_.workers} worker(s) "
-              f"({run_.simulated} simulations run, parallel efficiency {100 * run_.parallel_efficiency:.0f} %)"
-              if run_.simulated else
-              f"{len(run_.summaries)} cases in {run_.wall_time_s:.1f} s wall (all from the cache)")
+        if run_.simulated:
+            how = (f"on {run_.workers} worker(s) ({run_.simulated} simulations run, parallel efficiency "
+                   f"{100 * run_.parallel_efficiency:.0f} %)")
+        elif not run_.failed:
+            how = "(all from the cache)"
+        else:
+            how = f"(no simulation completed; {len(run_.failed)} case(s) failed)"
+        print(f"{len(run_.summaries)} cases in {run_.wall_time_s:.1f} s wall {how}")
         print(f"report: {files['markdown']} and {files['html']}")
     if run_.failed:
         print(f"cpva-mbs: {len(run_.failed)} case(s) failed: {', '.join(run_.failed)} (see the report)", file=sys.stderr)
@@ -106,5 +131,10 @@ def _table(run_) -> str:
             continue
         paper = s.get("paper_percent")
         ow = ", ".join(f"o{o}: {v:.2f}" for o, v in (s.get("orderwise_percent") or {}).items())
-        lines.append(f"{name:<28} {s['attenuation_percent']:7.2f} {paper if paper is not None else '':>6}  {ow}")
+        mark = "  (window inside the ramp)" if s.get("window_inside_ramp") else ""
+        if s.get("swing_warning"):
+            mark += f"  (warning: {'pendulum turned over' if s.get('turns_over_pivot') else 'swing beyond 90 deg'})"
+        value = s.get("attenuation_percent")
+        shown = f"{value:7.2f}" if isinstance(value, (int, float)) else f"{'undef.':>7}"
+        lines.append(f"{name:<28} {shown} {paper if paper is not None else '':>6}  {ow}{mark}")
     return "\n".join(lines)

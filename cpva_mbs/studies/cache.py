@@ -34,7 +34,12 @@ def cache_key(model: Model, **overrides) -> str:
 
 
 class ResultCache:
-    """Results stored as ``<dir>/<key>.npz`` (written atomically by :meth:`Result.save`)."""
+    """Results stored as ``<dir>/<key>.npz`` (written atomically by :meth:`Result.save`).
+
+    A file is checked whole before it is reused (:meth:`check`): every array is read, so the
+    CRC-32 checksum that the ``.npz`` (zip) format keeps for each member is verified over the
+    whole payload. A truncated, corrupt or foreign file is a miss, which a study re-simulates
+    and names in its report."""
 
     def __init__(self, directory: str | Path | None = None):
         self.directory = Path(directory) if directory is not None else default_cache_dir()
@@ -42,29 +47,43 @@ class ResultCache:
     def path(self, key: str) -> Path:
         return self.directory / f"{key}.npz"
 
-    def get(self, key: str) -> Result | None:
-        """The cached result, or None (also for an unreadable file, which is then ignored)."""
+    def load(self, key: str) -> tuple[Result | None, str | None]:
+        """``(result, None)``, ``(None, None)`` when nothing is stored under ``key``, or
+        ``(None, reason)`` when the stored file is damaged (truncated, a bad checksum, not a
+        result file); ``reason`` is one line."""
         path = self.path(key)
         if not path.exists():
-            return None
+            return None, None
         try:
-            return Result.load(path)
-        except Exception:  # a foreign or corrupt file is a miss, never an error
-            return None
+            result = Result.load(path)
+        except Exception as exc:  # BadZipFile (bad CRC-32, truncated), KeyError, ValueError, OSError, ...
+            return None, f"{type(exc).__name__}: {exc}"
+        if result.time.ndim != 1 or len(result.time) == 0 or result.q.shape[:1] != result.time.shape:
+            return None, f"inconsistent arrays (time {result.time.shape}, q {result.q.shape})"
+        return result, None
+
+    def check(self, key: str) -> tuple[str, str | None]:
+        """``("ok", None)``, ``("missing", None)`` or ``("damaged", reason)`` for the file of ``key``
+        (a full load, see the class docstring)."""
+        result, reason = self.load(key)
+        if result is not None:
+            return "ok", None
+        return ("damaged", reason) if reason is not None else ("missing", None)
+
+    def get(self, key: str) -> Result | None:
+        """The cached result, or None (also for a damaged file, which is then ignored)."""
+        return self.load(key)[0]
 
     def has(self, key: str) -> bool:
-        """Whether a readable result is stored under ``key`` (reads only the file's header)."""
-        import numpy as np
+        """Whether a whole, readable result is stored under ``key`` (a full load)."""
+        return self.check(key)[0] == "ok"
 
-        path = self.path(key)
-        if not path.exists():
-            return False
+    def discard(self, key: str) -> None:
+        """Delete the file of ``key`` (a damaged one, before it is simulated again)."""
         try:
-            with np.load(path, allow_pickle=False) as data:
-                json.loads(str(data["header"]))
-            return True
-        except Exception:  # truncated or foreign: a miss, rewritten by the next run
-            return False
+            self.path(key).unlink()
+        except FileNotFoundError:
+            pass
 
     def put(self, key: str, result: Result) -> Path:
         return result.save(self.path(key))

@@ -26,8 +26,57 @@ _SLUG = re.compile(r"[^A-Za-z0-9_.-]+")
 
 
 def slug(text: str) -> str:
-    """A file-name-safe form of ``text``."""
-    return _SLUG.sub("_", text).strip("_") or "case"
+    """A file-name-safe form of ``text``: every run of characters other than letters, digits,
+    ``_``, ``.`` and ``-`` becomes ``_``, and leading or trailing ``_`` and ``.`` are dropped,
+    so the result is one plain path component (never ``.``, ``..`` or a hidden file)."""
+    return _SLUG.sub("_", text).strip("_.") or "case"
+
+
+def check_name(name: str, *, source: str | None = None, field: str | None = None, what: str = "name") -> str:
+    """``name`` if it can name files inside an output folder, else a :class:`ModelError`.
+
+    A name is turned into one path component by :func:`slug`; a name that reads as a path
+    (a ``/`` or ``\\``, or ``.``/``..``) is refused rather than silently renamed, so the
+    files never land outside the output root."""
+    if not name.strip():
+        raise ModelError(f"expected a non-empty {what}", source=source, field=field)
+    if "/" in name or "\\" in name or "\0" in name or name.strip() in (".", ".."):
+        raise ModelError(f"expected a {what}, not a path (no '/', '\\', '.' or '..'), got {name!r}"
+                         + ("; choose the output folder with --out" if what == "study name" else ""),
+                         source=source, field=field)
+    return name
+
+
+def check_case_names(cases: list["StudyCase"], *, source: str | None = None) -> None:
+    """Refuse duplicate case names and names whose files would collide.
+
+    Two cases collide when :func:`slug` maps their names to the same file stem (``"a b"`` and
+    ``"a_b"`` both write ``cases/a_b.json``), compared without case so that a
+    case-insensitive file system (macOS, Windows) cannot merge them either.
+
+    Raises
+    ------
+    ModelError
+        Naming both cases and the file they would share.
+    """
+    by_name: dict[str, int] = {}
+    by_stem: dict[str, int] = {}
+    for i, case in enumerate(cases):
+        field_name = f"cases[{i}].name"
+        check_name(case.name, source=source, field=field_name, what="case name")
+        if case.name in by_name:
+            raise ModelError(f"duplicate case name {case.name!r} (also case {by_name[case.name]}); give each a "
+                             "unique 'name'", source=source, field=field_name)
+        stem = slug(case.name)
+        other = by_stem.get(stem.casefold())
+        if other is not None:
+            shared = slug(cases[other].name)
+            raise ModelError(f"case names {cases[other].name!r} (case {other}) and {case.name!r} (case {i}) would "
+                             f"share the files cases/{shared}.json and cases/{shared}_curves.npz; give names that "
+                             "differ in letters, digits, '.', '-' or '_' (not only in case or in other characters)",
+                             source=source, field=field_name)
+        by_name[case.name] = i
+        by_stem[stem.casefold()] = i
 
 
 @dataclass(frozen=True)
@@ -171,8 +220,13 @@ def set_field(data: dict, path: str, value: Any) -> None:
 def _read_model_file(path: Path, study_source: str, field_name: str) -> dict:
     try:
         text = path.read_bytes()
-    except OSError:
+    except FileNotFoundError:
         raise ModelError(f"model file {str(path)!r} not found", source=study_source, field=field_name) from None
+    except IsADirectoryError:
+        raise ModelError(f"{str(path)!r} is a folder, not a model file", source=study_source, field=field_name) from None
+    except OSError as exc:
+        raise ModelError(f"cannot read the model file {str(path)!r} ({exc.strerror})", source=study_source,
+                         field=field_name) from None
     try:
         return tomllib.loads(text.decode("utf-8"))
     except (UnicodeDecodeError, tomllib.TOMLDecodeError) as exc:
@@ -238,7 +292,7 @@ def load_study(path: str | Path, *, overrides: dict | None = None) -> Study:
         raise ModelError(f"TOML syntax error: {exc}", source=source) from None
     root = Section(data, "", source)
     head = root.section("study")
-    name = head.string("name")
+    name = check_name(head.string("name"), source=source, field="study.name", what="study name")
     title = head.string("title", name)
     cite = head.string("source", None)
     description = head.string("description", None)
@@ -297,12 +351,7 @@ def load_study(path: str | Path, *, overrides: dict | None = None) -> Study:
     root.done()
     if not cases:
         raise ModelError("no [[cases]] and no [sweep]: nothing to run", source=source)
-    seen: dict[str, int] = {}
-    for i, case in enumerate(cases):
-        if case.name in seen:
-            raise ModelError(f"duplicate case name {case.name!r} (also case {seen[case.name]}); give each a unique 'name'",
-                             source=source, field=f"cases[{i}].name")
-        seen[case.name] = i
+    check_case_names(cases, source=source)
     study = Study(name, title, cases, cite, description, swept, source, analysis, options)
     for case in study.cases:  # validate now: a typo fails before hours of computing
         case.model()
@@ -365,6 +414,11 @@ def _short(path: str) -> str:
 
 
 def _fmt(value: Any) -> str:
+    """A sweep value in a case name: 6 significant digits when they give the value back
+    exactly, else every digit (1.4350001 and 1.4350002 must not share a name)."""
     if isinstance(value, float):
-        return f"{value:g}" if math.isfinite(value) else str(value)
+        if not math.isfinite(value):
+            return str(value)
+        short = f"{value:g}"
+        return short if float(short) == value else repr(value)
     return str(value)
