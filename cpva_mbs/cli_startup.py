@@ -25,7 +25,8 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     p.add_argument("--end-time", type=float, default=None, help="override simulation.end_time, s")
     p.add_argument("--step", type=float, default=None, help="override the fixed time step, s")
     p.add_argument("--phases", default=None, metavar="A_END:C_START",
-                   help="give the phase boundaries in s instead of detecting them (e.g. 0.4:3)")
+                   help="phase boundaries in s (e.g. 0.4:3), or 'detect' to detect them; default: the model "
+                        "file's [analysis] phases, else detected")
     p.add_argument("--no-plots", action="store_true", help="skip the figures")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(run=run)
@@ -33,15 +34,36 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
 
 
 def _phases(text: str | None, end_time: float):
+    """``--phases``: None (the model file's, else detected), ``"detect"`` or a Phases."""
     from cpva_mbs.analysis.startup import Phases
+    from cpva_mbs.startup import DETECT
 
     if text is None:
         return None
+    if text.strip().lower() == DETECT:
+        return DETECT
     try:
         a_end, c_start = (float(v) for v in text.split(":"))
         return Phases(a_end, c_start, end_time, detected=False)
     except ValueError as exc:
-        raise ValueError(f"--phases: expected A_END:C_START in s with 0 < A_END < C_START < end time ({exc})") from None
+        raise ValueError(f"--phases: expected A_END:C_START in s with 0 < A_END < C_START < end time, or "
+                         f"'detect' ({exc})") from None
+
+
+def _phase_line(report) -> str:
+    """Which phase bounds the metrics use, and what detection found."""
+    p = report.phases
+    source = report.extra.get("phases_source", "detected" if p.detected else "given")
+    how = {"model file": "from the model file's [analysis] phases", "given": "from --phases",
+           "detected": "detected"}.get(source, source)
+    line = f"phases ({how}): A 0-{p.a_end:.3g} s, B {p.a_end:.3g}-{p.c_start:.3g} s, C {p.c_start:.3g}-{p.end:.3g} s"
+    found = report.extra.get("detected_phases") or {}
+    if source != "detected" and "a_end" in found:
+        line += (f"; detected: starter released at {found['a_end']:.3f} s, idle settled within 1 % from "
+                 f"{found['c_start']:.3f} s")
+    elif source != "detected" and "error" in found:
+        line += f"; not detectable: {found['error']}"
+    return line
 
 
 def run(args) -> int:
@@ -61,10 +83,11 @@ def _run(args) -> int:
     model = cm.load_model(args.model)
     end_time = args.end_time or model.simulation.end_time
     phases = _phases(args.phases, end_time)
+    from cpva_mbs.guards import writable_dir
+
+    out = writable_dir(args.out or Path("results") / f"{Path(args.model).stem}_startup", "--out")  # before the run
     result, report = simulate_startup(model, end_time=args.end_time, step=args.step, phases=phases,
                                       progress=False if args.quiet or args.json else None)
-    out = args.out or Path("results") / f"{Path(args.model).stem}_startup"
-    out.mkdir(parents=True, exist_ok=True)
     result.save(out / "result.npz")
     report.save_json(out / "startup.json")
     figures = []
@@ -78,9 +101,12 @@ def _run(args) -> int:
             plt.close(fig)
         figures = sorted(str(p) for p in out.glob("startup_*.png"))
     if args.json:
-        print(json.dumps({**report.to_dict(), "out": str(out), "figures": figures}, allow_nan=True))
+        from cpva_mbs.cli import _strict
+
+        print(json.dumps(_strict({**report.to_dict(), "out": str(out), "figures": figures}), allow_nan=False))
     else:
         print(model.meta.title)
+        print(_phase_line(report))
         print(report.table())
         print("paper metrics: " + ", ".join(f"{k} = {v:.4g}" for k, v in report.paper_metrics().items()))
         swing = report.extra.get("absorbers") or {}

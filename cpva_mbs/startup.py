@@ -24,12 +24,36 @@ def startup_step(model: Model, solver: str) -> float:
     return model.rotor.stable_step(solver)
 
 
+DETECT = "detect"
+"""``phases=DETECT``: detect the phases even when the model file gives them."""
+
+
+def model_phases(model: Model, end_time: float | None = None) -> tuple[float, float] | None:
+    """The model file's phase bounds ``(a_end, c_start)`` (s, ``[analysis] phases``), checked
+    against the run's end time (s; default the model's).
+
+    Raises
+    ------
+    ModelError
+        If phase C would start at or after the end of the run.
+    """
+    bounds = model.analysis.phases
+    if bounds is None:
+        return None
+    end = model.simulation.end_time if end_time is None else end_time
+    if not bounds[1] < end:
+        raise ModelError(f"phase C starts at {bounds[1]:g} s, not before the end of the run ({end:g} s): "
+                         "simulate longer, or give --phases A_END:C_START (or --phases detect)",
+                         source=model.path, field="analysis.phases")
+    return bounds
+
+
 def simulate_startup(
     model: Model,
     *,
     end_time: float | None = None,
     step: float | None = None,
-    phases: Phases | None = None,
+    phases: Phases | str | None = None,
     progress: bool | None = None,
 ) -> tuple[Result, StartupReport]:
     """Simulate a start-up and compute its phase metrics.
@@ -40,26 +64,49 @@ def simulate_startup(
         With a ``driveline`` rotor.
     end_time, step : float, optional
         Override simulated time and step, s.
-    phases : Phases, optional
-        Given phase boundaries (default: detected).
+    phases : Phases or ``"detect"``, optional
+        Given phase boundaries; default: the model file's ``[analysis] phases`` if it has
+        them, else detected; ``"detect"``: detected in any case. The report's
+        ``extra["phases_source"]`` says which (``"given"``, ``"model file"``, ``"detected"``)
+        and ``extra["detected_phases"]`` holds the detected bounds (``a_end``, ``c_start``, s)
+        or the reason detection failed (``error``), whichever bounds the metrics use.
 
     Raises
     ------
     ModelError
-        If the rotor is not a driveline.
+        If the rotor is not a driveline, or the model's phases do not fit in the run.
     SimulationError
         If the integration fails.
     """
+    from cpva_mbs.analysis.startup import detect_result_phases
     from cpva_mbs.rotors.driveline import DrivelineRotor
     from cpva_mbs.simulate import simulate
 
     if not isinstance(model.rotor, DrivelineRotor):
         raise ModelError(f"a start-up needs [rotor] type = \"driveline\", got {model.rotor.type!r}",
                          source=model.path, field="rotor.type")
+    if isinstance(phases, str) and phases != DETECT:
+        raise ValueError(f"phases: expected a Phases, {DETECT!r} or None, got {phases!r}")
+    bounds = model_phases(model, end_time) if phases is None else None
     solver = model.simulation.solver or STARTUP_SOLVER
     step = step if step is not None else startup_step(model, solver)
     result = simulate(model, end_time=end_time, step=step, solver=solver, progress=progress)
-    report = analyse_startup(result, phases=phases)
+    try:
+        detected = detect_result_phases(result)
+        found: dict[str, Any] = {"a_end": detected.a_end, "c_start": detected.c_start}
+    except ValueError as exc:
+        detected, found = None, {"error": str(exc)}
+    if isinstance(phases, Phases):
+        used, source = phases, "given"
+    elif bounds is not None:
+        used, source = Phases(bounds[0], bounds[1], float(result.time[-1]), detected=False), "model file"
+    else:
+        if detected is None:
+            raise ValueError(found["error"])
+        used, source = detected, "detected"
+    report = analyse_startup(result, phases=used)
+    report.extra["phases_source"] = source
+    report.extra["detected_phases"] = found
     report.extra["absorbers"] = absorber_summary(result, report.phases)
     report.extra["wall_time_s"] = result.wall_time
     return result, report

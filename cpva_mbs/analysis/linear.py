@@ -1,4 +1,5 @@
-r"""Linear analysis of a rotor (rigid or dual-mass flywheel) carrying point-mass pendula.
+r"""Linear analysis of a rotor (rigid, dual-mass flywheel or a torsional chain of inertias)
+carrying point-mass pendula.
 
 Pure numpy/scipy (no Exudyn). SI units throughout: kg m^2, kg, m, N m/rad, N m s/rad,
 rad, rad/s; names ending in ``_hz`` are in Hz, ``_rpm`` in rev/min.
@@ -7,10 +8,16 @@ Coordinates
 -----------
 DMF: ``h1`` (primary) and ``h2`` (secondary, the pendulum carrier), the oscillating parts
 of the flywheel angles ``alpha = Omega t + h1``, ``beta = Omega t + h2``; rigid rotor: ``h``
-(the carrier itself). One swing angle ``phi_i`` per pendulum, measured relative to the
-carrier. Pendulum i: mass ``m_i``, pivot at radius ``R_i`` on the carrier, centre of mass at
-``L_i`` from the pivot, radius of gyration ``rho_i`` about its centre of mass, bearing damping
-``c_i``.
+(the carrier itself); chain (:class:`LinearChain`, e.g. a start-up driveline): the
+oscillating part of every lumped body's absolute angle, one of which carries the pendula.
+One swing angle ``phi_i`` per pendulum, measured relative to the carrier. Pendulum i: mass
+``m_i``, pivot at radius ``R_i`` on the carrier, centre of mass at ``L_i`` from the pivot,
+radius of gyration ``rho_i`` about its centre of mass, bearing damping ``c_i``.
+
+The coordinates carry human names (:attr:`LinearSystem.dof_names`) and one-line
+explanations (:attr:`LinearSystem.dof_descriptions`): ``"rotor"`` (h), ``"DMF primary"``
+(h1), ``"DMF secondary"`` (h2), a chain's body names (e.g. ``"I3 crank 1"``), and
+``"pendulum k swing"`` for phi_k, numbered over all groups.
 
 Linearisation (re-derived from DOMAIN §2's kinetic energy plus the pendulum's own inertia)
 ---------------------------------------------------------------------------------------
@@ -44,8 +51,10 @@ and, for a DMF (DOFs 0 = primary, 1 = secondary)::
     C[0:2, 0:2] = c [[1, -1], [-1, 1]] + diag(c1, c2)   (DMF damping, damping to ground)
 
 or, for a rigid rotor (DOF 0), ``C[0, 0] = c_ground`` and no spring. The engine torque acts
-on the primary (DMF) or the rotor (rigid): ``e = [1, 0, ...]``. Pendula are coupled only to
-the carrier. For one pendulum on a DMF this is exactly DOMAIN §6's M and K.
+on the primary (DMF) or the rotor (rigid): ``e = [1, 0, ...]``. A chain gives its own rotor
+block (M, C, K of its bodies) and torque input vector; the pendula add to its carrier body as
+above. Pendula are coupled only to the carrier. For one pendulum on a DMF this is exactly
+DOMAIN §6's M and K.
 
 Notes on the derivation:
 
@@ -83,6 +92,7 @@ from scipy.optimize import minimize_scalar
 __all__ = [
     "LinearPendulum",
     "LinearRotor",
+    "LinearChain",
     "LinearSystem",
     "Modes",
     "Campbell",
@@ -344,6 +354,139 @@ class LinearRotor:
         return math.sqrt(self.stiffness * (J1 + J2) / (J1 * J2))
 
 
+@dataclass(frozen=True, eq=False)
+class LinearChain:
+    """A torsional chain of lumped rotor bodies, linearised: the rotor block of a
+    :class:`LinearSystem` given by its matrices (e.g. a start-up driveline,
+    :meth:`cpva_mbs.rotors.driveline.DrivelineRotor.linear_model`).
+
+    Coordinates are the oscillating parts of the bodies' absolute angles about the mean
+    rotation ``Omega t`` (rad); the pendula ride on body ``carrier_index``.
+
+    Parameters
+    ----------
+    mass : ndarray, shape (n, n)
+        Inertia matrix, kg m^2 (symmetric, positive definite; diagonal for absolute angles).
+    damping : ndarray, shape (n, n)
+        Viscous damping matrix (shafts, DMF, to ground), N m s/rad, symmetric.
+    stiffness : ndarray, shape (n, n)
+        Stiffness matrix (shafts, the DMF at its operating stage), N m/rad, symmetric.
+    names : tuple of str
+        Human name of each body coordinate (e.g. ``"I3 crank 1"``).
+    descriptions : tuple of str
+        One line per coordinate: what it is.
+    carrier_index : int
+        Body carrying the pendula (a DMF secondary).
+    input_index : int
+        The engine side's reference body (the DMF primary): the ``"primary"`` alias.
+    excitation : ndarray, shape (n,)
+        Where a unit engine torque enters (entries sum to 1), -.
+    dmf_pair : tuple of int or None
+        (primary, secondary) body indices of a DMF in the chain.
+    notes : tuple of str
+        What the linearisation assumed (operating stage, what is left out), for the output.
+    """
+
+    mass: np.ndarray
+    damping: np.ndarray
+    stiffness: np.ndarray
+    names: tuple[str, ...]
+    descriptions: tuple[str, ...]
+    carrier_index: int
+    input_index: int
+    excitation: np.ndarray
+    dmf_pair: tuple[int, int] | None = None
+    notes: tuple[str, ...] = ()
+
+    def __post_init__(self) -> None:
+        mats = [np.array(getattr(self, name), dtype=float) for name in ("mass", "damping", "stiffness")]
+        n = mats[0].shape[0] if mats[0].ndim == 2 else -1
+        for name, mat in zip(("mass", "damping", "stiffness"), mats):
+            if mat.shape != (n, n) or not np.all(np.isfinite(mat)) or not np.allclose(mat, mat.T, rtol=1e-12, atol=0.0):
+                raise ValueError(f"LinearChain.{name}: expected a finite symmetric (n, n) matrix")
+            object.__setattr__(self, name, mat)
+        if np.linalg.eigvalsh(mats[0]).min() <= 0:
+            raise ValueError("LinearChain.mass: expected a positive definite inertia matrix")
+        e = np.array(self.excitation, dtype=float)
+        if e.shape != (n,):
+            raise ValueError(f"LinearChain.excitation: expected {n} entries")
+        object.__setattr__(self, "excitation", e)
+        if len(self.names) != n or len(self.descriptions) != n or len(set(self.names)) != n:
+            raise ValueError(f"LinearChain: expected {n} distinct names and {n} descriptions")
+        for name in ("carrier_index", "input_index"):
+            if not 0 <= getattr(self, name) < n:
+                raise ValueError(f"LinearChain.{name}: expected a body index 0..{n - 1}")
+
+    @property
+    def is_dmf(self) -> bool:
+        """False: a chain is not the two-inertia DMF of the seed studies (they refuse it)."""
+        return False
+
+    @property
+    def n_bodies(self) -> int:
+        """Number of rotor coordinates."""
+        return self.mass.shape[0]
+
+    @property
+    def total_inertia(self) -> float:
+        """Inertia of the whole chain without pendula (rigid-body mode), kg m^2."""
+        return float(self.mass.sum())
+
+    @property
+    def carrier_inertia(self) -> float:
+        """Inertia of the carrier body, kg m^2."""
+        return float(self.mass[self.carrier_index, self.carrier_index])
+
+    @property
+    def omega0(self) -> float:
+        """NaN: a chain has no single reference frequency (rad/s)."""
+        return float("nan")
+
+
+@dataclass
+class _RotorBlock:
+    """The rotor's part of a :class:`LinearSystem`."""
+
+    M: np.ndarray
+    C: np.ndarray
+    K: np.ndarray
+    names: list[str]
+    descriptions: list[str]
+    input_index: int
+    carrier_index: int
+    excitation: np.ndarray
+    dmf_pair: tuple[int, int] | None
+    notes: tuple[str, ...]
+
+
+def _rotor_block(rotor: "LinearRotor | LinearChain") -> _RotorBlock:
+    """Rotor matrices, coordinate names and descriptions, indices and torque input."""
+    if isinstance(rotor, LinearChain):
+        return _RotorBlock(rotor.mass.copy(), rotor.damping.copy(), rotor.stiffness.copy(), list(rotor.names),
+                           list(rotor.descriptions), rotor.input_index, rotor.carrier_index, rotor.excitation.copy(),
+                           rotor.dmf_pair, rotor.notes)
+    if rotor.is_dmf:
+        M = np.diag([float(rotor.primary_inertia), float(rotor.secondary_inertia)])
+        K = rotor.stiffness * np.array([[1.0, -1.0], [-1.0, 1.0]])
+        C = rotor.damping * np.array([[1.0, -1.0], [-1.0, 1.0]]) + np.diag([rotor.primary_damping,
+                                                                          rotor.secondary_damping])
+        names = ["DMF primary", "DMF secondary"]
+        descriptions = [
+            f"DMF primary: absolute angle of the engine-side flywheel (J1 = {rotor.primary_inertia:.4g} kg m^2) "
+            "about the mean rotation, rad; takes the engine torque",
+            f"DMF secondary: absolute angle of the output-side flywheel (J2 = {rotor.secondary_inertia:.4g} kg m^2) "
+            "about the mean rotation, rad; absorbers ride on it; minus DMF primary it is the DMF relative angle",
+        ]
+        return _RotorBlock(M, C, K, names, descriptions, 0, 1, np.array([1.0, 0.0]), (0, 1),
+                           (f"DMF spring {rotor.stiffness:.4g} N m/rad (a multistage spring at its first stage: "
+                            "zero twist)",))
+    M = np.array([[float(rotor.inertia)]])
+    C = np.array([[float(rotor.damping_to_ground)]])
+    descriptions = [f"rotor: absolute angle of the rigid rotor (J = {rotor.inertia:.4g} kg m^2) about the mean "
+                    "rotation, rad; takes the engine torque, absorbers ride on it"]
+    return _RotorBlock(M, C, np.zeros((1, 1)), ["rotor"], descriptions, 0, 0, np.array([1.0]), None, ())
+
+
 def _pendula(pendula: LinearPendulum | Iterable[LinearPendulum] | None) -> list[LinearPendulum]:
     """Normalise the ``pendula`` argument to a list."""
     if pendula is None:
@@ -382,17 +525,28 @@ class LinearSystem:
     M, C, K : ndarray, shape (n, n)
         Mass (kg m^2), damping (N m s/rad) and stiffness (N m/rad) matrices, symmetric.
     dof_names : list of str
-        ``h1, h2`` (DMF) or ``h`` (rigid), then ``phi<group>.<index>`` per pendulum.
+        Human names of the coordinates: ``"rotor"`` (rigid), ``"DMF primary"``,
+        ``"DMF secondary"`` (DMF) or a chain's body names (``"I3 crank 1"``, ...), then
+        ``"pendulum k swing"`` per pendulum (k = 1, 2, ... over all groups).
     excitation_vector : ndarray, shape (n,)
-        Where a unit engine torque enters (1 on the primary / rotor), -.
+        Where a unit engine torque enters (1 on the primary / rotor; a driveline shares it
+        among its cranks), -.
     speed : float
         Mean speed Omega, rad/s.
     input_index, carrier_index : int
-        DOF of the torque input and of the pendulum carrier.
+        DOF of the engine side's reference (the torque input; a chain's DMF primary) and of
+        the pendulum carrier.
     pendulum_groups : list of ndarray
         DOF indices of each :class:`LinearPendulum` (``count`` each).
     omega0 : float
-        DMF natural frequency without pendula (rad/s), NaN for a rigid rotor.
+        DMF natural frequency without pendula (rad/s), NaN for a rigid rotor or a chain.
+    dof_descriptions : list of str
+        One line per coordinate: what it is (body and inertia, or pendulum and group), unit.
+    dmf_pair : tuple of int or None
+        (primary, secondary) DOF indices of a DMF: its relative angle is
+        ``q[secondary] - q[primary]``.
+    notes : tuple of str
+        Assumptions of the linearisation (e.g. a driveline's DMF stage).
     """
 
     M: np.ndarray
@@ -405,6 +559,9 @@ class LinearSystem:
     carrier_index: int = 0
     pendulum_groups: list[np.ndarray] = field(default_factory=list)
     omega0: float = float("nan")
+    dof_descriptions: list[str] = field(default_factory=list)
+    dmf_pair: tuple[int, int] | None = None
+    notes: tuple[str, ...] = ()
 
     @property
     def n_dof(self) -> int:
@@ -444,8 +601,9 @@ def linear_matrices(
 
     Parameters
     ----------
-    rotor : LinearRotor
-        Rigid rotor or DMF; the pendula sit on the rigid rotor / the DMF secondary.
+    rotor : LinearRotor or LinearChain
+        Rigid rotor, DMF or chain; the pendula sit on the rigid rotor / the DMF secondary /
+        the chain's carrier body.
     pendula : LinearPendulum, sequence of them, or None
         Pendulum groups; each group contributes ``count`` DOFs.
     speed : float
@@ -459,21 +617,16 @@ def linear_matrices(
     speed = float(speed)
     if not math.isfinite(speed):
         raise ValueError(f"speed must be finite, got {speed!r}")
-    names = ["h1", "h2"] if rotor.is_dmf else ["h"]
-    c = len(names) - 1  # carrier index
+    block = _rotor_block(rotor)
+    names, descriptions = list(block.names), list(block.descriptions)
+    r = len(names)
+    c = block.carrier_index
     n_p = sum(int(p.count) for p in groups)
-    n = len(names) + n_p
+    n = r + n_p
     M, C, K = np.zeros((n, n)), np.zeros((n, n)), np.zeros((n, n))
-    if rotor.is_dmf:
-        M[0, 0], M[1, 1] = rotor.primary_inertia, rotor.secondary_inertia
-        K[:2, :2] = rotor.stiffness * np.array([[1.0, -1.0], [-1.0, 1.0]])
-        C[:2, :2] = rotor.damping * np.array([[1.0, -1.0], [-1.0, 1.0]])
-        C[0, 0] += rotor.primary_damping
-        C[1, 1] += rotor.secondary_damping
-    else:
-        M[0, 0], C[0, 0] = rotor.inertia, rotor.damping_to_ground
+    M[:r, :r], C[:r, :r], K[:r, :r] = block.M, block.C, block.K
     idx_groups: list[np.ndarray] = []
-    i = len(names)
+    i = r
     for g, p in enumerate(groups, start=1):
         m_cc, m_cs, m_ss, kappa = p.linear_terms()
         idx = []
@@ -483,13 +636,17 @@ def linear_matrices(
             M[i, i] = m_ss
             K[i, i] = kappa * speed**2
             C[i, i] = p.damping
-            names.append(f"phi{g}.{j}")
+            names.append(f"pendulum {i - r + 1} swing")
+            descriptions.append(f"pendulum {i - r + 1} swing: pendulum {j} of {int(p.count)} in group {g}, its swing "
+                                f"angle relative to the carrier ({block.names[c]}), rad (tuned order "
+                                f"{p.tuned_order:.4g})")
             idx.append(i)
             i += 1
         idx_groups.append(np.array(idx, dtype=int))
     e = np.zeros(n)
-    e[0] = 1.0
-    return LinearSystem(M, C, K, names, e, speed, 0, c, idx_groups, rotor.omega0)
+    e[:r] = block.excitation
+    return LinearSystem(M, C, K, names, e, speed, block.input_index, c, idx_groups, rotor.omega0, descriptions,
+                        block.dmf_pair, block.notes)
 
 
 # --------------------------------------------------------------------------- modes
@@ -548,7 +705,7 @@ class Modes:
         for k in range(n_modes):
             ax.bar(x + (k - (n_modes - 1) / 2) * width, self.shapes[:, k], width,
                    label=f"{self.frequencies_hz[k]:.3g} Hz")
-        ax.set_xticks(x, self.dof_names)
+        ax.set_xticks(x, self.dof_names, rotation=30, ha="right", fontsize=8)
         ax.set_ylabel("mode shape (max |.| = 1)")
         ax.set_title(f"modes at {self.speed / RPM:.0f} rpm", fontsize=10)
         ax.axhline(0, color="0.3", lw=0.6)
@@ -690,7 +847,8 @@ class Campbell:
     orders : tuple of float
         Excitation orders drawn as lines ``order * speed_rpm / 60`` Hz.
     rotor, pendula :
-        The inputs (kept to refine veering speeds).
+        The inputs (kept to refine veering speeds); ``rotor`` a :class:`LinearRotor` or a
+        :class:`LinearChain` (every chain mode is a branch).
     """
 
     speeds_rpm: np.ndarray
@@ -698,7 +856,7 @@ class Campbell:
     coupled_hz: np.ndarray
     pendulum_hz: np.ndarray
     orders: tuple[float, ...]
-    rotor: LinearRotor
+    rotor: "LinearRotor | LinearChain"
     pendula: list[LinearPendulum]
 
     def order_line_hz(self, order: float) -> np.ndarray:
@@ -730,8 +888,11 @@ class Campbell:
         out: list[Veering] = []
         for j in range(1, f.shape[1] - 1):  # column 0 is the rigid-body mode
             gap = f[:, j + 1] - f[:, j]
+            # branches that do not depend on the speed (a chain's shaft modes) have a gap that
+            # varies by round-off only: no minimum there
+            noise = 1e-9 * float(np.max(np.abs(f[:, j + 1])))
             for i in range(1, len(sp) - 1):
-                if not (gap[i] < gap[i - 1] and gap[i] <= gap[i + 1]):
+                if not (gap[i] < gap[i - 1] - noise and gap[i] <= gap[i + 1] + noise):
                     continue
 
                 def g(x: float, j: int = j) -> float:
@@ -786,39 +947,53 @@ class Campbell:
                 out.append(Crossing(j, float(order), float(x), float(order * x / 60.0)))
         return sorted(out, key=lambda c: c.speed_rpm)
 
-    def plot(self, ax: Any = None, *, show_rigid: bool = False) -> Any:
+    def plot(self, ax: Any = None, *, show_rigid: bool = False, log: bool | None = None) -> Any:
         """Mode lines (solid), order lines (dashed), crossings (circles) and veerings
-        (crosses) vs speed; frequencies in Hz, speeds in rpm. Returns the Axes."""
-        ax = _axes(ax, (7, 4.5))
+        (crosses) vs speed; frequencies in Hz, speeds in rpm. ``log`` (default: when the
+        modes span more than two decades, as a driveline's 4 Hz DMF mode and 2.6 kHz crank
+        modes do) draws the frequency axis logarithmic so every mode shows. Returns the Axes."""
+        fmax = float(np.max(self.frequencies_hz)) * 1.1 if self.frequencies_hz.size else 1.0
+        positive = self.coupled_hz[self.coupled_hz > 0]
+        fmin = float(positive.min()) if positive.size else fmax / 10.0
+        if log is None:
+            log = fmax / max(fmin, 1e-300) > 100.0
+        ax = _axes(ax, (9, 4.5) if log else (7, 4.5))
         first = 0 if show_rigid else 1
         for j in range(first, self.coupled_hz.shape[1]):
-            ax.plot(self.speeds_rpm, self.coupled_hz[:, j], lw=1.4, label=f"mode {j}")
+            lo, hi = float(self.coupled_hz[:, j].min()), float(self.coupled_hz[:, j].max())
+            span = f"{lo:.4g} Hz" if hi - lo <= 1e-6 * max(hi, 1e-300) else f"{lo:.3g}–{hi:.3g} Hz"
+            ax.plot(self.speeds_rpm, self.coupled_hz[:, j], lw=1.4, label=f"mode {j} ({span})")
         for j in range(self.pendulum_hz.shape[1]):
             ax.plot(self.speeds_rpm, self.pendulum_hz[:, j], lw=1.0, ls=":", color="C7",
                     label="antisymmetric pendulum modes" if j == 0 else None)
-        fmax = float(np.max(self.frequencies_hz)) * 1.1 if self.frequencies_hz.size else 1.0
         for o in self.orders:
             ax.plot(self.speeds_rpm, self.order_line_hz(o), ls="--", lw=0.9, color="0.4")
             x_end = min(self.speeds_rpm[-1], 60.0 * fmax / o) if o > 0 else self.speeds_rpm[-1]
-            ax.annotate(f"{o:g}Ω", (x_end, o * x_end / 60.0), fontsize=8, color="0.3")
+            ax.annotate(f"{o:g}Ω", (x_end, o * x_end / 60.0), fontsize=8, color="0.3", ha="right", va="bottom")
             cr = self.crossings(o)
             if cr:
                 ax.plot([c.speed_rpm for c in cr], [c.frequency_hz for c in cr], "o", mfc="none",
                         color="k", ms=6)
         for v in self.veering():
             ax.plot([v.speed_rpm], [v.frequency_hz], "x", color="r", ms=8)
-        ax.set_ylim(0, fmax)
+        if log:
+            ax.set_yscale("log")
+            ax.set_ylim(0.5 * fmin, fmax)
+        else:
+            ax.set_ylim(0, fmax)
         ax.set_xlim(self.speeds_rpm[0], self.speeds_rpm[-1])
         ax.set_xlabel("mean speed [rpm]")
         ax.set_ylabel("natural frequency [Hz]")
         ax.set_title("Campbell diagram (o: resonance, x: veering)", fontsize=10)
-        ax.grid(True, alpha=0.3)
-        ax.legend(fontsize=7, loc="upper left")
+        ax.grid(True, alpha=0.3, which="both" if log else "major")
+        ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0) if log else None)
+        if log:
+            ax.figure.tight_layout()
         return ax
 
 
 def campbell(
-    rotor: LinearRotor,
+    rotor: "LinearRotor | LinearChain",
     pendula: LinearPendulum | Iterable[LinearPendulum] | None,
     speeds_rpm: Sequence[float] | np.ndarray,
     orders: Sequence[float] = (1.0, 2.0, 4.0),
@@ -1015,7 +1190,7 @@ def forced_response(
 
 
 def order_response(
-    rotor: LinearRotor,
+    rotor: "LinearRotor | LinearChain",
     pendula: LinearPendulum | Iterable[LinearPendulum] | None,
     speed: float,
     orders: Sequence[float] | np.ndarray,

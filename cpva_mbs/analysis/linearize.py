@@ -2,9 +2,11 @@
 Exudyn's linearisation of the built multibody system, cross-checked against each other.
 
 Coordinates of the analytic system (:mod:`cpva_mbs.analysis.linear`): absolute angles of the
-rotor inertias (``h`` or ``h1, h2``) then one swing coordinate per pendulum. The simulated
-tree uses relative joint angles (a DMF's secondary is the relative angle); the map between
-them is linear and built from the rotor's channels.
+rotor bodies (``"rotor"``; ``"DMF primary"``, ``"DMF secondary"``; a driveline's every lumped
+body, e.g. ``"I3 crank 1"``, ``"I8+I9 DMF secondary"``) then one swing coordinate per
+pendulum (``"pendulum k swing"``); :attr:`LinearSystem.dof_descriptions` explains each. The
+simulated tree uses relative joint angles (a DMF's secondary is the relative angle); the map
+between them is linear and built from the rotor's channels.
 """
 from __future__ import annotations
 
@@ -27,15 +29,43 @@ from cpva_mbs.model.spec import Model
 RPM = np.pi / 30.0
 
 
+SWING_COORDINATE = {
+    "point_mass": "rod angle",
+    "trapezoidal": "rotation of link A0A",
+    "roller_slot": "rotation of the rollers' centre path (link A0A)",
+}
+"""What a pendulum's swing coordinate is, per morphology (the tree's ``swing`` channels)."""
+
+
 def _parts(model: Model):
     return model.rotor.linear_model(), [group.linear_model() for group in model.absorbers]
 
 
 def linear_system(model: Model, speed: float | None = None) -> LinearSystem:
     """Analytic M, C, K of ``model`` about steady rotation at ``speed`` (rad/s; default the
-    model's speed)."""
+    model's speed), with the coordinates named and described per morphology."""
     rotor, pendula = _parts(model)
-    return linear_matrices(rotor, pendula, model.speed if speed is None else speed)
+    system = linear_matrices(rotor, pendula, model.speed if speed is None else speed)
+    carrier = system.dof_names[system.carrier_index]
+    for g, (group, indices) in enumerate(zip(model.absorbers, system.pendulum_groups), start=1):
+        what = SWING_COORDINATE.get(group.morphology, "swing coordinate")
+        for j, i in enumerate(indices, start=1):
+            system.dof_descriptions[i] = (
+                f"{system.dof_names[i]}: {group.morphology} group {g}, pendulum {j} of {len(indices)}: {what} "
+                f"relative to the carrier ({carrier}), rad (linear order {pendula[g - 1].tuned_order:.4g})")
+    return system
+
+
+def default_orders(model: Model) -> tuple[float, ...]:
+    """Order lines of a Campbell diagram: the excitation's orders, else a driveline engine's
+    main orders (half the cylinder count and its double: 2 and 4 for four cylinders), else
+    1 and 2."""
+    if model.excitation.orders:
+        return tuple(model.excitation.orders)
+    engine = getattr(model.rotor, "engine", None)
+    if engine is not None:
+        return (engine.cylinders / 2.0, float(engine.cylinders))
+    return (1.0, 2.0)
 
 
 def model_modes(model: Model, speed: float | None = None) -> Modes:
@@ -46,7 +76,7 @@ def model_modes(model: Model, speed: float | None = None) -> Modes:
 def model_campbell(model: Model, speeds_rpm, orders=None) -> Campbell:
     """Natural frequencies over ``speeds_rpm`` with the excitation's order lines."""
     rotor, pendula = _parts(model)
-    orders = tuple(orders) if orders is not None else (tuple(model.excitation.orders) or (1.0, 2.0))
+    orders = tuple(orders) if orders is not None else default_orders(model)
     return campbell(rotor, pendula, speeds_rpm, orders=orders)
 
 
@@ -82,8 +112,8 @@ def exudyn_linearization(model: Model, speed: float | None = None) -> ExudynLine
 
     from cpva_mbs.engine.tree import build_system
 
-    if speed is not None:
-        model = _at_speed(model, speed)
+    if speed is not None or hasattr(model.rotor, "initial_speed_rpm"):
+        model = _at_speed(model, model.speed if speed is None else speed)
     # every pendulum on its own coordinate, as the analytic model has them
     from dataclasses import replace
 
@@ -99,12 +129,13 @@ def exudyn_linearization(model: Model, speed: float | None = None) -> ExudynLine
     rotor_channels = model.rotor.linear_channels()
     names = list(rotor_channels) + list(tree.groups.get("swing", []))
     n = tree.size
+    if len(names) != n:
+        raise ValueError(f"cannot map {n} tree coordinates to {len(names)} analytic ones (virtual coordinates, "
+                         "e.g. a driveline governor's integrator, are not in the linear model: linearise without them)")
     transform = np.zeros((len(names), n))
     for row, name in enumerate(names):
         for index, coefficient in tree.channels[name].terms:
             transform[row, index] += coefficient
-    if len(names) != n:
-        raise ValueError(f"cannot map {n} tree coordinates to {len(names)} analytic ones")
     inverse = np.linalg.inv(transform)
     mapped = [inverse.T @ np.asarray(a) @ inverse for a in (m_tree, k_tree, d_tree)]
     return ExudynLinearization(np.asarray(m_tree), np.asarray(k_tree), np.asarray(d_tree), transform, *mapped, names)
@@ -113,4 +144,7 @@ def exudyn_linearization(model: Model, speed: float | None = None) -> ExudynLine
 def _at_speed(model: Model, speed: float) -> Model:
     from dataclasses import replace
 
-    return replace(model, rotor=replace(model.rotor, speed_rpm=speed / RPM))
+    rotor = replace(model.rotor, speed_rpm=speed / RPM)
+    if hasattr(rotor, "initial_speed_rpm"):  # a driveline starts from its own initial speed
+        rotor = replace(rotor, initial_speed_rpm=speed / RPM)
+    return replace(model, rotor=rotor)

@@ -115,12 +115,17 @@ class AnalysisSpec:
     baseline : str
         ``"removed"`` (default): the reference is the same rotor with the absorbers removed;
         ``"locked"``: with the pendula locked in their central pose (same total inertia).
+    phases : tuple of float or None
+        A start-up's phase bounds ``(a_end, c_start)``, s: phase A is [0, a_end), B
+        [a_end, c_start), C from c_start to the end (``driveline`` models only; default: the
+        phases are detected from the run).
     """
 
     steady_from: float | None = None
     band_max_order: float | None = None
     bins: str = "harmonics"
     baseline: str = "removed"
+    phases: tuple[float, float] | None = None
 
 
 @dataclass(frozen=True)

@@ -56,6 +56,31 @@ STEP_SAFETY = 0.9
 
 
 @dataclass(frozen=True)
+class DMFOperatingPoint:
+    """The DMF's static state at the driveline's operating point (SI).
+
+    Attributes
+    ----------
+    torque : float
+        Mean torque through the DMF, N m.
+    angle : float
+        Static twist |x| that carries it, rad.
+    stage : int
+        1-based stage of the arc-spring characteristic at that twist.
+    label : str
+        ``"stage k"`` or ``"end stop"``.
+    stiffness : float
+        Slope of the characteristic there (the linear model's DMF stiffness), N m/rad.
+    """
+
+    torque: float
+    angle: float
+    stage: int
+    label: str
+    stiffness: float
+
+
+@dataclass(frozen=True)
 class DrivelineRotor(Rotor):
     """Start-up driveline (SI; see the module docstring).
 
@@ -167,17 +192,19 @@ class DrivelineRotor(Rotor):
     def body_names(self) -> list[str]:
         return ["+".join(f"I{i + 1}" for i in g) for g in self.groups()]
 
-    def chain_matrices(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """(M, C, K) of the lumped chain linearised at zero twist (DMF: first stage
-        stiffness and its viscous damping; hysteresis and end stop left out), SI."""
+    def chain_matrices(self, dmf_stiffness: float | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(M, C, K) of the lumped chain in the bodies' absolute angles, SI (kg m^2,
+        N m s/rad, N m/rad); the DMF with ``dmf_stiffness`` (N m/rad; default its first stage,
+        i.e. at zero twist) and its viscous damping; hysteresis and end stop left out."""
         groups = self.groups()
         m = len(groups)
         mass = np.diag([sum(self.inertias[i] for i in g) for g in groups])
         damp = np.diag([sum(self.ground_damping[i] for i in g) for g in groups])
         stiff = np.zeros((m, m))
+        k_dmf = self.arc_spring.stiffness[0] if dmf_stiffness is None else float(dmf_stiffness)
         for k, (a, b, stiffness, c) in enumerate(self._couplings()):
             if k == self._dmf_coupling():
-                stiffness, c = self.arc_spring.stiffness[0], self.arc_spring.damping
+                stiffness, c = k_dmf, self.arc_spring.damping
             for mat, value in ((stiff, stiffness), (damp, c)):
                 mat[a, a] += value
                 mat[b, b] += value
@@ -360,20 +387,114 @@ class DrivelineRotor(Rotor):
             return 1.0
         return min(max((drag - motored) / per_fuel, 0.0), 1.0)
 
-    def linear_model(self):
-        """The two-inertia DMF reduction: everything up to the primary lumped rigidly (the
-        crankshaft modes lie two decades above the DMF mode), first-stage stiffness."""
-        from cpva_mbs.analysis.linear import LinearRotor
+    def body_roles(self) -> list[str]:
+        """What each lumped body is, from its place in the chain: ``"crank k"`` (carries
+        cylinder k's throw), ``"DMF primary"``, ``"DMF secondary"``, ``"front end"`` (before
+        the first crank), ``"crankshaft rear"`` (between the last crank and the DMF primary),
+        ``"output side"`` (beyond the DMF secondary)."""
+        groups = self.groups()
+        n = len(self.inertias)
+        primary, secondary = self.body_of(self.dmf_pair), self.body_of(self.dmf_pair + 1)
+        cranks: dict[int, list[int]] = {}
+        for cylinder, inertia in enumerate(self.cylinder_inertias, start=1):
+            if 1 <= inertia <= n:
+                cranks.setdefault(self.body_of(inertia), []).append(cylinder)
+        first_crank = min(cranks) if cranks else primary
+        roles = []
+        for body in range(len(groups)):
+            if body == primary:
+                roles.append("DMF primary")
+            elif body == secondary:
+                roles.append("DMF secondary")
+            elif body in cranks:
+                numbers = cranks[body]
+                roles.append(("crank " if len(numbers) == 1 else "cranks ") + ",".join(str(c) for c in numbers))
+            elif body < first_crank:
+                roles.append("front end")
+            elif body < primary:
+                roles.append("crankshaft rear")
+            else:
+                roles.append("output side")
+        return roles
 
-        k = self.dmf_pair
-        primary = sum(self.inertias[:k])
-        secondary = sum(self.inertias[k:])
-        return LinearRotor.dmf(primary, secondary, self.arc_spring.stiffness[0], damping=self.arc_spring.damping,
-                               primary_damping=sum(self.ground_damping[:k]),
-                               secondary_damping=sum(self.ground_damping[k:]))
+    def dmf_operating_point(self) -> "DMFOperatingPoint":
+        """The DMF's static state at steady rotation at the idle speed ``speed_rpm``.
+
+        The mean torque through the DMF is the drag to ground of every body beyond it,
+        ``Omega * sum(ground_damping)`` of the secondary side (N m; nothing else loads the
+        secondary: the clutch is open); the static twist is where the arc springs' stage
+        characteristic carries that torque, and its slope there is the stage stiffness the
+        linear model uses. At zero mean torque that is the first stage at zero twist.
+        """
+        spring = self.arc_spring
+        torque = self.speed * sum(self.ground_damping[self.dmf_pair:])
+        stiffness, limits = spring.stiffness, spring.stage_limits
+        angle, carried, stage = 0.0, 0.0, 0
+        for k, limit in enumerate(limits):
+            at_limit = carried + stiffness[k] * (limit - angle)
+            if torque <= at_limit:
+                break
+            angle, carried, stage = limit, at_limit, k + 1
+        slope = stiffness[stage]
+        twist = angle + (torque - carried) / slope
+        label = f"stage {stage + 1}"
+        if spring.max_angle is not None and twist > spring.max_angle:
+            carried += slope * (spring.max_angle - angle)
+            slope = slope + spring.end_stiffness
+            twist = spring.max_angle + (torque - carried) / slope
+            label = "end stop"
+        return DMFOperatingPoint(torque, twist, stage + 1, label, slope)
+
+    def linear_model(self):
+        """The whole lumped chain (:meth:`chain_matrices`, one coordinate per body) as a
+        :class:`cpva_mbs.analysis.linear.LinearChain`, with the DMF at the stage stiffness
+        of its operating twist (:meth:`dmf_operating_point`). The engine torque is shared
+        equally by the crank bodies (the main orders of a four-stroke, multiples of half the
+        cylinder count, act in phase on every crank); without an engine it enters at the
+        ring gear. Governor, starter and cylinder-pressure dynamics are not in the matrices."""
+        from cpva_mbs.analysis.linear import LinearChain
+
+        point = self.dmf_operating_point()
+        mass, damp, stiff = self.chain_matrices(point.stiffness)
+        groups, roles = self.groups(), self.body_roles()
+        primary, secondary = self.body_of(self.dmf_pair), self.body_of(self.dmf_pair + 1)
+        ring = self.body_of(self.ring_gear)
+        names, descriptions = [], []
+        for body, (group, name, role) in enumerate(zip(groups, self.body_names(), roles)):
+            names.append(f"{name} {role}")
+            inertia = sum(self.inertias[i] for i in group)
+            what = "rigidly joined inertias " if len(group) > 1 else "inertia "
+            text = (f"{name} {role}: absolute angle of {what}{name} ({inertia:.4g} kg m^2) about the mean rotation, "
+                    "rad")
+            extra = []
+            if role.startswith("crank") and self.engine is not None:
+                extra.append("takes its cylinder's gas and reciprocating torque")
+            if body == ring and self.starter is not None:
+                extra.append("carries the starter ring gear")
+            if body == secondary:
+                extra.append("absorbers ride on it")
+            descriptions.append(text + "".join(f"; {e}" for e in extra))
+        descriptions[primary] += f"; the DMF relative angle is {names[secondary]} minus this angle"
+        descriptions[secondary] += f"; minus {names[primary]} it is the DMF relative angle"
+        excitation = np.zeros(len(groups))
+        crank_bodies = [self.body_of(c) for c in self.cylinder_inertias if 1 <= c <= len(self.inertias)]
+        if self.engine is not None and crank_bodies:
+            for body in crank_bodies:
+                excitation[body] += 1.0 / len(crank_bodies)
+        else:
+            excitation[ring] = 1.0
+        notes = (
+            f"DMF at {point.label} ({point.stiffness:.4g} N m/rad): static twist {point.angle:.4g} rad under the "
+            f"mean torque {point.torque:.4g} N m it carries at {self.speed_rpm:g} rpm (the drag to ground beyond it)",
+            "not in the linear model: the DMF's hysteresis (friction) and end stop, the governor, the starter, "
+            "the cylinder pressure (the engine torque is the input)",
+        )
+        return LinearChain(mass, damp, stiff, tuple(names), tuple(descriptions), secondary, primary, excitation,
+                           (primary, secondary), notes)
 
     def linear_channels(self) -> tuple[str, ...]:
-        return ("primary", "rotor")
+        """One channel per lumped body (its first inertia's), in body order."""
+        return tuple(f"I{group[0] + 1}" for group in self.groups())
 
     def with_added_inertia(self, inertia: float) -> "DrivelineRotor":
         values = list(self.inertias)

@@ -95,10 +95,16 @@ def test_baseline_start_up_reaches_idle_through_the_resonance(baseline_run):
     flare = (clock > 1.0) & (clock < 1.5)
     target = 1100.0 - 250.0 * clock[flare] / 2.5
     assert abs((speed[flare] - target).mean()) < 15.0
-    assert 2.5 < report.phases.c_start < 3.2  # idle settles near the paper's 3 s
+    # the metrics use the model file's phases (the paper's); detection runs too
+    assert report.extra["phases_source"] == "model file"
+    assert (report.phases.a_end, report.phases.c_start, report.phases.detected) == (0.4, 3.0, False)
+    detected = report.extra["detected_phases"]
+    assert 2.5 < detected["c_start"] < 3.2  # idle settles near the paper's 3 s
     assert result.extra["state:starter_engaged"][-1] == 0.0 and result.extra["state:ignition"][-1] == 1.0
     a, b, c = (report.metrics[k] for k in "ABC")
-    assert 0.1 < report.phases.a_end < 0.6
+    assert 0.1 < detected["a_end"] < 0.6
+    released = result.time[np.flatnonzero(result.extra["state:starter_engaged"] < 0.5)[0]]
+    assert detected["a_end"] == released  # A ends when the starter lets go
     # B passes the DMF resonance: the largest relative angle and the least attenuation
     assert b.max_dmf_angle > a.max_dmf_angle > c.max_dmf_angle
     assert b.max_dmf_angle < result.meta["model"]["rotor"]["arc_spring"]["max_angle"]
@@ -121,8 +127,10 @@ def test_calibrated_baseline_lands_near_the_papers_table_2(baseline_run):
     first firings' non-linear run-up in B; see the next test and the calibration notes)."""
     from cpva_mbs.analysis.startup import Phases, analyse_startup
 
-    result, _ = baseline_run
+    result, default = baseline_run
     report = analyse_startup(result, phases=Phases(0.4, 3.0, float(result.time[-1]), detected=False))
+    # the default start-up (no phases given) is this Table 2: the model file carries the phases
+    assert {k: vars(m) for k, m in default.metrics.items()} == {k: vars(m) for k, m in report.metrics.items()}
     for name, paper in TABLE2_ANGLE_PI.items():
         ours = report.metrics[name].max_dmf_angle / math.pi
         assert abs(math.log(ours / paper)) < math.log(1.5), (name, ours)  # within a factor 1.5

@@ -68,7 +68,9 @@ def test_one_pendulum_matrices_are_domain6_and_eigenvalues_match_numpy():
     np.testing.assert_allclose(system.M, M, rtol=1e-12, atol=1e-12 * np.abs(M).max())
     np.testing.assert_allclose(system.K, K, rtol=1e-12, atol=1e-12 * np.abs(K).max())
     assert np.all(system.C == 0.0)
-    assert system.dof_names == ["h1", "h2", "phi1.1"]
+    assert system.dof_names == ["DMF primary", "DMF secondary", "pendulum 1 swing"]
+    assert len(system.dof_descriptions) == 3 and system.dmf_pair == (0, 1)
+    assert system.index("pendulum 1 swing") == 2 and system.index("secondary") == 1
     np.testing.assert_array_equal(system.excitation_vector, [1.0, 0.0, 0.0])
 
     lam = np.sort(np.linalg.eig(np.linalg.inv(M) @ K)[0].real)
@@ -131,7 +133,11 @@ def test_damping_matrix_layout():
     np.testing.assert_array_equal(system.C, C)
     rigid = linear_matrices(LinearRotor.rigid(0.06, damping_to_ground=0.2), [seed_pendulum(2.0)], 100.0)
     np.testing.assert_array_equal(rigid.C, np.diag([0.2, 0.0]))
-    assert rigid.dof_names == ["h", "phi1.1"]
+    assert rigid.dof_names == ["rotor", "pendulum 1 swing"]
+    assert rigid.dmf_pair is None and "rigid rotor" in rigid.dof_descriptions[0]
+    four = linear_matrices(rotor, [seed_pendulum(2.0), LinearPendulum(0.5, 0.1, 0.025, count=3)], 100.0)
+    assert four.dof_names[2:] == [f"pendulum {k} swing" for k in range(1, 5)]  # numbered over all groups
+    assert "1 of 1 in group 1" in four.dof_descriptions[2] and "3 of 3 in group 2" in four.dof_descriptions[5]
 
 
 def test_damped_eigenvalues_of_the_dmf_are_the_roots_of_its_characteristic_polynomial():
