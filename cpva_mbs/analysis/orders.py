@@ -95,9 +95,11 @@ class OrderTrack:
         x = self.time if against == "time" else self.speed_rpm
         for o in ([order] if order is not None else self.orders):
             ax.plot(x, self.order(o), label=f"{self.label} order {o:g}".strip())
+        from cpva_mbs.plots.common import unit_label
+
         ax.set_xlabel("time [s]" if against == "time" else "speed [rpm]")
-        ax.set_ylabel(f"amplitude [{self.unit}]" if self.unit else "amplitude")
-        ax.legend()
+        ax.set_ylabel(f"amplitude [{unit_label(self.unit)}]" if self.unit else "amplitude")
+        ax.legend(fontsize=8)
         ax.grid(True, alpha=0.3)
         return ax
 

@@ -96,19 +96,25 @@ class Spectrum:
         lines = [self.index_of_order(k * self.base_order) for k in range(1, kmax + 1)]
         return np.array([k * self.base_order for k in range(1, kmax + 1)]), self.amplitude[lines]
 
-    def plot(self, ax=None, *, max_order: float | None = None, **kwargs):
-        """Plot amplitude vs frequency (stem-like line plot). Returns the axes."""
+    def plot(self, ax=None, *, max_order: float | None = None, hz_axis: bool = True, **kwargs):
+        """Plot amplitude vs engine order (x = ``order``; Hz on a secondary axis on top, at the
+        nominal speed). ``max_order`` limits the lines drawn; other keywords go to
+        ``Axes.plot``. Returns the axes."""
         import matplotlib.pyplot as plt
+
+        from cpva_mbs.plots.common import add_hz_axis, order_axis_label, unit_label
 
         if ax is None:
             _, ax = plt.subplots(figsize=(7, 3.5))
         mask = slice(None)
         if max_order is not None:
             mask = self.order <= max_order
-        ax.plot(self.frequency[mask], self.amplitude[mask], label=kwargs.pop("label", self.label), **kwargs)
-        ax.set_xlabel("frequency [Hz]")
-        ax.set_ylabel(f"amplitude [{self.unit}]")
+        ax.plot(self.order[mask], self.amplitude[mask], label=kwargs.pop("label", self.label), **kwargs)
+        ax.set_xlabel(order_axis_label(self.speed))
+        ax.set_ylabel(f"amplitude [{unit_label(self.unit)}]")
         ax.grid(True, alpha=0.3)
+        if hz_axis:
+            add_hz_axis(ax, self.speed)
         return ax
 
 

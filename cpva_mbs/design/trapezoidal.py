@@ -922,8 +922,10 @@ class OrderAmplitudeComparison:
     curves: dict[str, OrderAmplitudeCurve]
     circular: dict[str, _FloatArray]
 
-    def plot(self, ax: Any = None, *, normalize: bool = True) -> Any:
-        """Plot ``n(Φ)/n(0)`` (default) of each T-CPVA and the circular path; returns the Axes."""
+    def plot(self, ax: Any = None, *, normalize: bool = True, title: str | None = None) -> Any:
+        """Plot ``n(Φ)/n(0)`` (default) of each four-bar path and the circular path; returns the
+        Axes. ``title`` names the figure (default: the four-bar paths of the curves, which are
+        T-CPVAs or the slot paths of CS-CPVAs)."""
         ax = _axes(ax)
         first = True
         for key, curve in self.curves.items():
@@ -937,7 +939,8 @@ class OrderAmplitudeComparison:
             first = False
         ax.set_xlabel("equivalent swing amplitude Φ (rad)")
         ax.set_ylabel("n(Φ)/n(0)" if normalize else "order n(Φ)")
-        ax.set_title("Order vs amplitude: T-CPVA vs circular path")
+        ax.set_title(title if title is not None else "Order vs amplitude: four-bar path vs circular path",
+                     fontsize=10)
         ax.grid(True, alpha=0.3)
         ax.legend()
         return ax

@@ -1,24 +1,68 @@
 """Plots of raw results."""
 from __future__ import annotations
 
+from typing import Any
+
+from cpva_mbs.plots.common import (ZOOM_PERIODS, base_period, mark_window, model_title, pendulum_traces,
+                                   plot_envelope, plot_zoom, zoom_start)
 from cpva_mbs.results import Result
 
 
-def plot_swing(result: Result, ax=None):
-    """Swing angle of every pendulum vs time (rad). Returns the figure."""
+def _base_period(meta: dict) -> float | None:
+    """The excitation's base period at the nominal speed (s), ``None`` without excitation."""
+    from cpva_mbs.analysis.spectrum import base_order
+
+    orders = meta.get("excitation_orders") or []
+    speed = meta.get("speed")
+    if not orders or not speed:
+        return None
+    return base_period(float(speed), base_order(orders))
+
+
+def plot_swing(result: Result, *, zoom_periods: int = ZOOM_PERIODS, window: tuple[float, float] | None = None) -> Any:
+    """Swing angle of the pendula (rad): the per-period envelope (max/min over each excitation
+    base period) over the whole run, and the actual curves over its last ``zoom_periods``
+    periods. Pendula with identical motion (same group) are drawn once, a group simulated as
+    one representative is named so (:func:`~cpva_mbs.plots.common.pendulum_traces`).
+    ``window`` (s) shades the analysed steady window. Returns the figure.
+    """
     import matplotlib.pyplot as plt
 
-    if ax is None:
-        fig, ax = plt.subplots(figsize=(8, 3.5))
+    fig, (ax_e, ax_z) = plt.subplots(2, 1, figsize=(8.5, 6.4), gridspec_kw={"height_ratios": [1.25, 1.0]},
+                                     layout="constrained")
+    title = model_title(result.meta)
+    traces = pendulum_traces(result.pendulum_labels, result.swing,
+                             (result.meta.get("model") or {}).get("absorbers") or ())
+    swing = result.swing
+    time = result.time
+    period = _base_period(result.meta)
+    if period is None or len(time) < 2:
+        period = float(time[-1] - time[0]) / 200.0 if len(time) > 1 and time[-1] > time[0] else 1.0
+        what = f"{period * 1e3:.3g} ms bins"
     else:
-        fig = ax.figure
-    for label, column in zip(result.pendulum_labels, result.swing.T):
-        ax.plot(result.time, column, lw=0.6, label=label)
-    ax.set_xlabel("time [s]")
-    ax.set_ylabel("swing angle [rad]")
-    ax.set_title(result.meta.get("title", ""), fontsize=10)
-    ax.grid(True, alpha=0.3)
-    if result.pendulum_labels:
-        ax.legend(fontsize=7, ncol=4, loc="upper right")
-    fig.tight_layout()
+        what = f"excitation period {period * 1e3:.4g} ms"
+    start = zoom_start(time, period, zoom_periods)
+    colors = {trace.label: f"C{k % 10}" for k, trace in enumerate(traces)}
+    # the widest band first, so that narrower ones stay visible on top of it
+    for trace in sorted(traces, key=lambda tr: -float(abs(swing[:, tr.columns[0]]).max(initial=0.0))):
+        plot_envelope(ax_e, time, swing[:, trace.columns[0]], period, color=colors[trace.label], label=trace.legend)
+    for trace in traces:
+        plot_zoom(ax_z, time, swing[:, trace.columns[0]], start, color=colors[trace.label], lw=1.0, label=trace.label)
+    if window is not None:
+        mark_window(ax_e, window)
+    ax_e.set_title(f"per-period max/min over the whole run ({what})", fontsize=9)
+    ax_z.set_title(f"last {zoom_periods} excitation periods", fontsize=9)
+    for ax in (ax_e, ax_z):
+        ax.set_xlabel("time [s]")
+        ax.set_ylabel("swing angle [rad]")
+        ax.grid(True, alpha=0.3)
+    if traces:
+        handles, names = ax_e.get_legend_handles_labels()
+        rank = {trace.legend: k for k, trace in enumerate(traces)}
+        handles, names = zip(*sorted(zip(handles, names), key=lambda hn: rank.get(hn[1], len(rank))))
+        fig.legend(handles, names, loc="outside lower center", fontsize=7, ncol=min(2, len(handles)))
+    else:
+        ax_e.text(0.5, 0.5, "no pendula", transform=ax_e.transAxes, ha="center", va="center")
+    fig.suptitle(f"{title}: pendulum swing", fontsize=11)
     return fig
+
