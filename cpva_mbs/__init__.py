@@ -11,7 +11,7 @@ Typical use::
 """
 __version__ = "0.1.0"
 
-from cpva_mbs.errors import CpvaError, ModelError, SimulationError  # noqa: E402
+from cpva_mbs.errors import CpvaError, LimitError, ModelError, SimulationError, SimulationInterrupted  # noqa: E402
 from cpva_mbs.model import Model, load_model, model_from_dict  # noqa: E402
 from cpva_mbs.results import Result, load_result  # noqa: E402
 from cpva_mbs.simulate import default_step, simulate, simulate_baseline  # noqa: E402
@@ -22,6 +22,8 @@ __all__ = [
     "CpvaError",
     "ModelError",
     "SimulationError",
+    "LimitError",
+    "SimulationInterrupted",
     "Model",
     "load_model",
     "model_from_dict",

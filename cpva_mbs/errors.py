@@ -38,3 +38,35 @@ class SimulationError(CpvaError, RuntimeError):
         self.partial = partial
         self.time = time
         super().__init__(message)
+
+
+class LimitError(ModelError):
+    """A run would exceed a documented size or resolution limit (:mod:`cpva_mbs.guards`):
+    too many integration steps or coordinates, too large a result, too coarse a step.
+
+    Raised before anything is built; the message names the quantity, the limit and how to
+    override it (``--no-limits``, ``limits=False`` or ``CPVA_MBS_NO_LIMITS=1``).
+    """
+
+
+class SimulationInterrupted(KeyboardInterrupt):
+    """Ctrl-C (SIGINT) stopped a simulation.
+
+    A :class:`KeyboardInterrupt`, so code that lets interrupts through (``except Exception``)
+    still stops. ``partial`` holds the :class:`cpva_mbs.results.Result` up to the interrupt
+    (or ``None``), ``time`` the simulated time reached in s, ``path`` where the partial result
+    was saved (or ``None``).
+    """
+
+    def __init__(self, message: str, *, partial: Any = None, time: float | None = None, path: str | None = None):
+        self.partial = partial
+        self.time = time
+        self.path = path
+        super().__init__(message)
+
+    def __reduce__(self):  # picklable across processes without the (large) partial result
+        return (_rebuild_interrupted, (str(self), self.time, self.path))
+
+
+def _rebuild_interrupted(message: str, time: float | None, path: str | None) -> SimulationInterrupted:
+    return SimulationInterrupted(message, time=time, path=path)

@@ -27,6 +27,8 @@ def load_model(path: str | Path) -> Model:
         text = path.read_bytes()
     except FileNotFoundError:
         raise ModelError("file not found", source=source) from None
+    except IsADirectoryError:
+        raise ModelError("is a folder, not a model file (give the path of a .toml file)", source=source) from None
     except OSError as exc:
         raise ModelError(f"cannot read file ({exc.strerror})", source=source) from None
     try:
@@ -98,17 +100,36 @@ def model_from_dict(data: dict, *, source: str | None = None) -> Model:
         band = ana_sec.number("band_max_order", None, positive=True)
         bins = ana_sec.string("bins", "harmonics", choices=("harmonics", "all"))
         baseline = ana_sec.string("baseline", "removed", choices=("removed", "locked"))
+        phases = _startup_phases(ana_sec, rotor, simulation.end_time)
         ana_sec.done()
         if steady_from is not None and steady_from >= simulation.end_time:
             raise ana_sec.error(
                 "steady_from", f"expected a time before simulation.end_time = {simulation.end_time} s, got {steady_from}"
             )
-        analysis = AnalysisSpec(steady_from, band, bins, baseline)
+        analysis = AnalysisSpec(steady_from, band, bins, baseline, phases)
 
     root.done()
     model = Model(rotor, excitation, tuple(absorbers), simulation, analysis, meta, source)
     _check_window(model, ana_sec or root)
     return model
+
+
+def _startup_phases(sec: Section, rotor, end_time: float) -> tuple[float, float] | None:
+    """``[analysis] phases = [a_end, c_start]`` (s) of a start-up: 0 < a_end < c_start < end_time."""
+    raw = sec.raw("phases", None)
+    if raw is None:
+        return None
+    if rotor.type != "driveline":
+        raise sec.error("phases", 'phase bounds belong to a start-up ([rotor] type = "driveline"), '
+                                  f"not a {rotor.type!r} rotor")
+    if not isinstance(raw, list) or len(raw) != 2:
+        raise sec.error("phases", "expected [A_END, C_START]: the two times (s) where phase A ends and phase C "
+                                  f"starts, got {raw!r}")
+    a_end, c_start = sec.numbers("phases", positive=True, unit="s")
+    if not a_end < c_start < end_time:
+        raise sec.error("phases", f"expected 0 < A_END < C_START < simulation.end_time = {end_time:g} s, "
+                                  f"got {list(raw)}")
+    return (a_end, c_start)
 
 
 def _construct(sec: Section, factory):

@@ -3,11 +3,17 @@ from __future__ import annotations
 
 import difflib
 import math
+import re
 from typing import Any, Iterable, Sequence
 
 from cpva_mbs.errors import ModelError
 
 _MISSING = object()
+_QUOTED = re.compile(r"'([A-Za-z_][A-Za-z0-9_]*)'")
+TYPO_CUTOFF = 0.8
+"""Similarity (difflib ratio) above which an unknown key is taken for a misspelt field name:
+'lenght' / 'length' 0.83, 'speed_rmp' / 'speed_rpm' 0.89; the closest pair of distinct field
+names of one table in docs/model-files.md ('stiffness' / 'stop_stiffness') is 0.78."""
 
 
 def _is_number(value: Any) -> bool:
@@ -39,8 +45,36 @@ class Section:
         return f"{self.path}.{key}" if self.path else key
 
     def error(self, key: str | None, message: str) -> ModelError:
-        """A :class:`ModelError` for ``key`` (or for the table itself when ``key`` is None)."""
+        """A :class:`ModelError` for ``key`` (or for the table itself when ``key`` is None).
+
+        When the error is about a field that is absent (``key``, or a field the message quotes)
+        and the table holds an unknown key that reads like a misspelling of it ("lenght" for
+        "length"), the error names that key as unknown first, with "did you mean": the
+        misspelling is the cause, the missing field only its consequence.
+        """
+        typo = self._typo_for(key, message)
+        if typo is not None:
+            wrong, right = typo
+            return ModelError(f"unknown field; did you mean {right!r}? ({self.field(key) if key else self.path}: "
+                              f"{message})", source=self.source, field=self.field(wrong))
         return ModelError(message, source=self.source, field=self.field(key) if key else (self.path or None))
+
+    def _typo_for(self, key: str | None, message: str) -> tuple[str, str] | None:
+        """``(present key, absent field)`` when a key of this table not asked for yet reads like
+        a misspelling of an absent field the error is about; else None."""
+        if key is not None and key in self.data:  # about a value that is there, not a missing field
+            return None
+        wanted = ([key] if key else []) + _QUOTED.findall(message)
+        absent = [k for k in dict.fromkeys(wanted) if k not in self.data]
+        if not absent:
+            return None
+        for present in self.data:
+            if present in self._used or not isinstance(present, str):
+                continue
+            near = difflib.get_close_matches(present, absent, n=1, cutoff=TYPO_CUTOFF)
+            if near:
+                return present, near[0]
+        return None
 
     def has(self, key: str) -> bool:
         return key in self.data
@@ -50,6 +84,7 @@ class Section:
         if key in self.data:
             return self.data[key]
         if default is _MISSING:
+            # error() names a close misspelling as the unknown field; a looser match is a hint
             near = difflib.get_close_matches(key, [k for k in self.data if k not in self._used], n=1)
             tip = f" (found {near[0]!r}: misspelt?)" if near else ""
             raise self.error(key, f"missing required field{tip}")
