@@ -4,7 +4,10 @@ from __future__ import annotations
 
 import json
 import os
+import re
+import socket
 import tempfile
+import time
 from contextlib import contextmanager
 from pathlib import Path
 from typing import IO, Iterator
@@ -12,13 +15,102 @@ from typing import IO, Iterator
 import numpy as np
 
 
+STALE_TMP_AGE_S = 3600.0
+"""A temporary file that carries no live writer of this host is stale after this long, s
+(the fallback for files written on another host of a shared file system, or untagged)."""
+
+
+_TMP_NAME = re.compile(r"^\.(?P<target>.+)\.(?P<pid>\d+)@(?P<host>[A-Za-z0-9_-]+)\.[^.]+\.tmp$")
+
+
+def _writer_tag() -> str:
+    """``<pid>@<host>`` of this process, carried in the names of its temporary files."""
+    host = "".join(c if c.isalnum() or c in "-_" else "-" for c in socket.gethostname())[:40] or "host"
+    return f"{os.getpid()}@{host}"
+
+
+def _pid_alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except (PermissionError, OSError):
+        return True
+    try:  # a zombie (killed, not yet reaped) is no writer
+        with open(f"/proc/{pid}/stat", encoding="ascii") as fh:
+            return fh.read().rsplit(")", 1)[1].split()[0] != "Z"
+    except (OSError, IndexError):
+        return True
+
+
+def _remove_if_stale(tmp: Path, max_age_s: float) -> bool:
+    here = _writer_tag().split("@", 1)[1]
+    tag = _TMP_NAME.match(tmp.name)
+    try:
+        if tag and tag["host"] == here:
+            stale = not _pid_alive(int(tag["pid"]))
+        else:
+            stale = time.time() - tmp.stat().st_mtime > max_age_s
+        if stale:
+            tmp.unlink()
+        return stale
+    except OSError:  # gone meanwhile, or not ours to delete
+        return False
+
+
+def remove_stale_tmp(path: str | Path, *, max_age_s: float = STALE_TMP_AGE_S) -> list[Path]:
+    """Delete the temporary files that :func:`atomic_open` left beside ``path`` (a process
+    killed while writing, e.g. by SIGKILL), never one a live process is still writing.
+
+    A temporary file names its writer (``.<name>.<pid>@<host>.<random>.tmp``): it is stale when
+    that process no longer runs on this host, or, for a file of another host or without the
+    tag, when it was last modified more than ``max_age_s`` ago (s). Returns the files removed."""
+    path = Path(path)
+    try:
+        candidates = list(path.parent.glob(f".{path.name}.*.tmp"))
+    except OSError:
+        return []
+    return [tmp for tmp in candidates if _remove_if_stale(tmp, max_age_s)]
+
+
+def sweep_stale_tmp(folder: str | Path, *, max_age_s: float = STALE_TMP_AGE_S) -> list[Path]:
+    """:func:`remove_stale_tmp` for every temporary file in ``folder`` (``.*.tmp``)."""
+    try:
+        candidates = list(Path(folder).glob(".*.tmp"))
+    except OSError:
+        return []
+    return [tmp for tmp in candidates if _remove_if_stale(tmp, max_age_s)]
+
+
+def current_umask() -> int:
+    """The process's file-mode creation mask (read from ``/proc/self/status`` where the
+    kernel gives it, else by setting and restoring it)."""
+    try:
+        with open("/proc/self/status", encoding="ascii") as fh:
+            for line in fh:
+                if line.startswith("Umask:"):
+                    return int(line.split()[1], 8)
+    except (OSError, ValueError, IndexError):
+        pass
+    mask = os.umask(0o022)
+    os.umask(mask)
+    return mask
+
+
 @contextmanager
 def atomic_open(path: str | Path, mode: str = "w") -> Iterator[IO]:
-    """Open a temporary file beside ``path`` for writing; on success it replaces ``path``."""
+    """Open a temporary file beside ``path`` for writing; on success it replaces ``path``.
+
+    The file gets the permissions a plain ``open`` would give it (``0o666`` less the umask),
+    not the temporary file's private ``0o600``."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.{_writer_tag()}.", suffix=".tmp", dir=path.parent)
     try:
+        try:
+            os.fchmod(fd, 0o666 & ~current_umask())
+        except OSError:  # a file system without modes: keep mkstemp's
+            pass
         with os.fdopen(fd, mode, **({} if "b" in mode else {"encoding": "utf-8"})) as fh:
             yield fh
             fh.flush()
@@ -40,9 +132,17 @@ def json_default(value):
 
 
 def write_json(path: str | Path, data: dict) -> Path:
-    """Write ``data`` as indented JSON, atomically."""
+    """Write ``data`` as indented strict JSON, atomically: a NaN or infinity is written as
+    ``null`` and its dotted path listed under ``"undefined"`` with the reason
+    (:func:`cpva_mbs.guards.json_safe`), since strict parsers reject NaN."""
+    from cpva_mbs.guards import json_safe
+
+    reasons: dict[str, str] = {}
+    data = json_safe(data, reasons)
+    if reasons and isinstance(data, dict):
+        data["undefined"] = {**(data.get("undefined") or {}), **reasons}
     with atomic_open(path) as fh:
-        json.dump(data, fh, indent=2, default=json_default)
+        json.dump(data, fh, indent=2, default=json_default, allow_nan=False)
     return Path(path)
 
 

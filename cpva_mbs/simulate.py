@@ -14,7 +14,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from cpva_mbs import __version__
-from cpva_mbs.errors import SimulationError
+from cpva_mbs.errors import SimulationError, SimulationInterrupted
 from cpva_mbs.mechanics import TreeSystem
 from cpva_mbs.model.spec import Model
 from cpva_mbs.results import Result
@@ -71,6 +71,18 @@ def default_band_max_order(model: Model) -> float:
     return 4.0 * max(model.excitation.orders, default=1.0)
 
 
+def history_key(model: Model, full_history: bool = False) -> str | None:
+    """The part of a stored result's cache key that says how it was sampled: ``None`` for a
+    full history (the key it always had), else the compact form with the window start (s)
+    and band it was compacted for (a compact result is exact for that window and band only,
+    which the model's physics hash does not cover)."""
+    if full_history:
+        return None
+    from cpva_mbs.results import SAMPLES_PER_TOP_ORDER
+
+    return f"compact-1:{model.steady_from()!r}:{default_band_max_order(model)!r}:{SAMPLES_PER_TOP_ORDER}"
+
+
 def simulate(
     model: Model,
     *,
@@ -79,6 +91,8 @@ def simulate(
     solver: str | None = None,
     progress: bool | None = None,
     failed_result_path: str | Path | None = None,
+    limits: bool | None = None,
+    full_history: bool = True,
 ) -> Result:
     """Simulate ``model`` and return its :class:`Result`.
 
@@ -91,7 +105,15 @@ def simulate(
     progress : bool, optional
         Show a progress bar on stderr; ``None`` shows it when stderr is a terminal.
     failed_result_path : path, optional
-        Where to save the partial result if the simulation fails.
+        Where to save the partial result if the simulation fails or is interrupted.
+    limits : bool, optional
+        Refuse a run beyond the documented size and resolution limits before building it
+        (:func:`cpva_mbs.guards.check_run`: steps, coordinates, result memory, steps per
+        period); ``False`` lifts them; default: on unless ``$CPVA_MBS_NO_LIMITS`` is set.
+    full_history : bool
+        ``True`` (default): every output step of every coordinate. ``False``: the compact
+        result (:meth:`Result.compact`, what the command line and studies store: exact %Att,
+        amplitudes, swing and contact extremes), also for a failure's partial result.
 
     Absorber groups with more than one model (:meth:`AbsorberGroup.attempts`, e.g. a roller
     slot with ``contact_model = "auto"``) run with their first; if that run reports that the
@@ -106,12 +128,22 @@ def simulate(
         When the solver fails, the state becomes non-finite or a model's validity is violated
         with no model left to hand over to; ``.partial`` holds the
         result up to the failure (also saved to ``failed_result_path`` when given).
+    LimitError
+        Before anything is built, when the run would exceed a limit (see ``limits``).
+    SimulationInterrupted
+        On Ctrl-C (SIGINT) during the solve (a :class:`KeyboardInterrupt`); ``.partial`` and
+        ``failed_result_path`` as for a failure.
     """
+    from cpva_mbs.guards import check_run
+
+    check_run(model, step=step, end_time=end_time, solver=solver, limits=limits, step_flag="step")
     plans = [group.attempts() for group in model.absorbers]
     attempt = [0] * len(plans)
     handover = None
     while True:
         current = replace(model, absorbers=tuple(p[k] for p, k in zip(plans, attempt)))
+        if handover is not None:  # the hand-over model's own size (e.g. penalty contact's finer step)
+            check_run(current, step=step, end_time=end_time, solver=solver, limits=limits, step_flag="step")
         result, raw = _simulate_once(current, end_time=end_time, step=step, solver=solver, progress=progress)
         violation = raw.info.get("violation") if not raw.ok else None
         further = [g for g, p in enumerate(plans) if attempt[g] + 1 < len(p)]
@@ -126,10 +158,16 @@ def simulate(
             attempt[g] += 1
     result.meta["contact_models"] = [getattr(p[k], "contact_model", None) for p, k in zip(plans, attempt)]
     result.meta["handover"] = handover
+    if not full_history:
+        result = result.compact()
     if not raw.ok:
         if failed_result_path is not None:
             result.save(failed_result_path)
         where = f" (partial result saved to {failed_result_path})" if failed_result_path else ""
+        if raw.info.get("interrupted"):
+            reached = float(raw.time[-1]) if len(raw.time) else 0.0
+            raise SimulationInterrupted(f"{model.meta.title}: {raw.message}{where}", partial=result, time=reached,
+                                        path=str(failed_result_path) if failed_result_path is not None else None)
         raise SimulationError(f"{model.meta.title}: {raw.message}{where}", partial=result, time=raw.time[-1] if len(raw.time) else 0.0)
     return result
 
@@ -196,6 +234,7 @@ def simulate_baseline(
     step: float | None = None,
     solver: str | None = None,
     progress: bool | None = None,
+    full_history: bool = False,
 ) -> Result:
     """Simulate the reference ("without absorbers") run of ``model``, from the cache if present.
 
@@ -210,22 +249,28 @@ def simulate_baseline(
     end_time, step, solver, progress
         As for :func:`simulate`. The step defaults to the one the model with absorbers uses,
         so both runs share the same time grid.
+    full_history : bool
+        ``False`` (default): the baseline is cached and returned compact
+        (:meth:`Result.compact`: its spectrum is the full run's); ``True``: in full, cached
+        under a key of its own.
 
     The result's ``meta["cached"]`` says whether it came from the cache.
     """
     from cpva_mbs.studies.cache import ResultCache
 
     kind = kind or model.analysis.baseline
-    base, step, key = baseline_plan(model, kind=kind, end_time=end_time, step=step, solver=solver)
+    base, step, key = baseline_plan(model, kind=kind, end_time=end_time, step=step, solver=solver,
+                                    full_history=full_history)
     store = None
     if cache is not False:
         store = cache if isinstance(cache, ResultCache) else ResultCache(cache)
     if store is not None:
         hit = store.get(key)
         if hit is not None:
+            hit = hit if full_history else hit.compact()  # a full file written before compaction existed
             hit.meta["cached"] = True
             return hit
-    result = simulate(base, end_time=end_time, step=step, solver=solver, progress=progress)
+    result = simulate(base, end_time=end_time, step=step, solver=solver, progress=progress, full_history=full_history)
     result.meta["baseline_kind"] = kind
     if store is not None:
         store.put(key, result)
@@ -240,9 +285,11 @@ def baseline_plan(
     end_time: float | None = None,
     step: float | None = None,
     solver: str | None = None,
+    full_history: bool = False,
 ) -> tuple[Model, float, str]:
     """The baseline model of ``model``, its step (s) and its cache key, as
-    :func:`simulate_baseline` uses them (a study runner dedups baselines by the key)."""
+    :func:`simulate_baseline` uses them (a study runner dedups baselines by the key); a full
+    history has a key of its own."""
     from cpva_mbs.studies.cache import cache_key
 
     kind = kind or model.analysis.baseline
@@ -250,7 +297,8 @@ def baseline_plan(
         raise ValueError(f"baseline kind must be 'removed' or 'locked', got {kind!r}")
     base = model.with_locked_absorbers() if kind == "locked" else model.without_absorbers()
     step = step if step is not None else (model.simulation.step or default_step(model))
-    return base, step, cache_key(base, end_time=end_time, step=step, solver=solver)
+    return base, step, cache_key(base, end_time=end_time, step=step, solver=solver,
+                                 history=history_key(model, full_history))
 
 
 def _to_result(model: Model, tree: TreeSystem, raw) -> Result:

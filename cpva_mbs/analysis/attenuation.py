@@ -1,12 +1,30 @@
 """Attenuation of the rotor's angular acceleration by the absorbers (the paper's eq. 9)."""
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from cpva_mbs.analysis.spectrum import Spectrum, order_key, spectrum
 from cpva_mbs.results import Result
+
+SWING_LIMIT_RAD = math.pi / 2
+"""Largest swing (rad) the attenuation analysis accepts without a warning: beyond +-90 deg a
+pendulum is past the peak of its centrifugal restoring torque (a point mass: m r' rho Omega^2
+sin(phi)) and close to turning over its pivot; a pendulum beyond +-180 deg has turned over
+(it whirls), and its %Att and swing describe no absorber. Real CPVAs stop far earlier on their
+end stops (trapezoidal and roller-slot runs fail when a pendulum leaves its swing range)."""
+RAMP_MARK = "window inside the ramp"
+"""How a %Att whose steady window starts inside the excitation ramp is marked."""
+
+
+def marked_percent(value, window_inside_ramp=False, *, digits: int = 2, unit: str = " %") -> str:
+    """A %Att as every table and report shows it: ``"86.80 % (window inside the ramp)"`` when
+    the window started inside the ramp, ``"undefined"`` for None or NaN (zero excitation)."""
+    if not isinstance(value, (int, float)) or not math.isfinite(value):
+        return "undefined"
+    return f"{value:.{digits}f}{unit}" + (f" ({RAMP_MARK})" if window_inside_ramp else "")
 
 
 @dataclass
@@ -20,9 +38,18 @@ class OrderAttenuation:
 
     @property
     def percent(self) -> float:
-        if self.without_absorbers == 0:
+        """%; NaN when the amplitude without absorbers is 0 (see :attr:`reason`)."""
+        if not self.without_absorbers > 0:
             return float("nan")
         return 100.0 * (1.0 - self.with_absorbers / self.without_absorbers)
+
+    @property
+    def reason(self) -> str | None:
+        """Why :attr:`percent` is undefined (None when it is defined)."""
+        if self.without_absorbers > 0:
+            return None
+        return (f"the rotor acceleration without absorbers is {self.without_absorbers:g} rad/s^2 at order "
+                f"{order_key(self.order)}: the attenuation divides by zero (no excitation at this order?)")
 
 
 @dataclass
@@ -49,6 +76,19 @@ class Attenuation:
         Largest |swing| of any pendulum over the steady window, rad.
     max_swing_total_rad : float
         Largest |swing| over the whole run (ramp included), rad.
+    percent_reason : str or None
+        Why ``percent`` is undefined (NaN): the band holds no acceleration without absorbers
+        (zero excitation); None when it is defined.
+    ramp_time : float or None
+        The excitation ramp's duration, s (None when the result does not say).
+    window_inside_ramp : bool or None
+        True when the steady window starts inside the ramp, where the response is still a
+        transient: ``percent`` is then marked (:data:`RAMP_MARK`) wherever it is shown.
+    turns_over_pivot : int
+        Largest number of times any pendulum turned over its pivot (|swing| past pi, 3 pi, ...).
+    swing_warning : str or None
+        Set when a pendulum turned over or swung beyond :data:`SWING_LIMIT_RAD`: ``percent``
+        then describes no working absorber.
     """
 
     percent: float
@@ -67,23 +107,34 @@ class Attenuation:
     max_swing_rad: float = float("nan")
     max_swing_total_rad: float = float("nan")
     title: str = ""
+    percent_reason: str | None = None
+    ramp_time: float | None = None
+    window_inside_ramp: bool | None = None
+    turns_over_pivot: int = 0
+    swing_warning: str | None = None
+
+    def percent_text(self, digits: int = 2) -> str:
+        """%Att as shown in tables and titles: ``"86.80 % (window inside the ramp)"``, or
+        ``"undefined"`` (see :attr:`percent_reason`)."""
+        return marked_percent(self.percent, self.window_inside_ramp, digits=digits)
 
     def order_amplitudes(self) -> dict[str, dict[str, float]]:
         """``{"1": {"with": .., "without": .., "attenuation_percent": ..}, ...}`` (rad/s^2, %)."""
-        return {
-            order_key(o.order): {
-                "with": o.with_absorbers,
-                "without": o.without_absorbers,
-                "attenuation_percent": o.percent,
-            }
-            for o in self.orders
-        }
+        out = {}
+        for o in self.orders:
+            entry = {"with": o.with_absorbers, "without": o.without_absorbers,
+                     "attenuation_percent": o.percent if math.isfinite(o.percent) else None}
+            if o.reason is not None:
+                entry["reason"] = o.reason
+            out[order_key(o.order)] = entry
+        return out
 
     def to_dict(self) -> dict:
-        """JSON-ready summary."""
+        """JSON-ready summary (strict JSON: an undefined value is null with a ``reason``)."""
         t0, t1 = self.spectrum_with.window
-        return {
-            "attenuation_percent": self.percent,
+        defined = math.isfinite(self.percent)
+        out = {
+            "attenuation_percent": self.percent if defined else None,
             "order_amplitudes": self.order_amplitudes(),
             "band_orders": list(self.band),
             "bins": self.bins,
@@ -95,10 +146,19 @@ class Attenuation:
             },
             "max_swing_rad": self.max_swing_rad,
             "max_swing_total_rad": self.max_swing_total_rad,
+            "window_inside_ramp": self.window_inside_ramp,
+            "ramp_time_s": self.ramp_time,
+            "swing_limit_rad": SWING_LIMIT_RAD,
+            "turns_over_pivot": self.turns_over_pivot,
+            "swing_warning": self.swing_warning,
         }
+        if not defined:
+            out["attenuation_percent_reason"] = self.percent_reason or "undefined"
+        return out
 
     def table(self) -> str:
-        """A readable text table."""
+        """A readable text table: every harmonic of the base order in the band (the lines
+        eq. 9 sums), the excitation orders with their order-wise attenuation."""
         t0, t1 = self.spectrum_with.window
         lines = [
             f"{self.title}",
@@ -106,35 +166,79 @@ class Attenuation:
             f"band orders (0, {self.band[1]:g}], bins: {self.bins}",
             f"{'order':>7} {'without [rad/s^2]':>18} {'with [rad/s^2]':>15} {'attenuation':>12}",
         ]
+        rows = {round(float(o), 9): (float(o), float(wo), float(w), None)
+                for o, w, wo in zip(self.harmonic_orders, self.harmonic_with, self.harmonic_without)}
         for o in self.orders:
-            lines.append(f"{order_key(o.order):>7} {o.without_absorbers:18.4f} {o.with_absorbers:15.4f} {o.percent:11.2f}%")
-        for o, w, wo in zip(self.harmonic_orders, self.harmonic_with, self.harmonic_without):
-            if any(abs(o - x.order) < 1e-9 for x in self.orders):
-                continue
-            if max(w, wo) > 1e-3 * max(self.harmonic_without.max(initial=0), 1e-300):
-                lines.append(f"{order_key(o):>7} {wo:18.4f} {w:15.4f}   (harmonic)")
-        lines.append(f"%Att (eq. 9) = {self.percent:.2f} %   max swing (steady) = {self.max_swing_rad:.4f} rad")
+            rows[round(o.order, 9)] = (o.order, o.without_absorbers, o.with_absorbers, o.percent)
+        for _, (order, without, with_, percent) in sorted(rows.items()):
+            tail = ("   (harmonic)" if percent is None else
+                    f"{percent:11.2f}%" if math.isfinite(percent) else "   undefined")
+            lines.append(f"{order_key(order):>7} {without:18.4f} {with_:15.4f} {tail}")
+        lines.append(f"%Att (eq. 9) = {self.percent_text()}   max swing (steady) = {self.max_swing_rad:.4f} rad")
+        if self.percent_reason and not math.isfinite(self.percent):
+            lines.append(f"%Att undefined: {self.percent_reason}")
+        if self.window_inside_ramp:
+            lines.append(f"note: the steady window starts at {t0:.3f} s, inside the excitation ramp (0-{self.ramp_time:g} s): "
+                         "the response is still a transient and %Att is not comparable with a steady-state value")
+        if self.swing_warning:
+            lines.append(f"warning: {self.swing_warning}")
         return "\n".join(lines)
 
-    def plot(self, *, max_order: float | None = None):
-        """Figure in the style of the paper's Figs 13-18: rotor acceleration vs time and its
-        spectrum, with and without absorbers. Returns the matplotlib figure."""
+    def plot(self, *, max_order: float | None = None, zoom_periods: int | None = None):
+        """Figure in the style of the paper's Figs 13-18, with and without absorbers: the rotor
+        acceleration's per-period envelope over the whole run (steady window shaded, end of
+        the excitation ramp marked), the
+        actual curves over the last ``zoom_periods`` excitation base periods (default 4), and
+        the spectrum over the window against engine order (Hz on top; markers: the band's
+        harmonics that eq. 9 sums). Returns the matplotlib figure."""
         import matplotlib.pyplot as plt
 
-        fig, (ax_t, ax_f) = plt.subplots(2, 1, figsize=(8, 6.5))
-        ax_t.plot(self.time_without, self.acceleration_without, lw=0.6, color="0.55", label="without absorbers")
-        ax_t.plot(self.time, self.acceleration_with, lw=0.6, color="C0", label="with absorbers")
-        ax_t.set_xlabel("time [s]")
-        ax_t.set_ylabel("rotor acceleration [rad/s$^2$]")
-        ax_t.grid(True, alpha=0.3)
-        ax_t.legend(loc="upper right", fontsize=8)
+        from cpva_mbs.plots.common import (ZOOM_PERIODS, base_period, headroom, mark_window, plot_envelope, plot_zoom,
+                                           unit_label, zoom_start)
+
+        zoom_periods = ZOOM_PERIODS if zoom_periods is None else zoom_periods
+        fig = plt.figure(figsize=(8.5, 10.0), layout="constrained")
+        grid = fig.add_gridspec(3, 1, height_ratios=[1.15, 1.0, 1.3])
+        ax_e, ax_z, ax_f = (fig.add_subplot(grid[k]) for k in range(3))
+        spec = self.spectrum_with
+        period = base_period(spec.speed, spec.base_order)
+        curves = (("without absorbers", "0.5", self.time_without, self.acceleration_without),
+                  ("with absorbers", "C0", self.time, self.acceleration_with))
+        start = zoom_start(self.time, period, zoom_periods)
+        for label, color, t, a in curves:
+            plot_envelope(ax_e, t, a, period, color=color, label=label)
+            plot_zoom(ax_z, t, a, start, color=color, lw=1.0, label=label)
+        mark_window(ax_e, spec.window)
+        if self.ramp_time:
+            ax_e.axvline(self.ramp_time, color="k", ls="--", lw=0.8,
+                         label=f"end of the excitation ramp ({self.ramp_time:g} s)")
+        ax_e.set_title(f"per-period max/min over the whole run (excitation period {period * 1e3:.4g} ms)", fontsize=9)
+        ax_z.set_title(f"last {zoom_periods} excitation periods", fontsize=9)
+        unit = unit_label("rad/s^2")
+        for ax in (ax_e, ax_z):
+            ax.set_xlabel("time [s]")
+            ax.set_ylabel(f"rotor acceleration [{unit}]")
+            ax.grid(True, alpha=0.3)
+        headroom(ax_e, 0.35)
+        ax_e.legend(loc="upper left", fontsize=8, ncol=2)
+        ax_z.legend(loc="upper right", fontsize=8)
         top = max_order if max_order is not None else self.band[1] * 1.1
-        self.spectrum_without.plot(ax_f, max_order=top, color="0.55", label="without absorbers")
-        self.spectrum_with.plot(ax_f, max_order=top, color="C0", label="with absorbers")
-        ax_f.set_title(f"steady window {self.spectrum_with.window[0]:.2f}-{self.spectrum_with.window[1]:.2f} s", fontsize=9)
+        self.spectrum_without.plot(ax_f, max_order=top, color="0.5", lw=1.0, label="without absorbers")
+        self.spectrum_with.plot(ax_f, max_order=top, color="C0", lw=1.0, label="with absorbers")
+        ax_f.plot(self.harmonic_orders, self.harmonic_without, "o", color="0.5", mfc="none", ms=5,
+                  label="harmonics in the band (eq. 9)", gid="harmonics:without absorbers")
+        ax_f.plot(self.harmonic_orders, self.harmonic_with, "o", color="C0", mfc="none", ms=5,
+                  gid="harmonics:with absorbers")
+        ax_f.axvline(self.band[1], color="k", ls=":", lw=0.8, label=f"band edge, order {self.band[1]:g}")
+        peak = max(float(self.harmonic_without.max(initial=0.0)), float(self.harmonic_with.max(initial=0.0)))
+        if peak > 0:
+            ax_f.set_yscale("log")
+            ax_f.set_ylim(peak * 1e-4, peak * 3.0)
+        ax_f.set_xlim(0.0, top)
+        ax_f.set_title(f"spectrum over the steady window {spec.window[0]:.2f}-{spec.window[1]:.2f} s "
+                       f"({spec.periods} base periods)", fontsize=9)
         ax_f.legend(loc="upper right", fontsize=8)
-        fig.suptitle(f"{self.title}: %Att = {self.percent:.1f} %", fontsize=11)
-        fig.tight_layout()
+        fig.suptitle(f"{self.title or 'model'}: rotor angular acceleration, %Att = {self.percent_text(1)}", fontsize=11)
         return fig
 
 
@@ -175,7 +279,13 @@ def attenuation(
     else:
         mask = (s_with.order > 0) & (s_with.order <= band + 1e-9)
         total_with, total_without = s_with.amplitude[mask].sum(), s_without.amplitude[mask].sum()
-    percent = 100.0 * (total_without - total_with) / total_without
+    reason = None
+    if total_without > 0:
+        percent = 100.0 * (total_without - total_with) / total_without
+    else:  # no acceleration without absorbers in the band (zero excitation): 0/0
+        percent = float("nan")
+        reason = (f"the rotor acceleration without absorbers sums to {total_without:g} rad/s^2 over the band (0, "
+                  f"{band:g}]: the index divides by zero (zero excitation torque?)")
     per_order = [
         OrderAttenuation(o, s_with.amplitude_at_order(o), s_without.amplitude_at_order(o)) for o in orders
     ]
@@ -183,6 +293,9 @@ def attenuation(
     steady = with_absorbers.time >= s_with.window[0]
     max_swing = float(np.abs(swing[steady]).max()) if swing.size else 0.0
     max_total = float(np.abs(swing).max()) if swing.size else 0.0
+    turns, warning = _swing_check(with_absorbers, swing)
+    ramp = (meta.get("model") or {}).get("excitation", {}).get("ramp_time")
+    ramp = float(ramp) if isinstance(ramp, (int, float)) else None
     return Attenuation(
         percent=float(percent),
         band=(0.0, float(band)),
@@ -200,4 +313,32 @@ def attenuation(
         max_swing_rad=max_swing,
         max_swing_total_rad=max_total,
         title=meta.get("title", ""),
+        percent_reason=reason,
+        ramp_time=ramp,
+        window_inside_ramp=None if ramp is None else bool(ramp > 0 and s_with.window[0] < ramp - 1e-9),
+        turns_over_pivot=turns,
+        swing_warning=warning,
     )
+
+
+def _swing_check(result: Result, swing: np.ndarray) -> tuple[int, str | None]:
+    """``(turns over the pivot, warning)`` of the pendula of ``result``: the most turns of any
+    pendulum (|swing| past pi, 3 pi, ...) and a warning when one turned over or swung beyond
+    :data:`SWING_LIMIT_RAD` (None otherwise), naming the pendulum, the swing and the time."""
+    if not swing.size:
+        return 0, None
+    peaks = np.abs(swing).max(axis=0)
+    k = int(np.argmax(peaks))
+    peak = float(peaks[k])
+    names = result.pendulum_labels
+    name = names[k] if k < len(names) else f"pendulum {k}"
+    when = float(result.time[int(np.argmax(np.abs(swing[:, k])))])
+    turns = int((peak + math.pi) // (2.0 * math.pi)) if math.isfinite(peak) else 0
+    if turns > 0:
+        return turns, (f"pendulum {name} turned over its pivot {turns} time(s) (|swing| up to {peak:.4g} rad, at "
+                       f"t = {when:.4g} s): it whirls instead of absorbing, so %Att and the swing describe no working "
+                       "absorber (too much torque for its mass, or mistuned)")
+    if peak > SWING_LIMIT_RAD:
+        return 0, (f"pendulum {name} swung to {peak:.4g} rad at t = {when:.4g} s, beyond the +-{SWING_LIMIT_RAD:.4g} rad "
+                   "(90 deg) limit of this analysis: near turning over, far outside any real absorber's travel")
+    return 0, None

@@ -23,7 +23,7 @@ def contact_summary(result, ramp_time: float) -> dict | None:
     rollers = sorted({k.rsplit(".", 1)[0] for k in result.extra if k.endswith(".slip_velocity")})
     if not rollers:
         return None
-    after = result.time > ramp_time
+    after = result.diagnostics_time > ramp_time  # extra's own axis in a compact result
     per = {}
     for name in rollers:
         pen = result.extra[f"{name}.penetration"]

@@ -24,7 +24,6 @@ secondary (gearbox-input) side; the report gives both.
 """
 from __future__ import annotations
 
-import json
 import math
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
@@ -123,6 +122,8 @@ class StartupReport:
     tracks: dict[str, OrderTrack]
     order: float = 2.0
     extra: dict = field(default_factory=dict)
+    title: str = ""
+    """The model's title, for the figures."""
 
     def paper_metrics(self) -> dict[str, float]:
         """The paper's named values (Tables 3/5/7): a_A1max, ..., gamma_A, gamma_B, gamma_C."""
@@ -154,52 +155,87 @@ class StartupReport:
             )
         return "\n".join(rows)
 
-    def plot(self, out_dir: str | Path | None = None) -> list:
-        """Figures like the paper's Figs 7-17: speeds, DMF angle, order amplitude vs time, and
-        the order amplitude vs speed. Returns the figures; saves PNGs to ``out_dir``."""
+    def plot(self, out_dir: str | Path | None = None, *, title: str | None = None) -> list:
+        """Figures like the paper's Figs 7-17: speeds, DMF angle, order amplitude vs time (phases
+        A/B/C shaded and lettered, their boundaries labelled), and the order amplitude vs speed
+        (the phase boundaries marked on each curve). Each is titled with ``title`` (default: the
+        model's, :attr:`title`). Returns the figures; saves PNGs to ``out_dir``."""
         import matplotlib
 
         matplotlib.use("Agg")
         import matplotlib.pyplot as plt
 
+        from cpva_mbs.plots.common import headroom
+
+        name = title if title is not None else (self.title or "start-up")
+        o = f"{self.order:g}"
         figures = []
-        fig, ax = plt.subplots(figsize=(8, 3.5))
-        for name, values in self.speed_rpm.items():
-            ax.plot(self.time, values, lw=0.6, label=name)
+        fig, ax = plt.subplots(figsize=(8, 4.4), layout="constrained")
+        for side, values in self.speed_rpm.items():
+            ax.plot(self.time, values, lw=0.6, label=side)
         ax.set_xlabel("time [s]")
         ax.set_ylabel("speed [rpm]")
+        ax.set_title(f"{name}: speeds of the DMF primary and secondary", fontsize=10)
         figures.append(("startup_speed", fig, ax))
-        fig, ax = plt.subplots(figsize=(8, 3.5))
-        ax.plot(self.time, self.dmf_angle / math.pi, lw=0.6)
+        fig, ax = plt.subplots(figsize=(8, 4.4), layout="constrained")
+        ax.plot(self.time, self.dmf_angle / math.pi, lw=0.6, label="secondary - primary")
         ax.set_xlabel("time [s]")
         ax.set_ylabel("DMF relative angle [pi rad]")
+        ax.set_title(f"{name}: DMF relative angle", fontsize=10)
         figures.append(("startup_dmf_angle", fig, ax))
-        fig, ax = plt.subplots(figsize=(8, 3.5))
+        fig, ax = plt.subplots(figsize=(8, 4.4), layout="constrained")
         for track in self.tracks.values():
             track.plot(ax, order=self.order)
-        figures.append(("startup_order2_time", fig, ax))
-        fig, ax = plt.subplots(figsize=(8, 3.5))
+        ax.set_title(f"{name}: order-{o} amplitude of the angular acceleration vs time", fontsize=10)
+        figures.append((f"startup_order{o}_time", fig, ax))
+        fig, ax = plt.subplots(figsize=(8, 4.4), layout="constrained")
         for track in self.tracks.values():
-            track.plot(ax, against="speed", order=self.order)
-        figures.append(("startup_order2_speed", fig, ax))
-        for name, fig, ax in figures:
-            if name != "startup_order2_speed":
-                for t in (self.phases.a_end, self.phases.c_start):
-                    ax.axvline(t, color="k", ls=":", lw=0.8)
+            line = track.plot(ax, against="speed", order=self.order).lines[-1]
+            for t, marker, text in ((self.phases.a_end, "s", "A|B"), (self.phases.c_start, "D", "B|C")):
+                k = int(np.argmin(np.abs(track.time - t)))
+                ax.plot(track.speed_rpm[k], track.order(self.order)[k], marker, color=line.get_color(), ms=6,
+                        mfc="none")
+                ax.annotate(text, (track.speed_rpm[k], track.order(self.order)[k]), textcoords="offset points",
+                            xytext=(5, 5), fontsize=8, color=line.get_color())
+        ax.set_title(f"{name}: order-{o} amplitude vs speed (markers: phase boundaries)", fontsize=10)
+        figures.append((f"startup_order{o}_speed", fig, ax))
+        how = "detected" if self.phases.detected else "given"
+        for fname, fig, ax in figures:
             ax.grid(True, alpha=0.3)
-            ax.legend(loc="best", fontsize=8) if ax.get_legend_handles_labels()[0] else None
-            fig.tight_layout()
+            if fname != f"startup_order{o}_speed":
+                headroom(ax, 0.12)
+                self._mark_phases(ax, how)
+                ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.16), ncol=2, fontsize=8)
+            else:
+                ax.legend(loc="best", fontsize=8)
         if out_dir is not None:
             out = Path(out_dir)
             out.mkdir(parents=True, exist_ok=True)
-            for name, fig, _ in figures:
-                fig.savefig(out / f"{name}.png", dpi=120)
+            for fname, fig, _ in figures:
+                fig.savefig(out / f"{fname}.png", dpi=120)
         return [fig for _, fig, _ in figures]
 
+    def _mark_phases(self, ax, how: str) -> None:
+        """Shade phases A/B/C on a time axis, letter them, and label the two boundary lines."""
+        from matplotlib.transforms import blended_transform_factory
+
+        top = blended_transform_factory(ax.transData, ax.transAxes)
+        names = {"A": "A: starter", "B": "B: run-up", "C": "C: idle"}
+        for k, phase in enumerate("ABC"):
+            lo, hi = self.phases.bounds(phase)
+            ax.axvspan(lo, hi, color=("C2", "C1", "C0")[k], alpha=0.06, lw=0)
+            ax.text(0.5 * (lo + hi), 0.97, names[phase], transform=top, ha="center", va="top", fontsize=8,
+                    bbox={"boxstyle": "round,pad=0.2", "fc": "white", "ec": "0.7", "alpha": 0.8})
+        detected = how == "detected"
+        ax.axvline(self.phases.a_end, color="k", ls=":", lw=0.9,
+                   label=f"A|B at {self.phases.a_end:.3f} s ({'starter disengaged' if detected else 'given'})")
+        ax.axvline(self.phases.c_start, color="k", ls="--", lw=0.9,
+                   label=f"B|C at {self.phases.c_start:.3f} s ({'idle speed settled' if detected else 'given'})")
+
     def save_json(self, path: str | Path) -> Path:
-        path = Path(path)
-        path.write_text(json.dumps(self.to_dict(), indent=2))
-        return path
+        from cpva_mbs.fileio import write_json  # atomic, strict JSON (NaN as null with a reason)
+
+        return write_json(path, self.to_dict())
 
 
 def speed_fluctuation(theta: np.ndarray, speed: np.ndarray, samples_per_revolution: int, hop: float = 0.125):
@@ -283,6 +319,22 @@ def startup_metrics(
     )
 
 
+def detect_result_phases(result, *, tolerance: float = 0.01) -> Phases:
+    """:func:`detect_phases` of a start-up :class:`~cpva_mbs.results.Result`: the starter
+    state, the DMF primary's speed and the idle target (``meta["speed"]``, rad/s).
+
+    Raises
+    ------
+    ValueError
+        Without a starter state, or if the starter never disengages or the speed never settles.
+    """
+    engaged = result.extra.get("state:starter_engaged")
+    if engaged is None:
+        raise ValueError("phase detection needs the starter state: this run has no starter (give the phases)")
+    idle = float(result.meta.get("speed", np.nan))
+    return detect_phases(result.time, result.channel("primary", 1), engaged, idle, tolerance=tolerance)
+
+
 def analyse_startup(result, *, phases: Phases | None = None, order: float = 2.0, settle_tolerance: float = 0.01) -> StartupReport:
     """:func:`startup_metrics` of a start-up :class:`~cpva_mbs.results.Result` of a
     ``driveline`` model (channels ``primary``, ``rotor``, ``dmf_angle``; the starter state),
@@ -290,15 +342,12 @@ def analyse_startup(result, *, phases: Phases | None = None, order: float = 2.0,
     time = result.time
     speed1 = result.channel("primary", 1)
     if phases is None:
-        engaged = result.extra.get("state:starter_engaged")
-        if engaged is None:
-            raise ValueError("phase detection needs the starter state: this run has no starter (give the phases)")
-        idle = float(result.meta.get("speed", np.nan))
-        phases = detect_phases(time, speed1, engaged, idle, tolerance=settle_tolerance)
+        phases = detect_result_phases(result, tolerance=settle_tolerance)
     report = startup_metrics(
         time, result.channel("primary"),
         (speed1, result.channel("primary", 2)),
         (result.channel("rotor", 1), result.channel("rotor", 2)),
         result.channel("dmf_angle"), phases, order=order,
     )
+    report.title = str(result.meta.get("title", ""))
     return report

@@ -625,6 +625,12 @@ def _atomic_write_text(path: str | os.PathLike[str], text: str) -> Path:
     fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp",
                                dir=target.parent if str(target.parent) else ".")
     try:
+        from cpva_mbs.fileio import current_umask
+
+        try:  # the permissions of a plain open (0o666 less the umask), not mkstemp's 0o600
+            os.fchmod(fd, 0o666 & ~current_umask())
+        except OSError:
+            pass
         with os.fdopen(fd, "w", encoding="utf-8", newline="\n") as fh:
             fh.write(text)
             fh.flush()
@@ -1202,7 +1208,7 @@ def _axes(ax: Any) -> Any:
 def plot_slots(slots: Iterable[Slot], *, geom: TrapezoidGeometry | None = None,
                rotor_radius: float | None = None,
                pendulum_pose_betas: Sequence[float] | None = None, ax: Any = None,
-               show_paths: bool = True) -> Any:
+               show_paths: bool = True, title: str | None = None) -> Any:
     """Draw the rotor outline, slots, centre paths, rollers and (with ``geom``) the pendulum.
 
     Parameters
@@ -1222,6 +1228,8 @@ def plot_slots(slots: Iterable[Slot], *, geom: TrapezoidGeometry | None = None,
         Drawn into; default new Axes on a pyplot-free Figure (Agg-safe).
     show_paths : bool
         Draw the roller-centre paths (dashed) over each slot's range.
+    title : str, optional
+        Axes title (default ``"CS-CPVA slots (rotor frame)"``); name the model here.
 
     Returns
     -------
@@ -1268,11 +1276,11 @@ def plot_slots(slots: Iterable[Slot], *, geom: TrapezoidGeometry | None = None,
                 add_roller(q, sl[int(np.argmin(dist))].roller_radius, col)
             M = 0.5 * (A + B)
             ax.plot([A[0] * mm, B[0] * mm], [A[1] * mm, B[1] * mm], "-", color=col, lw=1.5,
-                    label=f"β = {float(beta):.3g} rad")
+                    label=f"pendulum at β = {float(beta):.3g} rad")
             ax.plot([M[0] * mm, G[0] * mm], [M[1] * mm, G[1] * mm], "-", color=col, lw=0.8)
             ax.plot([G[0] * mm], [G[1] * mm], "s", color=col, ms=4)
         if ax.get_legend_handles_labels()[0]:
-            ax.legend(loc="lower right", fontsize="small")
+            ax.legend(loc="center", fontsize="small")
     else:
         for s in sl:
             for par in (s.s_min, 0.5 * (s.s_min + s.s_max), s.s_max):
@@ -1281,6 +1289,6 @@ def plot_slots(slots: Iterable[Slot], *, geom: TrapezoidGeometry | None = None,
     ax.autoscale_view()
     ax.set_xlabel("x (mm)")
     ax.set_ylabel("y (mm)")
-    ax.set_title("CS-CPVA slots (rotor frame)")
+    ax.set_title(title if title is not None else "CS-CPVA slots (rotor frame)", fontsize=10)
     ax.grid(True, alpha=0.3)
     return ax

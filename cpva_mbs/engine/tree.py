@@ -436,8 +436,11 @@ def solve(
                 q_now, v_now = coordinates()
                 for s in states:
                     s.current = values[s.name]
-                if any(kernel(PYMATH, t, q_now, v_now) > 0 for _, kernel in checks):
-                    return False
+                for template, kernel in checks:
+                    value = kernel(PYMATH, t, q_now, v_now)
+                    if value > 0:  # keep the reason: the stored samples may end before t
+                        clock["stopped"] = template.format(time=t, value=value)
+                        return False
                 if symbols:
                     for s in states:
                         s.current = symbols[s.name]
@@ -466,12 +469,18 @@ def solve(
     # (``cpva-mbs simulate --json`` prints exactly one JSON object there).
     exudyn.config.suppressWarnings = True
     exudyn.config.printToConsole = False
+    interrupted = False
     try:
         success = mbs.SolveDynamic(settings, solverType=_SOLVERS[solver], showHints=False)
         if success is False:
             ok, message = False, "the solver reported failure (no convergence)"
+    except KeyboardInterrupt:  # Ctrl-C: keep what was computed, the caller reports it
+        ok, interrupted = False, True
     except Exception as exc:  # Exudyn raises its own error types; keep what was computed.
-        ok, message = False, f"the solver stopped: {exc}"
+        # Ctrl-C inside a Python callback reaches here wrapped ("returned a result with an
+        # exception set"), the KeyboardInterrupt as its cause
+        interrupted = isinstance(exc.__cause__, KeyboardInterrupt) or isinstance(exc.__context__, KeyboardInterrupt)
+        ok, message = False, "" if interrupted else f"the solver stopped: {exc}"
     finally:
         exudyn.config.printToConsole = True
     wall = time.perf_counter() - start
@@ -494,7 +503,10 @@ def solve(
         message = message or f"the state became non-finite at t = {t[first_bad]:.6g} s (solver diverged)"
         t, q, q_t, q_tt = t[:first_bad], q[:first_bad], q_t[:first_bad], q_tt[:first_bad]
     elif ok and length and t[-1] < ti.endTime - 0.5 * (output_step or step):
-        ok, message = False, f"the solver stopped early at t = {t[-1]:.6g} s"
+        ok, message = False, clock.get("stopped") or (
+            f"the solver stopped early at t = {t[-1]:.6g} s of {ti.endTime:.6g} s without reporting an error")
+    if interrupted:
+        message = f"interrupted (Ctrl-C) at t = {t[-1] if len(t) else 0.0:.6g} s of {ti.endTime:.6g} s"
     violation: dict = {}
     for body in tree.bodies:
         index, (lo, hi), name = body.coordinate, body.limits, body.name
@@ -534,6 +546,8 @@ def solve(
     }
     if violation:
         info["violation"] = dict(violation)
+    if interrupted:
+        info["interrupted"] = True
     del container  # release the C++ system before returning plain arrays
     return RawSolution(t, q, q_t, q_tt, ok, message, wall, info, state_history, diagnostics)
 

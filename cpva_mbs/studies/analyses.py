@@ -55,6 +55,9 @@ class CaseAnalysis:
     needs_baseline: ClassVar[bool] = False
     options: ClassVar[dict[str, str]] = {}
     """The ``[study.options]`` this kind reads, with their meaning."""
+    compact_results: ClassVar[bool] = False
+    """Whether its results are stored compact (:meth:`cpva_mbs.results.Result.compact`)
+    unless a full history is asked for."""
 
     def check(self, model) -> None:
         """Raise :class:`ModelError` if ``model`` cannot be analysed this way."""
@@ -65,12 +68,21 @@ class CaseAnalysis:
 
         return model.simulation.step or default_step(model), None
 
-    def simulate(self, model, failed_path: Path):
-        """Run the case; a failure raises :class:`cpva_mbs.SimulationError`."""
+    def history_key(self, model, full_history: bool = False) -> str | None:
+        """How the case's stored result is sampled, for its cache key
+        (:func:`cpva_mbs.simulate.history_key`; ``None``: full history)."""
+        from cpva_mbs.simulate import history_key
+
+        return history_key(model, full_history or not self.compact_results)
+
+    def simulate(self, model, failed_path: Path, full_history: bool = False):
+        """Run the case (compact unless ``full_history`` or the kind keeps full results); a
+        failure raises :class:`cpva_mbs.SimulationError`."""
         from cpva_mbs.simulate import simulate
 
         step, solver = self.settings(model)
-        return simulate(model, step=step, solver=solver, progress=False, failed_result_path=failed_path)
+        return simulate(model, step=step, solver=solver, progress=False, failed_result_path=failed_path,
+                        full_history=full_history or not self.compact_results)
 
     def estimate(self, model) -> float:
         """Relative cost: steps x coordinates, x5 for the implicit solver (Newton iterations;
@@ -96,7 +108,7 @@ class CaseAnalysis:
             "step_s": result.meta.get("step"),
             "solver": result.meta.get("solver"),
             "end_time_s": float(result.time[-1]),
-            "coordinates": len(result.coordinate_names),
+            "coordinates": len(result.history.get("coordinates") or result.coordinate_names),
             "morphologies": [g.morphology for g in model.absorbers],
         }
 
@@ -106,6 +118,7 @@ class AttenuationAnalysis(CaseAnalysis):
 
     kind = "attenuation"
     needs_baseline = True
+    compact_results = True
 
     def check(self, model) -> None:
         if not model.absorbers:
@@ -172,12 +185,12 @@ class StartupAnalysis(CaseAnalysis):
 
     def summarise(self, model, result, baseline, curves_path: Path, options: dict | None = None) -> dict[str, Any]:
         """``options["phases"] = [a_end, c_start]`` (s) fixes the phase bounds (the paper's
-        "about 0-0.4 s", "0.4-3 s", "after 3 s"); default: detected from the starter's
-        disengagement and the idle settling."""
+        "about 0-0.4 s", "0.4-3 s", "after 3 s"); default: the model file's ``[analysis]
+        phases``, else detected from the starter's disengagement and the idle settling."""
         from cpva_mbs.analysis.startup import Phases, analyse_startup
         from cpva_mbs.startup import absorber_summary
 
-        bounds = (options or {}).get("phases")
+        bounds = (options or {}).get("phases") or model.analysis.phases  # the study's, else the model file's
         phases = Phases(float(bounds[0]), float(bounds[1]), float(result.time[-1]), detected=False) if bounds else None
         report = analyse_startup(result, phases=phases)
         summary = {**report.to_dict(), **self._common(model, result)}

@@ -18,6 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from cpva_mbs import __version__
+from cpva_mbs.analysis.attenuation import marked_percent
 from cpva_mbs.fileio import atomic_open, write_text
 from cpva_mbs.studies.spec import slug
 
@@ -68,6 +69,8 @@ class StudyTable:
                 "status": s.get("status", "?"),
                 "percent": s.get("attenuation_percent"),
                 "paper_percent": s.get("paper_percent"),
+                "window_inside_ramp": bool(s.get("window_inside_ramp")),
+                "swing_warning": s.get("swing_warning"),
                 "orderwise": ow,
                 "max_swing_deg": math.degrees(swing) if isinstance(swing, (int, float)) else None,
                 "wall_time_s": s.get("case_wall_time_s") if s.get("case_wall_time_s") is not None else s.get("wall_time_s"),
@@ -110,28 +113,32 @@ class StudyTable:
             writer.writerow(row)
         return write_text(path, buf.getvalue())
 
-    def plot(self):
-        """Bar chart of %Att per case, ours beside the paper's where it gives one."""
+    def plot(self, title: str | None = None):
+        """Bar chart of %Att per case, ours beside the paper's where it gives one; ``title``
+        names the study."""
         import matplotlib.pyplot as plt
 
         done = [r for r in self.rows if r["status"] == "complete"]
         fig, ax = plt.subplots(figsize=(max(6.0, 0.55 * len(done) + 2), 4.2))
         x = np.arange(len(done))
-        ax.bar(x - 0.2, [r["percent"] for r in done], 0.4, label="cpva_mbs", color="C0")
+        ax.bar(x - 0.2, [r["percent"] if r["percent"] is not None else np.nan for r in done], 0.4, label="cpva_mbs",
+               color="C0")
         paper = [r["paper_percent"] if r["paper_percent"] is not None else np.nan for r in done]
         ax.bar(x + 0.2, paper, 0.4, label="paper", color="0.6")
-        ax.set_xticks(x, [r["name"] for r in done], rotation=60, ha="right", fontsize=8)
+        ax.set_xticks(x, [r["name"] + (" (window inside the ramp)" if r.get("window_inside_ramp") else "")
+                          for r in done], rotation=60, ha="right", fontsize=8)
         ax.set_ylabel("%Att [%]")
         low = min([0.0] + [r["percent"] for r in done if r["percent"] is not None])
         ax.set_ylim(min(low, 0.0), 100)
         ax.grid(True, axis="y", alpha=0.3)
         ax.legend(fontsize=8)
+        ax.set_title(f"{title + ': ' if title else ''}%Att (eq. 9) per case", fontsize=10)
         fig.tight_layout()
         return fig
 
-    def plot_sweep(self):
+    def plot_sweep(self, title: str | None = None):
         """%Att over the swept fields: a line per excitation order over one field, a heat map
-        over two. ``None`` for other sweeps."""
+        over two; ``title`` names the study. ``None`` for other sweeps."""
         import matplotlib.pyplot as plt
 
         rows = [r for r in self.rows if r["values"] and r["status"] == "complete"]
@@ -147,6 +154,7 @@ class StudyTable:
                 ax.plot(x, [r["orderwise"].get(o, np.nan) for r in rows], "s--", ms=4, label=f"order {o}")
             ax.set_xlabel(f)
             ax.set_ylabel("attenuation [%]")
+            ax.set_title(f"{title + ': ' if title else ''}attenuation over {f}", fontsize=10)
             ax.grid(True, alpha=0.3)
             ax.legend(fontsize=8)
             fig.tight_layout()
@@ -166,6 +174,7 @@ class StudyTable:
                 ax.text(j, i, f"{v:.1f}", ha="center", va="center", fontsize=7, color="w")
         ax.set_xlabel(fx)
         ax.set_ylabel(fy)
+        ax.set_title(f"{title + ': ' if title else ''}%Att over {fx} and {fy}", fontsize=10)
         fig.colorbar(im, ax=ax, label="%Att [%]")
         fig.tight_layout()
         return fig
@@ -253,8 +262,10 @@ def _num(value) -> str:
 
 
 def plot_comparison(title: str, members: list[tuple[str, dict]], cases_dir: Path):
-    """A figure in the style of the paper's Figs 13-18: one panel per morphology with its
-    rotor acceleration vs time over the bare rotor's (grey), and their spectra below.
+    """A figure in the style of the paper's Figs 13-18: per case (titled with its model) the
+    per-period envelope of the rotor acceleration over the whole run over the bare rotor's
+    (grey; steady window shaded) and the actual curves over the last excitation periods, and
+    all spectra below against engine order (Hz on top).
 
     ``members``: ``(label, summary)`` of the cases in the figure; curves are read from the
     ``_curves.npz`` files the runner wrote.
@@ -267,41 +278,67 @@ def plot_comparison(title: str, members: list[tuple[str, dict]], cases_dir: Path
         if path.exists():
             with np.load(path) as c:
                 curves.append((label, summary, {k: c[k] for k in c.files}))
+    from cpva_mbs.analysis.spectrum import base_order
+    from cpva_mbs.plots.common import (ZOOM_PERIODS, add_hz_axis, mark_window, order_axis_label, plot_envelope,
+                                       plot_zoom, zoom_start)
+
     n = max(1, len(curves))
-    fig = plt.figure(figsize=(8.5, 2.0 * n + 3.4))
-    grid = fig.add_gridspec(n + 1, 1, height_ratios=[1.0] * n + [1.6])
-    ax_f = fig.add_subplot(grid[n])
-    first = None
+    fig = plt.figure(figsize=(10.0, 2.1 * n + 4.0), layout="constrained")
+    grid = fig.add_gridspec(n + 1, 2, height_ratios=[1.0] * n + [1.7], width_ratios=[2.6, 1.0])
+    ax_f = fig.add_subplot(grid[n, :])
+    first_e = first_z = None
+    speed = None
     for k, (label, summary, c) in enumerate(curves):
-        ax_t = fig.add_subplot(grid[k], sharex=first, sharey=first)
-        first = first or ax_t
+        ax_e = fig.add_subplot(grid[k, 0], sharex=first_e, sharey=first_e)
+        ax_z = fig.add_subplot(grid[k, 1], sharex=first_z, sharey=first_e or ax_e)
+        first_e, first_z = first_e or ax_e, first_z or ax_z
         color = _COLORS.get(label, f"C{k}")
-        ax_t.plot(c["time_without"], c["acceleration_without"], lw=0.4, color="0.7", label="without CPVA")
-        ax_t.plot(c["time"], c["acceleration"], lw=0.4, color=color, label=f"{label}: %Att {summary['attenuation_percent']:.1f} %")
-        ax_t.set_ylabel("[rad/s$^2$]", fontsize=8)
-        ax_t.grid(True, alpha=0.3)
-        ax_t.legend(fontsize=7, loc="upper left")
-        if k < n - 1:
-            ax_t.tick_params(labelbottom=False)
-        else:
-            ax_t.set_xlabel("time [s]")
+        hz_per_order = float(c["spectrum_frequency"][-1] / c["spectrum_order"][-1])
+        speed = 2.0 * math.pi * hz_per_order
+        orders = [float(o) for o in (summary.get("order_amplitudes") or {"1": None})]
+        period = 1.0 / (hz_per_order * base_order(orders))
+        start = zoom_start(c["time"], period, ZOOM_PERIODS)
+        plot_envelope(ax_e, c["time_without"], c["acceleration_without"], period, color="0.6", label="without CPVA")
+        plot_envelope(ax_e, c["time"], c["acceleration"], period, color=color,
+                      label=f"{label}: %Att {marked_percent(summary.get('attenuation_percent'), summary.get('window_inside_ramp'), digits=1)}")
+        mark_window(ax_e, c["window"], label="steady window")
+        plot_zoom(ax_z, c["time_without"], c["acceleration_without"], start, color="0.6", lw=0.9)
+        plot_zoom(ax_z, c["time"], c["acceleration"], start, color=color, lw=0.9)
+        ax_e.set_title(f"{summary.get('title') or label}: per-period max/min", fontsize=8, loc="left")
+        ax_z.set_title(f"last {ZOOM_PERIODS} excitation periods", fontsize=8)
+        ax_e.set_ylabel("[rad/s$^2$]", fontsize=8)
+        for ax in (ax_e, ax_z):
+            ax.grid(True, alpha=0.3)
+            ax.tick_params(labelsize=8)
+            if k < n - 1:
+                ax.tick_params(labelbottom=False)
+            else:
+                ax.set_xlabel("time [s]", fontsize=8)
+        ax_z.tick_params(labelleft=False)
+        ax_e.legend(fontsize=7, loc="upper left", ncol=3)
         if k == 0:
-            hz_per_order = c["spectrum_frequency"][-1] / c["spectrum_order"][-1]
-            ax_f.plot(c["spectrum_order_without"] * hz_per_order, c["spectrum_amplitude_without"], lw=1.0,
-                      color="0.6", label="without CPVA")
+            ax_f.plot(c["spectrum_order_without"], c["spectrum_amplitude_without"], lw=1.0, color="0.6",
+                      label="without CPVA")
             window = c["window"]
             ax_f.set_title(f"rotor acceleration spectra over the steady window {window[0]:.2f}-{window[1]:.2f} s",
                            fontsize=9)
-        ax_f.plot(c["spectrum_frequency"], c["spectrum_amplitude"], lw=0.9, color=color,
+        ax_f.plot(c["spectrum_order"], c["spectrum_amplitude"], lw=0.9, color=color,
                   ls="--" if label.startswith("DIV") else "-", label=label)
-    ax_f.set_xlabel("frequency [Hz]")
+    if first_e is not None:
+        lo, hi = first_e.get_ylim()
+        first_e.set_ylim(lo, hi + 0.3 * (hi - lo))  # room for the legends
+    if speed is not None:
+        ax_f.set_xlabel(order_axis_label(speed))
+        add_hz_axis(ax_f, speed)
+    else:
+        ax_f.set_xlabel("engine order [-]")
     ax_f.set_ylabel("amplitude [rad/s$^2$]")
     ax_f.set_yscale("log")
     ax_f.set_ylim(bottom=1e-3)
+    ax_f.set_xlim(left=0.0)
     ax_f.grid(True, alpha=0.3)
     ax_f.legend(fontsize=8, loc="upper right")
     fig.suptitle(f"{title}: rotor angular acceleration", fontsize=11)
-    fig.tight_layout()
     return fig
 
 
@@ -319,21 +356,26 @@ def _attenuation_blocks(run, table: "StudyTable", out: Path, fig_dir: Path, file
         if r["status"] != "complete":
             rows.append([r["name"], r["label"], r["status"], _f(r["paper_percent"], 0), "", *[""] * len(table.orders), "", ""])
             continue
-        diff = r["percent"] - r["paper_percent"] if r["paper_percent"] is not None else None
-        rows.append([r["name"], r["label"], _f(r["percent"], 2), _f(r["paper_percent"], 0), _f(diff, 1, sign=True),
+        diff = r["percent"] - r["paper_percent"] if None not in (r["paper_percent"], r["percent"]) else None
+        rows.append([r["name"], r["label"], marked_percent(r["percent"], r["window_inside_ramp"], unit=""),
+                     _f(r["paper_percent"], 0), _f(diff, 1, sign=True),
                      *[_f(r["orderwise"].get(o), 2) for o in table.orders], _f(r["max_swing_deg"], 2),
                      "cached" if r["cached"] else _f(r["wall_time_s"], 1)])
     blocks.append(("table", header, rows))
     blocks.append(("p", "Order columns: order-wise attenuation 100 (1 - A_with / A_without) of the rotor "
                         "acceleration at each excitation order, %. Max swing: the largest pendulum swing "
                         "over the steady window. Wall: the case's solver time (its baseline not included)."))
+    warned = [(r["name"], r["swing_warning"]) for r in table.rows if r.get("swing_warning")]
+    if warned:  # a whirling pendulum's %Att describes no absorber: never a silent number
+        blocks.append(("h3", "Swing warnings"))
+        blocks.append(("list", [f"{n}: {t}." for n, t in warned]))
     notes = [(r["name"], r["note"]) for r in table.rows if r["note"]]
     if notes:
         blocks.append(("h3", "Where ours and the paper's differ"))
         blocks.append(("list", [f"{n}: {t}." for n, t in notes]))
     blocks += _tuning_blocks(run.summaries)
     if figures and n_ok:
-        fig = table.plot()
+        fig = table.plot(title=run.study.title)
         files["attenuation_bars"] = _save(fig, fig_dir / "attenuation.png", plt)
         blocks.append(("img", files["attenuation_bars"], "%Att per case, ours beside the paper's."))
 
@@ -424,18 +466,22 @@ def _startup_blocks(run, table: "StudyTable", out: Path, fig_dir: Path, files: d
                        [[n, *[_f(math.degrees(max(a["max_swing_rad"][p])), 2) for p in "ABC"]] for n, a in swings]))
     done = [(r["label"], run.summaries[r["name"]]) for r in table.rows if r["status"] == "complete"]
     if figures and done:
-        fig = plot_startup_comparison(done, out / "cases")
+        fig = plot_startup_comparison(done, out / "cases", title=run.study.title)
         files["startup_figure"] = _save(fig, fig_dir / "startup.png", plt)
         blocks.append(("img", files["startup_figure"], "Speeds, DMF angle and 2nd-order secondary acceleration"))
     return blocks
 
 
-def plot_startup_comparison(members: list[tuple[str, dict]], cases_dir: Path):
+def plot_startup_comparison(members: list[tuple[str, dict]], cases_dir: Path, title: str | None = None):
     """Secondary speed, DMF relative angle and the 2nd-order amplitude of the secondary's
-    acceleration vs time for several start-ups (from the runner's curves files)."""
+    acceleration vs time for several start-ups (from the runner's curves files), with the
+    phase boundaries A|B (dotted) and B|C (dashed): once, with the phases shaded and lettered,
+    when every case has the same, else per case in its colour; ``title`` names the study."""
     import matplotlib.pyplot as plt
+    from matplotlib.lines import Line2D
 
-    fig, axes = plt.subplots(3, 1, figsize=(8.5, 8.5), sharex=True)
+    fig, axes = plt.subplots(3, 1, figsize=(8.5, 9.0), sharex=True, layout="constrained")
+    bounds: list[tuple[str, float, float]] = []  # (colour, A|B, B|C) per case, s
     for k, (label, summary) in enumerate(members):
         path = cases_dir / f"{slug(summary['name'])}_curves.npz"
         if not path.exists():
@@ -450,14 +496,45 @@ def plot_startup_comparison(members: list[tuple[str, dict]], cases_dir: Path):
             if tracks:
                 name = tracks[-1].split("__", 1)[1]
                 axes[2].plot(c[f"track_time__{name}"], c[tracks[-1]], lw=0.8, color=color)
+            if "phases" in c.files:
+                bounds.append((color, float(c["phases"][0]), float(c["phases"][1])))
+    common = len({(a, b) for _, a, b in bounds}) == 1
+    limits = axes[0].get_xlim()
+    for color, a_end, c_start in bounds[:1] if common else bounds:
+        for ax in axes:
+            ax.axvline(a_end, color="k" if common else color, ls=":", lw=0.8)
+            ax.axvline(c_start, color="k" if common else color, ls="--", lw=0.8)
+    if common:  # one set of phases: shade and letter them
+        from matplotlib.transforms import blended_transform_factory
+
+        _, a_end, c_start = bounds[0]
+        end = limits[1]
+        for ax in axes:
+            top = blended_transform_factory(ax.transData, ax.transAxes)
+            for (lo, hi), name, shade in (((0.0, a_end), "A", "C2"), ((a_end, c_start), "B", "C1"),
+                                          ((c_start, end), "C", "C0")):
+                ax.axvspan(lo, hi, color=shade, alpha=0.06, lw=0)
+                ax.text(0.5 * (lo + hi), 0.97, name, transform=top, ha="center", va="top", fontsize=8)
+    axes[0].set_xlim(limits)
     axes[0].set_ylabel("secondary speed [rpm]")
     axes[1].set_ylabel("DMF angle [pi rad]")
     axes[2].set_ylabel("2nd-order accel. [rad/s$^2$]")
     axes[2].set_xlabel("time [s]")
     for ax in axes:
         ax.grid(True, alpha=0.3)
-    axes[0].legend(fontsize=7, ncol=2)
-    fig.tight_layout()
+    handles, names = axes[0].get_legend_handles_labels()
+    if bounds:
+        handles += [Line2D([], [], color="k", ls=":", lw=0.8), Line2D([], [], color="k", ls="--", lw=0.8)]
+    if common:
+        _, a_end, c_start = bounds[0]
+        names += [f"A|B at {a_end:.3f} s: end of phase A (starter)", f"B|C at {c_start:.3f} s: start of phase C (idle)"]
+    elif bounds:
+        names += ["A|B: end of phase A (starter), in the case's colour", "B|C: start of phase C (idle)"]
+    axes[0].legend(handles, names, fontsize=7, ncol=2)
+    axes[0].set_title("secondary speed", fontsize=9)
+    axes[1].set_title("DMF relative angle (secondary - primary)", fontsize=9)
+    axes[2].set_title("2nd-order amplitude of the secondary's angular acceleration", fontsize=9)
+    fig.suptitle(f"{title + ': ' if title else ''}start-ups compared", fontsize=11)
     return fig
 
 
@@ -502,7 +579,7 @@ def write_report(run, *, figures: bool = True) -> dict[str, Path]:
     if study.swept_fields:
         blocks.append(("h2", "Sweep"))
         blocks.append(("p", f"Swept: {', '.join(study.swept_fields)}; every case is in summary.csv."))
-        fig = table.plot_sweep() if figures else None
+        fig = table.plot_sweep(title=study.title) if figures else None
         if fig is not None:
             files["sweep"] = _save(fig, fig_dir / "sweep.png", plt)
             blocks.append(("img", files["sweep"], "%Att over the swept fields"))
@@ -511,6 +588,10 @@ def write_report(run, *, figures: bool = True) -> dict[str, Path]:
     if failed:
         blocks.append(("h2", "Failed cases"))
         blocks.append(("list", [f"{r['name']} ({r['status']}): {r['error']}" for r in failed]))
+    repaired = [f"{n}: {line}" for n, s in run.summaries.items() for line in s.get("repairs", [])]
+    if repaired:  # damaged files the runner found and replaced (cpva_mbs.studies.runner)
+        blocks.append(("h2", "Repaired files"))
+        blocks.append(("list", repaired))
 
     files["markdown"] = write_text(out / "report.md", _markdown(blocks, out))
     files["html"] = write_text(out / "report.html", _html(blocks, study.title))
@@ -527,7 +608,10 @@ def _index_text(table: StudyTable) -> str:
     return (
         "The index is the paper's eq. 9, %Att = (sum A_without - sum A_with) / sum A_without x 100, over the "
         "amplitudes of the rotor's angular acceleration spectrum. The paper states neither the window nor the "
-        f"band; here the window starts after the ramp's transient (e.g. {window[0]:.2f}-{window[1]:.2f} s for "
+        + ("band; here the window starts after the ramp's transient (e.g. " if not r.get("window_inside_ramp") else
+           "band; here (a quick run) the window starts INSIDE the excitation ramp, where the response is still a "
+           "transient, so the values marked 'window inside the ramp' are not comparable with the paper's (e.g. ")
+        + f"{window[0]:.2f}-{window[1]:.2f} s for "
         f"{r['name']}) and is trimmed to whole periods of the base order, the band is orders (0, {band[1]:g}] "
         "(4 x the highest excitation order, which includes the 2nd/4th-order harmonics circular pendula "
         f"generate), and the sum runs over the {r.get('bins') or 'harmonics'} of the base order. The reference "

@@ -141,7 +141,7 @@ def test_rollers_roll_without_slip_in_the_paper_case(cs_model):
     """Convergent order-1 paper case, after the ramp: the outer contacts stick (rolling);
     slip stays below 1 % of the transition velocity v_t."""
     model = replace(cs_model.with_end_time(7.0), analysis=replace(cs_model.analysis, steady_from=5.5))
-    run = cm.simulate(model, progress=False)
+    run = cm.simulate(model, step=2.5e-4, progress=False)  # the rolling contacts do not need the converged step
     after = run.time > 5.0
     v_t = cs_model.absorbers[0].friction.transition_velocity
     for roller in ("A", "B"):
@@ -167,9 +167,12 @@ def test_penetration_beyond_the_bound_fails_clearly_and_keeps_the_result(cs_mode
 
 
 def test_paper_convergent_order1_attenuates_order1(cs_model, record_property):
-    """The issue's criterion: order-1 rotor acceleration attenuated >= 85 %."""
-    run = cm.simulate(cs_model, progress=False)
-    att = cm.attenuation(run, cm.simulate_baseline(cs_model))
+    """The issue's criterion: order-1 rotor acceleration attenuated >= 85 %. The penalty model
+    at 5e-4 s (10x its converged default; the order-wise value moves < 0.2 points between the
+    two, docs/dev/roller-slot-study.md §7): the step convergence itself is the validation
+    test's (tests/validation/test_rolling_vs_penalty.py)."""
+    run = cm.simulate(cs_model, step=5e-4, progress=False)
+    att = cm.attenuation(run, cm.simulate_baseline(cs_model, step=5e-4))
     record_property("att_percent", att.percent)
     assert att.orders[0].percent >= 85.0
 
