@@ -218,8 +218,16 @@ def _simulate(args) -> int:
                              "--cache" if cache is not None else "cache folder (--cache, $CPVA_MBS_CACHE or --no-cache)")
     progress = False if args.quiet else None
     run_path = out / f"{stem}.npz"
-    result = cm.simulate(model, step=args.step, progress=progress, failed_result_path=out / f"{stem}_failed.npz",
-                         limits=limits, full_history=args.full_history)
+    failed_path = out / f"{stem}_failed.npz"
+    try:
+        result = cm.simulate(model, step=args.step, progress=progress, failed_result_path=failed_path,
+                             limits=limits, full_history=args.full_history)
+    except (SimulationError, SimulationInterrupted):
+        # the earlier complete result of this model no longer belongs to this run's output
+        for stale in (run_path, out / f"{stem}_baseline.npz", out / f"{stem}_summary.json"):
+            stale.unlink(missing_ok=True)
+        raise
+    failed_path.unlink(missing_ok=True)  # an older failure of this model is outdated now
     result.save(run_path)
     try:
         baseline = cm.simulate_baseline(model, cache=cache, step=args.step, progress=progress,

@@ -288,3 +288,28 @@ def test_study_quick_run_inside_the_ramp(models_dir, tmp_path):
     row = next(r for r in report.splitlines() if r.startswith("| pm_order1"))
     assert "(window inside the ramp)" in row and "96" in row  # never beside the paper's without the mark
     assert "(window inside the ramp)" in proc.stdout
+
+
+def test_outdated_result_files_are_removed(tmp_path):
+    """A failed run leaves no older complete result beside its _failed.npz, and a complete run
+    no older _failed.npz (the folder always shows what the last run produced)."""
+    src = Path(__file__).resolve().parents[2] / "models" / "cirelli_morphologies" / "cs_conv_order1.toml"
+    model = tmp_path / "cs.toml"
+    text = src.read_text()
+    model.write_text(text)
+    out = tmp_path / "out"
+    out.mkdir()
+    (out / "cs_failed.npz").write_bytes(b"old failure")
+    args = [sys.executable, "-m", "cpva_mbs", "simulate", str(model), "--out", str(out), "--end-time", "10",
+            "--no-plots", "--quiet", "--no-cache"]
+    ok = subprocess.run(args, capture_output=True, text=True, timeout=300)
+    assert ok.returncode == 0, ok.stderr
+    assert (out / "cs.npz").exists() and (out / "cs_summary.json").exists()
+    assert not (out / "cs_failed.npz").exists()
+    # the same model made to fail at once: penalty contact with an impossible penetration bound
+    model.write_text(text.replace('morphology = "roller_slot"',
+                                  'morphology = "roller_slot"\ncontact_model = "penalty"\nmax_penetration = 1e-9', 1))
+    bad = subprocess.run(args, capture_output=True, text=True, timeout=300)
+    assert bad.returncode == 3, bad.stderr
+    assert "max_penetration" in bad.stderr and (out / "cs_failed.npz").exists()
+    assert not (out / "cs.npz").exists() and not (out / "cs_summary.json").exists()
