@@ -76,8 +76,8 @@ def main() -> int:
     p.add_argument("--json", help="also write the per-case numbers to this JSON file")
     args = p.parse_args()
     pin_one_core()
-    end = 4.0 if args.quick else 40.0
-    steady = 2.0 if args.quick else 20.0
+    end = 1.5 if args.quick else 40.0  # --quick: a smoke run for the test that keeps this script alive
+    steady = 0.75 if args.quick else 20.0
     if args.cases:
         cases = [c.strip() for c in args.cases.split(",") if c.strip()]
         unknown = [c for c in cases if not (MODELS / "cirelli_morphologies" / f"{c}.toml").exists()]

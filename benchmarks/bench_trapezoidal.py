@@ -49,8 +49,8 @@ def _constraint_attenuation(model, sol, base):
 def main() -> int:
     args = parser(__doc__).parse_args()
     pin_one_core()
-    end = 12.0 if args.quick else 40.0
-    steady = 6.0 if args.quick else 20.0
+    end = 6.0 if args.quick else 40.0  # --quick: a smoke run for the test that keeps this script alive
+    steady = 4.0 if args.quick else 20.0
     repeat = 1 if args.quick else 3
     print(f"trapezoidal benchmark, {end:g} s simulated, one core")
     print(f"{'case':<18} {'step [s]':>9} {'wall [s]':>9} {'%Att':>8} {'order-wise [%]':>16}")
