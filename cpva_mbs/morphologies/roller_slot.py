@@ -308,10 +308,13 @@ class RollerSlotGroup(AbsorberGroup):
     NUMERICAL_DETUNING_FRACTION = 0.1
     """The penalty model's step keeps generalized-alpha's numerical detuning below this
     fraction of the design's own mistuning |n/n_target - 1| ..."""
-    NUMERICAL_DETUNING_MAX = 2e-5
-    """... and never above this (the %Att of a pendulum tuned within 0.1 % of its order moves
-    by ~6500 points per unit detuning, measured: docs/dev/roller-slot-study.md §7) ..."""
-    NUMERICAL_DETUNING_MIN = 1e-5
+    NUMERICAL_DETUNING_MAX = 2e-6
+    """... and never above this. Measured on the paper's six CS cases (40 s,
+    docs/dev/roller-slot-study.md §7): at 7e-6 (order-2 groups at 5e-5 s) the divergent
+    order-2 case's %Att was 0.56 points from its step-extrapolated value (~8e4 points per unit
+    detuning; the order-1 cases ~2e3-6e3), beyond the 0.2-point requirement; 2e-6 gives
+    order-2 groups 2.5e-5 s (1.75e-6) and order-1 groups 5e-5 s (1.8e-6) ..."""
+    NUMERICAL_DETUNING_MIN = 1e-6
     """... nor below this (a floor, so that a perfectly tuned design keeps a finite step)."""
 
     def target_order(self, excitation_orders=()) -> float | None:
