@@ -183,7 +183,10 @@ def test_sigint_during_simulate_exits_130_and_names_the_partial_result(models_di
     fcntl.ioctl(slave, termios.TIOCSWINSZ, struct.pack("HHHH", 24, 120, 0, 0))  # tqdm draws nothing 0 wide
     proc = subprocess.Popen([sys.executable, "-m", "cpva_mbs", "simulate", str(model), "--out", str(out),
                              "--no-cache", "--no-plots"], stdout=subprocess.PIPE, stderr=slave, text=True,
-                            env={k: v for k, v in os.environ.items() if k != "CPVA_MBS_NO_LIMITS"})
+                            env={k: v for k, v in os.environ.items() if k != "CPVA_MBS_NO_LIMITS"},
+                            # a background job of a non-interactive shell (CI) inherits SIGINT
+                            # ignored; a terminal's Ctrl-C reaches a process that has it default
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     os.close(slave)
     reader = _PtyReader(master)
     try:
