@@ -7,7 +7,7 @@ against a math backend (:mod:`cpva_mbs.xmath`), and named output channels. The E
 (:mod:`cpva_mbs.engine`) turns it into one ``ObjectKinematicTree``; nothing here imports Exudyn.
 
 Minimal coordinates matter for speed: they allow explicit integrators with large steps
-(EXUDYN_NOTES: RK44 at 2e-3 s runs the 40 s point-mass case in 0.2 s).
+(measured: RK44 at 2e-3 s runs the 40 s point-mass case in 0.2 s).
 """
 from __future__ import annotations
 

@@ -74,7 +74,7 @@ PYMATH = SimpleNamespace(
 
 
 def cubic_step(xm, x, x0: float, h0, x1: float, h1):
-    """Smooth cubic step of DOMAIN §4 / the papers' eq. (5).
+    """Smooth cubic step of docs/physics.md §4 / the papers' eq. (5).
 
     ``h0`` for ``x <= x0``, ``h1`` for ``x >= x1`` and ``h0 + (h1-h0) z^2 (3-2z)`` with
     ``z = (x-x0)/(x1-x0)`` in between. ``x0 < x1`` are plain numbers.

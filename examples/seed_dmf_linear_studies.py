@@ -1,4 +1,4 @@
-"""The seed paper's linear studies of a DMF with a CPVA on its secondary (DOMAIN §6).
+"""The seed paper's linear studies of a DMF with a CPVA on its secondary (docs/physics.md §6).
 
 Writes three figures to OUT (default results/seed_linear/):
   * campbell.png      natural frequencies vs speed with the order-2 line (eigenvalue veering)

@@ -19,7 +19,7 @@ explanations (:attr:`LinearSystem.dof_descriptions`): ``"rotor"`` (h), ``"DMF pr
 (h1), ``"DMF secondary"`` (h2), a chain's body names (e.g. ``"I3 crank 1"``), and
 ``"pendulum k swing"`` for phi_k, numbered over all groups.
 
-Linearisation (re-derived from DOMAIN §2's kinetic energy plus the pendulum's own inertia)
+Linearisation (re-derived from docs/physics.md §2's kinetic energy plus the pendulum's own inertia)
 ---------------------------------------------------------------------------------------
 Kinetic energy, with ``J_c`` the carrier inertia (``J2`` or ``J``)::
 
@@ -54,7 +54,7 @@ or, for a rigid rotor (DOF 0), ``C[0, 0] = c_ground`` and no spring. The engine 
 on the primary (DMF) or the rotor (rigid): ``e = [1, 0, ...]``. A chain gives its own rotor
 block (M, C, K of its bodies) and torque input vector; the pendula add to its carrier body as
 above. Pendula are coupled only to the carrier. For one pendulum on a DMF this is exactly
-DOMAIN §6's M and K.
+docs/physics.md §6's M and K.
 
 Notes on the derivation:
 
@@ -66,7 +66,7 @@ Notes on the derivation:
 * Damping to ground ``c_a (Omega + h1')`` has a constant part ``c_a Omega`` that the mean
   torque ``T0`` balances; only ``c_a h1'`` remains in the oscillation equations.
 * Tuned order on a non-moving carrier: ``n_i^2 = K_ii / (M_ii Omega^2) = R_i L_i /
-  (L_i^2 + rho_i^2)`` (``sqrt(R/L)`` for a point mass, DOMAIN §2).
+  (L_i^2 + rho_i^2)`` (``sqrt(R/L)`` for a point mass, docs/physics.md §2).
 * ``M`` is positive definite whenever ``J_c > 0`` (the Schur complement of the pendulum
   block is ``J_c + sum m_i R_i^2 rho_i^2 / (L_i^2 + rho_i^2)``). ``K`` has exactly one
   zero eigenvalue for ``Omega > 0``: the free-free rigid-body rotation.
@@ -121,7 +121,7 @@ __all__ = [
 
 RPM = math.pi / 30.0  # rad/s per rpm
 
-# Seed paper ("dmf-cpva-linear-analysis", DOMAIN §6), SI.
+# Seed paper ("dmf-cpva-linear-analysis", docs/physics.md §6), SI.
 SEED_STIFFNESS = 20.0 * 180.0 / math.pi  # 20 N m/deg in N m/rad
 SEED_TORQUE = 40.0  # N m
 SEED_SPEED_RPM = 300.0  # rpm

@@ -1,6 +1,6 @@
 """Engine start-up analysis: phases A/B/C and the start-up paper's metrics.
 
-Phases (DOMAIN §7): A driven by the starter (from t = 0 to the starter's disengagement),
+Phases (docs/physics.md §7): A driven by the starter (from t = 0 to the starter's disengagement),
 B transition (run-up through the DMF resonance), C idle (from the time the cycle-mean speed
 settles for good). Detected from the run's ``starter_engaged`` state and its speed, or given.
 

@@ -3,7 +3,7 @@
 Pure NumPy/SciPy geometry; no Exudyn, no physics. SI units inside (m, rad); the SVG and DXF
 exports are in mm.
 
-Background (DOMAIN.md §4, paper §2.2)
+Background (docs/physics.md §4, paper §2.2)
 ------------------------------------
 Each link of the trapezoidal four-bar (:mod:`cpva_mbs.design.trapezoidal`) is replaced by a
 roller whose centre is joined to the pendulum at A (or B). The roller rolls in a kidney-shaped
@@ -950,7 +950,7 @@ def slots_for_trapezoid(geom: TrapezoidGeometry, roller_radius: float, clearance
     Parameters
     ----------
     geom : TrapezoidGeometry
-        The four-bar (DOMAIN §3): A0, B0 = (∓a, r), links of length ``l'``.
+        The four-bar (docs/physics.md §3): A0, B0 = (∓a, r), links of length ``l'``.
     roller_radius : float
         ``r`` (m).
     clearance : float

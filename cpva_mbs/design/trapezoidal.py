@@ -2,7 +2,7 @@
 
 Pure NumPy/SciPy; no Exudyn. SI units throughout (m, kg, kg m^2, rad, s).
 
-Geometry (DOMAIN.md §3, *reconstructed* from the paper's Table 2)
+Geometry (docs/physics.md §3, *reconstructed* from the paper's Table 2)
 -----------------------------------------------------------------
 A four-bar linkage symmetric about the y axis of the rotor frame (origin on the rotor axis):
 

@@ -1,4 +1,4 @@
-"""Point-mass tuning rules (DOMAIN §2). Pure functions, SI units."""
+"""Point-mass tuning rules (docs/physics.md §2). Pure functions, SI units."""
 from __future__ import annotations
 
 import math
@@ -22,7 +22,7 @@ def cancelling_amplitude(
 ) -> float:
     """Undamped swing amplitude (rad) at which ``count`` pendula tuned to the excitation order
     cancel a torque of amplitude ``torque_amplitude`` (N m) at rotor speed ``speed`` (rad/s):
-    ``Phi = T / (N m r' (r'+rho) Omega^2)`` (DOMAIN §2, linear theory)."""
+    ``Phi = T / (N m r' (r'+rho) Omega^2)`` (docs/physics.md §2, linear theory)."""
     return torque_amplitude / (count * mass * pivot_radius * (pivot_radius + length) * speed**2)
 
 

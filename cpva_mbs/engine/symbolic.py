@@ -2,7 +2,7 @@
 
 Kernels written against :mod:`cpva_mbs.xmath` are recorded once into an Exudyn expression tree
 (``exudyn.symbolic``), which the C++ solver evaluates each call without Python (~0.23 us a
-call, EXUDYN_NOTES). Exudyn's own converter sizes vector arguments as empty, so indexing
+call, measured). Exudyn's own converter sizes vector arguments as empty, so indexing
 ``q[i]`` fails; :func:`record_vector_function` records with correctly sized vectors.
 """
 from __future__ import annotations

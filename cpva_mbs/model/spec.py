@@ -33,7 +33,7 @@ class Excitation:
 
     ``Omega0`` is the rotor's nominal speed (rad/s); the excitation frequencies stay fixed
     while the free rotor's speed may drift. ``ramp`` is the cubic step from 0 at t = 0 to 1 at
-    ``ramp_time`` (DOMAIN §5).
+    ``ramp_time`` (docs/physics.md §5).
 
     Parameters
     ----------

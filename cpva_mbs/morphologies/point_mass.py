@@ -1,7 +1,7 @@
 """Point-mass pendulum (PM-CPVA): a mass on a massless rod hinged to the rotor.
 
 Pivot at radius r' (``pivot_radius``), mass m at distance rho (``length``) from the pivot,
-swing angle phi relative to the rotor. Equation of motion (DOMAIN §2):
+swing angle phi relative to the rotor. Equation of motion (docs/physics.md §2):
 ``rho (theta'' + phi'') + r' theta'' cos(phi) + r' theta'^2 sin(phi) = -c phi' / (m rho)``.
 Linear tuning order ``n = sqrt(r'/rho)``.
 """
@@ -86,7 +86,7 @@ class PointMassGroup(AbsorberGroup):
     def build(self, tree: TreeSystem, mount: int, label: str) -> None:
         for k, angle in enumerate(self.pendulum_angles()):
             # Radial unit vector of this pendulum in the rotor frame; y is the symmetry line
-            # of the first pendulum (DOMAIN §1).
+            # of the first pendulum (docs/physics.md §1).
             ex, ey = -math.sin(angle), math.cos(angle)
             index = tree.add_link(
                 Link(

@@ -1,4 +1,4 @@
-"""Constructive roller-in-slot pendulum (CS-CPVA), paper §2.2 and DOMAIN §4.
+"""Constructive roller-in-slot pendulum (CS-CPVA), paper §2.2 and docs/physics.md §4.
 
 Each link of the trapezoidal four-bar is replaced by a roller (radius r, mass m_r, inertia
 I_r) joined to the pendulum body at A (or B) by an ideal revolute joint, rolling in a kidney

@@ -1,6 +1,6 @@
 """Trapezoidal bifilar pendulum (T-CPVA): a body carried by two links (a four-bar linkage).
 
-Geometry and design live in :mod:`cpva_mbs.design.trapezoidal` (DOMAIN §3). In the simulation
+Geometry and design live in :mod:`cpva_mbs.design.trapezoidal` (docs/physics.md §3). In the simulation
 the body is exact: its pose is the closed-loop four-bar solution as a function of the swing
 coordinate beta (rotation of link A0A from the central pose), and its kinetic energy
 ``1/2 A w^2 + B w beta' + 1/2 C beta'^2`` (w: rotor rate) enters Lagrange's equations through

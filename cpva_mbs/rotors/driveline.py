@@ -1,6 +1,6 @@
 """Engine driveline for start-up: a chain of inertias with a DMF, starter and cylinders.
 
-The start-up paper's eq. (7) (DOMAIN §7): inertias I1..In on one axis, neighbours joined by
+The start-up paper's eq. (7) (docs/physics.md §7): inertias I1..In on one axis, neighbours joined by
 shafts (stiffness K_i, relative damping), each inertia damped to ground, and one neighbour
 pair joined by the DMF element of :mod:`cpva_mbs.rotors.dmf_elements` (multistage arc
 springs, stick-slip hysteresis, end stop) instead of a shaft. A shaft of infinite stiffness

@@ -1,5 +1,5 @@
 """DMF rotor in simulation and the linear analysis of whole models, against independent
-references: DOMAIN §6 matrices written out here, Exudyn's own linearisation of the built
+references: docs/physics.md §6 matrices written out here, Exudyn's own linearisation of the built
 model, the Coulomb-damped oscillator's closed-form decay, and the linear forced response."""
 from __future__ import annotations
 

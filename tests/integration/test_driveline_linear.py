@@ -72,7 +72,7 @@ def _chain_from_file(path: Path, *, dmf_stiffness: float | None = None):
 
 
 def _with_point_mass_pendula(path: Path, M, K, secondary: int):
-    """Append the file's point-mass pendula on the secondary (DOMAIN §2 / §6 terms, rod length
+    """Append the file's point-mass pendula on the secondary (docs/physics.md §2 / §6 terms, rod length
     from the tuning order, L = r'/n^2) at the file's idle speed."""
     data = tomllib.loads(path.read_text())
     omega = data["rotor"]["speed_rpm"] * RPM

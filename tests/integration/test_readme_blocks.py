@@ -37,7 +37,7 @@ def test_model_file_example_loads_as_the_paper_pm_design(tmp_path):
     path.write_text(block)
     model = cm.load_model(path)
     (group,) = model.absorbers
-    # tuning_order 1 with r' = 36.21 mm: rho = r'/n^2 = r' (DOMAIN: the paper's order-1 PM row)
+    # tuning_order 1 with r' = 36.21 mm: rho = r'/n^2 = r' (docs/physics.md §2: the paper's order-1 PM row)
     assert group.design().linear_order == pytest.approx(1.0, abs=1e-12)
     assert group.design().equivalent_length == pytest.approx(0.03621, rel=1e-12)
     assert model.rotor.inertia == 0.06 and model.excitation.amplitudes == (5.698,)

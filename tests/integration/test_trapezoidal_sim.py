@@ -2,7 +2,7 @@
 
 References: the paper's Table 2 orders, the exact energy-integral order vs amplitude
 (cpva_mbs.design, quadrature of the exact loop closure, no simulation), the closed-form linear
-frequency response (derived below from the T's own Lagrangian, and DOMAIN §2's with the
+frequency response (derived below from the T's own Lagrangian, and docs/physics.md §2's with the
 Euler–Savary equivalent point mass), a redundant constrained Exudyn model
 (tests/reference/t_constraint_model.py: open chain + distance constraint, generalized-α), and
 conservation of energy and angular momentum.
@@ -35,7 +35,7 @@ SPEED_RPM = 875.0
 OMEGA = SPEED_RPM * math.pi / 30
 PAPER = MODELS / "cirelli_morphologies"
 
-TABLE2_ORDERS = {  # linear orders of the paper's Table 2 rows with I_G (DOMAIN §3)
+TABLE2_ORDERS = {  # linear orders of the paper's Table 2 rows with I_G (docs/physics.md §3)
     "t_conv_order1": 0.9987,
     "t_conv_order2": 1.9980,
     "t_dive_order1": 0.9980,
@@ -170,7 +170,7 @@ def test_small_amplitude_forced_response_matches_linear_theory(record_property):
     assert swing == pytest.approx(swing_expected, rel=0.01)
     assert abs(acc - torque / J) / acc > 0.05  # the bare rotor is far away: the test can fail
 
-    # DOMAIN §2's closed form with the Euler–Savary equivalent point mass.
+    # docs/physics.md §2's closed form with the Euler–Savary equivalent point mass.
     d = group.design()
     n = d.linear_order
     ja = N * d.equivalent_mass * (d.equivalent_pivot_radius + d.equivalent_length) ** 2
@@ -275,7 +275,7 @@ def test_paper_case_attenuation(name, record_property):
     Why 90 % should hold, and how close it is: Table 2's rows are tuned 0.10-0.13 % below the
     excitation order (0.9987, 1.9980, 0.9980, 1.9977 with I_G); at the steady swing the
     amplitude softening of test 1 detunes them further (conv order 2 at Phi = 0.10 rad:
-    n = 1.9961). DOMAIN §2's linear formula evaluated at that amplitude-dependent order,
+    n = 1.9961). docs/physics.md §2's linear formula evaluated at that amplitude-dependent order,
     J / |J + sum J_a n^2/(n^2 - nu^2)|, predicts the residual: the order-1 pairs
     (J_a n^2 = 0.015 kg m^2) leave 1.5-3 %, but an order-2 pair (m_G shared by the pair as the
     model files say, J_a n^2 = 0.011 kg m^2 against J = 0.06) leaves 9 % (90.8 % predicted,
@@ -295,7 +295,7 @@ def test_paper_case_attenuation(name, record_property):
     # The bare rotor: T/J at each order (the baseline is what the attenuation is against).
     for o, amp in zip(att.orders, model.excitation.amplitudes):
         assert o.without_absorbers == pytest.approx(amp / J, rel=2e-3)
-    # Prediction: DOMAIN §2's undamped linear formula with every group at its amplitude-
+    # Prediction: docs/physics.md §2's undamped linear formula with every group at its amplitude-
     # dependent order n_g(Phi_g) (exact energy integral, design module), Phi_g the steady
     # equivalent swing amplitude of the simulation. It neglects the harmonics the pendula
     # generate and I_G's 0.2 % effect on the coupling (test 2), so 1 point is allowed.

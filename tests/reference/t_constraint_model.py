@@ -141,7 +141,7 @@ def simulate_constraint_model(
 ) -> ConstraintSolution:
     """Integrate the constrained model from rest in the rotor frame at rotor speed ``speed``
     (rad/s). Torque on the rotor ``T(t) = s(t) * sum T_i sin(n_i speed t)`` (N m) with s the
-    cubic step from 0 at t = 0 to 1 at ``ramp_time`` (s) (DOMAIN §5).
+    cubic step from 0 at t = 0 to 1 at ``ramp_time`` (s) (docs/physics.md §5).
 
     ``step`` (s) is the fixed generalized-alpha step (second order: errors fall 4x per
     halving); ``spectral_radius`` its rho_inf. 1 (no numerical damping) suits short free

@@ -64,7 +64,7 @@ def test_normal_force_paper_law_linear_damping_branch():
 
 def test_paper_values_in_si():
     p = ContactParameters.paper()
-    assert p.stiffness == pytest.approx(4.17e8, rel=1e-3)  # DOMAIN §1
+    assert p.stiffness == pytest.approx(4.17e8, rel=1e-3)  # docs/physics.md §1
     assert p.stiffness == pytest.approx(2.4e5 * 1000.0**1.08, rel=1e-12)
     assert p.damping == pytest.approx(1e9, rel=1e-12)  # 1 N s/mm^3 -> N s/m^3
     assert (p.exponent, p.damping_exponent, p.indentation_exponent) == (1.08, 1.0, 2.0)
@@ -102,7 +102,7 @@ def test_normal_force_never_pulls():
 def test_static_penetration_inverts_the_elastic_law():
     p = ContactParameters.paper()
     delta = static_penetration(900.0, p)
-    assert 1e-6 < delta < 2e-5  # DOMAIN §4: ~5 µm at ~0.9 kN
+    assert 1e-6 < delta < 2e-5  # docs/physics.md §4: ~5 µm at ~0.9 kN
     assert float(normal_force(xm, delta, 0.0, p)) == pytest.approx(900.0, rel=1e-12)
 
 
@@ -419,7 +419,7 @@ def test_paper_stiffness_is_of_the_order_of_a_plausible_roller():
     """Reported, not a paper match: the paper's roller geometry is not given.
 
     Order-1 convergent CS: link l' = 25.41 mm -> load-bearing slot edge of radius l' + r about
-    the fixed pivot; a 10 mm roller, 5 mm rolling width, ~0.9 kN per roller (DOMAIN §4).
+    the fixed pivot; a 10 mm roller, 5 mm rolling width, ~0.9 kN per roller (docs/physics.md §4).
     """
     D2 = 10e-3
     D1 = 2 * (25.41e-3 + D2 / 2)

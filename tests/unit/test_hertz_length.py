@@ -113,6 +113,10 @@ def test_doubling_the_load_needs_a_slightly_longer_roller_as_line_contact_predic
 
     rho = brentq(condition, 0.5, 2.0, xtol=1e-14)
     assert L2 / L1 == pytest.approx(rho, rel=1e-8)
+    # and the derived ratio lies where the docstring's argument puts it: longer than 1 (more load
+    # needs a longer roller for the same law) yet short of the constant-bracket value
+    # 2^(1 - 1/m1) = 1.052, since the logarithmic bracket grows with the load; a sign or
+    # exponent error in the inverse fails this independently of brentq's root above
     assert 1.0 < L2 / L1 < 2 ** (1 - 1 / PAPER_M)
 
 

@@ -1,7 +1,7 @@
 """The paper's point-mass cases (Cirelli et al., Table 2, 40 s, 875 rpm).
 
 The paper reports %Att = 96 % for PM at order 1 and order 2 (Adams, its own window and band).
-The issue's criterion is the order-wise attenuation >= 95 %: linear theory (DOMAIN §2) puts
+The issue's criterion is the order-wise attenuation >= 95 %: linear theory (docs/physics.md §2) puts
 the tuned pendulum's anti-resonance exactly at the excitation order, so only the pendula's
 amplitude-dependent detuning (~Phi^2/16 = 5e-4 at Phi = 0.09 rad) leaves a residual, which
 is far below 5 %. %Att is reported; its value depends on the band (see README).

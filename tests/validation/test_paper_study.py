@@ -7,7 +7,7 @@ Criteria (issue 6), each with its physical reason:
   leaves a residual (tests/validation/test_paper_point_mass.py).
 * T, order-wise >= 90 % in the single-order cases (convergent and divergent, orders 1 and 2):
   Table 2 tunes the T rows 0.10-0.13 % below the order and the swing detunes them further;
-  DOMAIN §2's linear formula at the amplitude-dependent order predicts 90.8-98.5 %
+  docs/physics.md §2's linear formula at the amplitude-dependent order predicts 90.8-98.5 %
   (tests/integration/test_trapezoidal_sim.py checks each value to 1 point). In the combined
   convergent case the order-1 pair's negative inertia at order 2 lowers the prediction to
   89.2 %, so the 90 % bound is not applied there.
