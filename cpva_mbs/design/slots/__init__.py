@@ -45,6 +45,7 @@ is ``dist(q, mid-line segment) − c/2`` (:meth:`Slot.contact`). For a circular 
 ``l'`` about A0 and ``ρ = |q − A0|`` this is ``δ_outer = (ρ + r) − (l' + r) = ρ − l'`` and
 ``δ_inner = (l' − r − c) − (ρ − r) = l' − c − ρ`` (:func:`circular_slot_gap`).
 """
+from cpva_mbs.design.slots.bifilar import TranslatedPath, bifilar_slots, slot_separation, translated_path
 from cpva_mbs.design.slots.contact import (
     CapGap,
     EdgeGap,
@@ -70,6 +71,7 @@ __all__ = [
     "CentrePath",
     "CircularPath",
     "ParametricPath",
+    "TranslatedPath",
     "DenmanPath",
     "DENMAN_SHAPES",
     "denman_lambda",
@@ -86,6 +88,9 @@ __all__ = [
     "circular_cap_gap",
     "path_gap",
     "slots_for_trapezoid",
+    "bifilar_slots",
+    "slot_separation",
+    "translated_path",
     "export_svg",
     "export_dxf",
     "plot_slots",
