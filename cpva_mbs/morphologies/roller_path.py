@@ -35,10 +35,36 @@ is constant, ``A = M |p - d_eff e_r|^2 + const`` with ``M = m_G + 2 m_r`` and
 * the order against amplitude is ``sqrt(M/C)`` times
   :func:`cpva_mbs.design.path_order.path_order_vs_amplitude` of the effective centre.
 
-Only the rolling model exists: penalty contact needs the rollers' curvilinear coordinates along
-a general slot (normal gap and slip on the offset curves), which are not modelled. Contact
-forces are not recovered (the slot travel is checked: a swing reaching ``max_travel`` fails the
-run with condition ``"slot_travel"``).
+Contact models (``contact_model``, the vocabulary of :mod:`cpva_mbs.morphologies.roller_slot`):
+
+* ``"rolling"`` (default): the one-coordinate body above (:class:`PoseBody` with the fitted
+  A, B, C) on the explicit default solver. Contact forces are not recovered; a swing reaching
+  ``max_travel`` fails the run with condition ``"slot_travel"``.
+* ``"penalty"``: per roller the polar chain of the roller-slot model -- a revolute ``phi`` about
+  that roller's vertex centre of curvature (the mid-point path's, ``c0 = (R0 - rho0) e_r``,
+  shifted by ``+-h e_t``), a prismatic ``rho`` along the radius and the roller's spin ``psi`` --
+  with the body on a revolute at roller A's centre and an ideal pin to roller B's centre
+  (generalized-alpha). Each roller centre's slot edge is its path in polar form about that
+  centre, ``R(phi)`` (the same function for both rollers: translated copies about translated
+  centres), fitted with its arc length ``S(phi)`` as power series
+  (:func:`cpva_mbs.contact.curved_slot.fit_polar_edge`, checked single-valued). Outer edge:
+  penetration ``(rho - R) cos(delta)``, ``tan(delta) = R'/R``, Choi normal force and the
+  stick-slip law on the slip at the contact point, its stiction anchor on
+  ``sigma = S(phi) + r (phi + psi)``; inner edge ``slot_clearance`` inside (regularised Coulomb);
+  circular end caps on the slot's mid-line at ``max_travel`` (:mod:`cpva_mbs.contact.curved_slot`).
+  On a circle every term is the roller-slot model's. The swing channel is the linearised arc
+  length ``rho0 phi_A`` (m; ``S(phi) - rho0 phi = O(phi^5)``: 3e-4 of a 20 mm swing on the
+  shipped tautochrone, exact on a circle); the exact ``S(phi_A)`` is the diagnostic
+  ``<pendulum>.arc_length``. Per roller ``<pendulum>.A.penetration``, ``inner_penetration``,
+  ``cap_penetration``, ``normal_force`` (N per real roller), ``slip_velocity`` and ``stick``
+  as roller_slot's; a penetration beyond ``max_penetration`` fails the run. The default step
+  keeps generalized-alpha's period error at roller_slot's budget (:meth:`RollerPathGroup.max_step`).
+  Against the rolling model (tests/integration/test_roller_path_penalty.py) a free swing agrees
+  to 4e-4 of the amplitude over 2 periods: the ~1 um contact compliance lengthens the period by
+  3e-5.
+* ``"auto"``: rolling, and the whole run again with penalty contact if the rolling run fails
+  its validity check -- here only the slot travel, since the rolling model recovers no
+  contact forces (lift-off or sliding are not detected).
 """
 from __future__ import annotations
 
@@ -48,14 +74,31 @@ from typing import ClassVar
 
 import numpy as np
 
+from cpva_mbs.contact.curved_slot import (
+    PolarEdge,
+    cap_penetration,
+    edge_generalised_forces,
+    edge_kinematics,
+    fit_polar_edge,
+)
+from cpva_mbs.contact.friction import FrictionParameters, coulomb_force, friction_force
+from cpva_mbs.contact.normal import ContactParameters, normal_force
 from cpva_mbs.design.slots.denman import DENMAN_SHAPES, DenmanPath, denman_lambda
 from cpva_mbs.errors import ModelError
-from cpva_mbs.mechanics import Channel, InertiaPolynomials, Link, PoseBody, TreeSystem
+from cpva_mbs.mechanics import Channel, InertiaPolynomials, Link, PinJoint, PoseBody, TreeSystem
 from cpva_mbs.model import checks
 from cpva_mbs.model.checks import assign
 from cpva_mbs.model.linear import LinearBody
 from cpva_mbs.model.reader import Section
 from cpva_mbs.morphologies.base import AbsorberGroup, DesignSummary
+from cpva_mbs.morphologies.slot_contact import (
+    RollingThenPenalty,
+    check_contact_friction,
+    contact_friction_tables,
+    read_contact_friction,
+)
+from cpva_mbs.morphologies.roller_slot import _RollerContact
+from cpva_mbs.options import CONTACT_MODELS
 
 __all__ = ["RollerPathGroup"]
 
@@ -64,7 +107,7 @@ MAX_TUNING_ORDER = 20.0
 
 
 @dataclass(frozen=True)
-class RollerPathGroup(AbsorberGroup):
+class RollerPathGroup(RollingThenPenalty, AbsorberGroup):
     """``count`` bifilar roller pendula whose roller centres follow a Denman path (SI units).
 
     Parameters
@@ -99,8 +142,18 @@ class RollerPathGroup(AbsorberGroup):
         rad (file: ``angle_offset_deg``).
     initial_swing : float
         Arc length at t = 0 (m).
+    damping : float
+        Viscous damping on the arc-length coordinate ``s`` (N s/m), e.g. rolling resistance.
     contact_model : str
-        ``"rolling"`` only.
+        ``"rolling"`` (default), ``"penalty"`` or ``"auto"`` (module notes).
+    slot_clearance : float
+        Slot width minus roller diameter (m), as roller_slot (default 2e-5).
+    contact : ContactParameters
+        Normal contact law of the penalty model (default the paper's, as roller_slot).
+    friction : FrictionParameters
+        Stick-slip friction of the penalty model (default the paper's).
+    max_penetration : float
+        A penetration beyond this fails a penalty run (m, default 1e-4).
     """
 
     morphology: ClassVar[str] = "roller_path"
@@ -123,9 +176,19 @@ class RollerPathGroup(AbsorberGroup):
     angle_offset: float = 0.0
     initial_swing: float = 0.0
     contact_model: str = "rolling"
+    damping: float = 0.0
+    slot_clearance: float = 2e-5
+    contact: ContactParameters = field(default_factory=ContactParameters.paper)
+    friction: FrictionParameters = field(default_factory=FrictionParameters.paper)
+    max_penetration: float = 1e-4
     _cache: dict = field(default_factory=dict, init=False, repr=False, compare=False, hash=False)
 
-    CONTACT_MODELS: ClassVar[tuple[str, ...]] = ("rolling",)
+    CONTACT_MODELS: ClassVar[tuple[str, ...]] = CONTACT_MODELS
+    """``"rolling"``: ideal rolling, one coordinate per pendulum (the default: the rolling model
+    recovers no contact forces, so ``"auto"`` could only hand over at a slot end);
+    ``"penalty"``: rollers held by penalty contact and stick-slip friction (three coordinates
+    per roller); ``"auto"``: rolling, and the whole run again with penalty contact if the
+    rolling run reaches a slot end (:func:`cpva_mbs.simulate.simulate`)."""
 
     ROLLING_MARGIN = 0.1
     """Fraction of ``max_travel`` beyond each slot end covered by the inertia fit, so that a
@@ -159,11 +222,16 @@ class RollerPathGroup(AbsorberGroup):
         checks.boolean(self.simulate_each, "simulate_each")
         assign(self, "angle_offset", checks.number(self.angle_offset, "angle_offset_deg", unit="deg"))
         assign(self, "initial_swing", checks.number(self.initial_swing, "initial_swing", unit="m"))
-        if self.contact_model != "rolling":
-            raise ModelError(
-                f"only 'rolling' is available for a roller_path group, got {self.contact_model!r}: penalty "
-                "contact would need the rollers' curvilinear coordinates along a general slot (gap and slip on "
-                "the offset curves), which are not modelled", field="contact_model")
+        assign(self, "damping", checks.number(self.damping, "damping", nonnegative=True, unit="N s/m"))
+        checks.string(self.contact_model, "contact_model", choices=self.CONTACT_MODELS)
+        assign(self, "slot_clearance", checks.number(self.slot_clearance, "slot_clearance", nonnegative=True,
+                                                     unit="m"))
+        check_contact_friction(self.contact, self.friction)
+        assign(self, "max_penetration", checks.number(self.max_penetration, "max_penetration", positive=True,
+                                                      unit="m"))
+        if not self.slot_clearance < self.roller_radius:
+            raise ModelError(f"slot_clearance: expected 0 <= clearance < roller radius = {self.roller_radius} m, "
+                             f"got {self.slot_clearance}", field="slot_clearance")
         # the group's own checks (they need the derived path)
         nu2 = self.effective_order_squared
         if not nu2 > 0.0:
@@ -188,6 +256,13 @@ class RollerPathGroup(AbsorberGroup):
         if abs(self.initial_swing) >= self.max_travel:
             raise ModelError(f"initial_swing: expected |s0| < max_travel = {self.max_travel} m, got "
                              f"{self.initial_swing}", field="initial_swing")
+        if self.contact_model != "rolling":
+            # the penalty model's roller coordinates (rho, psi) need the rollers' mass and inertia
+            for key in ("roller_mass", "roller_inertia"):
+                if not getattr(self, key) > 0.0:
+                    raise ModelError(f"{key}: expected > 0 with contact_model = {self.contact_model!r} (the rollers "
+                                     f"are bodies of the penalty model), got {getattr(self, key)}", field=key)
+            self.polar_edge()  # the penalty model's slot edge must be single-valued in polar form
 
     # -- model file ----------------------------------------------------------------------
     @classmethod
@@ -212,19 +287,20 @@ class RollerPathGroup(AbsorberGroup):
         r_mass = sec.number("roller_mass", nonnegative=True, unit="kg")
         r_inertia = sec.number("roller_inertia", 0.5 * r_mass * radius ** 2, nonnegative=True, unit="kg m^2")
         travel = sec.number("max_travel", positive=True, unit="m")
-        contact_model = sec.string("contact_model", "rolling")
-        if contact_model != "rolling":
-            raise sec.error("contact_model", f"only 'rolling' is available for a roller_path group, got "
-                            f"{contact_model!r}: penalty contact would need the rollers' curvilinear coordinates "
-                            "along a general slot, which are not modelled")
+        contact_model = sec.string("contact_model", "rolling", choices=cls.CONTACT_MODELS)
+        clearance = sec.number("slot_clearance", 2e-5, nonnegative=True, unit="m")
+        contact, friction = read_contact_friction(sec)
+        max_pen = sec.number("max_penetration", 1e-4, positive=True, unit="m")
         each = sec.boolean("simulate_each", False)
         offset_deg = sec.number("angle_offset_deg", 0.0, unit="deg")
         swing0 = sec.number("initial_swing", 0.0, unit="m")
+        damping = sec.number("damping", 0.0, nonnegative=True, unit="N s/m")
         sec.done(extra_allowed=("morphology",))
         return sec.construct(cls, count, mass, inertia, rho0, spacing, radius, r_mass, r_inertia, travel,
                              shape=shape, lam=lam, vertex_radius=vertex, tuning_order=order, mass_offset=offset,
                              simulate_each=each, angle_offset=math.radians(offset_deg), initial_swing=swing0,
-                             contact_model=contact_model)
+                             contact_model=contact_model, damping=damping, slot_clearance=clearance,
+                             contact=contact, friction=friction, max_penetration=max_pen)
 
     def to_dict(self) -> dict:
         """The group's ``[[absorbers]]`` table (``tuning_order`` or ``vertex_radius`` as given)."""
@@ -235,7 +311,10 @@ class RollerPathGroup(AbsorberGroup):
                "roller_mass": self.roller_mass, "roller_inertia": self.roller_inertia,
                "max_travel": self.max_travel, "contact_model": self.contact_model,
                "simulate_each": self.simulate_each, "angle_offset_deg": checks.to_degrees(self.angle_offset),
-               "initial_swing": self.initial_swing}
+               "initial_swing": self.initial_swing, "damping": self.damping,
+               "slot_clearance": self.slot_clearance,
+               **contact_friction_tables(self.contact, self.friction),
+               "max_penetration": self.max_penetration}
         return {k: v for k, v in out.items() if v is not None}
 
     # -- derived quantities --------------------------------------------------------------
@@ -350,7 +429,7 @@ class RollerPathGroup(AbsorberGroup):
     def linear_model(self):
         p = self.rolling_inertia()
         a0, b0, c0 = p.values(0.0)
-        return LinearBody(a0, b0, c0, -p.coefficients[0][2], 0.0, self.count)
+        return LinearBody(a0, b0, c0, -p.coefficients[0][2], self.damping, self.count)
 
     def design(self) -> DesignSummary:
         n = self.predicted_linear_order()
@@ -385,12 +464,85 @@ class RollerPathGroup(AbsorberGroup):
         """The larger of the linear order and the order at the slot end (a hardening path)."""
         return max(self.predicted_linear_order(), float(self.order_vs_amplitude([self.max_travel])[0]))
 
+    # -- penalty contact -----------------------------------------------------------------
+    def vertex_centre(self) -> np.ndarray:
+        """Centre of curvature of the mid-point path's vertex, ``(R0 - rho0) e_r`` (m, pendulum
+        frame, radial line +y); roller A's chain turns about it shifted by ``+h e_t`` (e_t = -x),
+        roller B's by ``-h e_t``."""
+        return np.array([0.0, self.vertex_radius_value - self.rho0])
+
+    def polar_edge(self) -> PolarEdge:
+        """The load-bearing edge for a roller centre in polar form about its vertex centre:
+        ``R(phi)`` and the path's arc length ``S(phi)`` over :meth:`fit_range`
+        (:func:`cpva_mbs.contact.curved_slot.fit_polar_edge`; the same for both rollers)."""
+        if "edge" not in self._cache:
+            path = self.path()
+            try:
+                self._cache["edge"] = fit_polar_edge(path.point, path.derivative, *self.fit_range(),
+                                                     self.vertex_centre(), (0.0, 1.0))
+            except ValueError as exc:
+                raise ModelError(f"max_travel: the penalty model needs the roller-centre path single-valued in polar "
+                                 f"form about its vertex centre of curvature over the travel (plus "
+                                 f"{self.ROLLING_MARGIN:g} margin): {exc}", field="max_travel") from None
+        return self._cache["edge"]
+
+    def travel_angles(self) -> tuple[float, float]:
+        """Polar angles (rad) of the slot ends, where ``S(phi) = -+max_travel``."""
+        edge = self.polar_edge()
+        return edge.angle_at_arc_length(-self.max_travel), edge.angle_at_arc_length(self.max_travel)
+
+    def cap_centres(self) -> tuple[tuple[float, float], tuple[float, float]]:
+        """``(phi, radius)`` (rad, m) of the end caps' centres about a roller's vertex centre:
+        the slot's mid-line (``slot_clearance / 2`` inside the outer edge along its normal) at
+        :meth:`travel_angles`."""
+        edge, half = self.polar_edge(), 0.5 * self.slot_clearance
+        out = []
+        for phi in self.travel_angles():
+            big_r, slope = float(edge.radius_at(phi)), float(edge.slope_at(phi))
+            e_rho, e_phi = np.array([math.cos(phi), math.sin(phi)]), np.array([-math.sin(phi), math.cos(phi)])
+            g = slope / big_r
+            mid = big_r * e_rho - half * (e_rho - g * e_phi) / math.sqrt(1.0 + g * g)
+            out.append((math.atan2(mid[1], mid[0]), math.hypot(*mid)))
+        return out[0], out[1]
+
+    def static_loads(self, speed: float) -> tuple[float, float]:
+        """Static penetration ``delta`` (m) and normal force per roller (N) of a pendulum at
+        rest in its central pose at rotor speed ``speed`` (rad/s): both contact normals are the
+        radial line there, so each roller carries half the centrifugal load
+        ``speed^2 (m_G (R0 + delta - d) + 2 m_r (R0 + delta))`` (the rollers' tangential
+        components, +-m_r speed^2 h, cancel through the body), with the pendulum pressed
+        ``delta`` outward (fixed point; ``delta/R0 ~ 1e-5``)."""
+        r0, p = self.vertex_radius_value, self.contact
+        delta, force = 0.0, 0.0
+        for _ in range(4):  # contracts by ~delta/R0 per pass
+            force = 0.5 * speed ** 2 * (self.mass * (r0 + delta - self.mass_offset)
+                                        + 2.0 * self.roller_mass * (r0 + delta))
+            delta = (force / p.stiffness) ** (1.0 / p.exponent)
+        return float(delta), float(force)
+
+    def slots(self):
+        """The two slot outlines (pendulum frame) as :class:`cpva_mbs.design.slots.Slot`
+        ("slot A", "slot B") over the travel, with this group's clearance
+        (:func:`cpva_mbs.design.slots.bifilar.bifilar_slots`)."""
+        from cpva_mbs.design.slots.bifilar import bifilar_slots
+
+        return bifilar_slots(self.path(), self.half_spacing, self.roller_radius, self.slot_clearance,
+                             -self.max_travel, self.max_travel)
+
     # -- building ------------------------------------------------------------------------
     def build(self, tree: TreeSystem, mount: int, label: str) -> None:
+        if self.contact_model == "auto":  # its first attempt; simulate() hands over if needed
+            self.attempts()[0].build(tree, mount, label)
+            return
         angles = self.pendulum_angles()
         scale = 1.0 if self.simulate_each else float(self.count)
         if not self.simulate_each:
             angles = angles[:1]
+        if self.contact_model == "penalty":
+            delta0, _ = self.static_loads(_carrier_speed(tree, mount))
+            for k, angle in enumerate(angles):
+                self._build_penalty(tree, mount, f"{label}.{k}", angle, scale, delta0)
+            return
         base = self.rolling_inertia()
         inertia = InertiaPolynomials(base.lo, base.hi,
                                      tuple(tuple(scale * c for c in row) for row in base.coefficients),
@@ -399,13 +551,152 @@ class RollerPathGroup(AbsorberGroup):
         for k, _angle in enumerate(angles):  # A, B, C do not depend on the pendulum's angle
             name = f"{label}.{k}"
             index = tree.add_link(Link(name=name, parent=mount, joint="revolute_z", joint_position=(0.0, 0.0),
-                                       mass=0.0, com=(0.0, 0.0), inertia=0.0, q0=self.initial_swing))
+                                       mass=0.0, com=(0.0, 0.0), inertia=0.0, q0=self.initial_swing,
+                                       damping=scale * self.damping))
             beyond = {"kind": "rolling", "pendulum": name, "roller": "both", "condition": "slot_travel",
                       "message": (f"{name}: the rollers pass their slot ends (swing {{value:.4g}} m of arc beyond "
                                   f"the fit's +-{base.hi:.4g} m) at t = {{time:.6g}} s")}
             tree.add_body(PoseBody(name, carrier, index, inertia, (base.lo, base.hi), beyond))
             tree.add_channel(name, Channel(((index, 1.0),)), role="swing")
             _TravelCheck(name, index, self.max_travel).register(tree)
+
+    def _build_penalty(self, tree: TreeSystem, mount: int, name: str, angle: float, scale: float,
+                       delta0: float) -> None:
+        """One penalty-contact pendulum (module notes): two polar roller chains about the
+        rollers' vertex centres, the body on roller A, a pin to roller B."""
+        edge = self.polar_edge()
+        h, d, s = self.half_spacing, self.mass_offset, scale
+        c0, e_t = self.vertex_centre(), np.array([-1.0, 0.0])
+        ca, sa = math.cos(angle), math.sin(angle)
+
+        def rot(v):
+            return (ca * v[0] - sa * v[1], sa * v[0] + ca * v[1])
+
+        # initial pose on the path at arc length initial_swing, statically pressed into the edge
+        v0 = self.path().point(self.initial_swing) - c0
+        phi0 = math.atan2(-v0[0], v0[1])  # CCW from the radial line (+y)
+        g0 = float(edge.slope_at(phi0)) / float(edge.radius_at(phi0))
+        rho_init = float(edge.radius_at(phi0)) + delta0 * math.sqrt(1.0 + g0 * g0)
+        theta = 0.5 * math.pi  # the chains' radial axis at phi = 0 is the radial line
+        # the group's viscous damping on s, on phi_A linearised: ds = rho0 dphi at the vertex
+        damping = s * self.damping * self.rho0 ** 2
+        links = {}
+        for tag, sign in (("A", 1.0), ("B", -1.0)):
+            centre = c0 + sign * h * e_t
+            i_phi = tree.add_link(Link(f"{name}.phi{tag}", mount, "revolute_z", rot(centre), 0.0, (0.0, 0.0), 0.0,
+                                       q0=phi0, joint_rotation=angle + theta,
+                                       damping=damping if tag == "A" else 0.0))
+            i_rho = tree.add_link(Link(f"{name}.rho{tag}", i_phi, "prismatic_x", (0.0, 0.0), 0.0, (0.0, 0.0), 0.0,
+                                       q0=rho_init))
+            i_psi = tree.add_link(Link(f"{name}.roller{tag}", i_rho, "revolute_z", (0.0, 0.0), s * self.roller_mass,
+                                       (0.0, 0.0), s * self.roller_inertia))
+            links[tag] = (i_phi, i_rho, i_psi)
+            if tag == "A":  # the body, on roller A's centre, kept in translation by the pin to B
+                i_body = tree.add_link(Link(f"{name}.body", i_rho, "revolute_z", (0.0, 0.0), s * self.mass, (h, -d),
+                                            s * self.inertia, q0=-phi0, joint_rotation=-theta))
+        tree.pins.append(PinJoint(i_body, (2.0 * h, 0.0), links["B"][1], (0.0, 0.0)))
+        ends = self.cap_centres()
+        for tag in "AB":
+            _PathRollerContact(self, f"{name}.{tag}", *links[tag], scale, edge, ends).register(tree)
+        i_phi_a = links["A"][0]
+        # the swing: the linearised arc length rho0 phi_A (a channel is linear in the
+        # coordinates); the exact S(phi_A) is a diagnostic
+        tree.add_channel(name, Channel(((i_phi_a, self.rho0),)), role="swing")
+        tree.diagnostics[f"{name}.arc_length"] = lambda xm, t, q, q_t: edge.arc_length_at(q[i_phi_a])
+
+
+def _carrier_speed(tree: TreeSystem, mount: int) -> float:
+    """Initial absolute speed of the carrier link (rad/s)."""
+    speed, index = 0.0, mount
+    while index >= 0:
+        speed += tree.links[index].v0
+        index = tree.links[index].parent
+    return speed
+
+
+class _PathRollerContact(_RollerContact):
+    """One roller in its curved slot, in its polar chain's coordinates (phi, rho, psi): the
+    roller-slot model's contact (:class:`cpva_mbs.morphologies.roller_slot._RollerContact`,
+    whose registration of the stiction anchor, forces, diagnostics and checks it inherits)
+    with the edge ``R(phi)`` of :mod:`cpva_mbs.contact.curved_slot` instead of a circle."""
+
+    def __init__(self, group: RollerPathGroup, name: str, i_phi: int, i_rho: int, i_psi: int, scale: float,
+                 edge: PolarEdge, ends):
+        self.group, self.name = group, name
+        self.i_phi, self.i_rho, self.i_psi = i_phi, i_rho, i_psi
+        self.scale, self.edge, self.ends = scale, edge, ends
+        self.anchor = None
+
+    def sigma(self, phi, psi):
+        """Slip coordinate of the outer contact, ``S(phi) + r (phi + psi)`` (m): its rate is the
+        slip while rho = R(phi) (the penetration makes it ~1e-4 relative off, as on a circle)."""
+        return self.edge.arc_length_at(phi) + self.group.roller_radius * (phi + psi)
+
+    def _edge(self, xm, q, q_t, side: float):
+        """:func:`edge_kinematics` of the outer (side 1) or inner (-1) edge; the inner edge is
+        the outer one ``slot_clearance`` inside along its normal (to O(clearance^2 kappa),
+        ~5e-9 m)."""
+        phi, e = q[self.i_phi], self.edge
+        out = edge_kinematics(xm, q[self.i_rho], q_t[self.i_rho], q_t[self.i_phi], q_t[self.i_phi] + q_t[self.i_psi],
+                              e.radius_at(phi), e.slope_at(phi), self.group.roller_radius, side,
+                              ratio=e.ratio_at(phi), inverse_norm=e.inverse_norm_at(phi))
+        if side < 0.0:
+            out = (out[0] - self.group.slot_clearance,) + out[1:]
+        return out
+
+    def penetration(self, xm, q, key: str):
+        """One of the penetrations of :meth:`quantities` (m), without the rest: the engine's
+        run-time checks evaluate it in Python every 10th step."""
+        rho, phi = q[self.i_rho], q[self.i_phi]
+        if key == "cap_penetration":
+            return cap_penetration(xm, rho, phi, self.ends, 0.5 * self.group.slot_clearance)[0]
+        outer = (rho - self.edge.radius_at(phi)) * self.edge.inverse_norm_at(phi)
+        return outer if key == "penetration" else -outer - self.group.slot_clearance
+
+    def quantities(self, xm, q, q_t):
+        """Penetrations (m), outer normal force per real roller (N), outer slip (m/s)."""
+        g = self.group
+        pen, pen_rate, slip, _, _ = self._edge(xm, q, q_t, 1.0)
+        return {
+            "penetration": pen,
+            "inner_penetration": self._edge(xm, q, q_t, -1.0)[0],
+            "cap_penetration": cap_penetration(xm, q[self.i_rho], q[self.i_phi], self.ends, 0.5 * g.slot_clearance)[0],
+            "normal_force": normal_force(xm, pen, pen_rate, g.contact),
+            "slip_velocity": slip,
+            # 1 while the outer contact sticks (|slip| below the friction law's transition
+            # velocity, where stiction acts), 0 while it slides
+            "stick": xm.where(xm.abs(slip) < g.friction.transition_velocity, xm.real(1.0), xm.real(0.0)),
+        }
+
+    def forces(self, xm, t, q, q_t):
+        g = self.group
+        r, s = g.roller_radius, self.scale
+        rho, phi, psi = q[self.i_rho], q[self.i_phi], q[self.i_psi]
+        # outer edge: normal force -f_n n, stick-slip friction along t
+        pen, pen_rate, slip, gg, n_len = self._edge(xm, q, q_t, 1.0)
+        fo = normal_force(xm, pen, pen_rate, g.contact)
+        width = g.friction.max_stiction_deformation
+        creep = xm.minimum(xm.maximum(self.sigma(phi, psi) - self.anchor.current, xm.real(-width)), xm.real(width))
+        ft = friction_force(xm, slip, creep, fo, g.friction)
+        q_rho, q_phi, q_psi = edge_generalised_forces(rho, gg, n_len, fo, ft, r, 1.0)
+        # inner edge: regularised Coulomb; out of contact where() skips it in the recorded
+        # expression (Exudyn's IfThenElse is lazy, its trees share no subexpressions)
+        inner, inner_rate, inner_slip, _, _ = self._edge(xm, q, q_t, -1.0)
+        fi = normal_force(xm, inner, inner_rate, g.contact)
+        fti = coulomb_force(xm, inner_slip, fi, g.friction.dynamic, g.friction.transition_velocity)
+        i_rho, i_phi, i_psi = edge_generalised_forces(rho, gg, n_len, fi, fti, r, -1.0)
+        touching = inner > 0.0
+        zero = xm.real(0.0)
+        q_rho = q_rho + xm.where(touching, i_rho, zero)
+        q_phi = q_phi + xm.where(touching, i_phi, zero)
+        q_psi = q_psi + xm.where(touching, i_psi, zero)
+        # end caps: pushed back toward the cap centre (only inside a cap: elsewhere fc = 0)
+        cap, ur, up = cap_penetration(xm, rho, phi, self.ends, 0.5 * g.slot_clearance)
+        fc = normal_force(xm, cap, xm.real(0.0), g.contact)
+        in_cap = cap > 0.0
+        q_rho = q_rho - xm.where(in_cap, fc * ur, zero)
+        q_phi = q_phi - xm.where(in_cap, fc * up * rho, zero)
+        return [(self.i_rho, s * q_rho), (self.i_phi, s * q_phi), (self.i_psi, s * q_psi)]
 
 
 class _TravelCheck:

@@ -54,6 +54,12 @@ from cpva_mbs.model.checks import assign
 from cpva_mbs.model.linear import LinearBody
 from cpva_mbs.model.reader import Section
 from cpva_mbs.morphologies.base import AbsorberGroup, DesignSummary
+from cpva_mbs.morphologies.slot_contact import (
+    RollingThenPenalty,
+    check_contact_friction,
+    contact_friction_tables,
+    read_contact_friction,
+)
 from cpva_mbs.morphologies.trapezoidal import (
     FIT_FRACTION,
     FIT_LIMIT,
@@ -70,7 +76,7 @@ MAX_TUNING_ORDER = 20.0
 
 
 @dataclass(frozen=True)
-class RollerSlotGroup(AbsorberGroup):
+class RollerSlotGroup(RollingThenPenalty, AbsorberGroup):
     """``count`` roller-in-slot pendula built on a trapezoidal geometry (SI units).
 
     Parameters
@@ -149,17 +155,7 @@ class RollerSlotGroup(AbsorberGroup):
         checks.string(self.contact_model, "contact_model", choices=self.CONTACT_MODELS)
         assign(self, "slot_clearance", checks.number(self.slot_clearance, "slot_clearance", nonnegative=True,
                                                      unit="m"))
-        c = checks.instance(self.contact, ContactParameters, "contact")
-        checks.number(c.stiffness, "contact.stiffness", positive=True, unit="N/m^exponent")
-        checks.number(c.exponent, "contact.exponent", positive=True)
-        checks.number(c.damping, "contact.damping", nonnegative=True)
-        checks.number(c.damping_exponent, "contact.damping_exponent", positive=True)
-        checks.number(c.indentation_exponent, "contact.indentation_exponent", nonnegative=True)
-        f = checks.instance(self.friction, FrictionParameters, "friction")
-        checks.number(f.static, "friction.static", nonnegative=True)
-        checks.number(f.dynamic, "friction.dynamic", nonnegative=True)
-        checks.number(f.transition_velocity, "friction.transition_velocity", positive=True, unit="m/s")
-        checks.number(f.max_stiction_deformation, "friction.max_stiction_deformation", positive=True, unit="m")
+        check_contact_friction(self.contact, self.friction)
         assign(self, "max_swing", checks.optional_number(self.max_swing, "max_swing", positive=True, unit="rad"))
         assign(self, "max_penetration", checks.number(self.max_penetration, "max_penetration", positive=True,
                                                       unit="m"))
@@ -208,29 +204,7 @@ class RollerSlotGroup(AbsorberGroup):
                 raise sec.error("tuning_order", str(exc)) from None
         contact_model = sec.string("contact_model", "auto", choices=cls.CONTACT_MODELS)
         clearance = sec.number("slot_clearance", 2e-5, nonnegative=True, unit="m")
-        contact = ContactParameters.paper()
-        c_sec = sec.section("contact", required=False)
-        if c_sec is not None:
-            contact = ContactParameters(
-                stiffness=c_sec.number("stiffness", contact.stiffness, positive=True, unit="N/m^exponent"),
-                exponent=c_sec.number("exponent", contact.exponent, positive=True),
-                damping=c_sec.number("damping", contact.damping, nonnegative=True),
-                damping_exponent=c_sec.number("damping_exponent", contact.damping_exponent, positive=True),
-                indentation_exponent=c_sec.number("indentation_exponent", contact.indentation_exponent, nonnegative=True),
-            )
-            c_sec.done()
-        friction = FrictionParameters.paper()
-        f_sec = sec.section("friction", required=False)
-        if f_sec is not None:
-            friction = FrictionParameters(
-                static=f_sec.number("static", friction.static, nonnegative=True),
-                dynamic=f_sec.number("dynamic", friction.dynamic, nonnegative=True),
-                transition_velocity=f_sec.number("transition_velocity", friction.transition_velocity, positive=True, unit="m/s"),
-                max_stiction_deformation=f_sec.number(
-                    "max_stiction_deformation", friction.max_stiction_deformation, positive=True, unit="m"
-                ),
-            )
-            f_sec.done()
+        contact, friction = read_contact_friction(sec)
         max_swing = sec.number("max_swing", None, positive=True, unit="rad")
         max_pen = sec.number("max_penetration", 1e-4, positive=True, unit="m")
         each = sec.boolean("simulate_each", False)
@@ -348,53 +322,6 @@ class RollerSlotGroup(AbsorberGroup):
         p = self.contact
         return float((force / p.stiffness) ** (1.0 / p.exponent)), float(force)
 
-    @property
-    def preferred_solver(self) -> str | None:  # type: ignore[override]
-        """Penalty contact needs the implicit generalized-alpha solver (the pins close the
-        four-bar loops); the rolling model runs on the explicit default."""
-        return "generalized_alpha" if self.contact_model == "penalty" else None
-
-    NUMERICAL_DETUNING_FRACTION = 0.1
-    """The penalty model's step keeps generalized-alpha's numerical detuning below this
-    fraction of the design's own mistuning |n/n_target - 1| ..."""
-    NUMERICAL_DETUNING_MAX = 2e-6
-    """... and never above this. Measured on the paper's six CS cases (40 s,
-    docs/dev/roller-slot-study.md §7): at 7e-6 (order-2 groups at 5e-5 s) the divergent
-    order-2 case's %Att was 0.56 points from its step-extrapolated value (~8e4 points per unit
-    detuning; the order-1 cases ~2e3-6e3), beyond the 0.2-point requirement; 2e-6 gives
-    order-2 groups 2.5e-5 s (1.75e-6) and order-1 groups 5e-5 s (1.8e-6) ..."""
-    NUMERICAL_DETUNING_MIN = 1e-6
-    """... nor below this (a floor, so that a perfectly tuned design keeps a finite step)."""
-
-    def target_order(self, excitation_orders=()) -> float | None:
-        """The order this group is tuned to: ``tuning_order`` when given, else the excitation
-        order nearest to its linear order (None without either)."""
-        if self.tuning_order is not None:
-            return float(self.tuning_order)
-        if not excitation_orders:
-            return None
-        n = self.predicted_linear_order()
-        return float(min(excitation_orders, key=lambda o: abs(o - n)))
-
-    def numerical_detuning_budget(self, excitation_orders=()) -> float:
-        """Largest relative period error (omega h)^2/12 the penalty model's step may cause:
-        :attr:`NUMERICAL_DETUNING_FRACTION` x the mistuning, within
-        [:attr:`NUMERICAL_DETUNING_MIN`, :attr:`NUMERICAL_DETUNING_MAX`]."""
-        target = self.target_order(excitation_orders)
-        mistuning = abs(self.predicted_linear_order() / target - 1.0) if target else math.inf
-        return min(max(self.NUMERICAL_DETUNING_FRACTION * mistuning, self.NUMERICAL_DETUNING_MIN),
-                   self.NUMERICAL_DETUNING_MAX)
-
-    def max_step(self, speed: float, excitation_orders=()) -> float | None:
-        """Penalty model: the step whose numerical detuning (n Omega h)^2/12 equals
-        :meth:`numerical_detuning_budget`. Rolling model: None (the swing's resolution)."""
-        if self.contact_model != "penalty":
-            return None
-        budget = self.numerical_detuning_budget(excitation_orders)
-        # generalized-alpha (spectral radius 0.9): period error 1.012 (omega h)^2/12, measured
-        # by cpva_mbs.exudyn_adapter.period_error
-        return math.sqrt(12.0 * budget / 1.012) / (self.predicted_linear_order() * speed)
-
     # -- building ------------------------------------------------------------------------
     def build(self, tree: TreeSystem, mount: int, label: str) -> None:
         if self.contact_model == "auto":  # its first attempt; simulate() hands over if needed
@@ -413,16 +340,6 @@ class RollerSlotGroup(AbsorberGroup):
         delta0, _ = self.static_loads(_carrier_speed(tree, mount))
         for k, angle in enumerate(angles):
             self._build_one(tree, mount, f"{label}.{k}", angle, scale, delta0)
-
-    def attempts(self) -> tuple["RollerSlotGroup", ...]:
-        """``"auto"``: the rolling model, then the penalty model; otherwise this group."""
-        if self.contact_model == "auto":
-            return (self.with_contact_model("rolling"), self.with_contact_model("penalty"))
-        return (self,)
-
-    def with_contact_model(self, contact_model: str) -> "RollerSlotGroup":
-        """This group with another contact model."""
-        return dataclasses.replace(self, contact_model=contact_model)
 
     def _build_rolling(self, tree: TreeSystem, mount: int, name: str, scale: float) -> None:
         """One rolling pendulum (or a representative of ``scale`` synchronous ones): a
@@ -585,14 +502,10 @@ class RollerSlotGroup(AbsorberGroup):
         if self.tuning_order is not None:
             del body["link_length"]
             body["tuning_order"] = self.tuning_order
-        c, f = self.contact, self.friction
         out = {"morphology": self.morphology, "count": self.count, **body,
                "roller_radius": self.roller_radius, "roller_mass": self.roller_mass,
                "roller_inertia": self.roller_inertia, "slot_clearance": self.slot_clearance,
-               "contact": {"stiffness": c.stiffness, "exponent": c.exponent, "damping": c.damping,
-                           "damping_exponent": c.damping_exponent, "indentation_exponent": c.indentation_exponent},
-               "friction": {"static": f.static, "dynamic": f.dynamic, "transition_velocity": f.transition_velocity,
-                            "max_stiction_deformation": f.max_stiction_deformation},
+               **contact_friction_tables(self.contact, self.friction),
                "max_swing": self.max_swing, "max_penetration": self.max_penetration,
                "simulate_each": self.simulate_each, "angle_offset_deg": checks.to_degrees(self.angle_offset),
                "initial_swing": self.initial_swing, "contact_model": self.contact_model}
@@ -632,7 +545,7 @@ class _RollerContact:
             value = self.sigma(q[i_phi], q[i_psi])
             return min(max(anchor, value - width), value + width)
 
-        initial = self.sigma(tree.links[i_phi].q0, tree.links[i_psi].q0)
+        initial = float(self.sigma(tree.links[i_phi].q0, tree.links[i_psi].q0))
         self.anchor = tree.add_state(DiscreteState(f"{self.name}.stiction_anchor", initial, update))
         tree.add_force(self.forces)
         for key in ("penetration", "inner_penetration", "cap_penetration", "normal_force", "slip_velocity", "stick"):

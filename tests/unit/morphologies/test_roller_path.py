@@ -90,7 +90,7 @@ def test_tuning_order_and_the_tautochrone_with_rollers():
     ({"lambda": 0.5}, "shape"),            # both shape and lambda
     ({"vertex_radius": 0.06}, "vertex_radius"),  # both vertex_radius and tuning_order
     ({"max_travel": 0.05}, "max_travel"),  # beyond the tautochrone's cusp (0.042 m)
-    ({"contact_model": "penalty"}, "contact_model"),
+    ({"contact_model": "sliding"}, "contact_model"),
     ({"roller_radius": -1.0}, "roller_radius"),
     ({"half_spacing": 0.0}, "half_spacing"),
     ({"initial_swing": 0.04}, "initial_swing"),
@@ -106,11 +106,9 @@ def test_model_file_errors_name_the_field(change, field):
     assert field in str(err.value), str(err.value)
 
 
-def test_round_trip_and_penalty_refused():
+def test_round_trip_and_swing_limit():
     g = _group("circle", mass_offset=0.002)
     data = {"rotor": {"type": "rigid", "inertia": 0.06, "speed_rpm": 875.0}, "absorbers": [g.to_dict()]}
     (back,) = model_from_dict(data).absorbers
-    assert back == g
-    with pytest.raises(ModelError, match="curvilinear"):
-        _group(contact_model="penalty")
-    assert g.swing_limit() == 0.03
+    assert back == g, "the [[absorbers]] table reads back to the same group"
+    assert g.swing_limit() == 0.03, "a roller path's swing limit is max_travel (m of arc)"

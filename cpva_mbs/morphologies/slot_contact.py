@@ -1,0 +1,135 @@
+"""The ``[absorbers.contact]`` and ``[absorbers.friction]`` tables that the roller morphologies
+(``roller_slot``, ``roller_path``) share: their checks, their reading from a model file and their
+writing back, so that both groups accept the same keys with the same defaults (the paper's law),
+and their ``"auto"`` contact model (:class:`RollingThenPenalty`).
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+
+from cpva_mbs.contact.friction import FrictionParameters
+from cpva_mbs.contact.normal import ContactParameters
+from cpva_mbs.model import checks
+from cpva_mbs.model.reader import Section
+
+
+def check_contact_friction(contact: ContactParameters, friction: FrictionParameters) -> None:
+    """Raise a :class:`~cpva_mbs.errors.ModelError` naming the field when a contact or friction
+    parameter is of the wrong type or sign (stiffness in N/m^exponent, velocities in m/s,
+    deformations in m)."""
+    c = checks.instance(contact, ContactParameters, "contact")
+    checks.number(c.stiffness, "contact.stiffness", positive=True, unit="N/m^exponent")
+    checks.number(c.exponent, "contact.exponent", positive=True)
+    checks.number(c.damping, "contact.damping", nonnegative=True)
+    checks.number(c.damping_exponent, "contact.damping_exponent", positive=True)
+    checks.number(c.indentation_exponent, "contact.indentation_exponent", nonnegative=True)
+    f = checks.instance(friction, FrictionParameters, "friction")
+    checks.number(f.static, "friction.static", nonnegative=True)
+    checks.number(f.dynamic, "friction.dynamic", nonnegative=True)
+    checks.number(f.transition_velocity, "friction.transition_velocity", positive=True, unit="m/s")
+    checks.number(f.max_stiction_deformation, "friction.max_stiction_deformation", positive=True, unit="m")
+
+
+def read_contact_friction(sec: Section) -> tuple[ContactParameters, FrictionParameters]:
+    """The group's optional ``contact`` and ``friction`` sub-tables; a missing table or key keeps
+    the paper's value (:meth:`ContactParameters.paper`, :meth:`FrictionParameters.paper`)."""
+    contact = ContactParameters.paper()
+    c_sec = sec.section("contact", required=False)
+    if c_sec is not None:
+        contact = ContactParameters(
+            stiffness=c_sec.number("stiffness", contact.stiffness, positive=True, unit="N/m^exponent"),
+            exponent=c_sec.number("exponent", contact.exponent, positive=True),
+            damping=c_sec.number("damping", contact.damping, nonnegative=True),
+            damping_exponent=c_sec.number("damping_exponent", contact.damping_exponent, positive=True),
+            indentation_exponent=c_sec.number("indentation_exponent", contact.indentation_exponent,
+                                              nonnegative=True),
+        )
+        c_sec.done()
+    friction = FrictionParameters.paper()
+    f_sec = sec.section("friction", required=False)
+    if f_sec is not None:
+        friction = FrictionParameters(
+            static=f_sec.number("static", friction.static, nonnegative=True),
+            dynamic=f_sec.number("dynamic", friction.dynamic, nonnegative=True),
+            transition_velocity=f_sec.number("transition_velocity", friction.transition_velocity, positive=True,
+                                             unit="m/s"),
+            max_stiction_deformation=f_sec.number("max_stiction_deformation", friction.max_stiction_deformation,
+                                                  positive=True, unit="m"),
+        )
+        f_sec.done()
+    return contact, friction
+
+
+def contact_friction_tables(contact: ContactParameters, friction: FrictionParameters) -> dict:
+    """The ``contact`` and ``friction`` sub-tables of a group's ``to_dict`` (model-file keys, SI)."""
+    c, f = contact, friction
+    return {"contact": {"stiffness": c.stiffness, "exponent": c.exponent, "damping": c.damping,
+                        "damping_exponent": c.damping_exponent, "indentation_exponent": c.indentation_exponent},
+            "friction": {"static": f.static, "dynamic": f.dynamic, "transition_velocity": f.transition_velocity,
+                         "max_stiction_deformation": f.max_stiction_deformation}}
+
+
+class RollingThenPenalty:
+    """Mixin of the roller groups (dataclasses with ``contact_model`` and ``tuning_order``
+    fields, :meth:`predicted_linear_order` and :meth:`highest_frequency_order`): the ``"auto"``
+    model (rolling first, then penalty: ``simulate`` hands over), the penalty model's solver
+    and its step."""
+
+    NUMERICAL_DETUNING_FRACTION = 0.1
+    """The penalty model's step keeps generalized-alpha's numerical detuning below this
+    fraction of the design's own mistuning |n/n_target - 1| ..."""
+    NUMERICAL_DETUNING_MAX = 2e-6
+    """... and never above this. Measured on the paper's six CS cases (40 s,
+    docs/dev/roller-slot-study.md §7): at 7e-6 (order-2 groups at 5e-5 s) the divergent
+    order-2 case's %Att was 0.56 points from its step-extrapolated value (~8e4 points per unit
+    detuning; the order-1 cases ~2e3-6e3), beyond the 0.2-point requirement; 2e-6 gives
+    order-2 groups 2.5e-5 s (1.75e-6) and order-1 groups 5e-5 s (1.8e-6) ..."""
+    NUMERICAL_DETUNING_MIN = 1e-6
+    """... nor below this (a floor, so that a perfectly tuned design keeps a finite step)."""
+
+    def attempts(self) -> tuple:
+        """``"auto"``: the rolling model, then the penalty model; otherwise this group."""
+        if self.contact_model == "auto":
+            return (self.with_contact_model("rolling"), self.with_contact_model("penalty"))
+        return (self,)
+
+    def with_contact_model(self, contact_model: str):
+        """This group with another contact model (``"rolling"``, ``"penalty"`` or ``"auto"``)."""
+        return dataclasses.replace(self, contact_model=contact_model)
+
+    @property
+    def preferred_solver(self) -> str | None:
+        """Penalty contact needs the implicit generalized-alpha solver (the pins to the rollers
+        close kinematic loops); the rolling model runs on the explicit default."""
+        return "generalized_alpha" if self.contact_model == "penalty" else None
+
+    def target_order(self, excitation_orders=()) -> float | None:
+        """The order this group is tuned to: ``tuning_order`` when given, else the excitation
+        order nearest to its linear order (None without either)."""
+        if self.tuning_order is not None:
+            return float(self.tuning_order)
+        if not excitation_orders:
+            return None
+        n = self.predicted_linear_order()
+        return float(min(excitation_orders, key=lambda o: abs(o - n)))
+
+    def numerical_detuning_budget(self, excitation_orders=()) -> float:
+        """Largest relative period error (omega h)^2/12 the penalty model's step may cause:
+        :attr:`NUMERICAL_DETUNING_FRACTION` x the mistuning, within
+        [:attr:`NUMERICAL_DETUNING_MIN`, :attr:`NUMERICAL_DETUNING_MAX`]."""
+        target = self.target_order(excitation_orders)
+        mistuning = abs(self.predicted_linear_order() / target - 1.0) if target else math.inf
+        return min(max(self.NUMERICAL_DETUNING_FRACTION * mistuning, self.NUMERICAL_DETUNING_MIN),
+                   self.NUMERICAL_DETUNING_MAX)
+
+    def max_step(self, speed: float, excitation_orders=()) -> float | None:
+        """Penalty model: the step (s) whose numerical detuning (n Omega h)^2/12, n the
+        :meth:`highest_frequency_order` at the rotor speed ``speed`` (rad/s), equals
+        :meth:`numerical_detuning_budget`. Rolling model: None (the swing's resolution)."""
+        if self.contact_model != "penalty":
+            return None
+        budget = self.numerical_detuning_budget(excitation_orders)
+        # generalized-alpha (spectral radius 0.9): period error 1.012 (omega h)^2/12, measured
+        # by cpva_mbs.exudyn_adapter.period_error
+        return math.sqrt(12.0 * budget / 1.012) / (self.highest_frequency_order() * speed)
