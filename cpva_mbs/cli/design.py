@@ -1,8 +1,17 @@
 """``cpva-mbs design MODEL``: the design quantities of each absorber group, and with ``--out``
-its design figures (order vs swing amplitude; roller-slot outlines and drawings)."""
+its design figures (order vs swing amplitude; roller-slot outlines and drawings).
+
+For roller-path (bifilar, Denman path) groups it also prints the path (shape, lambda, vertex
+radius), the linear order and the free-swing order at 25/50/75/100 % of ``max_travel``, with the
+circle and the tautochrone of the same ``rho0`` and tuning beside it; ``--out`` writes
+``<stem>_group<i>_path_order.png`` (order vs arc-length amplitude of the three paths) and the two
+slot outlines for a travel of ``±max_travel`` (:func:`cpva_mbs.design.slots.bifilar_slots`):
+``<stem>_group<i>_slots_A.csv``/``_B.csv`` (m), ``.svg``/``.dxf`` (mm) and a ``.png`` drawing.
+"""
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 from pathlib import Path
 
@@ -14,11 +23,16 @@ NAME = "design"
 
 def add_parser(subparsers) -> argparse.ArgumentParser:
     """Add the ``design`` subcommand to an argparse subparser collection."""
-    des = subparsers.add_parser(NAME, help="print the design quantities of each absorber group")
+    des = subparsers.add_parser(NAME, help="print the design quantities of each absorber group "
+                                           "(roller-path groups: order vs amplitude of the path, circle "
+                                           "and tautochrone)")
     des.add_argument("model", help="model file (TOML)")
     des.add_argument("--json", action="store_true", help="print one JSON object on stdout")
     des.add_argument("--out", type=Path, default=None,
-                     help="write design figures here (order vs swing amplitude of trapezoidal groups)")
+                     help="write design figures here: order vs swing amplitude of trapezoidal and "
+                          "roller-slot groups and the CS slot outlines; for roller-path groups order vs "
+                          "arc-length amplitude against circle and tautochrone, and the two slot "
+                          "outlines (CSV, SVG, DXF, PNG)")
     return des
 
 
@@ -28,11 +42,21 @@ def run(args: argparse.Namespace) -> int:
 
     model = cm.load_model(args.model)
     rows = [group.design_for(tuple(model.excitation.orders)).to_dict() for group in model.absorbers]
-    files = _design_figures(model, args.out, Path(args.model).stem) if args.out is not None else {}
+    curves = {i: path_order_curves(group) for i, group in enumerate(model.absorbers)
+              if group.morphology == "roller_path"}
+    files: dict[str, str] = {}
+    warnings: list[str] = []
+    if args.out is not None:
+        stem = Path(args.model).stem
+        files = _design_figures(model, args.out, stem)
+        path_files, warnings = _roller_path_outputs(model, curves, args.out, stem)
+        files.update(path_files)
     if args.json:
         out = {"model": str(args.model), "speed_rpm": model.rotor.speed_rpm, "absorbers": rows}
         if files:
             out["files"] = files
+        if warnings:
+            out["warnings"] = warnings
         print(json.dumps(strict_json(out), allow_nan=False))
         return ExitCode.OK
     print(model.meta.title)
@@ -50,9 +74,184 @@ def run(args: argparse.Namespace) -> int:
                     line += (f"; slot radius l' {row['link_length'] * 1e3:.3f} mm -> "
                              f"{row['link_length_for_target'] * 1e3:.3f} mm meets it")
             print(line)
+        if i in curves:
+            for line in curves[i].summary_lines():
+                print(f"    {line}")
+    for message in warnings:
+        print(f"warning: {message}")
     for path in files.values():
         print(f"figure: {path}")
     return ExitCode.OK
+
+
+TRAVEL_FRACTIONS = (0.25, 0.5, 0.75, 1.0)
+"""Fractions of ``max_travel`` at which the text output gives the order."""
+
+_CURVE_POINTS = 41
+"""Amplitudes of the order curves, 0..max_travel inclusive; 41 puts every TRAVEL_FRACTION on
+the grid (indices 10, 20, 30, 40)."""
+
+
+@dataclasses.dataclass(frozen=True)
+class PathOrderCurves:
+    """Free-swing order vs arc-length amplitude of one roller-path group and of the circle and
+    tautochrone of the same ``rho0`` and tuning (the data of the ``_path_order`` figure).
+
+    Attributes
+    ----------
+    amplitude : tuple of float
+        Arc-length amplitudes (m), ``0..max_travel``.
+    orders : dict of str to tuple of float
+        Label -> order at each amplitude (dimensionless); the group's own path first. At zero
+        amplitude the linear order (the limit of the period integral, which needs an amplitude
+        > 0).
+    shapes : dict of str to str
+        Label -> ``"this"``, ``"circle"`` or ``"tautochrone"``.
+    linear_order : float
+        Of the group (rollers included; the same for every member of the family).
+    max_travel : float
+        m of arc length.
+    shape : str
+        The group's shape, or ``"lambda"`` when given by ``lambda``.
+    lambda_value, vertex_radius : float
+        The group's ``lambda`` (dimensionless) and vertex radius ``R0`` (m).
+    """
+
+    amplitude: tuple[float, ...]
+    orders: dict[str, tuple[float, ...]]
+    shapes: dict[str, str]
+    linear_order: float
+    max_travel: float
+    shape: str
+    lambda_value: float
+    vertex_radius: float
+
+    def at_fractions(self, label: str) -> list[float]:
+        """Order of ``label`` at :data:`TRAVEL_FRACTIONS` of ``max_travel``."""
+        step = len(self.amplitude) - 1
+        return [self.orders[label][round(f * step)] for f in TRAVEL_FRACTIONS]
+
+    def summary_lines(self) -> list[str]:
+        """The text output: path, linear order, order at the travel fractions (all paths)."""
+        percent = "/".join(f"{100 * f:g}" for f in TRAVEL_FRACTIONS)
+        own = next(iter(self.orders))
+        lines = [f"path {self.shape} (lambda {self.lambda_value:.5f}), vertex radius "
+                 f"{self.vertex_radius * 1e3:.3f} mm, linear order {self.linear_order:.5f}; order at "
+                 f"{percent} % of max_travel {self.max_travel * 1e3:.3f} mm: "
+                 + " ".join(f"{o:.5f}" for o in self.at_fractions(own))]
+        others = [f"{self.shapes[k]} " + " ".join(f"{o:.5f}" for o in self.at_fractions(k))
+                  for k in self.orders if k != own]
+        if others:
+            lines.append("same rho0 and tuning: " + "; ".join(others))
+        return lines
+
+
+def path_order_curves(group, points: int = _CURVE_POINTS) -> PathOrderCurves:
+    """:class:`PathOrderCurves` of a roller-path group: its own path, and the circle
+    (``lambda = 0``) and tautochrone of the same ``rho0``, vertex radius or tuning order and
+    travel (each a copy of the group with only the shape changed; a comparison path whose
+    travel the group's checks reject, e.g. past the tautochrone's cusp, is left out, as is one
+    equal to the group's own path)."""
+    import numpy as np
+
+    from cpva_mbs.errors import ModelError
+
+    travel = group.max_travel
+    amplitude = np.linspace(0.0, travel, int(points))
+
+    def curve(g) -> tuple[float, ...]:
+        return (float(g.predicted_linear_order()),) + tuple(float(o) for o in g.order_vs_amplitude(amplitude[1:]))
+
+    lam = group.lambda_value
+    name = group.shape if group.shape is not None else "lambda"
+    own = f"this path: {name} (lambda {lam:.4g})"
+    orders, shapes = {own: curve(group)}, {own: "this"}
+    for shape in ("circle", "tautochrone"):
+        try:
+            other = dataclasses.replace(group, shape=shape, lam=None)
+        except ModelError:
+            continue
+        if abs(other.lambda_value - lam) <= 1e-12:
+            continue
+        label = f"{shape} (lambda {other.lambda_value:.4g})"
+        orders[label], shapes[label] = curve(other), shape
+    return PathOrderCurves(tuple(float(a) for a in amplitude), orders, shapes,
+                           float(group.predicted_linear_order()), float(travel), name, float(lam),
+                           float(group.vertex_radius_value))
+
+
+def _roller_path_outputs(model, curves: dict[int, PathOrderCurves], out: Path,
+                         stem: str) -> tuple[dict[str, str], list[str]]:
+    """Per roller-path group: the order figure and the slot outlines (CSV per slot, SVG, DXF,
+    PNG drawing) for a travel of ``±max_travel``; returns (files, warnings). A warning says
+    when the two slots overlap (their cut-outs merge and the load-bearing edges are lost where
+    they cross), with the travel up to which they stay apart."""
+    if not curves:
+        return {}, []
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from cpva_mbs.design.slots import bifilar_slots, export_dxf, export_svg, plot_slots, slot_separation
+    from cpva_mbs.plots.design import plot_path_order_comparison
+
+    out.mkdir(parents=True, exist_ok=True)
+    files: dict[str, str] = {}
+    warnings: list[str] = []
+    for i, data in curves.items():
+        group = model.absorbers[i]
+        ax = plot_path_order_comparison(
+            data.amplitude, data.orders, linear_order=data.linear_order,
+            title=f"{model.meta.title}\ngroup {i + 1}: {data.shape} path vs circle and tautochrone, rollers included")
+        ax.figure.set_layout_engine("constrained")
+        path = out / f"{stem}_group{i}_path_order.png"
+        ax.figure.savefig(path, dpi=120)
+        plt.close(ax.figure)
+        files[f"group{i}_path_order_figure"] = str(path)
+
+        clearance = getattr(group, "slot_clearance", 2e-5)
+        centre = group.path()
+
+        def slots_for(travel: float):
+            return bifilar_slots(centre, group.half_spacing, group.roller_radius, clearance, -travel, travel,
+                                 allow_overlap=True)
+
+        try:
+            slots = slots_for(group.max_travel)
+        except ValueError as exc:
+            raise ValueError(f"absorbers[{i}] (roller_path): cannot cut its slots: {exc}") from None
+        gap = slot_separation(*slots)
+        if not gap > 0.0:
+            warnings.append(f"[{i}] roller_path: {_overlap_message(slots_for, gap, group)}")
+        base = out / f"{stem}_group{i}_slots"
+        for slot in slots:
+            slot.to_csv(f"{base}_{slot.name[-1]}.csv")
+        export_svg(slots, f"{base}.svg")
+        export_dxf(slots, f"{base}.dxf")
+        ax = plot_slots(slots, title=f"{model.meta.title}\ngroup {i + 1}: slots A (+h e_t) and B (rotor frame)")
+        ax.figure.set_layout_engine("constrained")
+        ax.figure.savefig(f"{base}.png", dpi=120)
+        plt.close(ax.figure)
+        files[f"group{i}_slots"] = str(base) + ".{csv,svg,dxf,png}"
+    return files, warnings
+
+
+def _overlap_message(slots_for, gap: float, group) -> str:
+    """Why the slots overlap, with the travel up to which they stay apart (bisection, 0.1 %)."""
+    from cpva_mbs.design.slots import slot_separation
+
+    lo, hi = 0.0, group.max_travel
+    while hi - lo > 1e-3 * group.max_travel:
+        mid = 0.5 * (lo + hi)
+        if slot_separation(*slots_for(mid)) > 0.0:
+            lo = mid
+        else:
+            hi = mid
+    return (f"its two slots overlap by {-gap * 1e3:.3f} mm (half_spacing {group.half_spacing * 1e3:.3f} mm is too "
+            f"small for max_travel {group.max_travel * 1e3:.3f} mm): the cut-outs merge and each roller loses its "
+            f"load-bearing edge where the other slot crosses it; they stay apart up to a travel of "
+            f"{lo * 1e3:.3f} mm")
 
 
 def _design_figures(model, out: Path, stem: str) -> dict[str, str]:
@@ -74,7 +273,7 @@ def _design_figures(model, out: Path, stem: str) -> dict[str, str]:
     short = {"trapezoidal": "T", "roller_slot": "CS"}
     geoms, kinds = {}, []
     for i, group in enumerate(model.absorbers):
-        if not hasattr(group, "geometry"):
+        if not hasattr(group, "geometry"):  # e.g. roller_path groups: _roller_path_outputs
             continue
         design = group.design()
         config = design.extra.get("configuration", "")
@@ -100,7 +299,7 @@ def _design_figures(model, out: Path, stem: str) -> dict[str, str]:
     plt.close(ax.figure)
     files = {"order_vs_amplitude_figure": str(path)}
     for i, group in enumerate(model.absorbers):
-        if not hasattr(group, "slots"):
+        if not (hasattr(group, "slots") and hasattr(group, "geometry")):  # the four-bar's slots (CS)
             continue
         slots = group.slots()
         base = out / f"{stem}_group{i}_slots"

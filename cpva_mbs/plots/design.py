@@ -1,6 +1,6 @@
 """Figures of the design tools (:mod:`cpva_mbs.design`): the T-CPVA design chart, order vs
-swing amplitude against the circular path, and the drawing of CS-CPVA slots with rollers and
-pendulum.
+swing amplitude against the circular path, order vs arc-length amplitude of centre paths
+(roller-path groups), and the drawing of CS-CPVA slots with rollers and pendulum.
 
 The design result objects keep a one-line ``.plot()`` that hands off to these functions. Nothing
 here recomputes physics beyond the poses of the four-bar drawn in :func:`plot_slots`. Every
@@ -10,7 +10,7 @@ function draws into given Axes, or into new ones from :func:`cpva_mbs.plots.comm
 from __future__ import annotations
 
 import math
-from typing import TYPE_CHECKING, Any, Iterable, Sequence
+from typing import TYPE_CHECKING, Any, Iterable, Mapping, Sequence
 
 import numpy as np
 from numpy.typing import NDArray
@@ -24,7 +24,7 @@ if TYPE_CHECKING:
                                              TrapezoidGeometry)
 
 __all__ = ["plot_design_chart", "plot_order_amplitude_comparison", "plot_order_amplitude_curve",
-           "plot_slots"]
+           "plot_path_order_comparison", "plot_slots"]
 
 _FloatArray = NDArray[np.float64]
 _FIGSIZE = (6.4, 4.4)
@@ -178,4 +178,42 @@ def plot_slots(slots: Iterable[Slot], *, geom: TrapezoidGeometry | None = None,
     ax.set_ylabel("y (mm)")
     ax.set_title(title if title is not None else "CS-CPVA slots (rotor frame)", fontsize=10)
     ax.grid(True, alpha=0.3)
+    return ax
+
+
+def plot_path_order_comparison(amplitude: Sequence[float], orders: Mapping[str, Sequence[float]],
+                               ax: Any = None, *, linear_order: float | None = None,
+                               title: str | None = None) -> Any:
+    """Plot free-swing order vs arc-length amplitude of several centre paths; returns the Axes.
+
+    Parameters
+    ----------
+    amplitude : sequence of float
+        Arc-length amplitudes (m), drawn in mm.
+    orders : mapping of str to sequence of float
+        Label -> order at each amplitude (dimensionless), computed by the caller (e.g.
+        :meth:`cpva_mbs.morphologies.roller_path.RollerPathGroup.order_vs_amplitude`). The
+        first entry (the design's own path) is drawn solid and thick, the others dashed.
+    ax : matplotlib Axes, optional
+        Drawn into; default new Axes (:func:`cpva_mbs.plots.common.new_axes`).
+    linear_order : float, optional
+        Drawn as a thin horizontal line.
+    title : str, optional
+        Axes title (default ``"Order vs amplitude"``); name the model here.
+    """
+    ax = new_axes(ax, _FIGSIZE)
+    x = np.asarray(amplitude, dtype=float) * 1e3
+    if linear_order is not None:
+        ax.axhline(linear_order, color="0.5", lw=0.8, ls=":",
+                   label=f"linear order {linear_order:.4g}")
+    for k, (label, y) in enumerate(orders.items()):
+        if k == 0:
+            ax.plot(x, np.asarray(y, dtype=float), "-", lw=2.0, label=label)
+        else:
+            ax.plot(x, np.asarray(y, dtype=float), "--", lw=1.2, label=label)
+    ax.set_xlabel("arc-length amplitude (mm)")
+    ax.set_ylabel("free-swing order n")
+    ax.set_title(title if title is not None else "Order vs amplitude", fontsize=10)
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=8)
     return ax
