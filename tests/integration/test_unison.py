@@ -112,6 +112,40 @@ def test_tuned_pendula_keep_unison_until_the_unison_response_turns_over(models_d
     assert low > overtuned_low, "overtuning lowers the torque at which unison is lost (sigma > 0 opens the window)"
 
 
+def _rp_model(models_dir, name, torque):
+    model = cm.load_model(models_dir / "robust_design" / f"rp_unison_{name}.toml")
+    return replace(model, excitation=replace(model.excitation, amplitudes=(float(torque),)))
+
+
+@pytest.mark.slow  # four 24 s runs of 4 roller pendula (~25 s)
+def test_tautochronic_pendula_tuned_lose_unison_and_overtuned_keep_it(models_dir):
+    """The published trend for tautochronic absorbers (Chao, Shaw & Lee; Shaw, Schmitz & Haddow):
+    exactly tuned, several identical absorbers lose the symmetry of their unison response above
+    a critical torque, while slightly overtuned ones keep it. Four roller pendula on a Denman
+    tautochrone (models/robust_design/rp_unison_*.toml, a light rotor: the pendula hold 56 % of
+    the locked inertia). The averaged reduction of docs/theory.md §11 cannot give this (a
+    tautochrone does not detune with amplitude: k = 0, no window); it comes from the coupling
+    through the rotor's motion, which the simulation keeps. The simulator's threshold for the
+    tuned set is 15.8 N m (examples/unison_threshold.py): a bracket of 10-20 N m is asserted."""
+    below = _unison(_rp_model(models_dir, "tuned", 10.0))
+    assert below.in_unison and below.amplitude_spread < 5e-3, f"T = 10 N m: spread {below.amplitude_spread:.3g}"
+    above = _unison(_rp_model(models_dir, "tuned", 20.0))
+    # a growing deviation ends at tens of per cent (docs/theory.md §11), not near the 5 % flag
+    assert not above.in_unison and above.amplitude_spread > 0.1, f"T = 20 N m: spread {above.amplitude_spread:.3g}"
+    # symmetry breaking: the unison response itself (one pendulum of the total mass, rollers
+    # and damping summed) is bounded there, far inside its slot
+    model = _rp_model(models_dir, "tuned", 20.0)
+    groups = model.absorbers
+    total = {f: sum(getattr(g, f) for g in groups) for f in ("mass", "inertia", "roller_mass", "roller_inertia",
+                                                             "damping")}
+    lone = replace(model, absorbers=(replace(groups[0], **total, angle_offset=0.0,
+                                             initial_swing=float(np.mean([g.initial_swing for g in groups]))),))
+    assert _peak_steady_swing(lone) < 0.5 * groups[0].max_travel
+    # 3 % overtuned: still in unison at twice that torque, with spreads of a decaying deviation
+    over = _unison(_rp_model(models_dir, "overtuned", 40.0))
+    assert over.in_unison and over.amplitude_spread < 1e-3, f"overtuned, 40 N m: spread {over.amplitude_spread:.3g}"
+
+
 def test_split_run_started_in_unison_gives_ratio_one_and_phase_zero(models_dir):
     u = _unison(_model(models_dir, "overtuned", 30.0, equal_start=True))
     assert np.allclose(u.ratio, 1.0, rtol=0, atol=1e-10) and np.abs(u.phase_deg).max() < 1e-8, \
@@ -151,6 +185,10 @@ def check_unison_threshold(stdout: str, figures: dict | None) -> None:
     assert "turns over" in stdout.split("\ntuned: unison lost")[1].split("\n")[0]
     lo, hi = _window(1.03)
     assert lo < found["overtuned"][1] < hi and found["overtuned"][0] < found["tuned"][0]
+    # the tautochronic family (--quick: 20 N m only): tuned split, overtuned in unison
+    taut = dict(re.findall(r"^tautochrone (\w+) \(tuning order [\d.]+\): T = 20\.00 N m: .*, (unison|NON-UNISON)$",
+                           stdout, flags=re.M))
+    assert taut == {"tuned": "NON-UNISON", "overtuned": "unison"}, stdout
     if figures is not None:
         fig = figures["unison_threshold.png"]
         assert fig["xlabel"] == "order-1 torque amplitude [N m]"
