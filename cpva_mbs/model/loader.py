@@ -15,7 +15,7 @@ from cpva_mbs.errors import ModelError
 from cpva_mbs.fileio import write_text
 from cpva_mbs.model.amplitudes import AmplitudeTable
 from cpva_mbs.model.drive import Drive, drive_problem
-from cpva_mbs.model.reader import Section
+from cpva_mbs.model.reader import Section, read_toml
 from cpva_mbs.model.run_up import RunUp, run_up_problem
 from cpva_mbs.model.spec import (
     DEFAULT_RAMP_TIME,
@@ -44,23 +44,8 @@ def load_model(path: str | Path) -> Model:
         For a missing file, a TOML syntax error (with its line) or any invalid field; the
         message names the file, the field and what was expected.
     """
-    path = Path(path)
-    source = str(path)
-    try:
-        text = path.read_bytes()
-    except FileNotFoundError:
-        raise ModelError("file not found", source=source) from None
-    except IsADirectoryError:
-        raise ModelError("is a folder, not a model file (give the path of a .toml file)", source=source) from None
-    except OSError as exc:
-        raise ModelError(f"cannot read file ({exc.strerror})", source=source) from None
-    try:
-        data = tomllib.loads(text.decode("utf-8"))
-    except UnicodeDecodeError as exc:
-        raise ModelError(f"not UTF-8 text ({exc})", source=source) from None
-    except tomllib.TOMLDecodeError as exc:
-        raise ModelError(f"TOML syntax error: {exc}", source=source) from None
-    return model_from_dict(data, source=source)
+    data = read_toml(path, "model file")
+    return model_from_dict(data, source=str(path))
 
 
 def model_from_dict(data: dict, *, source: str | None = None) -> Model:

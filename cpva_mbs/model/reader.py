@@ -202,3 +202,33 @@ class Section:
                 tip = f"; did you mean {hint[0]!r}?" if hint else ""
                 known = ", ".join(sorted(allowed)) or "none"
                 raise self.error(key, f"unknown field{tip} (known fields here: {known})")
+
+
+def read_toml(path, what: str = "model file") -> dict:
+    """The parsed content of the TOML file ``path`` (a model or study file).
+
+    Raises
+    ------
+    ModelError
+        Naming the file, for a missing file, a folder, an unreadable file, text that is not
+        UTF-8 or a TOML syntax error (with its line); ``what`` names the kind of file.
+    """
+    import tomllib
+    from pathlib import Path
+
+    path = Path(path)
+    source = str(path)
+    try:
+        text = path.read_bytes()
+    except FileNotFoundError:
+        raise ModelError(f"{what} not found", source=source) from None
+    except IsADirectoryError:
+        raise ModelError(f"is a folder, not a {what} (give the path of a .toml file)", source=source) from None
+    except OSError as exc:
+        raise ModelError(f"cannot read {what} ({exc.strerror})", source=source) from None
+    try:
+        return tomllib.loads(text.decode("utf-8"))
+    except UnicodeDecodeError as exc:
+        raise ModelError(f"not UTF-8 text ({exc})", source=source) from None
+    except tomllib.TOMLDecodeError as exc:
+        raise ModelError(f"TOML syntax error: {exc}", source=source) from None

@@ -23,7 +23,7 @@ from typing import Any
 from cpva_mbs.errors import ModelError
 from cpva_mbs.model.loader import model_from_dict
 from cpva_mbs.model.paths import replace_paths, split_path
-from cpva_mbs.model.reader import Section
+from cpva_mbs.model.reader import Section, read_toml
 from cpva_mbs.model.spec import Model
 
 _SLUG = re.compile(r"[^A-Za-z0-9_.-]+")
@@ -467,14 +467,7 @@ def load_study(path: str | Path, *, overrides: dict | None = None) -> Study:
     """
     path = Path(path)
     source = str(path)
-    try:
-        data = tomllib.loads(path.read_bytes().decode("utf-8"))
-    except FileNotFoundError:
-        raise ModelError("study file not found", source=source) from None
-    except OSError as exc:
-        raise ModelError(f"cannot read study file ({exc.strerror})", source=source) from None
-    except (UnicodeDecodeError, tomllib.TOMLDecodeError) as exc:
-        raise ModelError(f"TOML syntax error: {exc}", source=source) from None
+    data = read_toml(path, "study file")
     root = Section(data, "", source)
     head = root.section("study")
     name = check_name(head.string("name"), source=source, field="study.name", what="study name")
