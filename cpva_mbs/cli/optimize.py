@@ -1,8 +1,11 @@
 """``cpva-mbs optimize MODEL --vary PATH=LO:HI ...``: search model fields within bounds for the
 best worst-case %Att over a speed x load grid (:func:`cpva_mbs.studies.optimize.optimize_design`),
 print the start and best designs, write ``optimization.json`` (every evaluated design) and
-``optimization.png`` (objective per evaluation) atomically. Exits 3 when no feasible design was
-found (every evaluation saturated, failed or swung beyond the margin)."""
+``optimization.png`` (objective per evaluation) atomically. With ``--tolerances STUDY
+--min-yield F`` a design must also keep a fraction F of its Monte-Carlo production units (the
+study's ``[monte_carlo]`` distributions, seed and target) at the target %Att at its worst grid
+point. Exits 3 when no feasible design was found (every evaluation saturated, failed, swung
+beyond the margin or missed the yield)."""
 from __future__ import annotations
 
 import argparse
@@ -34,6 +37,14 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     p.add_argument("--budget", type=int, default=30, help="most designs evaluated")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--workers", type=int, default=1, help="processes per design's grid")
+    p.add_argument("--tolerances", type=Path, default=None, metavar="STUDY",
+                   help="a tolerance study file whose [monte_carlo] gives the units of the yield constraint")
+    p.add_argument("--min-yield", type=float, default=None, metavar="F",
+                   help="fraction of units that must reach the study's target_percent (needs --tolerances)")
+    p.add_argument("--yield-samples", type=int, default=None, metavar="N",
+                   help="units per design (default: the study's samples)")
+    p.add_argument("--yield-at", default=None, metavar="RPM,LOAD",
+                   help="operating point of the units' runs (default: each design's worst grid point)")
     p.add_argument("--out", type=Path, default=None, help="output folder (default: results/<model>_optimize)")
     return p
 
@@ -84,18 +95,27 @@ def run(args: argparse.Namespace) -> int:
     if args.budget < 1:
         raise ModelError(f"expected a budget >= 1, got {args.budget}", field="--budget")
     model = cm.load_model(args.model)
+    tolerances = _tolerances(args)
     out = writable_dir(args.out if args.out is not None else Path("results") / f"{Path(args.model).stem}_optimize",
                        "--out")
     found = optimize_design(model, variables, speeds, loads, end_time=args.end_time, overrides=parse_set(args.set) or None,
                             swing_margin=args.swing_margin,
                             method=METHODS[args.method], max_evaluations=args.budget, seed=args.seed,
-                            workers=args.workers)
+                            workers=args.workers, tolerances=tolerances,
+                            min_yield=args.min_yield if tolerances is not None else None,
+                            yield_point=_yield_point(args.yield_at))
     print(found.summary())
-    history = [{"values": dict(e.values), "objective": e.objective, "feasible": e.feasible} for e in found.history]
+    history = [{"values": dict(e.values), "objective": e.objective, "feasible": e.feasible,
+                "worst_percent": e.worst_percent, "yield": e.yield_fraction,
+                "yield_point": None if e.yield_point is None else {"speed_rpm": e.yield_point[0],
+                                                                   "load": e.yield_point[1]}}
+               for e in found.history]
     write_json(out / "optimization.json", {"model": str(args.model), "speeds_rpm": speeds, "loads": loads,
                                            "variables": {k: list(v) for k, v in variables.items()},
                                            "method": found.method, "best": history[found.history.index(found.best)],
-                                           "start": history[0], "history": history, "message": found.message})
+                                           "start": history[0], "history": history, "message": found.message,
+                                           "min_yield": found.min_yield, "target_percent": found.target_percent,
+                                           "tolerances": None if args.tolerances is None else str(args.tolerances)})
     import matplotlib
 
     matplotlib.use("Agg")
@@ -106,3 +126,42 @@ def run(args: argparse.Namespace) -> int:
         fig.savefig(fh, format="png", dpi=120)
     print(f"written to {out}/ (optimization.json, optimization.png)")
     return ExitCode.OK if found.best.feasible else ExitCode.SIMULATION_FAILED
+
+
+def _tolerances(args: argparse.Namespace):
+    """The yield constraint's Monte-Carlo spec from ``--tolerances`` (None without it)."""
+    import dataclasses
+
+    if args.tolerances is None:
+        if args.min_yield is not None or args.yield_samples is not None:
+            raise ModelError("--min-yield and --yield-samples need --tolerances STUDY", field="--tolerances")
+        return None
+    if args.min_yield is None:
+        raise ModelError("--tolerances needs --min-yield F (a fraction in (0, 1])", field="--min-yield")
+    if not 0.0 < args.min_yield <= 1.0:
+        raise ModelError(f"expected a fraction in (0, 1], got {args.min_yield}", field="--min-yield")
+    from cpva_mbs.studies.monte_carlo import load_tolerances
+
+    spec = load_tolerances(args.tolerances)
+    if spec.target_percent is None:
+        raise ModelError("expected a target_percent in [monte_carlo] (the %Att a unit must reach)",
+                         source=str(args.tolerances), field="monte_carlo.target_percent")
+    if args.yield_samples is not None:
+        if args.yield_samples < 1:
+            raise ModelError(f"expected --yield-samples >= 1, got {args.yield_samples}", field="--yield-samples")
+        spec = dataclasses.replace(spec, samples=args.yield_samples)
+    return spec
+
+
+def _yield_point(text: str | None) -> tuple[float, float] | None:
+    """``--yield-at RPM,LOAD`` -> ``(speed_rpm, load)``."""
+    if text is None:
+        return None
+    parts = text.split(",")
+    try:
+        speed, load = (float(x) for x in parts)
+    except ValueError:
+        raise ModelError(f"expected RPM,LOAD (two numbers), got {text!r}", field="--yield-at") from None
+    if not (math.isfinite(speed) and math.isfinite(load) and speed > 0 and load > 0):
+        raise ModelError(f"expected a speed > 0 rpm and a load > 0, got {text!r}", field="--yield-at")
+    return speed, load

@@ -29,7 +29,7 @@ import numpy as np
 
 from cpva_mbs.errors import ModelError
 from cpva_mbs.model import checks
-from cpva_mbs.model.reader import Section
+from cpva_mbs.model.reader import Section, read_toml
 from cpva_mbs.model.spec import Model
 
 DISTRIBUTIONS = ("normal", "uniform", "truncated_normal")
@@ -157,6 +157,28 @@ def read_monte_carlo(sec: Section, model_path: str) -> MonteCarloSpec:
         raise fields_sec.error(None, "expected at least one field with its distribution")
     sec.done()
     return MonteCarloSpec(model_path, samples, seed, tuple(tolerances), target, name)
+
+
+def load_tolerances(path) -> MonteCarloSpec:
+    """The ``[monte_carlo]`` spec of a tolerance study file, without building its samples'
+    models (for a yield constraint: the units are drawn around each searched design). The
+    spec's ``model`` is resolved relative to the file and not read.
+
+    Raises
+    ------
+    ModelError
+        Naming the file, for an unreadable file, a missing ``[monte_carlo]`` or a bad entry.
+    """
+    from pathlib import Path
+
+    path = Path(path)
+    source = str(path)
+    data = read_toml(path, "study file")
+    sec = Section(data, "", source).section("monte_carlo", required=False)
+    if sec is None:
+        raise ModelError("expected a [monte_carlo] section (the tolerances)", source=source, field="monte_carlo")
+    model = (path.parent / sec.string("model")).resolve()
+    return read_monte_carlo(sec, str(model))
 
 
 # -- the pendula ------------------------------------------------------------------------------

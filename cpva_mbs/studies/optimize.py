@@ -12,6 +12,14 @@ grid (the paper's eq. 9, higher is better), penalised where it is not usable:
 * a point whose largest steady swing exceeds ``swing_margin`` x the group's swing limit
   scores its %Att minus ``swing_penalty`` per unit of swing ratio above the margin.
 
+With ``tolerances`` (a :class:`~cpva_mbs.studies.monte_carlo.MonteCarloSpec`, e.g. a tolerance
+study's ``[monte_carlo]``) and ``min_yield``, a design must also be robust: at its worst grid
+point, ``tolerances.samples`` production units (every pendulum with its own deviations, drawn
+from ``tolerances.seed``, the same draws for every design: common random numbers, so that the
+yield changes with the design and not with the draws) are run, and the *yield* is the fraction
+of them reaching ``tolerances.target_percent``. A design whose yield falls short of
+``min_yield`` is infeasible and loses ``yield_penalty`` %Att per unit of yield missing.
+
 The search runs in unit coordinates (each variable mapped linearly from ``[low, high]`` to
 ``[0, 1]``) with :func:`scipy.optimize.minimize` (Nelder-Mead or Powell, bounded) or
 :func:`scipy.optimize.differential_evolution`, under a hard budget of design evaluations. The
@@ -23,6 +31,7 @@ Layering: this module sits in :mod:`cpva_mbs.studies`, above :mod:`cpva_mbs.pipe
 from __future__ import annotations
 
 import concurrent.futures as cf
+import dataclasses
 import math
 import os
 from dataclasses import dataclass
@@ -45,12 +54,16 @@ __all__ = [
     "PointEvaluation",
     "Variable",
     "design_objective",
+    "evaluate_design",
     "optimize_design",
 ]
 
 INFEASIBLE_SCORE = -1000.0
 """Score (%Att) of a grid point that saturated, failed or was refused: far below any working
 design (%Att = -1000 would be an 11-fold amplification), so the search leaves it."""
+
+DEFAULT_YIELD_PENALTY = 100.0
+"""%Att lost per unit of yield below ``min_yield``: each production unit in ten missing costs 10 %."""
 
 DEFAULT_SWING_PENALTY = 1000.0
 """%Att lost per unit of swing ratio (swing / swing limit) above ``swing_margin``: 0.01 over
@@ -158,12 +171,20 @@ def design_objective(points: Sequence[PointEvaluation], *, swing_margin: float =
 
 @dataclass(frozen=True)
 class DesignEvaluation:
-    """One evaluated design: its field values, its grid points and its objective."""
+    """One evaluated design: its field values, its grid points and its objective.
+
+    ``yield_fraction`` (with a yield constraint): fraction of the Monte-Carlo units reaching
+    the target %Att at ``yield_point`` (``(speed_rpm, load)``, the design's worst grid point);
+    ``samples`` their evaluations. None without a constraint or when no grid point finished.
+    """
 
     values: dict[str, float]
     points: tuple[PointEvaluation, ...]
     objective: float
     feasible: bool
+    yield_fraction: float | None = None
+    yield_point: tuple[float, float] | None = None
+    samples: tuple[PointEvaluation, ...] = ()
 
     @property
     def worst_percent(self) -> float:
@@ -189,6 +210,10 @@ class OptimizationResult:
     swing_margin : float
     message : str
         The optimiser's stop reason (or that the budget was spent).
+    min_yield : float or None
+        The yield constraint (fraction of units reaching ``target_percent``), if any.
+    target_percent : float or None
+        %Att a Monte-Carlo unit must reach to count in the yield.
     """
 
     variables: tuple[Variable, ...]
@@ -198,6 +223,8 @@ class OptimizationResult:
     method: str
     swing_margin: float
     message: str = ""
+    min_yield: float | None = None
+    target_percent: float | None = None
 
     @property
     def best_values(self) -> dict[str, float]:
@@ -223,6 +250,15 @@ class OptimizationResult:
         for v in self.variables:
             lines.append(f"  {v.path}: {self.start.values[v.path]:.6g} -> {self.best.values[v.path]:.6g} "
                          f"(bounds [{v.low:g}, {v.high:g}])")
+        lines.append(f"  worst %Att over the grid: {self.start.worst_percent:.4g} -> {self.best.worst_percent:.4g}")
+        if self.min_yield is not None:
+            def fmt(e: DesignEvaluation) -> str:
+                if e.yield_fraction is None:
+                    return "n/a"
+                speed, load = e.yield_point
+                return f"{100 * e.yield_fraction:.1f} % at {speed:g} rpm, load {load:g}"
+            lines.append(f"  yield (units >= {self.target_percent:g} %Att; required {100 * self.min_yield:g} %): "
+                         f"{fmt(self.start)} -> {fmt(self.best)}")
         if self.message:
             lines.append(f"  {self.message}")
         return "\n".join(lines)
@@ -247,11 +283,12 @@ def _swing_limit(model: Model) -> float | None:
     return min(limits) if limits else None
 
 
-def _evaluate_point(design: Model, speed_rpm: float, load: float, cache: Any) -> PointEvaluation:
-    """Run ``design`` and its baseline at one grid point (never raises for a bad design)."""
+def _evaluate_point(design: Model, speed_rpm: float, load: float, cache: Any, at_point: bool = False) -> PointEvaluation:
+    """Run ``design`` and its baseline at one grid point (never raises for a bad design);
+    ``at_point``: ``design`` is already set to that point (a Monte-Carlo unit)."""
     nan = float("nan")
     try:
-        model = _grid_model(design, speed_rpm, load)
+        model = design if at_point else _grid_model(design, speed_rpm, load)
         check_model(model)
         preflight(model)
         limit = _swing_limit(model)
@@ -271,6 +308,44 @@ def _design_model(model: Model, values: Mapping[str, float], fixed: Mapping[str,
     return replace_paths(model, {**fixed, **values})
 
 
+def evaluate_design(design: Model, grid: Sequence[tuple[float, float]], *, swing_margin: float = 0.9,
+                    swing_penalty: float = DEFAULT_SWING_PENALTY, tolerances: Any = None,
+                    min_yield: float | None = None, yield_penalty: float = DEFAULT_YIELD_PENALTY,
+                    yield_point: tuple[float, float] | None = None, pool: Any = None,
+                    cache: Any = None) -> DesignEvaluation:
+    """One design at every ``(speed_rpm, load)`` of ``grid`` and, with ``tolerances`` and
+    ``min_yield``, its yield (module doc): the objective :func:`optimize_design` maximises, for
+    a design given as a model (e.g. a paper's, to set beside the optimum). ``yield_point``:
+    ``(speed_rpm, load)`` of the units' runs (default: the design's worst grid point);
+    ``pool``: an executor running the runs in parallel. ``values`` of the result is empty."""
+    if pool is None:
+        points = tuple(_evaluate_point(design, s, l, cache) for s, l in grid)
+    else:
+        points = tuple(pool.map(_evaluate_point, *zip(*[(design, s, l, cache) for s, l in grid])))
+    objective, feasible = design_objective(points, swing_margin=swing_margin, swing_penalty=swing_penalty)
+    if tolerances is None or min_yield is None:
+        return DesignEvaluation({}, points, objective, feasible)
+    if yield_point is None:
+        finished = [p for p in points if p.status == "complete" and math.isfinite(p.percent)]
+        if not finished:  # nothing to draw units around: already infeasible
+            return DesignEvaluation({}, points, objective, False)
+        worst = min(finished, key=lambda p: p.percent)
+        yield_point = (worst.speed_rpm, worst.load)
+    speed, load = float(yield_point[0]), float(yield_point[1])
+    units = _units(_grid_model(design, speed, load), tolerances)
+    if pool is None:
+        samples = tuple(_evaluate_point(m, speed, load, cache, True) for m in units)
+    else:
+        n = len(units)
+        samples = tuple(pool.map(_evaluate_point, units, [speed] * n, [load] * n, [cache] * n, [True] * n))
+    good = sum(1 for p in samples if p.status == "complete" and p.percent >= tolerances.target_percent)
+    fraction = good / len(samples)
+    if fraction < min_yield:
+        objective = max(objective - yield_penalty * (min_yield - fraction), INFEASIBLE_SCORE)
+        feasible = False
+    return DesignEvaluation({}, points, objective, feasible, fraction, (speed, load), samples)
+
+
 def optimize_design(
     model: Model,
     variables: Mapping[str, tuple[float, float]],
@@ -288,6 +363,10 @@ def optimize_design(
     seed: int | None = 0,
     workers: int = 1,
     cache: Any = None,
+    tolerances: Any = None,
+    min_yield: float | None = None,
+    yield_penalty: float = DEFAULT_YIELD_PENALTY,
+    yield_point: tuple[float, float] | None = None,
 ) -> OptimizationResult:
     """Search ``variables`` for the design with the best worst-case %Att over ``speeds_rpm`` x ``loads``.
 
@@ -320,6 +399,18 @@ def optimize_design(
         Processes running one design's grid points in parallel (1: in this process).
     cache : ResultCache, path, False or None
         Baseline cache (:func:`cpva_mbs.simulate_baseline`).
+    tolerances : MonteCarloSpec, optional
+        The production deviations of the yield constraint (its ``samples``, ``seed``,
+        ``target_percent`` and per-field distributions; its ``model`` is not used: the units
+        are drawn around each design).
+    min_yield : float, optional
+        Fraction in (0, 1] of the units that must reach ``tolerances.target_percent`` at the
+        design's worst grid point; needs ``tolerances``.
+    yield_penalty : float
+        %Att lost per unit of yield below ``min_yield``.
+    yield_point : (float, float), optional
+        ``(speed_rpm, load)`` where the units run (e.g. an end-of-line test point); default:
+        each design's worst grid point.
 
     Returns
     -------
@@ -341,6 +432,21 @@ def optimize_design(
         raise ModelError("expected at least one variable to vary", field="variables")
     if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
         raise ModelError(f"expected an integer workers >= 1, got {workers!r}", field="workers")
+    if yield_point is not None:
+        pair = tuple(yield_point) if isinstance(yield_point, (tuple, list)) else ()
+        if len(pair) != 2 or not all(isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+                                     and v > 0 for v in pair):
+            raise ModelError(f"expected a yield_point (speed_rpm > 0, load > 0), got {yield_point!r}",
+                             field="yield_point")
+    if (tolerances is None) != (min_yield is None):
+        raise ModelError("a yield constraint needs both tolerances (a [monte_carlo] spec) and min_yield",
+                         field="min_yield")
+    if min_yield is not None:
+        if isinstance(min_yield, bool) or not isinstance(min_yield, (int, float)) or not 0.0 < min_yield <= 1.0:
+            raise ModelError(f"expected a min_yield in (0, 1], got {min_yield!r}", field="min_yield")
+        if getattr(tolerances, "target_percent", None) is None:
+            raise ModelError("the yield constraint's tolerances need a target_percent (%Att a unit must reach)",
+                             field="target_percent")
     vars_ = tuple(Variable(p, float(lo), float(hi)) for p, (lo, hi) in variables.items())
     grid = [(float(s), float(l)) for s in speeds_rpm for l in loads]
     if not grid:
@@ -368,13 +474,12 @@ def optimize_design(
             design = _design_model(base, values, fixed)
         except ModelError as exc:
             points = tuple(PointEvaluation(s, l, math.nan, math.nan, None, "invalid", str(exc)) for s, l in grid)
-        else:
-            if pool is None:
-                points = tuple(_evaluate_point(design, s, l, cache) for s, l in grid)
-            else:
-                points = tuple(pool.map(_evaluate_point, *zip(*[(design, s, l, cache) for s, l in grid])))
-        objective, feasible = design_objective(points, swing_margin=swing_margin, swing_penalty=swing_penalty)
-        return DesignEvaluation(dict(values), points, objective, feasible)
+            objective, feasible = design_objective(points, swing_margin=swing_margin, swing_penalty=swing_penalty)
+            return DesignEvaluation(dict(values), points, objective, feasible)
+        found = evaluate_design(design, grid, swing_margin=swing_margin, swing_penalty=swing_penalty,
+                                tolerances=tolerances, min_yield=min_yield, yield_penalty=yield_penalty,
+                                yield_point=yield_point, pool=pool, cache=cache)
+        return dataclasses.replace(found, values=dict(values))
 
     def loss(u: np.ndarray) -> float:
         values = {v.path: v.from_unit(x) for v, x in zip(vars_, np.atleast_1d(u))}
@@ -398,7 +503,19 @@ def optimize_design(
         if pool is not None:
             pool.shutdown()
     best = max(history, key=lambda e: e.objective)  # max() keeps the first of equals: the start on a tie
-    return OptimizationResult(vars_, best, history[0], tuple(history), method, float(swing_margin), message)
+    return OptimizationResult(vars_, best, history[0], tuple(history), method, float(swing_margin), message,
+                              None if min_yield is None else float(min_yield),
+                              None if tolerances is None else float(tolerances.target_percent))
+
+
+def _units(model: Model, tolerances: Any) -> list[Model]:
+    """The Monte-Carlo production units of ``model`` (every pendulum on its own, its deviations
+    from ``tolerances``' seed): the models of :func:`cpva_mbs.studies.monte_carlo.monte_carlo_cases`
+    without the nominal one."""
+    from cpva_mbs.studies.monte_carlo import monte_carlo_cases
+
+    cases = monte_carlo_cases(model, tolerances, {}, "optimize (yield constraint)")
+    return [case.spec for case in cases[1:]]
 
 
 def _run_optimiser(loss, u0: np.ndarray, method: str, budget: int, seed: int | None) -> str:

@@ -213,9 +213,52 @@ def check_seed_dmf_linear_studies(stdout: str, figures: dict) -> None:
     assert "figures written to" in stdout
 
 
+def check_optimize_cs_order1(stdout: str, figures: dict) -> None:
+    """The optimisation example's table against its inputs: the paper's slot radius is the model
+    file's, the start is tuned exactly to order 1 (its file's tuning_order), the optimum stays in
+    the example's bounds, a design's worst %Att is the minimum of its speeds', a design is
+    feasible exactly when every speed finished and its yield meets 90 %, and the drawn %Att are
+    the printed ones."""
+    paper = tomllib.loads((ROOT / "models" / "cirelli_morphologies" / "cs_conv_order1.toml").read_text())
+    start = tomllib.loads((ROOT / "models" / "cirelli_morphologies" / "cs_conv_order1_tuned.toml").read_text())
+    header = next(line for line in stdout.splitlines() if line.startswith("design   |"))
+    speeds = [float(v) for v in re.findall(r"(\d+) rpm", header)]
+    assert speeds, header
+    rows = {}
+    for line in stdout.splitlines():
+        cells = [c.strip() for c in line.split("|")]
+        if cells[0] in ("paper", "start", "optimum"):
+            percent = [float(c) if re.fullmatch(NUMBER, c) else math.nan for c in cells[4:4 + len(speeds)]]
+            worst, yield_cell, feasible = cells[4 + len(speeds):]
+            rows[cells[0]] = dict(order=float(cells[1]), link_mm=float(cells[2]), radius_mm=float(cells[3]),
+                                  percent=percent, worst=None if worst == "-" else float(worst),
+                                  yield_=None if yield_cell == "n/a" else float(yield_cell.rstrip(" %")),
+                                  feasible=feasible == "True")
+    assert set(rows) == {"paper", "start", "optimum"}, stdout
+    assert rows["paper"]["link_mm"] == pytest.approx(1e3 * paper["absorbers"][0]["link_length"], abs=5e-4), rows
+    assert rows["start"]["order"] == pytest.approx(start["absorbers"][0]["tuning_order"], abs=5e-5), rows
+    best = rows["optimum"]
+    assert 0.99 - 5e-5 <= best["order"] <= 1.05 + 5e-5 and 4.0 - 5e-3 <= best["radius_mm"] <= 6.0 + 5e-3, best
+    for name, row in rows.items():
+        finished = all(np.isfinite(row["percent"]))
+        if finished:
+            assert row["worst"] == pytest.approx(min(row["percent"]), abs=5e-3), (name, row)
+        else:
+            assert row["worst"] is None, (name, row)
+        assert row["feasible"] == (finished and row["yield_"] is not None and row["yield_"] >= 90.0), (name, row)
+    (figure,) = [f for name, f in figures.items() if name == "optimize_cs_order1.png"]
+    for name in rows:
+        (line,) = [li for li in figure["lines"] if li["label"].startswith(("start" if name == "start" else name))]
+        assert line["x"] == speeds, (name, line["x"])
+        drawn = np.array(line["y"])
+        assert np.allclose(drawn, rows[name]["percent"], atol=5e-3, equal_nan=True), (name, drawn, rows[name])
+    assert re.search(r"(\d+) designs evaluated", stdout), stdout
+
+
 from tests.integration.test_unison import check_unison_threshold  # noqa: E402 (its physics lives there)
 
-CHECKS = {"seed_dmf_linear_studies": check_seed_dmf_linear_studies, "unison_threshold": check_unison_threshold}
+CHECKS = {"seed_dmf_linear_studies": check_seed_dmf_linear_studies, "unison_threshold": check_unison_threshold,
+          "optimize_cs_order1": check_optimize_cs_order1}
 
 
 @pytest.mark.parametrize("script", EXAMPLES, ids=[p.stem for p in EXAMPLES])

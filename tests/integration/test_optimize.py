@@ -14,6 +14,7 @@ from cpva_mbs.studies import optimize as opt
 pytestmark = pytest.mark.exudyn
 
 MODEL = "models/robust_design/rp_circle_order1.toml"
+PM_MODEL = "models/cirelli_morphologies/pm_order1.toml"
 BOUNDS = {"absorbers.0.tuning_order": (0.95, 1.15), "absorbers.0.roller_radius": (0.003, 0.008)}
 SPEEDS = [700.0, 1400.0]
 # 4 x the paper's torque (as study_map_tautochrone.toml) so that the low-speed swing nears the slot end
@@ -64,3 +65,58 @@ def test_cli_optimize_writes_the_search_and_refuses_bad_bounds(tmp_path, capsys)
         == ExitCode.BAD_INPUT
     err = capsys.readouterr().err
     assert "--vary" in err and "Traceback" not in err
+
+
+def _zero_tolerance(target: float):
+    """Two production units with no deviation: each is the design with its pendula split
+    (every pendulum simulated on its own), so its %Att is the design's own %Att at that point."""
+    from cpva_mbs.studies.monte_carlo import MonteCarloSpec, Tolerance
+
+    return MonteCarloSpec("(test)", 2, 7, (Tolerance("mass", "normal", 0.0, 0.0, None, True),), target)
+
+
+def test_yield_constraint_is_met_by_the_best_design_and_penalises_the_rest():
+    """The paper's point-mass pair (fast runs), started overtuned (length 30 mm: order 1.099),
+    must reach a target %Att 5 points above the start's own, so the start's yield is 0 and it is
+    infeasible; the search must find a feasible design (yield 1). The independent reference of
+    each yield: with zero tolerances a unit is the design with its 2 pendula simulated
+    separately, so it reaches the target exactly when the grid run of the design (one pendulum
+    standing for both) does, up to the split model's difference from the representative one
+    (pendula in unison: < 1e-3 points, far below the 0.05-point margin kept from the target)."""
+    model = cm.load_model(PM_MODEL)
+    bounds = {"absorbers.0.length": (0.025, 0.04)}
+    kwargs = dict(end_time=2.0, overrides={"excitation.ramp_time": 0.5, "absorbers.0.length": 0.03}, cache=False)
+    start = optimize_design(model, bounds, [875.0], [1.0], max_evaluations=1, **kwargs).start
+    target = start.worst_percent + 5.0
+    res = optimize_design(model, bounds, [875.0], [1.0], max_evaluations=12, tolerances=_zero_tolerance(target),
+                          min_yield=1.0, **kwargs)
+    assert res.start.yield_fraction == 0.0 and not res.start.feasible, res.summary()
+    assert res.start.objective == pytest.approx(res.start.worst_percent - opt.DEFAULT_YIELD_PENALTY, abs=1e-9), \
+        "an infeasible yield costs yield_penalty per unit of yield missing"
+    assert res.best.feasible and res.best.yield_fraction == 1.0, res.summary()
+    assert res.objective > res.start_objective and res.best.worst_percent >= target, res.summary()
+    for e in res.history:
+        assert e.yield_point == (875.0, 1.0), e.yield_point
+        if abs(e.worst_percent - target) > 0.05:  # away from the target: the split model agrees
+            assert e.yield_fraction == float(e.worst_percent >= target), (e.values, e.worst_percent, target)
+        for unit in e.samples:
+            assert unit.percent == pytest.approx(e.worst_percent, abs=1e-3), \
+                "a zero-tolerance unit is the design itself (pendula in unison)"
+        assert e.feasible == (e.yield_fraction >= 1.0), (e.values, e.yield_fraction, e.feasible)
+
+
+def test_cli_yield_options_are_checked(tmp_path, capsys):
+    from cpva_mbs.cli import main
+    from cpva_mbs.cli.exit_codes import ExitCode
+
+    model_file = Path(__file__).resolve().parents[2] / "models" / "robust_design" / "rp_circle_order1.toml"
+    study = Path(__file__).resolve().parents[2] / "models" / "robust_design" / "study_mc_cs_conv_order1.toml"
+    base = ["optimize", str(model_file), "--vary", "absorbers.0.tuning_order=0.95:1.15", "--speeds", "700:700:1",
+            "--out", str(tmp_path)]
+    for extra, field in ((["--min-yield", "0.9"], "--tolerances"), (["--tolerances", str(study)], "--min-yield"),
+                         (["--tolerances", str(study), "--min-yield", "1.5"], "--min-yield"),
+                         (["--tolerances", str(study), "--min-yield", "0.9", "--yield-at", "700"], "--yield-at")):
+        capsys.readouterr()
+        assert main(base + extra) == ExitCode.BAD_INPUT, extra
+        err = capsys.readouterr().err
+        assert field in err and "Traceback" not in err, (extra, err)
