@@ -154,6 +154,12 @@ def test_results_summary_lines_quote_docs_results():
         assert numbers, label
         source = _section(RESULTS, heading)
         assert all(n in source for n in numbers), (label, [n for n in numbers if n not in source])
+    # the robust-design bullets (several lines) quote the robust-design section
+    block = summary.split("**Robust design**", 1)[1].split("\n\n", 1)[0]
+    numbers = re.findall(r"\d+\.\d+", block)
+    assert len(numbers) > 10, block
+    source = _section(RESULTS, "## Beyond the papers: robust design")
+    assert all(n in source for n in numbers), [n for n in numbers if n not in source]
     # the tuned DIV-CS order 2 value quoted under the table
     assert "95.11" in summary and "| CS divergent order 2 | −0.71 % | 43.40 | 0 | 95.11 |" in RESULTS
 
