@@ -110,7 +110,6 @@ class InertiaPolynomials:
         [lo, hi], converted to powers of s; the degree is raised until the relative error of
         the power series on a 4x finer grid is below ``tolerance``."""
         import numpy as np
-        from numpy.polynomial import Polynomial
         from numpy.polynomial import chebyshev as cheb
 
         if not (hi > lo and max(abs(lo), abs(hi)) <= 1.5):
@@ -119,11 +118,18 @@ class InertiaPolynomials:
         check_s = np.linspace(lo, hi, 801)
         exact = np.asarray(function(check_s), float)
         scale = np.abs(exact).max(axis=1)
-        to_u = Polynomial([-centre / half, 1.0 / half])
+        check_u = (check_s - centre) / half
         for degree in range(6, max_degree + 1, 2):
             nodes = np.cos(np.pi * (np.arange(degree + 1) + 0.5) / (degree + 1))
             values = np.asarray(function(centre + half * nodes), float)
-            power = [Polynomial(cheb.cheb2poly(cheb.chebfit(nodes, values[k], degree)))(to_u).coef for k in range(3)]
+            series = [cheb.chebfit(nodes, values[k], degree) for k in range(3)]
+            # The Chebyshev series is the cheap test; converting to powers of s (a polynomial
+            # composition, ~20x dearer) is only done for a degree that may pass.
+            approx = np.array([cheb.chebval(check_u, c) for c in series])
+            error = float((np.abs(approx - exact).max(axis=1) / scale).max())
+            if error >= 2.0 * tolerance:
+                continue
+            power = [_in_powers_of_s(cheb.cheb2poly(c), centre, half) for c in series]
             approx = np.array([np.polynomial.polynomial.polyval(check_s, c) for c in power])
             error = float((np.abs(approx - exact).max(axis=1) / scale).max())
             if error < tolerance:
@@ -158,7 +164,10 @@ class InertiaPolynomials:
         if table is None:
             import numpy as np
 
-            table = [self.values(x) for x in np.linspace(self.lo, self.hi, self.TABLE_POINTS + 1)]
+            # numpy's polyval is the same Horner recurrence as values(), so the same floats
+            x = np.linspace(self.lo, self.hi, self.TABLE_POINTS + 1)
+            columns = [np.polynomial.polynomial.polyval(x, np.asarray(c, float)).tolist() for c in self.coefficients]
+            table = list(zip(*columns))
             object.__setattr__(self, "_table", table)
         x = (float(s) - self.lo) * (self.TABLE_POINTS / (self.hi - self.lo))
         i = min(max(int(x), 0), self.TABLE_POINTS - 1)
@@ -197,24 +206,45 @@ class InertiaPolynomials:
         return -a2 / (2.0 * self.coefficients[2][0])
 
 
+def _in_powers_of_s(coefficients, centre: float, half: float):
+    """Power series in s of ``sum c_k u^k`` with ``u = (s - centre) / half``: Horner's rule on
+    coefficient vectors (the same float operations as numpy's ``Polynomial(c)(u(s))``, without
+    its per-operation object overhead)."""
+    import numpy as np
+
+    c = np.asarray(coefficients, float)
+    x = np.array([-centre / half, 1.0 / half])
+    acc = np.array([c[-1]])
+    for ck in c[-2::-1]:
+        acc = np.convolve(acc, x)
+        acc[0] += ck
+    nonzero = np.flatnonzero(acc)  # trailing zeros trimmed, as numpy's polynomial arithmetic does
+    return acc[: nonzero[-1] + 1] if nonzero.size else acc[:1]
+
+
 def _power_series(values, lo: float, hi: float, tolerance: float, max_degree: int, names, absolute: bool = False):
     """Chebyshev interpolation of ``values(s) -> (k, ...)`` on [lo, hi], converted to powers of
     s; the degree rises until every row's error on a fine grid is below ``tolerance`` times
     that row's largest magnitude."""
     import numpy as np
-    from numpy.polynomial import Polynomial
     from numpy.polynomial import chebyshev as cheb
 
     centre, half = 0.5 * (hi + lo), 0.5 * (hi - lo)
     check = np.linspace(lo, hi, 1201)
     exact = np.asarray(values(check), float)
     scale = np.ones(len(exact)) if absolute else np.maximum(np.abs(exact).max(axis=1), 1e-300)
-    to_u = Polynomial([-centre / half, 1.0 / half])
     error = float("inf")
+    check_u = (check - centre) / half
     for degree in range(6, max_degree + 1, 2):
         nodes = np.cos(np.pi * (np.arange(degree + 1) + 0.5) / (degree + 1))
         at = np.asarray(values(centre + half * nodes), float)
-        power = [Polynomial(cheb.cheb2poly(cheb.chebfit(nodes, row, degree)))(to_u).coef for row in at]
+        series = [cheb.chebfit(nodes, row, degree) for row in at]
+        # cheap test on the Chebyshev series first (see InertiaPolynomials.fit)
+        approx = np.array([cheb.chebval(check_u, c) for c in series])
+        error = float((np.abs(approx - exact).max(axis=1) / scale).max())
+        if error >= 2.0 * tolerance:
+            continue
+        power = [_in_powers_of_s(cheb.cheb2poly(c), centre, half) for c in series]
         approx = np.array([np.polynomial.polynomial.polyval(check, c) for c in power])
         error = float((np.abs(approx - exact).max(axis=1) / scale).max())
         if error < tolerance:

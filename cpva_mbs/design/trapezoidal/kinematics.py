@@ -5,6 +5,7 @@ Conventions in :mod:`cpva_mbs.design.trapezoidal`. SI units (m, rad).
 """
 from __future__ import annotations
 
+import functools
 import math
 from typing import NamedTuple
 
@@ -115,6 +116,7 @@ def pose(geom: TrapezoidGeometry, beta: ArrayLike, *, strict: bool = True) -> Tr
     )
 
 
+@functools.lru_cache(maxsize=4096)  # pure in an immutable geometry; a model asks ~4x per pendulum
 def swing_limits(geom: TrapezoidGeometry) -> tuple[float, float]:
     """Swing range ``(β_min, β_max)`` (rad) of the central branch: the first toggle each way.
 
