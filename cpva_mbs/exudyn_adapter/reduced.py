@@ -45,11 +45,11 @@ def _axial(tree: TreeSystem) -> list[int] | None:
     return axial
 
 
-def eligible(tree: TreeSystem, max_size: int) -> bool:
+def eligible(tree: TreeSystem, max_size: int | None) -> bool:
     """True when ``tree`` can run as one eliminated ODE (see the module docstring): pose
     bodies on one common carrier, every other link axial, no pins, fewer than ``max_size``
-    coordinates (the symbolic-vector limit)."""
-    if not tree.bodies or tree.pins or tree.size >= max_size:
+    coordinates (the symbolic-vector limit; None: any size, for :class:`CompiledAccelerations`)."""
+    if not tree.bodies or tree.pins or (max_size is not None and tree.size >= max_size):
         return False
     if _axial(tree) is None:
         return False
@@ -148,3 +148,124 @@ def accelerations(xm, tree: TreeSystem, t, q, q_t) -> list:
             acc = acc + e("G", s, xm) * q_ext[body.coordinate]
         out[body.coordinate] = acc
     return out
+
+
+
+def _eliminated_kernel(q, v, external, coords, table, carrier, axial, cr, m_inv, u, kappa, out):  # pragma: no cover
+    """The eliminated ODE's accelerations (see :class:`CompiledAccelerations`) into ``out``;
+    scalar loops, compiled by Numba (coverage cannot see inside)."""
+    n_bodies, degree = coords.shape[0], table.shape[1]
+    w = 0.0
+    for i in range(q.shape[0]):
+        w += carrier[i] * v[i]
+    h_sum = 0.0
+    d_sum = 0.0
+    keep = np.empty((n_bodies, 4))
+    for j in range(n_bodies):
+        k = coords[j]
+        s, sv = q[k], v[k]
+        a = b = c = da = db = dc = 0.0
+        for p in range(degree - 1, -1, -1):  # Horner, highest power first
+            a = a * s + table[0, p, j]
+            b = b * s + table[1, p, j]
+            c = c * s + table[2, p, j]
+            da = da * s + table[3, p, j]
+            db = db * s + table[4, p, j]
+            dc = dc * s + table[5, p, j]
+        beta = b / c
+        h_sum += (0.5 * beta * dc - db) * sv * sv - da * w * sv - 0.5 * beta * da * w * w - beta * external[k]
+        d_sum += a - b * beta
+        keep[j, 0], keep[j, 1], keep[j, 2], keep[j, 3] = c, beta, da, dc
+    m = axial.shape[0]
+    g = np.empty(m)
+    ug = 0.0
+    for jj in range(m):
+        g[jj] = external[axial[jj]] + cr[jj] * h_sum
+        ug += u[jj] * g[jj]
+    w_t = ug / (1.0 + kappa * d_sum)  # Sherman-Morrison on the carrier block
+    for jj in range(m):
+        acc = -u[jj] * d_sum * w_t
+        for kk in range(m):
+            acc += m_inv[jj, kk] * g[kk]
+        out[axial[jj]] = acc
+    for j in range(n_bodies):
+        k = coords[j]
+        c, beta, da, dc = keep[j, 0], keep[j, 1], keep[j, 2], keep[j, 3]
+        out[k] = (0.5 * da * w * w - 0.5 * dc * v[k] * v[k] + external[k]) / c - beta * w_t
+
+
+_COMPILED: list = []
+
+
+def _compiled_kernel():
+    """:func:`_eliminated_kernel` compiled by Numba once per process (cached on disk)."""
+    if not _COMPILED:
+        import numba
+
+        try:  # the compiled code is cached beside this file, or in the user's cache folder
+            compiled = numba.njit(cache=True)(_eliminated_kernel)
+        except RuntimeError:  # no writable cache location: compile in every process (~2 s)
+            compiled = numba.njit(cache=False)(_eliminated_kernel)
+        _COMPILED.append(compiled)
+    return _COMPILED[0]
+
+
+class CompiledAccelerations:
+    """The eliminated ODE's right-hand side as compiled code, every pose body at once: for
+    trees of :data:`~cpva_mbs.exudyn_adapter.tree.SYMBOLIC_MAX_SIZE` coordinates or more,
+    where Exudyn's symbolic vectors fail and no recorded right-hand side is possible.
+
+    One Python call per solver stage replaces the kinematic tree's two (force vector and
+    Python mass matrix) and the engine's dense solve. The bodies' part runs in a
+    Numba-compiled loop (:func:`_eliminated_kernel`): A, B, C and their derivatives come from
+    the bodies' own power series (:class:`~cpva_mbs.mechanics.InertiaPolynomials`, Horner,
+    exact), and the elimination's functions (D, beta, ...) are formed from them at every call,
+    so there is no second fit. The force kernels (excitation, springs, damping) run on the
+    plain-Python backend. Units as :func:`accelerations`.
+    """
+
+    def __init__(self, tree: TreeSystem):
+        from cpva_mbs.xmath import PYMATH
+
+        if not eligible(tree, None):
+            raise ValueError("tree is not eligible for the eliminated ODE")
+        self._xm = PYMATH
+        self._n = n = tree.size
+        self._kernels = tuple(tree.forces)
+        self._damping = np.array([link.damping for link in tree.links], float)
+        axial = _axial(tree)
+        assert axial is not None  # eligible() checked it
+        bodies = tree.bodies
+        carrier = np.zeros(n)
+        for i, ci in bodies[0].carrier:
+            carrier[i] += ci
+        m_c = constant_mass_matrix(tree)[np.ix_(axial, axial)]
+        m_inv = np.linalg.inv(m_c)
+        cr = carrier[axial]
+        u = m_inv @ cr
+        # coefficients [row, power, body] of A, B, C, A', B', C' (lowest power first, zero-padded)
+        degree = max(len(c) for b in bodies for c in b.inertia.coefficients)
+        table = np.zeros((6, degree, len(bodies)))
+        for j, body in enumerate(bodies):
+            for r, c in enumerate(body.inertia.coefficients):
+                c = np.asarray(c, float)
+                table[r, : len(c), j] = c
+                table[r + 3, : len(c) - 1, j] = c[1:] * np.arange(1, len(c))
+        self._args = (np.array([b.coordinate for b in bodies], np.int64), table, carrier,
+                      np.array(axial, np.int64), cr, m_inv, u, float(cr @ u))
+        self._kernel = _compiled_kernel()
+
+    def __call__(self, t: float, q, q_t) -> np.ndarray:
+        """Accelerations of every coordinate at time ``t`` (s), coordinates ``q`` and their
+        rates ``q_t`` (sequences of floats)."""
+        q = np.asarray(q, float)
+        v = np.asarray(q_t, float)
+        external = -self._damping * v
+        if self._kernels:
+            ql, vl = q.tolist(), v.tolist()  # plain floats: the kernels' scalar arithmetic is cheaper
+            for kernel in self._kernels:
+                for index, value in kernel(self._xm, t, ql, vl):
+                    external[index] += value
+        out = np.empty(self._n)
+        self._kernel(q, v, external, *self._args, out)
+        return out

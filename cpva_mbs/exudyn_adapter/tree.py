@@ -130,10 +130,12 @@ class _LocalView:
         return self.vector[self.local[i]]
 
 
-def _add_eliminated_ode(mbs, tree: TreeSystem):
-    """One ``NodeGenericODE2`` + ``ObjectGenericODE2`` with identity mass matrix whose
-    symbolic force is the accelerations of :func:`cpva_mbs.exudyn_adapter.reduced.accelerations`."""
-    from cpva_mbs.exudyn_adapter.reduced import accelerations
+def _add_eliminated_ode(mbs, tree: TreeSystem, python: bool = False):
+    """One ``NodeGenericODE2`` + ``ObjectGenericODE2`` with identity mass matrix whose force
+    is the accelerations of :func:`cpva_mbs.exudyn_adapter.reduced.accelerations`: recorded
+    as a symbolic expression, or with ``python`` (trees of :data:`SYMBOLIC_MAX_SIZE`
+    coordinates or more) a Python function, :class:`~cpva_mbs.exudyn_adapter.reduced.CompiledAccelerations`."""
+    from cpva_mbs.exudyn_adapter.reduced import CompiledAccelerations, accelerations
 
     n = tree.size
     node = mbs.AddNode(
@@ -156,6 +158,14 @@ def _add_eliminated_ode(mbs, tree: TreeSystem):
                            "graphicsDataUserFunction": 0},
         )
     )
+    if python:
+        rhs = CompiledAccelerations(tree)
+
+        def python_accelerations(mbs_, t, item_number, q, q_t):
+            return rhs(t, q, q_t)
+
+        mbs.SetObjectParameter(obj, "forceUserFunction", python_accelerations)
+        return node, obj, python_accelerations
     recorded = record_vector_function(
         mbs, obj, "forceUserFunction", lambda t, q, q_t: accelerations(SYMBOLIC, tree, t, q, q_t), n
     )
@@ -203,14 +213,15 @@ def build_system(tree: TreeSystem, *, split: bool = False, eliminate: bool = Fal
             state.current = float(state.initial)
     handles["state_symbols"] = symbols
     handles["eliminated"] = False
-    if eliminate and not python_forces and layout is None:
+    if eliminate and layout is None:
         from cpva_mbs.exudyn_adapter.reduced import eligible
 
-        eliminate = eligible(tree, SYMBOLIC_MAX_SIZE)
+        # no symbolic form from SYMBOLIC_MAX_SIZE coordinates on: the NumPy right-hand side
+        eliminate = eligible(tree, None if python_forces else SYMBOLIC_MAX_SIZE)
     else:
         eliminate = False
     if eliminate:
-        node, obj, recorded = _add_eliminated_ode(mbs, tree)
+        node, obj, recorded = _add_eliminated_ode(mbs, tree, python=python_forces)
         handles.update(node=node, object=obj, user_function=recorded, eliminated=True)
         nodes, objects = [node], [obj]
         where = [(0, i) for i in range(n)]
@@ -375,7 +386,9 @@ def solve(
 
     ``eliminate``: with an explicit solver, run a tree of axial links and pose bodies as one
     ODE solved for its accelerations (:mod:`cpva_mbs.exudyn_adapter.reduced`: no Python mass-matrix
-    call per stage); ``False`` keeps the kinematic tree with the Python mass matrix.
+    call per stage; a recorded symbolic right-hand side below :data:`SYMBOLIC_MAX_SIZE`
+    coordinates, a compiled one from there on); ``False`` keeps the kinematic tree with the
+    Python mass matrix.
     """
     if solver not in _SOLVERS:
         raise ValueError(f"unknown solver {solver!r}; expected one of {sorted(_SOLVERS)}")
@@ -545,6 +558,8 @@ def solve(
         "exudyn_module": getattr(exudyn, "_compiledModuleName", "exudynCPP"),
         "formulation": "eliminated_ode" if handles.get("eliminated") else "kinematic_tree",
     }
+    if handles.get("eliminated"):  # recorded expression (< 8 coordinates) or compiled Numba loop
+        info["right_hand_side"] = "compiled" if handles.get("python_forces") else "symbolic"
     if violation:
         info["violation"] = dict(violation)
     if interrupted:

@@ -1,5 +1,6 @@
-"""Groups of 8+ pendula (Python force function: Exudyn 1.13.6 aborts on symbolic vectors of
-8 or more entries) give the same physics as the symbolic path: identical pendula with
+"""Groups of 8+ pendula (Exudyn 1.13.6 aborts on symbolic vectors of 8 or more entries: a
+Python force function, or for pose bodies the compiled eliminated ODE) give the same physics
+as the symbolic path: identical pendula with
 identical initial states move alike, so 8 pendula of mass m/4 load the rotor exactly as 2
 of mass m (and inertia scaled alike)."""
 from __future__ import annotations
@@ -25,14 +26,17 @@ def test_eight_pendula_equal_two_of_four_times_the_mass(models_dir, name):
         geom = replace(group.geometry, mass=group.geometry.mass / 4, inertia=group.geometry.inertia / 4)
         many = replace(group, count=8, geometry=geom, simulate_each=True)  # each on its own coordinate
     big = replace(model, absorbers=(many,))
-    assert big.build_tree().size >= SYMBOLIC_MAX_SIZE  # takes the Python force path
+    assert big.build_tree().size >= SYMBOLIC_MAX_SIZE  # no symbolic right-hand side
     a, b = cm.simulate(model, progress=False), cm.simulate(big, progress=False)
     scale = np.abs(a.rotor_acceleration).max()
-    # same equations; for the PM both runs are the same tree (round-off only); for the T the
-    # two-pendulum model runs as the eliminated ODE (fits to 1e-10) and the eight-pendulum one
-    # as the tree with the tabulated mass matrix (interpolation < 1e-8): 1e-7 for that
+    # same equations; for the PM both runs are the same tree with a Python force function
+    # (round-off only); for the T both run as the eliminated ODE, the two-pendulum model's
+    # recorded from the fitted elimination functions (1e-10), the eight-pendulum one's compiled
+    # from the exact power series: 1e-7 for that
     tol = 1e-9 if group.morphology == "point_mass" else 1e-7
-    assert a.meta["formulation"] == ("kinematic_tree" if group.morphology == "point_mass" else "eliminated_ode")
-    assert b.meta["formulation"] == "kinematic_tree"
+    formulation = "kinematic_tree" if group.morphology == "point_mass" else "eliminated_ode"
+    assert a.meta["formulation"] == b.meta["formulation"] == formulation
+    if formulation == "eliminated_ode":
+        assert (a.meta["right_hand_side"], b.meta["right_hand_side"]) == ("symbolic", "compiled")
     assert np.abs(a.rotor_acceleration - b.rotor_acceleration).max() < tol * scale
     assert np.abs(a.swing[:, 0] - b.swing[:, 0]).max() < 1e-9

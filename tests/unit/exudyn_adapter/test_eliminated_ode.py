@@ -87,6 +87,23 @@ def test_eliminated_accelerations_equal_the_mass_matrix_solve(dmf, bodies):
         assert got == pytest.approx(want, rel=1e-7, abs=1e-7 * np.abs(want).max())
 
 
+@pytest.mark.parametrize("dmf, bodies", [(False, 1), (False, 8), (True, 3), (True, 9)])
+def test_compiled_accelerations_equal_the_mass_matrix_solve(dmf, bodies):
+    """The compiled right-hand side (trees of 8+ coordinates, no symbolic form) against the same
+    solve; it evaluates the bodies' power series exactly, so only round-off separates them."""
+    from cpva_mbs.exudyn_adapter.reduced import CompiledAccelerations
+
+    tree = _tree(dmf, bodies)
+    rhs = CompiledAccelerations(tree)
+    rng = np.random.default_rng(11)
+    for _ in range(5):
+        q = rng.uniform(-0.4, 0.4, tree.size)
+        v = rng.uniform(-50.0, 50.0, tree.size)
+        t = float(rng.uniform(0, 1))
+        want = _reference(tree, t, list(q), list(v))
+        assert rhs(t, q, v) == pytest.approx(want, rel=1e-10, abs=1e-10 * np.abs(want).max())
+
+
 def test_trees_with_off_axis_links_or_pins_are_not_eliminated():
     from cpva_mbs.exudyn_adapter.reduced import eligible
 
