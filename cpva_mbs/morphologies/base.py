@@ -102,6 +102,15 @@ class AbsorberGroup(ABC):
         what needs a target order, e.g. the slot radius that would meet it)."""
         return self.design()
 
+    def target_order(self, excitation_orders=()) -> float | None:
+        """The order this group is tuned to: the excitation order nearest to its linear order
+        (None without excitation orders; a morphology with a ``tuning_order`` field returns
+        that)."""
+        if not excitation_orders:
+            return None
+        n = self.design().linear_order
+        return float(min(excitation_orders, key=lambda o: abs(o - n)))
+
     @abstractmethod
     def linear_model(self):
         """The group linearised about its central pose: a

@@ -109,10 +109,7 @@ class RollingThenPenalty:
         order nearest to its linear order (None without either)."""
         if self.tuning_order is not None:
             return float(self.tuning_order)
-        if not excitation_orders:
-            return None
-        n = self.predicted_linear_order()
-        return float(min(excitation_orders, key=lambda o: abs(o - n)))
+        return super().target_order(excitation_orders)  # type: ignore[misc]  # AbsorberGroup's
 
     def numerical_detuning_budget(self, excitation_orders=()) -> float:
         """Largest relative period error (omega h)^2/12 the penalty model's step may cause:

@@ -34,17 +34,16 @@ def design_summary(model) -> list[dict[str, Any]]:
     rollers' translation and spin for roller-slot groups) and ``target_order``, the excitation
     order nearest to it (``None`` without excitation orders, or both ``None`` where the design
     cannot be computed)."""
-    orders = list(model.excitation.orders or ())
+    orders = tuple(model.excitation.orders or ())
     out = []
     for group in model.absorbers:
+        # design(), not design_for(): the slot radius design_for() solves for is not reported
+        # here, and it costs a root search per pendulum (8 per Monte-Carlo unit)
         try:
-            design = group.design_for(tuple(orders))
-            n: float | None = float(design.linear_order)
+            n: float | None = float(group.design().linear_order)
+            target = group.target_order(orders)
         except (ValueError, ArithmeticError):
-            design, n = None, None
-        target = design.extra.get("target_order") if design is not None else None
-        if target is None:
-            target = float(min(orders, key=lambda o: abs(o - n))) if orders and n is not None else None
+            n, target = None, None
         out.append({"morphology": group.morphology, "count": group.count, "linear_order": n,
                     "target_order": target})
     return out
