@@ -76,6 +76,27 @@ def _private_cache(tmp_path_factory):
     yield
 
 
+def _plain(value):
+    """``value`` with NumPy scalars and arrays as Python numbers and lists (a test report's
+    properties must serialise, e.g. to pytest-xdist's controller)."""
+    if isinstance(value, (list, tuple)):
+        return type(value)(_plain(v) for v in value)
+    if isinstance(value, dict):
+        return {k: _plain(v) for k, v in value.items()}
+    tolist = getattr(value, "tolist", None)
+    return tolist() if callable(tolist) else value
+
+
+@pytest.fixture
+def record_property(record_property):
+    """pytest's ``record_property``, storing plain Python values."""
+
+    def record(name: str, value) -> None:
+        record_property(name, _plain(value))
+
+    return record
+
+
 @pytest.fixture
 def models_dir() -> Path:
     return MODELS
