@@ -234,7 +234,7 @@ class CompiledAccelerations:
         self._kernels = tuple(tree.forces)
         self._damping = np.array([link.damping for link in tree.links], float)
         axial = _axial(tree)
-        assert axial is not None  # eligible() checked it
+        assert axial is not None, "eligible() accepted a tree with a non-axial link"
         bodies = tree.bodies
         carrier = np.zeros(n)
         for i, ci in bodies[0].carrier:

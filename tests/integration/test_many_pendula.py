@@ -26,7 +26,7 @@ def test_eight_pendula_equal_two_of_four_times_the_mass(models_dir, name):
         geom = replace(group.geometry, mass=group.geometry.mass / 4, inertia=group.geometry.inertia / 4)
         many = replace(group, count=8, geometry=geom, simulate_each=True)  # each on its own coordinate
     big = replace(model, absorbers=(many,))
-    assert big.build_tree().size >= SYMBOLIC_MAX_SIZE  # no symbolic right-hand side
+    assert big.build_tree().size >= SYMBOLIC_MAX_SIZE, "the 8-pendulum tree must be beyond the symbolic limit"
     a, b = cm.simulate(model, progress=False), cm.simulate(big, progress=False)
     scale = np.abs(a.rotor_acceleration).max()
     # same equations; for the PM both runs are the same tree with a Python force function
@@ -35,8 +35,9 @@ def test_eight_pendula_equal_two_of_four_times_the_mass(models_dir, name):
     # from the exact power series: 1e-7 for that
     tol = 1e-9 if group.morphology == "point_mass" else 1e-7
     formulation = "kinematic_tree" if group.morphology == "point_mass" else "eliminated_ode"
-    assert a.meta["formulation"] == b.meta["formulation"] == formulation
+    assert a.meta["formulation"] == b.meta["formulation"] == formulation, (a.meta["formulation"], b.meta["formulation"])
     if formulation == "eliminated_ode":
-        assert (a.meta["right_hand_side"], b.meta["right_hand_side"]) == ("symbolic", "compiled")
+        rhs = (a.meta["right_hand_side"], b.meta["right_hand_side"])
+        assert rhs == ("symbolic", "compiled"), f"2 pendula recorded, 8 compiled; got {rhs}"
     assert np.abs(a.rotor_acceleration - b.rotor_acceleration).max() < tol * scale
     assert np.abs(a.swing[:, 0] - b.swing[:, 0]).max() < 1e-9

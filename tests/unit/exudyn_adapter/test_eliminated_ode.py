@@ -101,7 +101,8 @@ def test_compiled_accelerations_equal_the_mass_matrix_solve(dmf, bodies):
         v = rng.uniform(-50.0, 50.0, tree.size)
         t = float(rng.uniform(0, 1))
         want = _reference(tree, t, list(q), list(v))
-        assert rhs(t, q, v) == pytest.approx(want, rel=1e-10, abs=1e-10 * np.abs(want).max())
+        got = rhs(t, q, v)
+        assert got == pytest.approx(want, rel=1e-10, abs=1e-10 * np.abs(want).max()), (got - want, want)
 
 
 def test_trees_with_off_axis_links_or_pins_are_not_eliminated():
