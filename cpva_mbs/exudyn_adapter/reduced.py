@@ -17,7 +17,9 @@ and Sherman-Morrison on the carrier block,
 
 Exudyn then integrates ``I q'' = f(t, q, q')`` with ``f`` recorded as a symbolic expression
 (an ``ObjectGenericODE2`` with identity mass matrix): the same equations as the kinematic tree
-with the Python mass matrix, without any Python call per stage. All bodies must share one
+with the Python mass matrix, without any Python call per stage. From 8 coordinates on, where
+Exudyn's symbolic vectors abort, ``f`` is :class:`CompiledAccelerations` instead: one Python call
+per stage into a Numba-compiled loop. All bodies must share one
 carrier (the rotor, or a DMF's secondary). Pure description-to-Exudyn glue: the mechanics
 live in :mod:`cpva_mbs.mechanics`.
 """
