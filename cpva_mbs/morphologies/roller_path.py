@@ -95,6 +95,7 @@ from cpva_mbs.morphologies.slot_contact import (
     RollingThenPenalty,
     check_contact_friction,
     contact_friction_tables,
+    carrier_speed,
     read_contact_friction,
 )
 from cpva_mbs.morphologies.roller_slot import _RollerContact
@@ -539,7 +540,7 @@ class RollerPathGroup(RollingThenPenalty, AbsorberGroup):
         if not self.simulate_each:
             angles = angles[:1]
         if self.contact_model == "penalty":
-            delta0, _ = self.static_loads(_carrier_speed(tree, mount))
+            delta0, _ = self.static_loads(carrier_speed(tree, mount))
             for k, angle in enumerate(angles):
                 self._build_penalty(tree, mount, f"{label}.{k}", angle, scale, delta0)
             return
@@ -604,14 +605,6 @@ class RollerPathGroup(RollingThenPenalty, AbsorberGroup):
         tree.add_channel(name, Channel(((i_phi_a, self.rho0),)), role="swing")
         tree.diagnostics[f"{name}.arc_length"] = lambda xm, t, q, q_t: edge.arc_length_at(q[i_phi_a])
 
-
-def _carrier_speed(tree: TreeSystem, mount: int) -> float:
-    """Initial absolute speed of the carrier link (rad/s)."""
-    speed, index = 0.0, mount
-    while index >= 0:
-        speed += tree.links[index].v0
-        index = tree.links[index].parent
-    return speed
 
 
 class _PathRollerContact(_RollerContact):

@@ -58,6 +58,7 @@ from cpva_mbs.morphologies.slot_contact import (
     RollingThenPenalty,
     check_contact_friction,
     contact_friction_tables,
+    carrier_speed,
     read_contact_friction,
 )
 from cpva_mbs.morphologies.trapezoidal import (
@@ -337,7 +338,7 @@ class RollerSlotGroup(RollingThenPenalty, AbsorberGroup):
             for k, _angle in enumerate(angles):
                 self._build_rolling(tree, mount, f"{label}.{k}", scale)
             return
-        delta0, _ = self.static_loads(_carrier_speed(tree, mount))
+        delta0, _ = self.static_loads(carrier_speed(tree, mount))
         for k, angle in enumerate(angles):
             self._build_one(tree, mount, f"{label}.{k}", angle, scale, delta0)
 
@@ -511,14 +512,6 @@ class RollerSlotGroup(RollingThenPenalty, AbsorberGroup):
                "initial_swing": self.initial_swing, "contact_model": self.contact_model}
         return {k: v for k, v in out.items() if v is not None}
 
-
-def _carrier_speed(tree: TreeSystem, mount: int) -> float:
-    """Initial absolute speed of the carrier link (rad/s)."""
-    speed, index = 0.0, mount
-    while index >= 0:
-        speed += tree.links[index].v0
-        index = tree.links[index].parent
-    return speed
 
 
 class _RollerContact:

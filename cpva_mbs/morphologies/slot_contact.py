@@ -130,3 +130,14 @@ class RollingThenPenalty:
         # generalized-alpha (spectral radius 0.9): period error 1.012 (omega h)^2/12, measured
         # by cpva_mbs.exudyn_adapter.period_error
         return math.sqrt(12.0 * budget / 1.012) / (self.highest_frequency_order() * speed)
+
+
+def carrier_speed(tree, mount: int) -> float:
+    """Initial absolute speed (rad/s) of link ``mount`` of ``tree`` (a
+    :class:`~cpva_mbs.mechanics.TreeSystem`): the sum of the initial joint rates down to it,
+    the speed at which the roller groups size their static contact loads."""
+    speed, index = 0.0, mount
+    while index >= 0:
+        speed += tree.links[index].v0
+        index = tree.links[index].parent
+    return speed

@@ -148,5 +148,7 @@ def test_model_file_contact_tables_and_auto(models_dir):
     assert penalty.preferred_solver == "generalized_alpha" and group.preferred_solver is None, "solvers"
     h = penalty.max_step(OMEGA, (1.0,))
     n = penalty.highest_frequency_order()
+    # the documented step rule, inverted here: generalized-alpha's period error 1.012 (n Omega h)^2/12
+    # equals the budget, which for this exactly tuned tautochrone is the floor NUMERICAL_DETUNING_MIN
     assert 1.012 * (n * OMEGA * h) ** 2 / 12 == pytest.approx(1e-6, rel=1e-12), (h, n)
     assert group.max_step(OMEGA, (1.0,)) is None, "the rolling model has no step limit of its own"
