@@ -109,34 +109,12 @@ class InertiaPolynomials:
         """Chebyshev interpolation of ``function(s) -> (A, B, C)`` (vectorised over s) on
         [lo, hi], converted to powers of s; the degree is raised until the relative error of
         the power series on a 4x finer grid is below ``tolerance``."""
-        import numpy as np
-        from numpy.polynomial import chebyshev as cheb
+        from cpva_mbs.xmath import power_series_fit
 
         if not (hi > lo and max(abs(lo), abs(hi)) <= 1.5):
             raise ValueError(f"fit interval must be inside [-1.5, 1.5] (powers of s), got [{lo}, {hi}]")
-        centre, half = 0.5 * (hi + lo), 0.5 * (hi - lo)
-        check_s = np.linspace(lo, hi, 801)
-        exact = np.asarray(function(check_s), float)
-        scale = np.abs(exact).max(axis=1)
-        check_u = (check_s - centre) / half
-        for degree in range(6, max_degree + 1, 2):
-            nodes = np.cos(np.pi * (np.arange(degree + 1) + 0.5) / (degree + 1))
-            values = np.asarray(function(centre + half * nodes), float)
-            series = [cheb.chebfit(nodes, values[k], degree) for k in range(3)]
-            # The Chebyshev series is the cheap test; converting to powers of s (a polynomial
-            # composition, ~20x dearer) is only done for a degree that may pass.
-            approx = np.array([cheb.chebval(check_u, c) for c in series])
-            error = float((np.abs(approx - exact).max(axis=1) / scale).max())
-            if error >= 2.0 * tolerance:
-                continue
-            power = [_in_powers_of_s(cheb.cheb2poly(c), centre, half) for c in series]
-            approx = np.array([np.polynomial.polynomial.polyval(check_s, c) for c in power])
-            error = float((np.abs(approx - exact).max(axis=1) / scale).max())
-            if error < tolerance:
-                break
-        else:
-            raise ValueError(f"inertia functions not resolved to {tolerance:g} by degree {max_degree} (error {error:.2g})")
-        coefficients = tuple(tuple(float(x) for x in c) for c in power)
+        coefficients, error = power_series_fit(function, lo, hi, tolerance, max_degree, "inertia functions",
+                                               relative=True, check_points=801)
         return cls(lo, hi, coefficients, error)  # type: ignore[arg-type]
 
     def __post_init__(self) -> None:
@@ -206,52 +184,6 @@ class InertiaPolynomials:
         return -a2 / (2.0 * self.coefficients[2][0])
 
 
-def _in_powers_of_s(coefficients, centre: float, half: float):
-    """Power series in s of ``sum c_k u^k`` with ``u = (s - centre) / half``: Horner's rule on
-    coefficient vectors (the same float operations as numpy's ``Polynomial(c)(u(s))``, without
-    its per-operation object overhead)."""
-    import numpy as np
-
-    c = np.asarray(coefficients, float)
-    x = np.array([-centre / half, 1.0 / half])
-    acc = np.array([c[-1]])
-    for ck in c[-2::-1]:
-        acc = np.convolve(acc, x)
-        acc[0] += ck
-    nonzero = np.flatnonzero(acc)  # trailing zeros trimmed, as numpy's polynomial arithmetic does
-    return acc[: nonzero[-1] + 1] if nonzero.size else acc[:1]
-
-
-def _power_series(values, lo: float, hi: float, tolerance: float, max_degree: int, names, absolute: bool = False):
-    """Chebyshev interpolation of ``values(s) -> (k, ...)`` on [lo, hi], converted to powers of
-    s; the degree rises until every row's error on a fine grid is below ``tolerance`` times
-    that row's largest magnitude."""
-    import numpy as np
-    from numpy.polynomial import chebyshev as cheb
-
-    centre, half = 0.5 * (hi + lo), 0.5 * (hi - lo)
-    check = np.linspace(lo, hi, 1201)
-    exact = np.asarray(values(check), float)
-    scale = np.ones(len(exact)) if absolute else np.maximum(np.abs(exact).max(axis=1), 1e-300)
-    error = float("inf")
-    check_u = (check - centre) / half
-    for degree in range(6, max_degree + 1, 2):
-        nodes = np.cos(np.pi * (np.arange(degree + 1) + 0.5) / (degree + 1))
-        at = np.asarray(values(centre + half * nodes), float)
-        series = [cheb.chebfit(nodes, row, degree) for row in at]
-        # cheap test on the Chebyshev series first (see InertiaPolynomials.fit)
-        approx = np.array([cheb.chebval(check_u, c) for c in series])
-        error = float((np.abs(approx - exact).max(axis=1) / scale).max())
-        if error >= 2.0 * tolerance:
-            continue
-        power = [_in_powers_of_s(cheb.cheb2poly(c), centre, half) for c in series]
-        approx = np.array([np.polynomial.polynomial.polyval(check, c) for c in power])
-        error = float((np.abs(approx - exact).max(axis=1) / scale).max())
-        if error < tolerance:
-            return tuple(tuple(float(x) for x in c) for c in power), error
-    raise ValueError(f"{', '.join(names)} not resolved to {tolerance:g} by degree {max_degree} (error {error:.2g})")
-
-
 def horner(coefficients, s):
     """Power series ``sum c_k s^k`` (lowest order first) by Horner's rule; works on floats,
     arrays and symbolic expressions."""
@@ -298,6 +230,8 @@ class EliminatedBody:
             pieces: int | None = None) -> "EliminatedBody":
         import numpy as np
 
+        from cpva_mbs.xmath import power_series_fit
+
         coefs = [np.asarray(c, float) for c in inertia.coefficients]
         ders = [np.polynomial.polynomial.polyder(c) if len(c) > 1 else np.zeros(1) for c in coefs]
 
@@ -319,8 +253,8 @@ class EliminatedBody:
             return values(s) / scale[:, None]
 
         for k in range(count):
-            series, error = _power_series(scaled, float(edges[k]), float(edges[k + 1]), tolerance, max_degree, cls.NAMES,
-                                          absolute=True)
+            series, error = power_series_fit(scaled, float(edges[k]), float(edges[k + 1]), tolerance, max_degree,
+                                             ", ".join(cls.NAMES))
             out.append((float(edges[k]), {n: tuple(x * sc for x in c) for n, c, sc in zip(cls.NAMES, series, scale)}))
             worst = max(worst, error)
         return cls(inertia.lo, inertia.hi, tuple(out), worst)

@@ -29,6 +29,8 @@ from typing import Callable
 
 import numpy as np
 
+from cpva_mbs.xmath import power_series_fit
+
 
 __all__ = ["PolarEdge", "fit_polar_edge", "series", "edge_kinematics", "edge_generalised_forces", "cap_penetration"]
 
@@ -220,7 +222,7 @@ def fit_polar_edge(point: Callable, derivative: Callable, u_lo: float, u_hi: flo
         u = invert(phi)
         return np.stack([polar(u)[0], arc(u)])
 
-    (radius, arc_length), error = _power_fit(values, lo, hi, tolerance, max_degree, "R(phi), S(phi)")
+    (radius, arc_length), error = power_series_fit(values, lo, hi, tolerance, max_degree, "R(phi), S(phi)")
     # wrong-parity terms of a symmetric curve are fit noise: dropped below a tenth of the tolerance
     p_r, radius = _parity(radius, lo, hi, 0.1 * tolerance)
     p_s, arc_length = _parity(arc_length, lo, hi, 0.1 * tolerance)
@@ -232,7 +234,7 @@ def fit_polar_edge(point: Callable, derivative: Callable, u_lo: float, u_hi: flo
         return np.stack([g, 1.0 / np.sqrt(1.0 + g * g)])
 
     # g and 1/N only scale um-size penetrations and the contact forces: 1e-10 is ample
-    (ratio, inverse_norm), _ = _power_fit(shape, lo, hi, 1e-10, max_degree, "R'/R")
+    (ratio, inverse_norm), _ = power_series_fit(shape, lo, hi, 1e-10, max_degree, "R'/R")
     if p_r == 0:  # an even R gives an exactly odd g and even 1/N: anything else is fit noise
         p_g, p_w = 1, 0
         ratio = tuple(x if k % 2 else 0.0 for k, x in enumerate(ratio))
@@ -241,29 +243,6 @@ def fit_polar_edge(point: Callable, derivative: Callable, u_lo: float, u_hi: flo
         p_g, ratio = _parity(ratio, lo, hi, 1e-11)
         p_w, inverse_norm = _parity(inverse_norm, lo, hi, 1e-11)
     return PolarEdge(radius, arc_length, lo, hi, error, ratio, inverse_norm, (p_r, p_d, p_g, p_w, p_s))
-
-
-def _power_fit(values, lo: float, hi: float, tolerance: float, max_degree: int, what: str):
-    """Chebyshev interpolation of ``values(x) -> (k, ...)`` on [lo, hi] converted to power
-    series (lowest order first), the degree raised until the absolute error on a 1201-point
-    grid is below ``tolerance``: ``(tuple of k coefficient tuples, error)``."""
-    from numpy.polynomial import Polynomial
-    from numpy.polynomial import chebyshev as cheb
-
-    centre_phi, half_phi = 0.5 * (hi + lo), 0.5 * (hi - lo)
-    check = np.linspace(lo, hi, 1201)
-    exact = values(check)
-    to_u = Polynomial([-centre_phi / half_phi, 1.0 / half_phi])
-    error = math.inf
-    for degree in range(6, max_degree + 1, 2):
-        nodes = np.cos(np.pi * (np.arange(degree + 1) + 0.5) / (degree + 1))
-        at = values(centre_phi + half_phi * nodes)
-        power = [Polynomial(cheb.cheb2poly(cheb.chebfit(nodes, row, degree)))(to_u).coef for row in at]
-        approx = np.array([np.polynomial.polynomial.polyval(check, p) for p in power])
-        error = float(np.abs(approx - exact).max())
-        if error < tolerance:
-            return tuple(tuple(float(x) for x in p) for p in power), error
-    raise ValueError(f"{what} not resolved to {tolerance:g} by degree {max_degree} (error {error:.2g})")
 
 
 def edge_kinematics(xm, rho, rho_t, phi_t, omega, radius, slope, roller_radius: float, side: float = 1.0, *,
