@@ -27,12 +27,13 @@ from cpva_mbs.model.spec import (
     first_difference,
 )
 from cpva_mbs.model.toml import MORPHOLOGIES, ROTORS, dumps
+from cpva_mbs.model.transient import TransientTorque, transient_problem
 from cpva_mbs.morphologies.base import AbsorberGroup
 from cpva_mbs.options import BASELINES, BINS, EXCITATION_REFERENCES, SOLVERS
 from cpva_mbs.rotors.base import Rotor
 
 __all__ = ["SOLVERS", "load_model", "model_from_dict", "save_model", "read_rotor", "read_absorber", "read_meta",
-           "read_excitation", "read_simulation", "read_analysis", "read_drive", "model_to_toml"]
+           "read_excitation", "read_transient", "read_simulation", "read_analysis", "read_drive", "model_to_toml"]
 
 
 def load_model(path: str | Path) -> Model:
@@ -58,6 +59,9 @@ def model_from_dict(data: dict, *, source: str | None = None) -> Model:
     rotor = read_rotor(root.section("rotor"))
     exc_sec = root.section("excitation", required=False)
     excitation = read_excitation(exc_sec) if exc_sec is not None else Excitation(ramp_time=DEFAULT_RAMP_TIME)
+    found = transient_problem(excitation.transient, rotor)
+    if found is not None:
+        raise ModelError(found[1], source=source, field=found[0])
     absorbers = tuple(read_absorber(sec) for sec in root.sections("absorbers"))
     run_sec = root.section("run_up", required=False)
     run_up = read_run_up(run_sec) if run_sec is not None else None
@@ -116,10 +120,14 @@ def read_excitation(sec: Section) -> Excitation:
     """``[excitation]``; ``orders = []`` together with ``amplitudes = []`` is no engine torque
     (how :meth:`Model.to_dict` writes a model without one). With an ``[excitation.table]``
     (:class:`~cpva_mbs.model.amplitudes.AmplitudeTable`) the amplitudes come from it and
-    ``amplitudes`` is left out (or empty)."""
+    ``amplitudes`` is left out (or empty). With an ``[excitation.transient]``
+    (:func:`read_transient`) the orders may be left out altogether: a transient torque alone."""
     has_table = sec.has("table")
-    none = not has_table and sec.data.get("orders") == [] and sec.data.get("amplitudes") == []
-    orders = sec.numbers("orders", positive=True, nonempty=not none)
+    # a transient alone: no orders, amplitudes or phases given (an [excitation.transient] table by itself)
+    bare = sec.has("transient") and not has_table and not any(sec.has(k) for k in ("orders", "amplitudes", "phases"))
+    none = bare or (not has_table and sec.data.get("orders") == [] and sec.data.get("amplitudes") == [])
+    orders = sec.numbers("orders", (), nonempty=False) if bare else sec.numbers("orders", positive=True,
+                                                                               nonempty=not none)
     if has_table:
         amplitudes = sec.numbers("amplitudes", (), nonempty=False, unit="N m")
         if amplitudes:
@@ -131,6 +139,8 @@ def read_excitation(sec: Section) -> Excitation:
         grid = tab.raw("amplitudes")  # its shape and values are AmplitudeTable's checks (field amplitudes[i][j])
         tab.done()
         table = tab.construct(AmplitudeTable, speeds, loads, grid)
+    elif bare:
+        amplitudes, table = (), None
     else:
         amplitudes = sec.numbers("amplitudes", length=len(orders), nonempty=not none, unit="N m")
         table = None
@@ -138,8 +148,19 @@ def read_excitation(sec: Section) -> Excitation:
     ramp = sec.number("ramp_time", DEFAULT_RAMP_TIME, nonnegative=True, unit="s")
     reference = sec.string("reference", "time", choices=EXCITATION_REFERENCES)
     load = sec.number("load", 1.0, positive=True, unit="(fraction of full load)")
+    transient_sec = sec.section("transient", required=False)
+    transient = read_transient(transient_sec) if transient_sec is not None else None
     sec.done()
-    return sec.construct(Excitation, orders, amplitudes, phases or (), ramp, reference, load, table)
+    return sec.construct(Excitation, orders, amplitudes, phases or (), ramp, reference, load, table, transient)
+
+
+def read_transient(sec: Section) -> TransientTorque:
+    """``[excitation.transient]`` (:class:`cpva_mbs.model.transient.TransientTorque`): ``times``
+    (s, strictly increasing, >= 0) and one torque (N m) per time."""
+    times = sec.numbers("times", nonnegative=True, unit="s")
+    torques = sec.numbers("torques", length=len(times), unit="N m")
+    sec.done()
+    return sec.construct(TransientTorque, times, torques)
 
 
 def read_simulation(sec: Section, default_end_time: float = 40.0) -> SimulationSpec:

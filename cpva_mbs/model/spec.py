@@ -20,6 +20,7 @@ from cpva_mbs.model import checks
 from cpva_mbs.model.amplitudes import AmplitudeTable
 from cpva_mbs.model.drive import Drive, drive_problem
 from cpva_mbs.model.run_up import RunUp, rotor_total_inertia, run_up_problem
+from cpva_mbs.model.transient import TransientTorque, transient_problem
 from cpva_mbs.options import BASELINES, BINS, EXCITATION_REFERENCES, SOLVERS
 from cpva_mbs.units import rad_s_to_rpm
 from cpva_mbs.xmath import cubic_step
@@ -71,6 +72,11 @@ class Excitation:
     inertia torque that does not scale with the load, or measured values). The speed is the
     rotor's nominal speed, or a run-up's reference speed as it sweeps.
 
+    A ``transient`` (:class:`~cpva_mbs.model.transient.TransientTorque`) adds a
+    piecewise-linear torque T_tr(t) on the same body, neither ramped nor scaled by ``load``
+    (a tip-in, a torque step or reversal): the torque on the excited body is
+    ``T(t) + T_tr(t)``.
+
     Parameters
     ----------
     orders : tuple of float
@@ -91,6 +97,9 @@ class Excitation:
     table : AmplitudeTable or None
         T_i over speed x load, one entry of its first axis per order (default None: the
         ``amplitudes`` scaled by ``load`` at every speed).
+    transient : TransientTorque or None
+        ``[excitation.transient]``: a piecewise-linear torque over time on the excited body
+        (default None: none). A ``driveline`` rotor refuses it (its engine is its own).
     """
 
     orders: tuple[float, ...] = ()
@@ -100,6 +109,7 @@ class Excitation:
     reference: str = "time"
     load: float = 1.0
     table: AmplitudeTable | None = None
+    transient: TransientTorque | None = None  # the last field: positional construction stays as it was
 
     def __post_init__(self) -> None:
         orders = checks.numbers(self.orders, "orders", positive=True, nonempty=False)
@@ -124,6 +134,16 @@ class Excitation:
         _set(self, "ramp_time", checks.number(self.ramp_time, "ramp_time", nonnegative=True, unit="s"))
         _set(self, "reference", checks.string(self.reference, "reference", choices=EXCITATION_REFERENCES))
         _set(self, "load", checks.number(self.load, "load", positive=True, unit="(fraction of full load)"))
+        if self.transient is not None:
+            checks.instance(self.transient, TransientTorque, "transient")
+
+    @property
+    def settle_time(self) -> float:
+        """When the excitation has its final form, s: the end of the ramp, or the transient's
+        last time when that is later (the default steady window starts from it)."""
+        if self.transient is None:
+            return self.ramp_time
+        return max(self.ramp_time, self.transient.end_time)
 
     def amplitudes_at(self, speed_rpm: float) -> tuple[float, ...]:
         """Effective amplitudes T_i at mean speed ``speed_rpm`` (rpm) and this ``load``, N m.
@@ -172,6 +192,8 @@ class Excitation:
             table["load"] = self.load
         if self.table is not None:
             table["table"] = self.table.to_dict()
+        if self.transient is not None:  # only when present: every other model's dict and hash stay as they were
+            table["transient"] = self.transient.to_dict()
         return table
 
 
@@ -225,8 +247,10 @@ class AnalysisSpec:
     ----------
     steady_from : float or None
         Start of the steady window, s (default: the later of ramp_time + 5 s and half the end
-        time; for runs shorter than that, midway between the ramp's end and the run's end). The window is then trimmed to an integer number of base periods ending at the
-        end time.
+        time; for runs shorter than that, midway between the ramp's end and the run's end; with
+        an ``excitation.transient`` whose last time is later than the ramp's end, that time
+        stands for the ramp's end). The window is then trimmed to an integer number of base
+        periods ending at the end time.
     band_max_order : float or None
         Highest order included in the attenuation index (default: 4 x the highest excitation
         order, which covers the 2nd/4th-order harmonics that circular pendula generate).
@@ -339,7 +363,7 @@ class Model:
             with an amplitude table (``excitation.table``), a rotor speed, run-up end speed or
             load outside its axes (``"rotor.speed_rpm"``, ``"run_up.end_rpm"``,
             ``"excitation.load"``); a ``[drive]`` on a rotor other than rigid or DMF
-            (``"drive"``).
+            (``"drive"``); a transient torque on a driveline (``"excitation.transient"``).
         """
         step, output_step = self.simulation.step, self.simulation.output_step
         if output_step is not None and step is not None:
@@ -375,6 +399,9 @@ class Model:
             found = drive_problem(self.drive, self.rotor)
             if found is not None:
                 raise ModelError(found[1], field=found[0])
+        found = transient_problem(self.excitation.transient, self.rotor)
+        if found is not None:
+            raise ModelError(found[1], field=found[0])
         return self
 
     def _table_problem(self) -> tuple[str, str] | None:
@@ -456,7 +483,8 @@ class Model:
         """Start of the steady window, s."""
         if self.analysis.steady_from is not None:
             return self.analysis.steady_from
-        ramp, end = self.excitation.ramp_time, self.simulation.end_time
+        # the ramp's end, or a transient's last time when later (without one: the ramp time itself)
+        ramp, end = self.excitation.settle_time, self.simulation.end_time
         start = max(ramp + 5.0, 0.5 * end)
         if start >= end:  # a short run: the second half, or after the ramp if that is later
             start = max(0.5 * end, 0.5 * (ramp + end)) if ramp < end else 0.5 * end
@@ -485,13 +513,31 @@ class Model:
             else:
                 tree.add_force(lambda xm, t, q, q_t: [(excited, excitation.torque(xm, t, speed,
                                                                                   speed_now=speed_now(xm, t)))])
+        if excitation.transient is not None:
+            self._add_transient(tree, excited)
         for g, group in enumerate(self.absorbers):
-            group.build(tree, mount.mount, label=f"{group.morphology}[{g}]")
+            group.build(tree, mount.mount, label=self.group_label(g))
         if self.run_up is not None:
             self._add_run_up_coupling(tree, excited)
         if self.drive is not None:
             self._add_drive(tree, excited)
         return tree
+
+    def _add_transient(self, tree: TreeSystem, excited: int) -> None:
+        """The ``[excitation.transient]`` torque T_tr(t) on the excited body (the rigid rotor, a
+        DMF's primary: the body the orders act on, whose coordinate is its absolute angle),
+        neither ramped nor scaled by the load (:mod:`cpva_mbs.model.transient`). The one place
+        it enters the tree, for every rotor that takes the engine orders; a driveline refuses it."""
+        transient = self.excitation.transient
+        found = transient_problem(transient, self.rotor)
+        if found is not None:
+            raise ModelError(found[1], field=found[0])
+        tree.add_force(lambda xm, t, q, q_t: [(excited, transient.torque(xm, t))])
+
+    def group_label(self, g: int) -> str:
+        """The label absorber group ``g`` is built with: its swing channels and links are named
+        ``<label>.<k>...`` (``"roller_slot[0]"``)."""
+        return f"{self.absorbers[g].morphology}[{g}]"
 
     def _add_drive(self, tree: TreeSystem, excited: int) -> None:
         """The ``[drive]`` torques, both ramped in with the excitation (:mod:`cpva_mbs.model.drive`):
