@@ -19,6 +19,7 @@ from cpva_mbs.contact.hertz import (
     line_contact_width,
     local_exponent,
 )
+from cpva_mbs.contact.impact import ImpactResponse, impact_response, undamped_impact
 from cpva_mbs.contact.normal import (
     ContactParameters,
     linearized_stiffness,
@@ -31,6 +32,9 @@ __all__ = [
     "normal_force",
     "static_penetration",
     "linearized_stiffness",
+    "ImpactResponse",
+    "impact_response",
+    "undamped_impact",
     "FrictionParameters",
     "friction_force",
     "creep_rate",
