@@ -399,6 +399,10 @@ class TreeSystem:
     """``check(t, signals) -> (first sample index, details dict) or None``, run after
     :attr:`recoveries` on the stored run (``signals``: every diagnostic by name); the run has
     failed from the first violating sample, ``details["message"]`` says why."""
+    handback: dict = field(default_factory=dict)
+    """``pendulum name -> [kernel(xm, t, q, q_t), ...]``: a detailed contact model's test that a
+    simpler one would hold again (> 0 when it would), per pendulum; see
+    :mod:`cpva_mbs.handover`."""
     channels: dict[str, Channel] = field(default_factory=dict)
     groups: dict[str, list[str]] = field(default_factory=dict)
     """Channel names collected under a role, e.g. ``{"swing": ["pm[0].0", ...]}``."""

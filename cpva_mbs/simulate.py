@@ -86,27 +86,14 @@ def simulate(
         ``failed_result_path`` as for a failure.
     """
     check_run(model, step=step, end_time=end_time, solver=solver, limits=limits, step_flag="step")
-    plans = [group.attempts() for group in model.absorbers]
-    attempt = [0] * len(plans)
-    handover = None
-    while True:
-        current = replace(model, absorbers=tuple(p[k] for p, k in zip(plans, attempt)))
-        if handover is not None:  # the hand-over model's own size (e.g. penalty contact's finer step)
-            check_run(current, step=step, end_time=end_time, solver=solver, limits=limits, step_flag="step")
-        result, raw = _simulate_once(current, end_time=end_time, step=step, solver=solver, progress=progress)
-        violation = raw.info.get("violation") if not raw.ok else None
-        further = [g for g, p in enumerate(plans) if attempt[g] + 1 < len(p)]
-        if violation is None or violation.get("kind") != "rolling" or not further:
-            break
-        # The simplified model's assumption broke: run the whole model again with the next
-        # model of every group that has one (e.g. a rolling roller slot -> penalty contact).
-        handover = {"reason": violation["message"], "time_s": violation["time"], "pendulum": violation.get("pendulum"),
-                    "roller": violation.get("roller"), "condition": violation.get("condition"),
-                    "wall_time_s": raw.wall_time}
-        for g in further:
-            attempt[g] += 1
-    result.meta["contact_models"] = [getattr(p[k], "contact_model", None) for p, k in zip(plans, attempt)]
-    result.meta["handover"] = handover
+    if any(getattr(group, "contact_model", None) == "auto" for group in model.absorbers):
+        result, raw = _simulate_once(model, end_time=end_time, step=step, solver=solver, progress=progress,
+                                     hybrid=True)
+    else:
+        result, raw = _simulate_once(model, end_time=end_time, step=step, solver=solver, progress=progress)
+        result.meta["contact_models"] = [getattr(g, "contact_model", None) for g in model.absorbers]
+        result.meta["handover"] = None
+        result.meta["handovers"] = []
     if not full_history:
         result = result.compact()
     if not raw.ok:
@@ -122,8 +109,9 @@ def simulate(
     return result
 
 
-def _simulate_once(model: Model, *, end_time, step, solver, progress):
-    """One run of ``model`` as it is (every group a single model): ``(Result, RawSolution)``."""
+def _simulate_once(model: Model, *, end_time, step, solver, progress, hybrid: bool = False):
+    """One run of ``model``: ``(Result, RawSolution)``. With ``hybrid``, its ``"auto"`` groups
+    hand over between their contact models mid-run (:mod:`cpva_mbs.handover`)."""
     from cpva_mbs.exudyn_adapter import solve  # the Exudyn adapter, imported only when simulating
 
     sim = model.simulation
@@ -141,8 +129,6 @@ def _simulate_once(model: Model, *, end_time, step, solver, progress):
             RuntimeWarning,
             stacklevel=3,
         )
-    tree = model.build_tree()
-
     bar = None
     show = progress if progress is not None else sys.stderr.isatty()
     if show:
@@ -154,18 +140,26 @@ def _simulate_once(model: Model, *, end_time, step, solver, progress):
             bar.n = round(min(t, end_time), 6)
             bar.refresh()
 
-    raw = solve(
-        tree,
-        end_time=end_time,
-        step=step,
-        solver=solver,
-        output_step=output_step,
-        progress=report if bar else None,
-    )
+    log = None
+    if hybrid:
+        from cpva_mbs.handover import run_hybrid
+
+        ran, tree, raw, log = run_hybrid(model, end_time=end_time, step=sim.step if step is None else step,
+                                         progress=report if bar else None)
+    else:
+        ran, tree = model, model.build_tree()
+        raw = solve(
+            tree,
+            end_time=end_time,
+            step=step,
+            solver=solver,
+            output_step=output_step,
+            progress=report if bar else None,
+        )
     if bar is not None:
         bar.n = bar.total
         bar.close()
-    result = _to_result(model, tree, raw)
+    result = _to_result(ran, tree, raw)
     from cpva_mbs.exudyn_adapter import period_error
 
     # each group's swing period error from the fixed step (measured on the test oscillator)
@@ -175,7 +169,36 @@ def _simulate_once(model: Model, *, end_time, step, solver, progress):
     result.meta["numerical_detuning"] = [
         period_error(solver, step * model.speed * g.highest_frequency_order()) for g in model.absorbers
     ]
+    if log is not None:
+        _hybrid_meta(result, model, ran, log)
     return result, raw
+
+
+def _hybrid_meta(result: Result, model: Model, ran: Model, log: dict) -> None:
+    """What a hand-over run records: each group's contact model(s), every switch, every
+    segment, and each group's period error at the step it ran with."""
+    from cpva_mbs.exudyn_adapter import period_error
+
+    handovers = log["handovers"]
+    result.meta["handovers"] = handovers
+    result.meta["handover"] = handovers[0] if handovers else None
+    result.meta["segments"] = log["segments"]
+    models, detuning = [], []
+    for g, group in enumerate(model.absorbers):
+        label = model.group_label(g)
+        used = []
+        for seg in log["segments"]:
+            m = seg["models"].get(label)
+            if m is not None and m not in used:
+                used.append(m)
+        models.append("+".join(used) if used else getattr(group, "contact_model", None))
+        worst = 0.0
+        for seg in log["segments"]:
+            worst = max(worst, period_error(seg["solver"], seg["step_s"] * model.speed * group.highest_frequency_order()))
+        detuning.append(worst)
+    result.meta["contact_models"] = models
+    result.meta["numerical_detuning"] = detuning
+    result.meta["wall_time_s"] = sum(seg["wall_time_s"] for seg in log["segments"])
 
 
 def simulate_baseline(

@@ -21,7 +21,8 @@ _NICE = (1.0, 1.25, 2.0, 2.5, 4.0, 5.0)
 
 def default_step(model: Model) -> float:
     """Fixed step (s): the period of the model's highest order divided by
-    :data:`STEPS_PER_PERIOD`, bounded by every absorber group's ``max_step`` and by a stiff
+    :data:`STEPS_PER_PERIOD`, bounded by every absorber group's ``max_step``, by a transient
+    torque's shortest segment (:meth:`TransientTorque.max_step`) and by a stiff
     rotor's explicit stability limit (``rotor.stable_step(solver)``, e.g. a driveline's crank
     shafts), rounded down to 1, 1.25, 2, 2.5, 4 or 5 x 10^k s. A run-up is resolved at the
     highest speed it reaches."""
@@ -34,6 +35,9 @@ def default_step(model: Model) -> float:
         bound = group.max_step(speed, tuple(model.excitation.orders))
         if bound is not None:
             raw = min(raw, bound)
+    transient = model.excitation.transient
+    if transient is not None and transient.max_step() is not None:  # resolve a torque step or pulse
+        raw = min(raw, transient.max_step())
     stable = getattr(model.rotor, "stable_step", None)  # stiff rotors (a driveline's crank shafts)
     if stable is not None:
         raw = min(raw, stable(model_solver(model)))

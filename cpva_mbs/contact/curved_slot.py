@@ -304,9 +304,10 @@ def edge_generalised_forces(rho, g, w, f_n, f_t, roller_radius: float, side: flo
     return q_rho, q_phi, q_psi
 
 
-def cap_penetration(xm, rho, phi, ends, half_width: float):
-    """Penetration into the nearer end cap (-1 inside the travel) and the unit vector from the
-    cap's centre to the roller centre in the roller's ``(e_rho, e_phi)`` frame (kernel).
+def cap_penetration(xm, rho, phi, ends, half_width: float, rho_t=None, phi_t=None):
+    """Penetration into the nearer end cap (-1 inside the travel), the unit vector from the
+    cap's centre to the roller centre in the roller's ``(e_rho, e_phi)`` frame and, given the
+    rates, the penetration rate (kernel).
 
     Parameters
     ----------
@@ -317,23 +318,31 @@ def cap_penetration(xm, rho, phi, ends, half_width: float):
         travel end), ``phi_lo < phi_hi``.
     half_width : float
         The roller centre's room about a cap centre, half the clearance (m).
+    rho_t, phi_t : float or expression, optional
+        Their rates (m/s, rad/s), for the penetration rate.
 
     Returns
     -------
-    (penetration, u_rho, u_phi)
-        m (> 0 only beyond an end), and the unit vector's components; the force ``f`` of a
-        cap then gives ``Q_rho = -f u_rho``, ``Q_phi = -f u_phi rho``.
+    (penetration, u_rho, u_phi, rate)
+        m (> 0 only beyond an end), the unit vector's components, and the penetration rate
+        (m/s; None without the rates); the force ``f`` of a cap then gives
+        ``Q_rho = -f u_rho``, ``Q_phi = -f u_phi rho``.
     """
     out = []
     for end, radius in ends:
         d = phi - end
-        er = rho - radius * xm.cos(d)
-        ep = radius * xm.sin(d)
+        sd, cd = xm.sin(d), xm.cos(d)
+        er = rho - radius * cd
+        ep = radius * sd
         dist = xm.sqrt(er * er + ep * ep + 1e-30)
-        out.append((dist - half_width, er / dist, ep / dist))
+        # d|P - C|/dt of the roller centre P = rho e_rho(phi) from the cap centre C
+        rate = None if rho_t is None else (er * (rho_t + radius * sd * phi_t) + ep * radius * cd * phi_t) / dist
+        out.append((dist - half_width, er / dist, ep / dist, rate))
     (phi_lo, _), (phi_hi, _) = ends
     lo, hi = out
-    pen = xm.where(phi > phi_hi, hi[0], xm.where(phi < phi_lo, lo[0], xm.real(-1.0)))
-    ur = xm.where(phi > phi_hi, hi[1], lo[1])
-    up = xm.where(phi > phi_hi, hi[2], lo[2])
-    return pen, ur, up
+    above, below = phi > phi_hi, phi < phi_lo
+    pen = xm.where(above, hi[0], xm.where(below, lo[0], xm.real(-1.0)))
+    ur = xm.where(above, hi[1], lo[1])
+    up = xm.where(above, hi[2], lo[2])
+    rate = None if rho_t is None else xm.where(above, hi[3], lo[3])
+    return pen, ur, up, rate

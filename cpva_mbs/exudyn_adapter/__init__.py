@@ -33,6 +33,13 @@ def _import_exudyn() -> None:
 
 _import_exudyn()
 
-from cpva_mbs.exudyn_adapter.tree import EXPLICIT, RawSolution, build_system, period_error, solve  # noqa: E402
+from cpva_mbs.exudyn_adapter.tree import (  # noqa: E402
+    EXPLICIT,
+    RawSolution,
+    build_system,
+    evaluate_diagnostics,
+    period_error,
+    solve,
+)
 
-__all__ = ["EXPLICIT", "RawSolution", "build_system", "period_error", "solve"]
+__all__ = ["EXPLICIT", "RawSolution", "build_system", "evaluate_diagnostics", "period_error", "solve"]

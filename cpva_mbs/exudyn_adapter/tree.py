@@ -372,8 +372,12 @@ def solve(
     newton_tolerance: float = 1e-6,
     split: bool = True,
     eliminate: bool = True,
+    start_time: float = 0.0,
+    monitor: Callable[[float, list, list], str | None] | None = None,
+    monitor_period: float | None = None,
 ) -> RawSolution:
-    """Integrate ``tree`` from t = 0 to ``end_time`` (s) with a fixed ``step`` (s).
+    """Integrate ``tree`` from ``start_time`` (s, default 0; the links' ``q0``/``v0`` and the
+    states' ``initial`` are the state there) to ``end_time`` (s) with a fixed ``step`` (s).
 
     ``progress(t)`` is called about every ``progress_interval`` simulated seconds (s).
     A solver failure does not raise here: the returned :class:`RawSolution` has ``ok=False``
@@ -389,6 +393,12 @@ def solve(
     call per stage; a recorded symbolic right-hand side below :data:`SYMBOLIC_MAX_SIZE`
     coordinates, a compiled one from there on); ``False`` keeps the kinematic tree with the
     Python mass matrix.
+
+    ``monitor(t, q, q_t)`` (plain lists of the tree's coordinates) is called at the start of
+    the steps at whole multiples of ``monitor_period`` (s; default every step) after the
+    start; when it returns a reason (a string) the run stops there: ``ok`` stays True, the
+    samples end at that time and ``info["monitor_stop"]`` holds ``{"time", "reason"}``
+    (how a contact model hands back to a cheaper one mid-run).
     """
     if solver not in _SOLVERS:
         raise ValueError(f"unknown solver {solver!r}; expected one of {sorted(_SOLVERS)}")
@@ -396,10 +406,11 @@ def solve(
     # constraints, which only the implicit solver takes.
     container, mbs, handles = build_system(tree, split=split and solver == "generalized_alpha",
                                            eliminate=eliminate and solver in EXPLICIT)
-    steps = int(round(end_time / step))
+    steps = int(round((end_time - start_time) / step))
     settings = exudyn.SimulationSettings()
     ti = settings.timeIntegration
-    ti.endTime = steps * step
+    ti.startTime = start_time
+    ti.endTime = start_time + steps * step
     ti.numberOfSteps = steps
     ti.verboseMode = 0
     ti.stepInformation = 0
@@ -441,7 +452,17 @@ def solve(
         def coordinates():
             return pick(get_q().tolist()), pick(get_v().tolist())
 
+    every = max(1, int(round((monitor_period or step) / step)))
+
     def pre_step(mbs_, t):
+        if monitor is not None:
+            clock["monitor"] = clock.get("monitor", -1) + 1
+            if clock["monitor"] and clock["monitor"] % every == 0:
+                q_now, v_now = coordinates()
+                reason = monitor(t, q_now, v_now)
+                if reason:
+                    clock["monitor_stop"] = {"time": float(t), "reason": reason}
+                    return False
         if checks:
             # Stop early (every 10th step, plain-Python kernels) once a check fails: the stored
             # run is then evaluated and cut at the first violation as usual.
@@ -475,7 +496,7 @@ def solve(
             progress(t)
         return True
 
-    if states or checks or progress is not None:
+    if states or checks or progress is not None or monitor is not None:
         mbs.SetPreStepUserFunction(pre_step)
     ok, message = True, ""
     start = time.perf_counter()
@@ -516,7 +537,7 @@ def solve(
         ok = False
         message = message or f"the state became non-finite at t = {t[first_bad]:.6g} s (solver diverged)"
         t, q, q_t, q_tt = t[:first_bad], q[:first_bad], q_t[:first_bad], q_tt[:first_bad]
-    elif ok and length and t[-1] < ti.endTime - 0.5 * (output_step or step):
+    elif ok and length and t[-1] < ti.endTime - 0.5 * (output_step or step) and "monitor_stop" not in clock:
         ok, message = False, clock.get("stopped") or (
             f"the solver stopped early at t = {t[-1]:.6g} s of {ti.endTime:.6g} s without reporting an error")
     if interrupted:
@@ -562,10 +583,34 @@ def solve(
         info["right_hand_side"] = "compiled" if handles.get("python_forces") else "symbolic"
     if violation:
         info["violation"] = dict(violation)
+    if "monitor_stop" in clock and ok:
+        info["monitor_stop"] = clock["monitor_stop"]
     if interrupted:
         info["interrupted"] = True
     del container  # release the C++ system before returning plain arrays
     return RawSolution(t, q, q_t, q_tt, ok, message, wall, info, state_history, diagnostics)
+
+
+def evaluate_diagnostics(tree: TreeSystem, t, q, q_t, q_tt, history: dict) -> dict:
+    """``tree``'s diagnostics and recoveries (NumPy backend) on a stored history (arrays
+    ``(samples, coordinates)``; ``history``: each discrete state's value per sample), without
+    its checks: ``{name: array}``."""
+    if not len(t):
+        return {}
+    for s in tree.states:
+        s.current = history.get(s.name, np.full(len(t), s.initial))
+    cols, cols_t, cols_tt = ([x[:, i] for i in range(x.shape[1])] for x in (q, q_t, q_tt))
+    try:
+        with np.errstate(all="ignore"):
+            out = {name: np.broadcast_to(np.asarray(kernel(NUMPY, t, cols, cols_t), float), t.shape).copy()
+                   for name, kernel in tree.diagnostics.items()}
+            for recover in tree.recoveries:
+                for name, value in recover(t, cols, cols_t, cols_tt).items():
+                    out[name] = np.broadcast_to(np.asarray(value, float), t.shape).copy()
+    finally:
+        for s in tree.states:
+            s.current = s.initial
+    return out
 
 
 def _evaluate(tree: TreeSystem, t, q, q_t, q_tt, history, ok, message, violation=None):

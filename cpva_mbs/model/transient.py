@@ -52,6 +52,17 @@ class TransientTorque:
         """The last breakpoint, s: the torque is constant from there on."""
         return self.times[-1]
 
+    TIME_STEPS_PER_SEGMENT = 4
+    """Fixed steps a simulation's default step puts into the shortest segment between two
+    ``times`` (:meth:`max_step`), so that a step or a short pulse is resolved."""
+
+    def max_step(self) -> float | None:
+        """Largest default step (s) that resolves the torque's shortest segment with
+        :attr:`TIME_STEPS_PER_SEGMENT` steps (None for a single point: a constant torque)."""
+        if len(self.times) < 2:
+            return None
+        return min(b - a for a, b in zip(self.times, self.times[1:])) / self.TIME_STEPS_PER_SEGMENT
+
     def torque(self, xm, t):
         """T_tr at time ``t`` (s; a number, an array or an ``xm`` expression), N m: the sum of
         clamped ramps of the module docstring, :func:`numpy.interp` of (times, torques)."""

@@ -646,20 +646,27 @@ class _PathRollerContact(_RollerContact):
         outer = (rho - self.edge.radius_at(phi)) * self.edge.inverse_norm_at(phi)
         return outer if key == "penetration" else -outer - self.group.slot_clearance
 
-    def quantities(self, xm, q, q_t):
-        """Penetrations (m), outer normal force per real roller (N), outer slip (m/s)."""
-        g = self.group
+    def outer(self, xm, q, q_t):
+        """Outer-edge penetration (m), its rate (m/s) and the slip at the contact (m/s)."""
         pen, pen_rate, slip, _, _ = self._edge(xm, q, q_t, 1.0)
-        return {
-            "penetration": pen,
-            "inner_penetration": self._edge(xm, q, q_t, -1.0)[0],
-            "cap_penetration": cap_penetration(xm, q[self.i_rho], q[self.i_phi], self.ends, 0.5 * g.slot_clearance)[0],
-            "normal_force": normal_force(xm, pen, pen_rate, g.contact),
-            "slip_velocity": slip,
-            # 1 while the outer contact sticks (|slip| below the friction law's transition
-            # velocity, where stiction acts), 0 while it slides
-            "stick": xm.where(xm.abs(slip) < g.friction.transition_velocity, xm.real(1.0), xm.real(0.0)),
-        }
+        return pen, pen_rate, slip
+
+    def inner(self, xm, q, q_t):
+        """Inner-edge penetration, m."""
+        return self._edge(xm, q, q_t, -1.0)[0]
+
+    def cap(self, xm, q, q_t):
+        """End-cap penetration (m) and its rate (m/s)."""
+        pen, _, _, rate = cap_penetration(xm, q[self.i_rho], q[self.i_phi], self.ends, 0.5 * self.group.slot_clearance,
+                                          q_t[self.i_rho], q_t[self.i_phi])
+        return pen, rate
+
+    def travel(self, xm, q):
+        """Fraction of the way to the nearer slot end (1 = at ``max_travel``), by the polar angle
+        of the caps' centres."""
+        (lo, _), (hi, _) = self.ends
+        phi = q[self.i_phi]
+        return xm.where(phi >= 0.0, phi / hi, phi / lo)
 
     def forces(self, xm, t, q, q_t):
         g = self.group
@@ -683,9 +690,11 @@ class _PathRollerContact(_RollerContact):
         q_rho = q_rho + xm.where(touching, i_rho, zero)
         q_phi = q_phi + xm.where(touching, i_phi, zero)
         q_psi = q_psi + xm.where(touching, i_psi, zero)
-        # end caps: pushed back toward the cap centre (only inside a cap: elsewhere fc = 0)
-        cap, ur, up = cap_penetration(xm, rho, phi, self.ends, 0.5 * g.slot_clearance)
-        fc = normal_force(xm, cap, xm.real(0.0), g.contact)
+        # end caps: pushed back toward the cap centre (only inside a cap: elsewhere fc = 0),
+        # damped by the contact law on the penetration rate (an impact loses energy)
+        cap, ur, up, cap_rate = cap_penetration(xm, rho, phi, self.ends, 0.5 * g.slot_clearance, q_t[self.i_rho],
+                                                q_t[self.i_phi])
+        fc = normal_force(xm, cap, cap_rate, g.contact)
         in_cap = cap > 0.0
         q_rho = q_rho - xm.where(in_cap, fc * ur, zero)
         q_phi = q_phi - xm.where(in_cap, fc * up * rho, zero)

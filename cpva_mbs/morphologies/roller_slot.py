@@ -44,8 +44,10 @@ from typing import ClassVar
 
 import numpy as np
 
+from cpva_mbs.contact.curved_slot import cap_penetration
 from cpva_mbs.contact.friction import FrictionParameters, coulomb_force, friction_force
 from cpva_mbs.contact.normal import ContactParameters, normal_force
+from cpva_mbs.contact.states import IMPACT, LIFTED, ROLLING, SLIDING
 from cpva_mbs.design.trapezoidal import TrapezoidGeometry, pose, swing_limits
 from cpva_mbs.errors import ModelError
 from cpva_mbs.mechanics import Channel, DiscreteState, InertiaPolynomials, Link, PinJoint, PoseBody, TreeSystem
@@ -310,6 +312,11 @@ class RollerSlotGroup(RollingThenPenalty, AbsorberGroup):
                                                         self.roller_inertia)
         return self._cache["order"]
 
+    @property
+    def moving_mass(self) -> float:
+        """Body and both rollers, kg (one pendulum)."""
+        return self.geometry.mass + 2.0 * self.roller_mass
+
     def static_loads(self, speed: float) -> tuple[float, float]:
         """Static penetration (m) and normal force per roller (N) of a pendulum at rest in its
         central pose at rotor speed ``speed`` (rad/s): the two outer contacts, along the link
@@ -401,6 +408,129 @@ class RollerSlotGroup(RollingThenPenalty, AbsorberGroup):
             contact.register(tree)
         # the swing: rotation of link A0A (the trapezoidal pendulum's swing coordinate)
         tree.add_channel(name, Channel(((ipa, 1.0),)), role="swing")
+
+    # -- hand-over between the rolling and the penalty model (contact_model = "auto") -------
+    def _chain_geometry(self):
+        """Slot centres A0, B0, the central-pose points A, B and the polar chains' joint
+        rotations theta_A, theta_B (pendulum frame, m and rad), as :meth:`_build_one` uses them."""
+        g = self.geometry
+        A, B, _ = self.central_pose()
+        a0 = np.array([-g.half_chord, g.chord_distance])
+        b0 = np.array([g.half_chord, g.chord_distance])
+        return a0, b0, A, B, math.atan2(*(A - a0)[::-1]), math.atan2(*(B - b0)[::-1])
+
+    def close_loop(self, phi_a: float, rho_a: float, rho_b: float, phi_a_t: float = 0.0, rho_a_t: float = 0.0,
+                   rho_b_t: float = 0.0) -> tuple[float, float, float, float]:
+        """The penalty chains' body rotation b and link-B angle phi_B (rad) that close the pin
+        at B exactly for link-A angle ``phi_a`` (rad) and roller-centre radii ``rho_a``,
+        ``rho_b`` (m), and their rates (rad/s) from the given rates: ``(b, phi_b, b_t,
+        phi_b_t)``. Newton from the rigid four-bar's pose (residual < 1e-14 m)."""
+        a0, b0, A, B, th_a, th_b = self._chain_geometry()
+        arm = B - A
+
+        def turn(v):
+            return np.array([-v[1], v[0]])
+
+        def rot(a, v):
+            c, s_ = math.cos(a), math.sin(a)
+            return np.array([c * v[0] - s_ * v[1], s_ * v[0] + c * v[1]])
+
+        p = pose(self.geometry, phi_a, strict=False)
+        b, phi_b = float(p.coupler_rotation) - phi_a, float(p.link_b_rotation)
+        u_a = np.array([math.cos(th_a + phi_a), math.sin(th_a + phi_a)])
+        for _ in range(20):
+            u_b = np.array([math.cos(th_b + phi_b), math.sin(th_b + phi_b)])
+            arm_now = rot(phi_a + b, arm)
+            residual = a0 + rho_a * u_a + arm_now - b0 - rho_b * u_b
+            jac = np.column_stack([turn(arm_now), -rho_b * turn(u_b)])
+            db, dphi = np.linalg.solve(jac, -residual)
+            b, phi_b = b + db, phi_b + dphi
+            if abs(db) + abs(dphi) < 1e-15:
+                break
+        u_b = np.array([math.cos(th_b + phi_b), math.sin(th_b + phi_b)])
+        arm_now = rot(phi_a + b, arm)
+        jac = np.column_stack([turn(arm_now), -rho_b * turn(u_b)])
+        rhs = -(rho_a_t * u_a + rho_a * phi_a_t * turn(u_a) + phi_a_t * turn(arm_now) - rho_b_t * u_b)
+        b_t, phi_b_t = np.linalg.solve(jac, rhs)
+        return float(b), float(phi_b), float(b_t), float(phi_b_t)
+
+    def to_penalty_state(self, name: str, swing: float, swing_rate: float, signals: dict, memo: dict):
+        """State of the penalty model of pendulum ``name`` continuing a rolling one at swing
+        ``swing`` (rad) and ``swing_rate`` (rad/s): each roller pressed into its outer edge by
+        the static deflection of its recovered normal force ``signals["<name>.X.normal_force"]``
+        (N), rolling (zero slip), its stiction creep set so that the friction law carries the
+        recovered tangential force, the pin at B closed exactly (:meth:`close_loop`).
+        ``memo["<name>.X.sigma"]`` (m) is each roller's slip coordinate (default 0).
+        Returns ``({link name: (q, v)}, {state name: value})``."""
+        p, r = self.contact, self.roller_radius
+        rho = {}
+        for x in "AB":
+            force = max(float(signals[f"{name}.{x}.normal_force"]), 0.0)
+            rho[x] = self.geometry.link_length + (force / p.stiffness) ** (1.0 / p.exponent)
+        b, phi_b, b_t, phi_b_t = self.close_loop(swing, rho["A"], rho["B"], swing_rate)
+        links, states = {}, {}
+        for x, phi, phi_t in (("A", swing, swing_rate), ("B", phi_b, phi_b_t)):
+            sigma = float(memo.get(f"{name}.{x}.sigma", 0.0))
+            lk = self.geometry.link_length
+            links[f"{name}.phi{x}"] = (phi, phi_t)
+            links[f"{name}.rho{x}"] = (rho[x], 0.0)
+            links[f"{name}.roller{x}"] = ((sigma - lk * phi) / r - phi, -(rho[x] + r) * phi_t / r)
+            states[f"{name}.{x}.stiction_anchor"] = sigma - self.creep_for(signals[f"{name}.{x}.tangential_force"],
+                                                                            signals[f"{name}.{x}.normal_force"])
+        links[f"{name}.body"] = (b, b_t)
+        return links, states
+
+    def creep_for(self, tangential_force: float, normal_force: float) -> float:
+        """Stiction creep (m) at which the friction law at zero slip carries
+        ``tangential_force`` (N) under ``normal_force`` (N): F_t = -mu_s F_n S(creep/Delta_max)
+        with S(x) = sin(3 asin(x/2)), so creep = 2 Delta_max sin(asin(y)/3), y = -F_t/(mu_s F_n)
+        (clipped to the law's capacity)."""
+        f = self.friction
+        if not normal_force > 0.0 or f.static <= 0.0:
+            return 0.0
+        y = min(max(-float(tangential_force) / (f.static * float(normal_force)), -1.0), 1.0)
+        return 2.0 * f.max_stiction_deformation * math.sin(math.asin(y) / 3.0)
+
+    def to_rolling_state(self, name: str, links: dict, states: dict):
+        """State of the rolling model of pendulum ``name`` continuing a penalty one
+        (``links``: every penalty link's ``(q, v)``): the swing and its rate are link A's.
+        Returns ``({link name: (q, v)}, memo)``; ``memo`` keeps each roller's slip coordinate
+        for :meth:`expand_rolling` and the next :meth:`to_penalty_state`."""
+        r, lk = self.roller_radius, self.geometry.link_length
+        memo = {}
+        for x in "AB":
+            phi, psi = links[f"{name}.phi{x}"][0], links[f"{name}.roller{x}"][0]
+            memo[f"{name}.{x}.sigma"] = lk * phi + r * (phi + psi)
+        return {name: links[f"{name}.phiA"]}, memo
+
+    def expand_rolling(self, name: str, swing, swing_t, swing_tt, signals: dict, memo: dict):
+        """The penalty model's coordinates (and stiction anchors) along a rolling history of
+        pendulum ``name`` (arrays: swing rad, rad/s, rad/s^2; ``signals``: the recovered
+        forces), for one result in the penalty model's layout: link B and the body on the
+        rigid four-bar, each roller at the static deflection of its force, rolling, its
+        anchor carrying the recovered friction force. Returns
+        ``({link name: (q, q_t, q_tt)}, {state name: array})``."""
+        p, r, lk = self.contact, self.roller_radius, self.geometry.link_length
+        kin = self.rolling_kinematics(swing)
+        coupler, d_coupler, dd_coupler = kin.body_rotation
+        phb, d_phb, dd_phb = kin.link_b_rotation
+        zero = np.zeros_like(swing)
+        rates = {"A": (swing, swing_t, swing_tt),
+                 "B": (phb, d_phb * swing_t, dd_phb * swing_t**2 + d_phb * swing_tt)}
+        links, states = {}, {}
+        for x in "AB":
+            phi, phi_t, phi_tt = rates[x]
+            force = np.maximum(np.asarray(signals[f"{name}.{x}.normal_force"], float), 0.0)
+            rho = lk + (force / p.stiffness) ** (1.0 / p.exponent)
+            sigma = float(memo.get(f"{name}.{x}.sigma", 0.0))
+            links[f"{name}.phi{x}"] = (phi, phi_t, phi_tt)
+            links[f"{name}.rho{x}"] = (rho, zero, zero)
+            links[f"{name}.roller{x}"] = ((sigma - lk * phi) / r - phi, -(rho + r) * phi_t / r, -(rho + r) * phi_tt / r)
+            creep = np.array([self.creep_for(ft, fn) for ft, fn in zip(signals[f"{name}.{x}.tangential_force"], force)])
+            states[f"{name}.{x}.stiction_anchor"] = sigma - creep
+        links[f"{name}.body"] = (coupler - swing, (d_coupler - 1.0) * swing_t,
+                                 dd_coupler * swing_t**2 + (d_coupler - 1.0) * swing_tt)
+        return links, states
 
     def hertz_contact(self, roller_length: float, speed: float, *, E: float = 210e9, nu: float = 0.3):
         """Contact law fitted to Hertz line contact (paper §2.2.2): the roller (diameter 2r)
@@ -541,9 +671,11 @@ class _RollerContact:
         initial = float(self.sigma(tree.links[i_phi].q0, tree.links[i_psi].q0))
         self.anchor = tree.add_state(DiscreteState(f"{self.name}.stiction_anchor", initial, update))
         tree.add_force(self.forces)
-        for key in ("penetration", "inner_penetration", "cap_penetration", "normal_force", "slip_velocity", "stick"):
+        for key in self.DIAGNOSTICS:
             tree.diagnostics[f"{self.name}.{key}"] = lambda xm, t, q, q_t, key=key: self.quantities(xm, q, q_t)[key]
         tree.groups.setdefault("rollers", []).append(self.name)
+        tree.handback.setdefault(self.name.rsplit(".", 1)[0], []).append(
+            lambda xm, t, q, q_t: self.rolling_margin(xm, q, q_t))
         bound = self.group.max_penetration
         for key, what in (("penetration", "outer edge"), ("inner_penetration", "inner edge"), ("cap_penetration", "slot end")):
             tree.checks.append((
@@ -552,23 +684,12 @@ class _RollerContact:
                 lambda xm, t, q, q_t, key=key: self.penetration(xm, q, key) - bound,
             ))
 
-    def _cap(self, xm, rho, phi):
-        """Penetration into the nearer end cap (<= 0 inside the travel) and the unit vector
-        from the cap centre to the roller centre in the (e_rho, e_phi) frame."""
-        clr = self.group.slot_clearance
-        radius = self.lk - 0.5 * clr  # slot mid-line
-        out = []
-        for end in (self.phi_lo, self.phi_hi):
-            d = phi - end
-            er = rho - radius * xm.cos(d)
-            ep = radius * xm.sin(d)
-            dist = xm.sqrt(er * er + ep * ep + 1e-30)
-            out.append((dist - 0.5 * clr, er / dist, ep / dist))
-        lo, hi = out
-        pen = xm.where(phi > self.phi_hi, hi[0], xm.where(phi < self.phi_lo, lo[0], xm.real(-1.0)))
-        ur = xm.where(phi > self.phi_hi, hi[1], lo[1])
-        up = xm.where(phi > self.phi_hi, hi[2], lo[2])
-        return pen, ur, up
+    def _cap(self, xm, rho, phi, rho_t=None, phi_t=None):
+        """:func:`cpva_mbs.contact.curved_slot.cap_penetration` of this slot: the caps'
+        centres on the slot's mid-line (radius l' - clearance/2) at the end angles."""
+        radius = self.lk - 0.5 * self.group.slot_clearance
+        return cap_penetration(xm, rho, phi, ((self.phi_lo, radius), (self.phi_hi, radius)),
+                               0.5 * self.group.slot_clearance, rho_t, phi_t)
 
     def penetration(self, xm, q, key: str):
         """One of the penetrations of :meth:`quantities` (m), without the rest: the engine's
@@ -580,24 +701,79 @@ class _RollerContact:
             return (self.lk - self.group.slot_clearance) - rho
         return self._cap(xm, rho, q[self.i_phi])[0]
 
+    def outer(self, xm, q, q_t):
+        """Outer-edge penetration (m), its rate (m/s) and the slip at the contact (m/s)."""
+        rho, rho_t, phi_t = q[self.i_rho], q_t[self.i_rho], q_t[self.i_phi]
+        return rho - self.lk, rho_t, rho * phi_t + self.group.roller_radius * (phi_t + q_t[self.i_psi])
+
+    def inner(self, xm, q, q_t):
+        """Inner-edge penetration, m."""
+        return (self.lk - self.group.slot_clearance) - q[self.i_rho]
+
+    def cap(self, xm, q, q_t):
+        """End-cap penetration (m) and its rate (m/s)."""
+        pen, _, _, rate = self._cap(xm, q[self.i_rho], q[self.i_phi], q_t[self.i_rho], q_t[self.i_phi])
+        return pen, rate
+
+    def travel(self, xm, q):
+        """Fraction of the way from the central pose to the nearer slot end (1 = at its end)."""
+        phi = q[self.i_phi]
+        return xm.where(phi >= 0.0, phi / self.phi_hi, phi / self.phi_lo)
+
+    DIAGNOSTICS = ("penetration", "penetration_rate", "inner_penetration", "cap_penetration", "cap_penetration_rate",
+                   "normal_force", "cap_force", "tangential_force", "friction_use", "slip_velocity", "slot_travel",
+                   "stick", "contact_state")
+    """The per-roller signals of :meth:`quantities`, stored as ``<roller>.<key>``."""
+
     def quantities(self, xm, q, q_t):
-        """Penetrations (m), outer normal force per real roller (N), outer slip (m/s)."""
+        """Per real roller: penetrations (m) and their rates (m/s), outer and end-cap normal
+        forces and the outer friction force (N), friction use |F_t|/(mu_s F_n), outer slip
+        (m/s), travel toward the nearer slot end (1 = at its end), ``stick`` (1 while |slip|
+        is below the friction law's transition velocity, where stiction acts) and
+        ``contact_state`` (:data:`cpva_mbs.contact.states.CONTACT_STATES` codes: rolling,
+        sliding, lifted off the outer edge, impact = in an end cap)."""
         g = self.group
-        rho, phi = q[self.i_rho], q[self.i_phi]
-        rho_t = q_t[self.i_rho]
-        omega = q_t[self.i_phi] + q_t[self.i_psi]
-        pen = rho - self.lk
-        slip = rho * q_t[self.i_phi] + g.roller_radius * omega
+        pen, pen_rate, slip = self.outer(xm, q, q_t)
+        fo = normal_force(xm, pen, pen_rate, g.contact)
+        width = g.friction.max_stiction_deformation
+        creep = xm.minimum(xm.maximum(self.sigma(q[self.i_phi], q[self.i_psi]) - self.anchor.current,
+                                      xm.real(-width)), xm.real(width))
+        ft = friction_force(xm, slip, creep, fo, g.friction)
+        cap, cap_rate = self.cap(xm, q, q_t)
+        fc = normal_force(xm, cap, cap_rate, g.contact)
+        stick = xm.abs(slip) < g.friction.transition_velocity
+        one, zero = xm.real(1.0), xm.real(0.0)
+        state = xm.where(cap > 0.0, xm.real(float(IMPACT)),
+                         xm.where(pen <= 0.0, xm.real(float(LIFTED)), xm.where(stick, xm.real(float(ROLLING)),
+                                                                               xm.real(float(SLIDING)))))
         return {
             "penetration": pen,
-            "inner_penetration": (self.lk - g.slot_clearance) - rho,
-            "cap_penetration": self._cap(xm, rho, phi)[0],
-            "normal_force": normal_force(xm, pen, rho_t, g.contact),
+            "penetration_rate": pen_rate,
+            "inner_penetration": self.inner(xm, q, q_t),
+            "cap_penetration": cap,
+            "cap_penetration_rate": cap_rate,
+            "normal_force": fo,
+            "cap_force": fc,
+            "tangential_force": ft,
+            "friction_use": xm.where(fo > 0.0, xm.abs(ft) / (g.friction.static * xm.maximum(fo, xm.real(1e-300))),
+                                     xm.real(math.inf)),
             "slip_velocity": slip,
-            # 1 while the outer contact sticks (|slip| below the friction law's transition
-            # velocity, where stiction acts), 0 while it slides
-            "stick": xm.where(xm.abs(slip) < g.friction.transition_velocity, xm.real(1.0), xm.real(0.0)),
+            "slot_travel": self.travel(xm, q),
+            "stick": xm.where(stick, one, zero),
+            "contact_state": state,
         }
+
+    def rolling_margin(self, xm, q, q_t) -> float:
+        """> 0 when ideal rolling would hold for this roller with margin (on its outer edge,
+        sticking at under half the transition velocity, friction use below
+        ``HANDBACK_FRICTION_USE``, off the inner edge and clear of the end caps within
+        ``HANDBACK_TRAVEL`` of the travel), else -1 (plain Python floats)."""
+        g = self.group
+        v = self.quantities(xm, q, q_t)
+        ok = (v["penetration"] > 0.0 and v["inner_penetration"] < 0.0 and v["cap_penetration"] < 0.0
+              and abs(v["slot_travel"]) < g.HANDBACK_TRAVEL and v["friction_use"] < g.HANDBACK_FRICTION_USE
+              and abs(v["slip_velocity"]) < 0.5 * g.friction.transition_velocity)
+        return 1.0 if ok else -1.0
 
     def forces(self, xm, t, q, q_t):
         g = self.group
@@ -618,9 +794,10 @@ class _RollerContact:
         # use costs a full evaluation). Same value (up to the sign of a zero) on every backend.
         fti = xm.where(inner > 0.0, coulomb_force(xm, rho * phi_t - r * omega, fi, g.friction.dynamic,
                                                   g.friction.transition_velocity), xm.real(0.0))
-        # end caps: pushed back toward the cap centre (only inside a cap: elsewhere fc = 0)
-        cap, ur, up = self._cap(xm, rho, phi)
-        fc = normal_force(xm, cap, xm.real(0.0), g.contact)
+        # end caps: pushed back toward the cap centre (only inside a cap: elsewhere fc = 0),
+        # with the contact law's damping on the penetration rate (what makes an impact lose energy)
+        cap, ur, up, cap_rate = self._cap(xm, rho, phi, rho_t, phi_t)
+        fc = normal_force(xm, cap, cap_rate, g.contact)
         in_cap = cap > 0.0
         q_rho = -fo + fi - xm.where(in_cap, fc * ur, xm.real(0.0))
         q_phi = (rho + r) * ft + (rho - r) * fti - xm.where(in_cap, fc * up * rho, xm.real(0.0))
@@ -681,6 +858,7 @@ class _RollingContact:
             # the contact law's deflection under that force (the rolling model is rigid)
             out[f"{key}.penetration"] = (np.maximum(normal, 0.0) / p.stiffness) ** (1.0 / p.exponent)
             out[f"{key}.slip_velocity"] = np.zeros_like(normal)
+            out[f"{key}.contact_state"] = np.full_like(normal, float(ROLLING))  # the model's assumption
         return out
 
     def check(self, t, signals):

@@ -88,6 +88,40 @@ class RollingThenPenalty:
     NUMERICAL_DETUNING_MIN = 1e-6
     """... nor below this (a floor, so that a perfectly tuned design keeps a finite step)."""
 
+    HANDBACK_FRICTION_USE = 0.8
+    """The penalty model hands a pendulum back to rolling only while every roller's friction
+    use |F_t|/(mu_s F_n) stays below this (and the other conditions of its contact's
+    ``rolling_margin``: on the outer edge, sticking, clear of the caps) ..."""
+    HANDBACK_TRAVEL = 0.95
+    """... and its travel below this fraction of the way to the slot ends, so that the rolling
+    model does not meet its own limits (friction use 1, travel 1) straight away."""
+
+    CONTACT_STEPS_PER_PERIOD = 12
+    """Steps per period of the pendulum's normal contact mode (the body on its two rollers'
+    edge stiffness, linearised at the static load) that the penalty model takes while it
+    simulates contact events mid-run (:meth:`event_step`): impacts, lift-off and landings are
+    that mode's motion."""
+
+    def event_step(self, speed: float) -> float:
+        """Step (s) of the penalty model's stretches within an ``"auto"`` run at rotor speed
+        ``speed`` (rad/s): the normal contact mode's period 2 pi sqrt((m_G + 2 m_r) /
+        (2 k_lin)) over :attr:`CONTACT_STEPS_PER_PERIOD`, k_lin = dF/d(delta) at the static
+        load (at least 1 % of the load at 1000 rpm, so that a slow rotor keeps a finite step),
+        and never above :meth:`max_step` (its period-error budget)."""
+        from cpva_mbs.contact.normal import linearized_stiffness
+
+        _, force = self.static_loads(max(speed, 0.1 * 1000.0 * math.pi / 30.0))
+        k_lin = linearized_stiffness(force, self.contact)
+        period = 2.0 * math.pi * math.sqrt(self.moving_mass / (2.0 * k_lin))
+        step = period / self.CONTACT_STEPS_PER_PERIOD
+        budget = self.with_contact_model("penalty").max_step(speed)
+        return min(step, budget) if budget is not None else step
+
+    def pendulum_names(self, label: str) -> list[str]:
+        """Names of the simulated pendula (their swing channels) of this group built as
+        ``label``: one representative, or each with ``simulate_each``."""
+        return [f"{label}.{k}" for k in range(self.count if self.simulate_each else 1)]
+
     def attempts(self) -> tuple:
         """``"auto"``: the rolling model, then the penalty model; otherwise this group."""
         if self.contact_model == "auto":

@@ -136,11 +136,21 @@ def test_auto_hands_over_to_penalty_and_rolling_fails_clearly(models_dir, tmp_pa
     assert info.value.partial is not None and len(info.value.partial.time) > 2
     assert (tmp_path / "f.npz").exists()
     run = cm.simulate(model, progress=False)  # contact_model = "auto" (the default)
-    assert run.meta["contact_models"] == ["penalty"]
-    handover = run.meta["handover"]
-    assert handover["condition"] == "slot_travel" and handover["pendulum"] == "roller_slot[0].0"
-    assert 0 < handover["time_s"] < 0.3
-    assert run.time[-1] == pytest.approx(0.3)  # the penalty model ran the whole time
+    assert run.meta["contact_models"] == ["rolling+penalty"]
+    first = run.meta["handover"]
+    assert first["condition"] == "slot_travel" and first["pendulum"] == "roller_slot[0].0"
+    assert first["from"] == "rolling" and first["to"] == "penalty"
+    # mid-run: the rolling model's samples up to the hand-over are kept, the penalty model
+    # continues from the last of them (a rolling sample before the violation)
+    rolling_only = info.value.partial
+    assert first["time_s"] == pytest.approx(rolling_only.time[-1])
+    before = run.time <= first["time_s"]
+    swing = run.swing[:, 0] if run.swing.ndim == 2 else run.swing
+    np.testing.assert_allclose(swing[before], rolling_only.swing.reshape(len(rolling_only.time), -1)[:, 0], atol=1e-12)
+    segments = run.meta["segments"]
+    assert segments[0]["models"] == {"roller_slot[0]": "rolling"} and segments[0]["end_s"] == first["time_s"]
+    assert segments[1]["models"] == {"roller_slot[0]": "penalty"} and segments[1]["start_s"] == first["time_s"]
+    assert run.time[-1] == pytest.approx(0.3)
     # the penalty rollers did hit the slot end caps
     cap = run.extra["roller_slot[0].0.A.cap_penetration"]
     assert cap.max() > 0

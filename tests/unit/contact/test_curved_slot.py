@@ -180,7 +180,7 @@ def test_cap_penetration_and_single_valuedness():
     proj = float(cap_c @ e_rho)
     perp = float(np.hypot(*(cap_c - proj * e_rho)))
     rho = proj + math.sqrt(target ** 2 - perp ** 2)
-    pen, ur, up = cap_penetration(xm, rho, phi, ends, 1e-5)
+    pen, ur, up, _ = cap_penetration(xm, rho, phi, ends, 1e-5)
     assert float(pen) == pytest.approx(3e-6, rel=1e-9), pen
     u = (rho * e_rho - cap_c) / target
     assert (float(ur), float(up)) == pytest.approx((float(u @ e_rho), float(u @ e_phi)), rel=1e-9), "unit vector"

@@ -1,0 +1,269 @@
+"""Mid-run hand-over between contact models (``contact_model = "auto"``).
+
+A roller group with ``"auto"`` runs on the cheap ideal-rolling model (one coordinate per
+pendulum, explicit RK67 at the swing's step) for as long as rolling holds. At the first sample
+where it would not (a roller lifting off, sliding or reaching its slot end: the rolling
+model's own motion checks), the run continues *from the state at that sample* on the
+penalty model (rollers on penalty contact with stick-slip friction, generalized-alpha at its
+own step): the group maps the state, each roller pressed in by the static deflection of its
+recovered normal force and its stiction creep carrying the recovered friction force, the
+four-bar's pin closed exactly (:meth:`RollerSlotGroup.to_penalty_state`). While the penalty
+model runs, every roller's ``rolling_margin`` is watched; once every roller of the group has
+been back on its outer edge, sticking, with friction to spare and clear of the caps for
+:data:`HANDBACK_DWELL` s, the group hands back to rolling at the next output sample
+(:meth:`to_rolling_state`). Slip, lift-off and impacts therefore cost the penalty model's
+price only while they last.
+
+The result has the layout of the penalty model (every coordinate of every roller): the rolling
+stretches are expanded into it (:meth:`expand_rolling`: the rollers at their static
+deflection, rolling, with the recovered forces), so the contact signals run through the whole
+history. Rolling stretches are sampled at the output step, penalty stretches at the penalty
+step (analyses resample by spline). ``meta["handovers"]`` lists every switch (time, group,
+pendulum, roller, from, to, reason) and ``meta["segments"]`` every stretch with its model,
+step and wall time.
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+import numpy as np
+
+from cpva_mbs.exudyn_adapter import RawSolution, evaluate_diagnostics, solve
+from cpva_mbs.stepping import default_step, model_solver
+
+HANDBACK_DWELL = 0.005
+"""s for which every roller of a group must satisfy its rolling conditions before the group
+hands back to rolling: several periods of the contact's normal and tangential modes
+(0.1-1 ms), so that an impact's ringing and the stiction's re-sticking have settled."""
+MAX_DWELL = 0.5
+"""s: the longest dwell a group reaches after hand-backs that failed at once (each doubles it)."""
+FIRST_CHUNK = 0.1
+"""s of rolling run first after a hand-back (then doubling): a violation found after the run
+wastes at most the rest of its chunk."""
+MONITOR_STEPS = 5
+"""Penalty steps between two evaluations of the rolling conditions."""
+
+
+@dataclasses.dataclass
+class _Segment:
+    time: np.ndarray
+    columns: dict  # canonical link name -> (q, q_t, q_tt)
+    states: dict  # canonical state name -> array
+    info: dict
+
+
+def run_hybrid(model, *, end_time: float, step: float | None, progress=None):
+    """Run ``model``, whose groups with ``contact_model = "auto"`` switch between their rolling
+    and penalty models mid-run (module docstring). Returns ``(model_run, tree, raw, log)``:
+    the model and tree of the result's layout (every auto group on penalty; or, when rolling
+    held throughout, the rolling model itself), a :class:`RawSolution` on that layout and
+    ``{"handovers": [...], "segments": [...]}``."""
+    auto = [g for g, group in enumerate(model.absorbers) if getattr(group, "contact_model", None) == "auto"]
+    rolling = {g: model.absorbers[g].with_contact_model("rolling") for g in auto}
+    penalty = {g: model.absorbers[g].with_contact_model("penalty") for g in auto}
+    mode = {g: "rolling" for g in auto}
+
+    def model_for(modes):
+        groups = list(model.absorbers)
+        for g in auto:
+            groups[g] = rolling[g] if modes[g] == "rolling" else penalty[g]
+        return dataclasses.replace(model, absorbers=tuple(groups))
+
+    canonical = model_for({g: "penalty" for g in auto})
+    canon_tree = canonical.build_tree()
+    names = [link.name for link in canon_tree.links]
+    all_rolling = model_for({g: "rolling" for g in auto})
+    grid = step if step is not None else (model.simulation.step or default_step(all_rolling))
+    # the penalty stretches resolve the contact's normal mode (impacts, lift-off, landings)
+    raw_penalty = min([model.absorbers[g].event_step(model.speed) for g in auto] + [grid])
+    per_sample = math.ceil(grid / raw_penalty - 1e-9)  # whole penalty steps per output sample
+    penalty_step = grid / per_sample
+    # the monitor runs every few steps, and on every output sample
+    monitor_every = max(d for d in range(1, MONITOR_STEPS + 1) if per_sample % d == 0)
+    labels = {g: model.group_label(g) for g in auto}
+    pendula = {g: model.absorbers[g].pendulum_names(labels[g]) for g in auto}
+
+    # the state carried from segment to segment: {link name: (q, v)}, {state name: value}
+    links_now: dict = {}
+    states_now: dict = {}
+    memo: dict = {}  # per-roller slip coordinates kept across hand-overs
+    dwell = {g: HANDBACK_DWELL for g in auto}
+    handed_back_at = {g: None for g in auto}
+    before_handback: dict = {}  # group -> the penalty state it last handed back from
+    handovers, segments, pieces = [], [], []
+    t_now, chunk = 0.0, math.inf  # the first rolling run goes to the end unless rolling fails
+    failure = None
+    while t_now < end_time - 0.5 * grid:
+        current = model_for(mode)
+        tree = current.build_tree()
+        for link in tree.links:  # the state reached so far (initial values at t = 0)
+            if link.name in links_now:
+                link.q0, link.v0 = links_now[link.name]
+        for state in tree.states:
+            if state.name in states_now:
+                state.initial = states_now[state.name]
+        on_penalty = [g for g in auto if mode[g] == "penalty"]
+        if on_penalty:
+            seg_step, solver, seg_end = penalty_step, "generalized_alpha", end_time
+        else:
+            seg_step, solver = grid, model_solver(current)
+            seg_end = min(end_time, t_now + chunk) if auto else end_time
+            if end_time - seg_end < 0.5 * grid:
+                seg_end = end_time
+        monitor = _monitor(tree, {g: pendula[g] for g in on_penalty}, dwell, t_now, grid) if on_penalty else None
+        raw = solve(tree, start_time=t_now, end_time=seg_end, step=seg_step, solver=solver, progress=progress,
+                    output_step=grid if not on_penalty else None, monitor=monitor,
+                    monitor_period=monitor_every * seg_step if monitor else None)
+        violation = raw.info.get("violation") if not raw.ok else None
+        rolling_violation = violation is not None and violation.get("kind") == "rolling" and bool(auto)
+        segments.append({"start_s": t_now, "end_s": float(raw.time[-1]) if len(raw.time) else t_now,
+                         "models": {labels[g]: mode[g] for g in auto}, "step_s": seg_step, "solver": solver,
+                         "wall_time_s": raw.wall_time})
+        if not raw.ok and not rolling_violation:
+            failure = raw
+        if not handovers and (raw.ok or failure is not None) and not on_penalty and t_now == 0.0:
+            # rolling held throughout (or failed for another reason): the plain rolling result
+            return current, tree, raw, {"handovers": [], "segments": segments}
+        if len(raw.time):
+            pieces.append(_to_canonical(raw, tree, canon_tree, names, model, auto, mode, pendula, memo, rolling))
+        if failure is not None:
+            break
+        # the state at the last kept sample, named as in this segment's tree
+        if len(raw.time):
+            links_now = {link.name: (float(raw.q[-1, i]), float(raw.q_t[-1, i])) for i, link in enumerate(tree.links)}
+            states_now = {name: float(values[-1]) for name, values in raw.states.items()}
+            last = {name: float(values[-1]) for name, values in raw.diagnostics.items()}
+            t_now = float(raw.time[-1])
+        else:
+            links_now = {link.name: (link.q0, link.v0) for link in tree.links}
+            states_now = {state.name: float(state.initial) for state in tree.states}
+            last = {}
+        if rolling_violation:
+            g = _group_of(violation.get("pendulum"), labels)
+            if g is None or mode[g] != "rolling":
+                failure = raw
+                break
+            if handed_back_at[g] is not None and t_now - handed_back_at[g] <= 2.0 * grid:
+                dwell[g] = min(2.0 * dwell[g], MAX_DWELL)  # rolling failed at once: wait longer next time
+            if len(raw.time):
+                for name in pendula[g]:
+                    swing = links_now[name]
+                    new_links, new_states = penalty[g].to_penalty_state(name, swing[0], swing[1], last, memo)
+                    links_now.update(new_links)
+                    states_now.update(new_states)
+            elif g in before_handback:  # rolling failed at its first sample: the penalty state it came from
+                links_now.update(before_handback[g][0])
+                states_now.update(before_handback[g][1])
+            # else: at t = 0 the penalty model starts from its own initial state
+            mode[g] = "penalty"
+            handovers.append({"time_s": t_now, "group": labels[g], "pendulum": violation.get("pendulum"),
+                              "roller": violation.get("roller"), "from": "rolling", "to": "penalty",
+                              "condition": violation.get("condition"), "reason": violation.get("message")})
+            continue
+        stop = raw.info.get("monitor_stop")
+        if stop is not None:
+            for g in monitor.groups:
+                mine = tuple(label + "." for label in pendula[g])
+                before_handback[g] = ({k: v for k, v in links_now.items() if k.startswith(mine)},
+                                      {k: v for k, v in states_now.items() if k.startswith(mine)})
+                for name in pendula[g]:
+                    pen_links = {k: v for k, v in links_now.items() if k.startswith(name + ".")}
+                    new_links, new_memo = penalty[g].to_rolling_state(name, pen_links, states_now)
+                    links_now.update(new_links)
+                    memo.update(new_memo)
+                mode[g] = "rolling"
+                handed_back_at[g] = t_now
+                handovers.append({"time_s": t_now, "group": labels[g], "pendulum": None, "roller": None,
+                                  "from": "penalty", "to": "rolling", "condition": "rolling_holds",
+                                  "reason": stop["reason"]})
+            chunk = FIRST_CHUNK
+        else:
+            chunk *= 2.0
+    raw = _join(pieces, canon_tree, names, failure, segments)
+    return canonical, canon_tree, raw, {"handovers": handovers, "segments": segments}
+
+
+def _group_of(pendulum: str | None, labels: dict) -> int | None:
+    if pendulum is None:
+        return None
+    for g, label in labels.items():
+        if pendulum == label or pendulum.startswith(label + "."):
+            return g
+    return None
+
+
+def _monitor(tree, pendula: dict, dwell: dict, t_start: float, grid: float):
+    """The penalty segment's monitor: stops at the first output sample (a whole number of
+    ``grid`` s after ``t_start``) at which every roller of a group has met its rolling
+    conditions for the group's dwell; ``monitor.groups`` then names the groups."""
+    from cpva_mbs.xmath import PYMATH
+
+    kernels = {g: [k for name in names for k in tree.handback.get(name, [])] for g, names in pendula.items()}
+    since = {g: None for g in pendula}
+
+    def monitor(t, q, q_t):
+        ready = []
+        for g, group_kernels in kernels.items():
+            if group_kernels and all(k(PYMATH, t, q, q_t) > 0.0 for k in group_kernels):
+                since[g] = t if since[g] is None else since[g]
+                if t - since[g] >= dwell[g] - 1e-12:
+                    ready.append(g)
+            else:
+                since[g] = None
+        on_grid = abs((t - t_start) / grid - round((t - t_start) / grid)) < 1e-6
+        if not ready or not on_grid:
+            return None
+        monitor.groups = ready
+        return (f"every roller rolling again (on its edge, sticking, friction use below its hand-back limit, clear "
+                f"of the caps) for {min(dwell[g] for g in ready) * 1e3:.3g} ms")
+
+    monitor.groups = []
+    return monitor
+
+
+def _to_canonical(raw: RawSolution, tree, canon_tree, names, model, auto, mode, pendula, memo, rolling) -> _Segment:
+    """One segment's samples in the canonical (penalty) layout."""
+    index = {link.name: i for i, link in enumerate(tree.links)}
+    columns = {name: (raw.q[:, i], raw.q_t[:, i], raw.q_tt[:, i]) for name, i in index.items()}
+    states = dict(raw.states)
+    for g in auto:
+        if mode[g] != "rolling":
+            continue
+        for name in pendula[g]:
+            i = index[name]
+            links, anchors = rolling[g].with_contact_model("penalty").expand_rolling(
+                name, raw.q[:, i], raw.q_t[:, i], raw.q_tt[:, i], raw.diagnostics, memo)
+            columns.update(links)
+            states.update(anchors)
+    return _Segment(raw.time, columns, states, dict(raw.info))
+
+
+def _join(pieces, canon_tree, names, failure, segments) -> RawSolution:
+    """The segments joined into one raw solution of the canonical tree (a segment's first
+    sample repeats the previous one's last: dropped), its diagnostics evaluated on it."""
+    times, q, q_t, q_tt, states = [], [], [], [], {s.name: [] for s in canon_tree.states}
+    for k, piece in enumerate(pieces):
+        keep = slice(1, None) if k and len(piece.time) and times and piece.time[0] <= times[-1][-1] + 1e-12 else slice(None)
+        times.append(piece.time[keep])
+        q.append(np.column_stack([piece.columns[n][0][keep] for n in names]))
+        q_t.append(np.column_stack([piece.columns[n][1][keep] for n in names]))
+        q_tt.append(np.column_stack([piece.columns[n][2][keep] for n in names]))
+        for s in canon_tree.states:
+            values = piece.states.get(s.name)
+            states[s.name].append(np.asarray(values, float)[keep] if values is not None
+                                  else np.full(len(piece.time[keep]), s.initial))
+    t = np.concatenate(times) if times else np.zeros(0)
+    n = len(names)
+    cat = (lambda parts: np.concatenate(parts) if parts else np.zeros((0, n)))
+    q, q_t, q_tt = cat(q), cat(q_t), cat(q_tt)
+    state_history = {k: np.concatenate(v) if v else np.zeros(0) for k, v in states.items()}
+    diagnostics = evaluate_diagnostics(canon_tree, t, q, q_t, q_tt, state_history)
+    wall = sum(s["wall_time_s"] for s in segments)
+    if failure is not None:
+        ok, message, info = False, failure.message, dict(failure.info)
+    else:
+        ok, message, info = True, "", {}
+    info.pop("monitor_stop", None)
+    info.update({"solver": "rolling+penalty", "step": segments[0]["step_s"] if segments else None,
+                 "formulation": "hybrid"})
+    return RawSolution(t, q, q_t, q_tt, ok, message, wall, info, state_history, diagnostics)
