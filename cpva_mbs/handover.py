@@ -44,56 +44,66 @@ MONITOR_STEPS = 5
 """Penalty steps between two evaluations of the rolling conditions."""
 
 
+EVENT_SOLVER = "rk44"
+"""The explicit solver of the event model's stretches (its step resolves the normal contact
+mode; RK44 is stable to about 2.8 / omega, above the 12 kHz rocking mode at that step)."""
+
+
 @dataclasses.dataclass
 class _Segment:
     time: np.ndarray
-    columns: dict  # canonical link name -> (q, q_t, q_tt)
+    columns: tuple  # (q, q_t, q_tt) in the canonical layout
     states: dict  # canonical state name -> array
-    info: dict
+    diagnostics: dict
 
 
 def run_hybrid(model, *, end_time: float, step: float | None, progress=None):
-    """Run ``model``, whose groups with ``contact_model = "auto"`` switch between their rolling
-    and penalty models mid-run (module docstring). Returns ``(model_run, tree, raw, log)``:
-    the model and tree of the result's layout (every auto group on penalty; or, when rolling
-    held throughout, the rolling model itself), a :class:`RawSolution` on that layout and
-    ``{"handovers": [...], "segments": [...]}``."""
-    auto = [g for g, group in enumerate(model.absorbers) if getattr(group, "contact_model", None) == "auto"]
-    rolling = {g: model.absorbers[g].with_contact_model("rolling") for g in auto}
-    penalty = {g: model.absorbers[g].with_contact_model("penalty") for g in auto}
-    mode = {g: "rolling" for g in auto}
+    """Run ``model``, whose roller groups with ``contact_model = "auto"`` switch between their
+    rolling model and their ``event_model`` mid-run (module docstring), and whose groups with
+    ``contact_model = "events"`` run on the event model throughout. Returns ``(model_run,
+    tree, raw, log)``: the model and tree of the result's layout (every such group on the
+    penalty model's coordinates; or, when rolling held throughout, the rolling model itself),
+    a :class:`RawSolution` on that layout and ``{"handovers": [...], "segments": [...]}``."""
+    managed = [g for g, group in enumerate(model.absorbers)
+               if getattr(group, "contact_model", None) in ("auto", "events")]
+    auto = [g for g in managed if model.absorbers[g].contact_model == "auto"]
+    detailed = {g: (model.absorbers[g].event_model if g in auto else "events") for g in managed}
+    variant = {g: {m: model.absorbers[g].with_contact_model(m) for m in {"rolling", "penalty", detailed[g]}}
+               for g in managed}
+    mode = {g: ("rolling" if g in auto else "events") for g in managed}
 
     def model_for(modes):
         groups = list(model.absorbers)
-        for g in auto:
-            groups[g] = rolling[g] if modes[g] == "rolling" else penalty[g]
+        for g in managed:
+            groups[g] = variant[g][modes[g]]
         return dataclasses.replace(model, absorbers=tuple(groups))
 
-    canonical = model_for({g: "penalty" for g in auto})
+    canonical = model_for({g: "penalty" for g in managed})
     canon_tree = canonical.build_tree()
     names = [link.name for link in canon_tree.links]
-    all_rolling = model_for({g: "rolling" for g in auto})
-    grid = step if step is not None else (model.simulation.step or default_step(all_rolling))
-    # the penalty stretches resolve the contact's normal mode (impacts, lift-off, landings)
-    raw_penalty = min([model.absorbers[g].event_step(model.speed) for g in auto] + [grid])
-    per_sample = math.ceil(grid / raw_penalty - 1e-9)  # whole penalty steps per output sample
-    penalty_step = grid / per_sample
+    all_rolling = model_for({g: ("rolling" if g in auto else "events") for g in managed})
+    grid = step if step is not None else (model.simulation.step or default_step(model_for({g: "rolling" for g in managed})))
+    # the detailed stretches resolve the contact's normal mode (impacts, lift-off, landings),
+    # with a whole number of steps per output sample
+    raw_detail = min([model.absorbers[g].event_step(model.speed) for g in managed] + [grid])
+    per_sample = math.ceil(grid / raw_detail - 1e-9)
+    detail_step = grid / per_sample
     # the monitor runs every few steps, and on every output sample
     monitor_every = max(d for d in range(1, MONITOR_STEPS + 1) if per_sample % d == 0)
-    labels = {g: model.group_label(g) for g in auto}
-    pendula = {g: model.absorbers[g].pendulum_names(labels[g]) for g in auto}
+    labels = {g: model.group_label(g) for g in managed}
+    pendula = {g: model.absorbers[g].pendulum_names(labels[g]) for g in managed}
 
     # the state carried from segment to segment: {link name: (q, v)}, {state name: value}
     links_now: dict = {}
     states_now: dict = {}
     memo: dict = {}  # per-roller slip coordinates kept across hand-overs
-    dwell = {g: HANDBACK_DWELL for g in auto}
-    handed_back_at = {g: None for g in auto}
-    before_handback: dict = {}  # group -> the penalty state it last handed back from
+    dwell = {g: HANDBACK_DWELL for g in managed}
+    handed_back_at = {g: None for g in managed}
+    before_handback: dict = {}  # group -> the detailed state it last handed back from
     handovers, segments, pieces = [], [], []
     t_now, chunk = 0.0, math.inf  # the first rolling run goes to the end unless rolling fails
     failure = None
-    while t_now < end_time - 0.5 * grid:
+    while t_now < end_time - 1e-9 * max(end_time, 1.0):
         current = model_for(mode)
         tree = current.build_tree()
         for link in tree.links:  # the state reached so far (initial values at t = 0)
@@ -102,30 +112,40 @@ def run_hybrid(model, *, end_time: float, step: float | None, progress=None):
         for state in tree.states:
             if state.name in states_now:
                 state.initial = states_now[state.name]
-        on_penalty = [g for g in auto if mode[g] == "penalty"]
-        if on_penalty:
-            seg_step, solver, seg_end = penalty_step, "generalized_alpha", end_time
+        on_detail = [g for g in managed if mode[g] != "rolling"]
+        kinds = {mode[g] for g in on_detail}
+        if len(kinds) > 1:
+            raise ValueError("groups on the event model and on the penalty model cannot run side by side (explicit "
+                             "and implicit solvers): give every roller group the same event_model")
+        if on_detail:
+            if end_time - t_now < 0.5 * detail_step:  # what is left is less than half a step
+                break
+            seg_step, seg_end = detail_step, end_time
+            solver = "generalized_alpha" if kinds == {"penalty"} else EVENT_SOLVER
         else:
-            seg_step, solver = grid, model_solver(current)
+            solver = model_solver(current)
             seg_end = min(end_time, t_now + chunk) if auto else end_time
             if end_time - seg_end < 0.5 * grid:
                 seg_end = end_time
-        monitor = _monitor(tree, {g: pendula[g] for g in on_penalty}, dwell, t_now, grid) if on_penalty else None
+            # a hand-back may leave the output grid: whole steps of at most the grid's to the end
+            seg_step = (seg_end - t_now) / max(1, math.ceil((seg_end - t_now) / grid - 1e-9))
+        watched = {g: pendula[g] for g in on_detail if g in auto}
+        monitor = _monitor(tree, watched, dwell, t_now, grid, seg_step) if watched else None
         raw = solve(tree, start_time=t_now, end_time=seg_end, step=seg_step, solver=solver, progress=progress,
-                    output_step=grid if not on_penalty else None, monitor=monitor,
+                    output_step=grid if not on_detail else None, monitor=monitor,
                     monitor_period=monitor_every * seg_step if monitor else None)
         violation = raw.info.get("violation") if not raw.ok else None
         rolling_violation = violation is not None and violation.get("kind") == "rolling" and bool(auto)
         segments.append({"start_s": t_now, "end_s": float(raw.time[-1]) if len(raw.time) else t_now,
-                         "models": {labels[g]: mode[g] for g in auto}, "step_s": seg_step, "solver": solver,
+                         "models": {labels[g]: mode[g] for g in managed}, "step_s": seg_step, "solver": solver,
                          "wall_time_s": raw.wall_time})
         if not raw.ok and not rolling_violation:
             failure = raw
-        if not handovers and (raw.ok or failure is not None) and not on_penalty and t_now == 0.0:
+        if not handovers and (raw.ok or failure is not None) and not on_detail and t_now == 0.0:
             # rolling held throughout (or failed for another reason): the plain rolling result
             return current, tree, raw, {"handovers": [], "segments": segments}
         if len(raw.time):
-            pieces.append(_to_canonical(raw, tree, canon_tree, names, model, auto, mode, pendula, memo, rolling))
+            pieces.append(_to_canonical(raw, tree, canon_tree, names, managed, mode, pendula, memo, variant))
         if failure is not None:
             break
         # the state at the last kept sample, named as in this segment's tree
@@ -145,19 +165,22 @@ def run_hybrid(model, *, end_time: float, step: float | None, progress=None):
                 break
             if handed_back_at[g] is not None and t_now - handed_back_at[g] <= 2.0 * grid:
                 dwell[g] = min(2.0 * dwell[g], MAX_DWELL)  # rolling failed at once: wait longer next time
+            target = detailed[g]
             if len(raw.time):
                 for name in pendula[g]:
                     swing = links_now[name]
-                    new_links, new_states = penalty[g].to_penalty_state(name, swing[0], swing[1], last, memo)
+                    new_links, new_states = variant[g]["penalty"].to_penalty_state(name, swing[0], swing[1], last, memo)
+                    if target == "events":
+                        new_links, new_states = variant[g]["events"].penalty_to_events(name, new_links), {}
                     links_now.update(new_links)
                     states_now.update(new_states)
-            elif g in before_handback:  # rolling failed at its first sample: the penalty state it came from
+            elif g in before_handback:  # rolling failed at its first sample: the state it came from
                 links_now.update(before_handback[g][0])
                 states_now.update(before_handback[g][1])
-            # else: at t = 0 the penalty model starts from its own initial state
-            mode[g] = "penalty"
+            # else: at t = 0 the detailed model starts from its own initial state
+            mode[g] = target
             handovers.append({"time_s": t_now, "group": labels[g], "pendulum": violation.get("pendulum"),
-                              "roller": violation.get("roller"), "from": "rolling", "to": "penalty",
+                              "roller": violation.get("roller"), "from": "rolling", "to": target,
                               "condition": violation.get("condition"), "reason": violation.get("message")})
             continue
         stop = raw.info.get("monitor_stop")
@@ -166,19 +189,25 @@ def run_hybrid(model, *, end_time: float, step: float | None, progress=None):
                 mine = tuple(label + "." for label in pendula[g])
                 before_handback[g] = ({k: v for k, v in links_now.items() if k.startswith(mine)},
                                       {k: v for k, v in states_now.items() if k.startswith(mine)})
+                source = mode[g]
                 for name in pendula[g]:
-                    pen_links = {k: v for k, v in links_now.items() if k.startswith(name + ".")}
-                    new_links, new_memo = penalty[g].to_rolling_state(name, pen_links, states_now)
+                    own = {k: v for k, v in links_now.items() if k.startswith(name + ".")}
+                    if source == "events":
+                        columns = {k: (q, v, 0.0) for k, (q, v) in own.items()}
+                        own = {k: (float(c[0]), float(c[1]))
+                               for k, c in variant[g]["events"].events_to_penalty(name, columns).items()}
+                    new_links, new_memo = variant[g]["penalty"].to_rolling_state(name, own, states_now)
                     links_now.update(new_links)
                     memo.update(new_memo)
                 mode[g] = "rolling"
                 handed_back_at[g] = t_now
                 handovers.append({"time_s": t_now, "group": labels[g], "pendulum": None, "roller": None,
-                                  "from": "penalty", "to": "rolling", "condition": "rolling_holds",
+                                  "from": source, "to": "rolling", "condition": "rolling_holds",
                                   "reason": stop["reason"]})
             chunk = FIRST_CHUNK
         else:
             chunk *= 2.0
+    del all_rolling
     raw = _join(pieces, canon_tree, names, failure, segments)
     return canonical, canon_tree, raw, {"handovers": handovers, "segments": segments}
 
@@ -192,10 +221,11 @@ def _group_of(pendulum: str | None, labels: dict) -> int | None:
     return None
 
 
-def _monitor(tree, pendula: dict, dwell: dict, t_start: float, grid: float):
-    """The penalty segment's monitor: stops at the first output sample (a whole number of
-    ``grid`` s after ``t_start``) at which every roller of a group has met its rolling
-    conditions for the group's dwell; ``monitor.groups`` then names the groups."""
+def _monitor(tree, pendula: dict, dwell: dict, t_start: float, grid: float, step: float):
+    """The detailed segment's monitor: stops at the first output sample (a whole number of
+    ``grid`` s after ``t_start``, to within half the segment's ``step``) at which every roller
+    of a group has met its rolling conditions for the group's dwell; ``monitor.groups`` then
+    names the groups."""
     from cpva_mbs.xmath import PYMATH
 
     kernels = {g: [k for name in names for k in tree.handback.get(name, [])] for g, names in pendula.items()}
@@ -210,8 +240,10 @@ def _monitor(tree, pendula: dict, dwell: dict, t_start: float, grid: float):
                     ready.append(g)
             else:
                 since[g] = None
-        on_grid = abs((t - t_start) / grid - round((t - t_start) / grid)) < 1e-6
-        if not ready or not on_grid:
+        # resume rolling on the output grid (within half a detailed step: generalized-alpha may
+        # have shortened a step), so that the result's samples stay on it
+        phase = (t - t_start) / grid
+        if not ready or abs(phase - round(phase)) * grid > 0.5 * step:
             return None
         monitor.groups = ready
         return (f"every roller rolling again (on its edge, sticking, friction use below its hand-back limit, clear "
@@ -221,49 +253,71 @@ def _monitor(tree, pendula: dict, dwell: dict, t_start: float, grid: float):
     return monitor
 
 
-def _to_canonical(raw: RawSolution, tree, canon_tree, names, model, auto, mode, pendula, memo, rolling) -> _Segment:
-    """One segment's samples in the canonical (penalty) layout."""
+def _to_canonical(raw: RawSolution, tree, canon_tree, names, managed, mode, pendula, memo, variant) -> _Segment:
+    """One segment's samples in the canonical (penalty) layout, with its diagnostics: the
+    canonical tree's kernels on them, overridden by the segment's own where it has them (the
+    event model's friction and states)."""
     index = {link.name: i for i, link in enumerate(tree.links)}
     columns = {name: (raw.q[:, i], raw.q_t[:, i], raw.q_tt[:, i]) for name, i in index.items()}
     states = dict(raw.states)
-    for g in auto:
-        if mode[g] != "rolling":
-            continue
+    for g in managed:
+        penalty = variant[g]["penalty"]
         for name in pendula[g]:
-            i = index[name]
-            links, anchors = rolling[g].with_contact_model("penalty").expand_rolling(
-                name, raw.q[:, i], raw.q_t[:, i], raw.q_tt[:, i], raw.diagnostics, memo)
+            if mode[g] == "rolling":
+                i = index[name]
+                links, anchors = penalty.expand_rolling(name, raw.q[:, i], raw.q_t[:, i], raw.q_tt[:, i],
+                                                        raw.diagnostics, memo)
+            elif mode[g] == "events":
+                links = variant[g]["events"].events_to_penalty(name, columns)
+                # no stiction spring in the event model: its anchors sit at zero creep
+                anchors = {f"{name}.{x}.stiction_anchor": penalty.geometry.link_length * links[f"{name}.phi{x}"][0]
+                           + penalty.roller_radius * (links[f"{name}.phi{x}"][0] + links[f"{name}.roller{x}"][0])
+                           for x in "AB"}
+            else:
+                continue
             columns.update(links)
             states.update(anchors)
-    return _Segment(raw.time, columns, states, dict(raw.info))
+    t = raw.time
+    q = np.column_stack([np.broadcast_to(columns[n][0], t.shape) for n in names])
+    q_t = np.column_stack([np.broadcast_to(columns[n][1], t.shape) for n in names])
+    q_tt = np.column_stack([np.broadcast_to(columns[n][2], t.shape) for n in names])
+    history = {s.name: np.asarray(states.get(s.name, np.full(len(t), s.initial)), float) for s in canon_tree.states}
+    diagnostics = evaluate_diagnostics(canon_tree, t, q, q_t, q_tt, history)
+    for key, value in raw.diagnostics.items():
+        if key in diagnostics:
+            diagnostics[key] = value
+    return _Segment(t, (q, q_t, q_tt), history, diagnostics)
 
 
 def _join(pieces, canon_tree, names, failure, segments) -> RawSolution:
     """The segments joined into one raw solution of the canonical tree (a segment's first
-    sample repeats the previous one's last: dropped), its diagnostics evaluated on it."""
-    times, q, q_t, q_tt, states = [], [], [], [], {s.name: [] for s in canon_tree.states}
-    for k, piece in enumerate(pieces):
-        keep = slice(1, None) if k and len(piece.time) and times and piece.time[0] <= times[-1][-1] + 1e-12 else slice(None)
-        times.append(piece.time[keep])
-        q.append(np.column_stack([piece.columns[n][0][keep] for n in names]))
-        q_t.append(np.column_stack([piece.columns[n][1][keep] for n in names]))
-        q_tt.append(np.column_stack([piece.columns[n][2][keep] for n in names]))
-        for s in canon_tree.states:
-            values = piece.states.get(s.name)
-            states[s.name].append(np.asarray(values, float)[keep] if values is not None
-                                  else np.full(len(piece.time[keep]), s.initial))
-    t = np.concatenate(times) if times else np.zeros(0)
+    sample repeats the previous one's last: dropped)."""
+    keep = []
+    last = -math.inf
+    for piece in pieces:
+        repeat = len(piece.time) and piece.time[0] <= last + 1e-12
+        cut = slice(1, None) if repeat else slice(None)
+        if len(piece.time):
+            last = max(last, float(piece.time[-1]))
+        keep.append((piece.time[cut], [x[cut] for x in piece.columns], {n: v[cut] for n, v in piece.states.items()},
+                     {n: v[cut] for n, v in piece.diagnostics.items()}))
     n = len(names)
-    cat = (lambda parts: np.concatenate(parts) if parts else np.zeros((0, n)))
-    q, q_t, q_tt = cat(q), cat(q_t), cat(q_tt)
-    state_history = {k: np.concatenate(v) if v else np.zeros(0) for k, v in states.items()}
-    diagnostics = evaluate_diagnostics(canon_tree, t, q, q_t, q_tt, state_history)
+    if keep:
+        t = np.concatenate([k[0] for k in keep])
+        q, q_t, q_tt = (np.concatenate([k[1][j] for k in keep]) for j in range(3))
+        history = {s.name: np.concatenate([k[2][s.name] for k in keep]) for s in canon_tree.states}
+        keys = set(keep[0][3])
+        for k in keep[1:]:
+            keys &= set(k[3])
+        diagnostics = {key: np.concatenate([k[3][key] for k in keep]) for key in sorted(keys)}
+    else:
+        t, q, q_t, q_tt, history, diagnostics = np.zeros(0), np.zeros((0, n)), np.zeros((0, n)), np.zeros((0, n)), {}, {}
     wall = sum(s["wall_time_s"] for s in segments)
     if failure is not None:
         ok, message, info = False, failure.message, dict(failure.info)
     else:
         ok, message, info = True, "", {}
     info.pop("monitor_stop", None)
-    info.update({"solver": "rolling+penalty", "step": segments[0]["step_s"] if segments else None,
-                 "formulation": "hybrid"})
-    return RawSolution(t, q, q_t, q_tt, ok, message, wall, info, state_history, diagnostics)
+    info.update({"solver": "+".join(dict.fromkeys(s["solver"] for s in segments)),
+                 "step": segments[0]["step_s"] if segments else None, "formulation": "hybrid"})
+    return RawSolution(t, q, q_t, q_tt, ok, message, wall, info, history, diagnostics)

@@ -339,6 +339,41 @@ class PoseBody:
 
 
 @dataclass
+class EventBody:
+    """A pendulum whose rollers switch between contact modes (rolling, sliding, lifted) at
+    events, on a carrier: the equations of :mod:`cpva_mbs.contact.roller_events` (compliant
+    normal contact, rigid tangential contact). Its five coordinates ``(X, Y, gamma, psi_A,
+    psi_B)`` are massless tree links on the carrier; the engine integrates them with the
+    carrier in one explicit ODE, updates :attr:`modes` at the start of every step
+    (:func:`cpva_mbs.contact.roller_events.next_modes`, zeroing the slip of a roller that
+    starts to roll) and keeps :attr:`aux` (the kernel's per-roller quantities there).
+
+    Parameters
+    ----------
+    name : str
+        The pendulum (its rollers are ``name + ".A"``, ``".B"``).
+    carrier : tuple of (int, float)
+        Absolute carrier angle as ``sum(c_i q_i)``.
+    coordinates : tuple of 5 int
+    parameters : numpy.ndarray
+        :func:`cpva_mbs.contact.roller_events.pendulum_parameters` of one real pendulum.
+    scale : float
+        Real pendula this one stands for (their inertia and torques on the carrier).
+    modes : numpy.ndarray
+        The two rollers' current modes (int64, mutable).
+    """
+
+    name: str
+    carrier: tuple[tuple[int, float], ...]
+    coordinates: tuple[int, ...]
+    parameters: object
+    scale: float
+    modes: object
+    aux: object = None
+    initial_modes: tuple[int, int] = (0, 0)
+
+
+@dataclass
 class DiscreteState:
     """A state updated once per time step from the end-of-step coordinates (a play operator
     for hysteresis or stiction, say), constant within a step.
@@ -399,6 +434,8 @@ class TreeSystem:
     """``check(t, signals) -> (first sample index, details dict) or None``, run after
     :attr:`recoveries` on the stored run (``signals``: every diagnostic by name); the run has
     failed from the first violating sample, ``details["message"]`` says why."""
+    event_bodies: list[EventBody] = field(default_factory=list)
+    """Pendula with contact events (:class:`EventBody`): explicit solvers only."""
     handback: dict = field(default_factory=dict)
     """``pendulum name -> [kernel(xm, t, q, q_t), ...]``: a detailed contact model's test that a
     simpler one would hold again (> 0 when it would), per pendulum; see

@@ -19,9 +19,11 @@ Bins = Literal["harmonics", "all"]
 """Spectral lines summed by %Att: the harmonics of the base order, or every line in the band."""
 BINS: tuple[str, ...] = get_args(Bins)
 
-ContactModel = Literal["auto", "rolling", "penalty"]
-"""Roller-in-slot contact: ideal rolling with hand-over to penalty contact, rolling only, or
-penalty contact with stick-slip friction."""
+ContactModel = Literal["auto", "rolling", "events", "penalty"]
+"""Roller-in-slot contact: ideal rolling handed over mid-run to a detailed model while contact
+events last, rolling only, contact events (compliant normal contact, rolling/sliding/lifted
+rollers switched at events; explicit), or penalty contact with stick-slip friction (the
+reference)."""
 CONTACT_MODELS: tuple[str, ...] = get_args(ContactModel)
 
 ExcitationReference = Literal["time", "angle"]

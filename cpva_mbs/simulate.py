@@ -86,7 +86,7 @@ def simulate(
         ``failed_result_path`` as for a failure.
     """
     check_run(model, step=step, end_time=end_time, solver=solver, limits=limits, step_flag="step")
-    if any(getattr(group, "contact_model", None) == "auto" for group in model.absorbers):
+    if any(getattr(group, "contact_model", None) in ("auto", "events") for group in model.absorbers):
         result, raw = _simulate_once(model, end_time=end_time, step=step, solver=solver, progress=progress,
                                      hybrid=True)
     else:

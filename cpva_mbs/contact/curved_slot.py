@@ -305,9 +305,9 @@ def edge_generalised_forces(rho, g, w, f_n, f_t, roller_radius: float, side: flo
 
 
 def cap_penetration(xm, rho, phi, ends, half_width: float, rho_t=None, phi_t=None):
-    """Penetration into the nearer end cap (-1 inside the travel), the unit vector from the
-    cap's centre to the roller centre in the roller's ``(e_rho, e_phi)`` frame and, given the
-    rates, the penetration rate (kernel).
+    """Penetration into the nearer end cap (inside the travel: minus the arc to it), the unit
+    vector from the cap's centre to the roller centre in the roller's ``(e_rho, e_phi)`` frame
+    and, given the rates, the penetration rate (kernel).
 
     Parameters
     ----------
@@ -324,9 +324,10 @@ def cap_penetration(xm, rho, phi, ends, half_width: float, rho_t=None, phi_t=Non
     Returns
     -------
     (penetration, u_rho, u_phi, rate)
-        m (> 0 only beyond an end), the unit vector's components, and the penetration rate
-        (m/s; None without the rates); the force ``f`` of a cap then gives
-        ``Q_rho = -f u_rho``, ``Q_phi = -f u_phi rho``.
+        m (> 0 only beyond an end; inside the travel minus the arc ``rho |phi - end|`` to the
+        nearer end), the unit vector's components, and the penetration rate (m/s; None without
+        the rates); the force ``f`` of a cap then gives ``Q_rho = -f u_rho``,
+        ``Q_phi = -f u_phi rho``.
     """
     out = []
     for end, radius in ends:
@@ -341,8 +342,16 @@ def cap_penetration(xm, rho, phi, ends, half_width: float, rho_t=None, phi_t=Non
     (phi_lo, _), (phi_hi, _) = ends
     lo, hi = out
     above, below = phi > phi_hi, phi < phi_lo
-    pen = xm.where(above, hi[0], xm.where(below, lo[0], xm.real(-1.0)))
+    # inside the travel: minus the arc (at the roller centre's radius) still to go to the
+    # nearer end, and its rate the speed toward that end, so that a roller running into a cap
+    # has a gap closing at its travel speed
+    upper = phi >= 0.5 * (phi_lo + phi_hi)
+    gap = xm.where(upper, rho * (phi - phi_hi), rho * (phi_lo - phi))
+    pen = xm.where(above, hi[0], xm.where(below, lo[0], gap))
     ur = xm.where(above, hi[1], lo[1])
     up = xm.where(above, hi[2], lo[2])
-    rate = None if rho_t is None else xm.where(above, hi[3], lo[3])
+    rate = None
+    if rho_t is not None:
+        gap_rate = xm.where(upper, rho_t * (phi - phi_hi) + rho * phi_t, rho_t * (phi_lo - phi) - rho * phi_t)
+        rate = xm.where(above, hi[3], xm.where(below, lo[3], gap_rate))
     return pen, ur, up, rate

@@ -30,9 +30,14 @@ import numpy as np
 from cpva_mbs.mechanics import TreeSystem
 
 
+def _body_coordinates(tree: TreeSystem) -> set[int]:
+    """Coordinates of the pose bodies and of the event bodies."""
+    return {b.coordinate for b in tree.bodies} | {i for e in tree.event_bodies for i in e.coordinates}
+
+
 def _axial(tree: TreeSystem) -> list[int] | None:
     """Indices of the axial links, or None when a link is neither axial nor a body coordinate."""
-    bodies = {b.coordinate for b in tree.bodies}
+    bodies = _body_coordinates(tree)
     axial: list[int] = []
     for i, link in enumerate(tree.links):
         if i in bodies:
@@ -51,11 +56,13 @@ def eligible(tree: TreeSystem, max_size: int | None) -> bool:
     """True when ``tree`` can run as one eliminated ODE (see the module docstring): pose
     bodies on one common carrier, every other link axial, no pins, fewer than ``max_size``
     coordinates (the symbolic-vector limit; None: any size, for :class:`CompiledAccelerations`)."""
-    if not tree.bodies or tree.pins or (max_size is not None and tree.size >= max_size):
+    if not (tree.bodies or tree.event_bodies) or tree.pins or (max_size is not None and tree.size >= max_size):
+        return False
+    if tree.event_bodies and max_size is not None:  # their equations have no recorded (symbolic) form
         return False
     if _axial(tree) is None:
         return False
-    carriers = {tuple(sorted(b.carrier)) for b in tree.bodies}
+    carriers = {tuple(sorted(b.carrier)) for b in list(tree.bodies) + list(tree.event_bodies)}
     return len(carriers) == 1
 
 
@@ -64,7 +71,7 @@ def constant_mass_matrix(tree: TreeSystem) -> np.ndarray:
     the sum of the joint angles down to it."""
     n = tree.size
     out = np.zeros((n, n))
-    bodies = {b.coordinate for b in tree.bodies}
+    bodies = _body_coordinates(tree)
     for i, link in enumerate(tree.links):
         if i in bodies:
             continue
@@ -196,6 +203,68 @@ def _eliminated_kernel(q, v, external, coords, table, carrier, axial, cr, m_inv,
         out[k] = (0.5 * da * w * w - 0.5 * dc * v[k] * v[k] + external[k]) / c - beta * w_t
 
 
+def _event_kernel(q, v, external, coords, table, carrier, axial, cr, m_inv, u, kappa,
+                  ev_coords, ev_params, ev_modes, ev_scale, ev_aux, out):  # pragma: no cover
+    """:func:`_eliminated_kernel` with event bodies (``ev_*``: coordinates, parameters, modes,
+    scale, and their ``aux`` written here), which join the carrier's elimination like the pose
+    bodies (:func:`cpva_mbs.contact.roller_events.pendulum_terms`). A kernel of its own, compiled
+    in every process that runs one, because Numba's disk cache would not see a change of the
+    event equations in their own module (the pose-body loops are the same lines)."""
+    n_bodies, degree = coords.shape[0], table.shape[1]
+    w = 0.0
+    for i in range(q.shape[0]):
+        w += carrier[i] * v[i]
+    h_sum = 0.0
+    d_sum = 0.0
+    keep = np.empty((n_bodies, 4))
+    for j in range(n_bodies):
+        k = coords[j]
+        s, sv = q[k], v[k]
+        a = b = c = da = db = dc = 0.0
+        for p in range(degree - 1, -1, -1):  # Horner, highest power first
+            a = a * s + table[0, p, j]
+            b = b * s + table[1, p, j]
+            c = c * s + table[2, p, j]
+            da = da * s + table[3, p, j]
+            db = db * s + table[4, p, j]
+            dc = dc * s + table[5, p, j]
+        beta = b / c
+        h_sum += (0.5 * beta * dc - db) * sv * sv - da * w * sv - 0.5 * beta * da * w * w - beta * external[k]
+        d_sum += a - b * beta
+        keep[j, 0], keep[j, 1], keep[j, 2], keep[j, 3] = c, beta, da, dc
+    n_events = ev_coords.shape[0]
+    ev_u0 = np.empty((n_events, 5))
+    ev_u1 = np.empty((n_events, 5))
+    for e in range(n_events):
+        ue = np.empty(5)
+        due = np.empty(5)
+        for r in range(5):
+            ue[r] = q[ev_coords[e, r]]
+            due[r] = v[ev_coords[e, r]]
+        d_e, h_e = pendulum_terms(ue, due, w, ev_params[e], ev_modes[e], ev_u0[e], ev_u1[e], ev_aux[e])
+        d_sum += ev_scale[e] * d_e
+        h_sum += ev_scale[e] * h_e
+    m = axial.shape[0]
+    g = np.empty(m)
+    ug = 0.0
+    for jj in range(m):
+        g[jj] = external[axial[jj]] + cr[jj] * h_sum
+        ug += u[jj] * g[jj]
+    w_t = ug / (1.0 + kappa * d_sum)  # Sherman-Morrison on the carrier block
+    for jj in range(m):
+        acc = -u[jj] * d_sum * w_t
+        for kk in range(m):
+            acc += m_inv[jj, kk] * g[kk]
+        out[axial[jj]] = acc
+    for j in range(n_bodies):
+        k = coords[j]
+        c, beta, da, dc = keep[j, 0], keep[j, 1], keep[j, 2], keep[j, 3]
+        out[k] = (0.5 * da * w * w - 0.5 * dc * v[k] * v[k] + external[k]) / c - beta * w_t
+    for e in range(n_events):
+        for r in range(5):
+            out[ev_coords[e, r]] = ev_u0[e, r] - ev_u1[e, r] * w_t
+
+
 _COMPILED: list = []
 
 
@@ -210,6 +279,36 @@ def _compiled_kernel():
             compiled = numba.njit(cache=False)(_eliminated_kernel)
         _COMPILED.append(compiled)
     return _COMPILED[0]
+
+
+_EVENT_KERNELS: dict = {}
+
+
+def _compiled_event_kernel():
+    """:func:`_event_kernel` compiled by Numba, once per process (not cached on disk)."""
+    if "accelerations" not in _EVENT_KERNELS:
+        import numba
+
+        from cpva_mbs.contact import roller_events
+
+        # the kernel calls the event bodies' equations (a Numba-callable function) by this name
+        globals()["pendulum_terms"] = roller_events.pendulum_terms
+        _EVENT_KERNELS["accelerations"] = numba.njit(cache=False)(_event_kernel)
+    return _EVENT_KERNELS["accelerations"]
+
+
+def event_kernels():
+    """``(terms, next_modes)``: :func:`cpva_mbs.contact.roller_events.pendulum_terms` and
+    :func:`~cpva_mbs.contact.roller_events.next_modes` compiled by Numba (cached), for the
+    step hook and the stored run's diagnostics."""
+    if "pendulum_terms" not in _EVENT_KERNELS:
+        import numba
+
+        from cpva_mbs.contact import roller_events
+
+        for name in ("pendulum_terms", "next_modes"):
+            _EVENT_KERNELS[name] = numba.njit(cache=False)(getattr(roller_events, name))
+    return _EVENT_KERNELS["pendulum_terms"], _EVENT_KERNELS["next_modes"]
 
 
 class CompiledAccelerations:
@@ -238,24 +337,39 @@ class CompiledAccelerations:
         axial = _axial(tree)
         assert axial is not None, "eligible() accepted a tree with a non-axial link"
         bodies = tree.bodies
+        events = tree.event_bodies
         carrier = np.zeros(n)
-        for i, ci in bodies[0].carrier:
+        for i, ci in (bodies[0] if bodies else events[0]).carrier:
             carrier[i] += ci
         m_c = constant_mass_matrix(tree)[np.ix_(axial, axial)]
         m_inv = np.linalg.inv(m_c)
         cr = carrier[axial]
         u = m_inv @ cr
         # coefficients [row, power, body] of A, B, C, A', B', C' (lowest power first, zero-padded)
-        degree = max(len(c) for b in bodies for c in b.inertia.coefficients)
+        degree = max((len(c) for b in bodies for c in b.inertia.coefficients), default=1)
         table = np.zeros((6, degree, len(bodies)))
         for j, body in enumerate(bodies):
             for r, c in enumerate(body.inertia.coefficients):
                 c = np.asarray(c, float)
                 table[r, : len(c), j] = c
                 table[r + 3, : len(c) - 1, j] = c[1:] * np.arange(1, len(c))
+        self.events = events
+        self.ev_params = (np.array([e.parameters for e in events], float) if events else np.zeros((0, 1)))
+        self.ev_modes = np.zeros((len(events), 2), np.int64)
+        from cpva_mbs.contact.roller_events import AUX
+
+        self.ev_aux = np.zeros((len(events), 2 * AUX))
+        for k, e in enumerate(events):  # the bodies read and write the engine's own arrays
+            self.ev_modes[k] = e.initial_modes
+            e.modes, e.aux = self.ev_modes[k], self.ev_aux[k]
         self._args = (np.array([b.coordinate for b in bodies], np.int64), table, carrier,
                       np.array(axial, np.int64), cr, m_inv, u, float(cr @ u))
-        self._kernel = _compiled_kernel()
+        if events:
+            self._args += (np.array([e.coordinates for e in events], np.int64).reshape(len(events), 5),
+                           self.ev_params, self.ev_modes, np.array([e.scale for e in events], float), self.ev_aux)
+            self._kernel = _compiled_event_kernel()
+        else:
+            self._kernel = _compiled_kernel()
 
     def __call__(self, t: float, q, q_t) -> np.ndarray:
         """Accelerations of every coordinate at time ``t`` (s), coordinates ``q`` and their

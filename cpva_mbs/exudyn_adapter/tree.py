@@ -164,6 +164,7 @@ def _add_eliminated_ode(mbs, tree: TreeSystem, python: bool = False):
         def python_accelerations(mbs_, t, item_number, q, q_t):
             return rhs(t, q, q_t)
 
+        python_accelerations.rhs = rhs
         mbs.SetObjectParameter(obj, "forceUserFunction", python_accelerations)
         return node, obj, python_accelerations
     recorded = record_vector_function(
@@ -196,7 +197,8 @@ def build_system(tree: TreeSystem, *, split: bool = False, eliminate: bool = Fal
 
         layout = partition(tree, SYMBOLIC_MAX_SIZE - 1)
     handles: dict = {"partition": layout}
-    python_forces = n >= SYMBOLIC_MAX_SIZE and layout is None
+    # event bodies have no recorded form: their trees always take the compiled right-hand side
+    python_forces = (n >= SYMBOLIC_MAX_SIZE or bool(tree.event_bodies)) and layout is None
     handles["python_forces"] = python_forces
     # Discrete states are named symbolic variables: the recorded expressions read them, the
     # pre-step function sets them (with Python forces: plain floats read at call time).
@@ -220,6 +222,9 @@ def build_system(tree: TreeSystem, *, split: bool = False, eliminate: bool = Fal
         eliminate = eligible(tree, None if python_forces else SYMBOLIC_MAX_SIZE)
     else:
         eliminate = False
+    if tree.event_bodies and not eliminate:
+        raise ValueError("a model with contact-event pendula (contact_model = 'events') runs as one explicit ODE: "
+                         "it needs an explicit solver (rk44, rk67) and a rigid or DMF rotor")
     if eliminate:
         node, obj, recorded = _add_eliminated_ode(mbs, tree, python=python_forces)
         handles.update(node=node, object=obj, user_function=recorded, eliminated=True)
@@ -359,6 +364,109 @@ def _add_pose_bodies(mbs, node, bodies, n, local):
     )
 
 
+class _EventStepper:
+    """The start-of-step work of a tree's event bodies (:class:`~cpva_mbs.mechanics.EventBody`):
+    their kernel at the step's start state (``aux``), the rollers' next modes, and the velocity
+    projection that zeroes the slip of a roller that starts to roll (a tangential impulse on
+    the pendulum's own coordinates; the carrier, ~1e6 times the rollers' spin inertia, is
+    held). Keeps the modes' history for the stored run."""
+
+    def __init__(self, tree: TreeSystem, step: float):
+        from cpva_mbs.contact import roller_events as ev
+        from cpva_mbs.exudyn_adapter.reduced import event_kernels
+
+        self.ev = ev
+        self.terms, self.next_modes = event_kernels()
+        self.bodies = tree.event_bodies
+        self.step = step
+        carrier = np.zeros(tree.size)
+        for i, c in self.bodies[0].carrier:
+            carrier[i] += c
+        self.carrier = carrier
+        self.u0, self.u1 = np.empty(5), np.empty(5)
+        self.new = np.empty(2, np.int64)
+        self.history: list = []  # (t, [modes of every body]) in force from t on
+
+    def __call__(self, t: float, q, v, a) -> dict | None:
+        """``{coordinate: new rate}`` for the coordinates whose rates change now, or None."""
+        w = float(self.carrier @ v)
+        w_t = float(self.carrier @ a)
+        changes = None
+        row = []
+        for body in self.bodies:
+            idx = body.coordinates
+            u = np.array([q[i] for i in idx])
+            du = np.array([v[i] for i in idx])
+            p = body.parameters
+            self.terms(u, du, w, p, body.modes, self.u0, self.u1, body.aux)
+            project = self.next_modes(body.modes, body.aux, w_t, self.step, p[self.ev.P_MUS], p[self.ev.P_MUD], self.new)
+            body.modes[:] = self.new
+            if project:
+                du_new = self._project(u, du, p, body.modes)
+                changes = changes or {}
+                for i, value in zip(idx, du_new):
+                    changes[i] = float(value)
+                self.terms(u, du_new, w, p, body.modes, self.u0, self.u1, body.aux)
+            row.append(tuple(int(m) for m in body.modes))
+        if not self.history or self.history[-1][1] != row:
+            self.history.append((float(t), row))
+        return changes
+
+    def _project(self, u, du, p, modes):
+        """Rates with the slip of every rolling roller zeroed by the smallest impulse in the
+        pendulum's kinetic metric: du - C^-1 A^T (A C^-1 A^T)^-1 A du."""
+        rows = [self.ev.slip_row(u, p, j) for j in range(2) if modes[j] == self.ev.ROLLING]
+        if not rows:
+            return du
+        a = np.array(rows)
+        c = self.ev.mass_matrix(u, p)
+        cinv_at = np.linalg.solve(c, a.T)
+        return du - cinv_at @ np.linalg.solve(a @ cinv_at, a @ du)
+
+    def modes_at(self, times: np.ndarray) -> np.ndarray:
+        """Modes (samples x bodies x 2) in force at ``times`` (s)."""
+        starts = np.array([h[0] for h in self.history]) if self.history else np.zeros(1)
+        table = (np.array([h[1] for h in self.history], np.int64) if self.history
+                 else np.array([[b.initial_modes for b in self.bodies]], np.int64))
+        index = np.clip(np.searchsorted(starts, times, side="right") - 1, 0, len(starts) - 1)
+        return table[index]
+
+    def diagnostics(self, t, q, q_t, q_tt) -> dict:
+        """Per roller of every event body, on the stored samples: ``{name: array}`` of
+        :data:`EVENT_SIGNALS`."""
+        modes = self.modes_at(t)
+        w = q_t @ self.carrier
+        w_t = q_tt @ self.carrier
+        aux = np.empty(2 * self.ev.AUX)
+        mode = np.empty(2, np.int64)
+        out = {}
+        for k, body in enumerate(self.bodies):
+            idx = list(body.coordinates)
+            values = np.empty((len(t), 2, 7))
+            p = body.parameters
+            for i in range(len(t)):
+                mode[:] = modes[i, k]
+                self.terms(q[i, idx], q_t[i, idx], w[i], p, mode, self.u0, self.u1, aux)
+                for j in range(2):
+                    b = j * self.ev.AUX
+                    friction = -(aux[b + 5] - aux[b + 6] * w_t[i]) if mode[j] == self.ev.ROLLING else aux[b + 4]
+                    values[i, j] = (aux[b + 0], aux[b + 1], aux[b + 2], aux[b + 3], friction, aux[b + 8], aux[b + 9])
+            for j, tag in enumerate("AB"):
+                name = f"{body.name}.{tag}"
+                pen, rate, fn, slip, ft, cap, fc = (values[:, j, c] for c in range(7))
+                mode_j = modes[:, k, j]
+                state = np.where(cap > 0.0, 3.0, np.where((pen <= 0.0) | (mode_j == self.ev.LIFTED), 2.0,
+                                                           np.where(mode_j == self.ev.ROLLING, 0.0, 1.0)))
+                mu_s = p[self.ev.P_MUS]
+                with np.errstate(divide="ignore", invalid="ignore"):
+                    use = np.where(fn > 0.0, np.abs(ft) / (mu_s * np.maximum(fn, 1e-300)), np.inf)
+                out.update({f"{name}.penetration": pen, f"{name}.penetration_rate": rate, f"{name}.normal_force": fn,
+                            f"{name}.slip_velocity": slip, f"{name}.tangential_force": ft,
+                            f"{name}.friction_use": use, f"{name}.cap_penetration": cap, f"{name}.cap_force": fc,
+                            f"{name}.contact_state": state, f"{name}.mode": mode_j.astype(float)})
+        return out
+
+
 def solve(
     tree: TreeSystem,
     *,
@@ -395,8 +503,8 @@ def solve(
     Python mass matrix.
 
     ``monitor(t, q, q_t)`` (plain lists of the tree's coordinates) is called at the start of
-    the steps at whole multiples of ``monitor_period`` (s; default every step) after the
-    start; when it returns a reason (a string) the run stops there: ``ok`` stays True, the
+    a step about every ``monitor_period`` (s; default every step); when it returns a reason
+    (a string) the run stops there: ``ok`` stays True, the
     samples end at that time and ``info["monitor_stop"]`` holds ``{"time", "reason"}``
     (how a contact model hands back to a cheaper one mid-run).
     """
@@ -452,14 +560,35 @@ def solve(
         def coordinates():
             return pick(get_q().tolist()), pick(get_v().tolist())
 
-    every = max(1, int(round((monitor_period or step) / step)))
+    period = step * max(1, int(round((monitor_period or step) / step)))
+    stepper = _EventStepper(tree, step) if tree.event_bodies else None
+    if stepper is not None:
+        get_a, set_v = system_data.GetODE2Coordinates_tt, system_data.SetODE2Coordinates_t
+        where_v = {i: j for i, j in enumerate(ode2_index)}
 
     def pre_step(mbs_, t):
+        if stepper is not None:
+            q_now, v_now = coordinates()
+            a_all = get_a()
+            changes = stepper(t, q_now, v_now, [a_all[j] for j in ode2_index])
+            if changes:
+                v_all = get_v()
+                for i, value in changes.items():
+                    v_all[where_v[i]] = value
+                set_v(v_all)
         if monitor is not None:
-            clock["monitor"] = clock.get("monitor", -1) + 1
-            if clock["monitor"] and clock["monitor"] % every == 0:
+            # by the time, not by counting calls (the pre-step's t is not always a step's start,
+            # and generalized-alpha shortens steps where Newton fails)
+            if t >= clock.setdefault("monitor_next", start_time + period) - 1e-6 * period:
+                # the next whole multiple of the period after the start (a grid the caller chose)
+                clock["monitor_next"] = start_time + (math.floor((t - start_time) / period + 1e-6) + 1) * period
                 q_now, v_now = coordinates()
+                for s in states:  # the plain-Python kernels read the states' values, not their symbols
+                    s.current = values[s.name]
                 reason = monitor(t, q_now, v_now)
+                if symbols:
+                    for s in states:
+                        s.current = symbols[s.name]
                 if reason:
                     clock["monitor_stop"] = {"time": float(t), "reason": reason}
                     return False
@@ -496,7 +625,7 @@ def solve(
             progress(t)
         return True
 
-    if states or checks or progress is not None or monitor is not None:
+    if states or checks or progress is not None or monitor is not None or stepper is not None:
         mbs.SetPreStepUserFunction(pre_step)
     ok, message = True, ""
     start = time.perf_counter()
@@ -568,6 +697,8 @@ def solve(
     diagnostics, (t, q, q_t, q_tt, state_history, ok, message) = _evaluate(
         tree, t, q, q_t, q_tt, state_history, ok, message, violation
     )
+    if stepper is not None and len(t):
+        diagnostics.update(stepper.diagnostics(t, q, q_t, q_tt))
     for s in states:
         s.current = s.initial  # leave the system description reusable
     info = {

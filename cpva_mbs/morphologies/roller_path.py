@@ -38,8 +38,16 @@ is constant, ``A = M |p - d_eff e_r|^2 + const`` with ``M = m_G + 2 m_r`` and
 Contact models (``contact_model``, the vocabulary of :mod:`cpva_mbs.morphologies.roller_slot`):
 
 * ``"rolling"`` (default): the one-coordinate body above (:class:`PoseBody` with the fitted
-  A, B, C) on the explicit default solver. Contact forces are not recovered; a swing reaching
-  ``max_travel`` fails the run with condition ``"slot_travel"``.
+  A, B, C) on the explicit default solver. Per roller the normal and tangential contact forces
+  are recovered from the motion after the run (Newton-Euler on body and rollers,
+  :mod:`cpva_mbs.contact.rolling_path`; N per real roller, the penalty model's signs) and
+  stored as ``<pendulum>.A.normal_force``, ``tangential_force``, ``friction_use``,
+  ``slot_travel`` (``|s|/max_travel``), ``penetration`` (the contact law's deflection under
+  the recovered force), ``slip_velocity`` and ``contact_state`` (rolling), with
+  ``<pendulum>.tangential_residual`` (N, the equation of motion left over: ~0) and
+  ``<pendulum>.slot_travel``. Rolling holds while every normal force is > 0, every friction
+  use |F_t|/(mu_s F_n) < 1 and ``|s| < max_travel``; the first sample that breaks one fails the
+  run with condition ``"normal_force"``, ``"friction_use"`` or ``"slot_travel"``.
 * ``"penalty"``: per roller the polar chain of the roller-slot model -- a revolute ``phi`` about
   that roller's vertex centre of curvature (the mid-point path's, ``c0 = (R0 - rho0) e_r``,
   shifted by ``+-h e_t``), a prismatic ``rho`` along the radius and the roller's spin ``psi`` --
@@ -62,9 +70,15 @@ Contact models (``contact_model``, the vocabulary of :mod:`cpva_mbs.morphologies
   Against the rolling model (tests/integration/test_roller_path_penalty.py) a free swing agrees
   to 4e-4 of the amplitude over 2 periods: the ~1 um contact compliance lengthens the period by
   3e-5.
-* ``"auto"``: rolling, and the whole run again with penalty contact if the rolling run fails
-  its validity check -- here only the slot travel, since the rolling model recovers no
-  contact forces (lift-off or sliding are not detected).
+* ``"auto"``: rolling while rolling holds, handing over mid-run to the penalty model when a
+  roller would lift off, slide or reach its slot end, and back once every roller rolls again
+  (:mod:`cpva_mbs.handover`; :meth:`RollerPathGroup.to_penalty_state`,
+  :meth:`~RollerPathGroup.to_rolling_state`, :meth:`~RollerPathGroup.expand_rolling`). The
+  penalty state continues the rolling one at its arc length ``s``: both chains at the path
+  point's polar angle, each roller pressed in by the static deflection of its recovered
+  normal force, rolling, its stiction anchor carrying the recovered friction force, the pin
+  closed exactly (:meth:`RollerPathGroup.close_loop`); back, ``s`` is the arc length whose path
+  point has roller A's chain angle, so rolling -> penalty -> rolling is the identity.
 """
 from __future__ import annotations
 
@@ -83,6 +97,7 @@ from cpva_mbs.contact.curved_slot import (
 )
 from cpva_mbs.contact.friction import FrictionParameters, coulomb_force, friction_force
 from cpva_mbs.contact.normal import ContactParameters, normal_force
+from cpva_mbs.contact.states import ROLLING
 from cpva_mbs.design.slots.denman import DENMAN_SHAPES, DenmanPath, denman_lambda
 from cpva_mbs.errors import ModelError
 from cpva_mbs.mechanics import Channel, InertiaPolynomials, Link, PinJoint, PoseBody, TreeSystem
@@ -96,6 +111,7 @@ from cpva_mbs.morphologies.slot_contact import (
     check_contact_friction,
     contact_friction_tables,
     carrier_speed,
+    first_rolling_violation,
     read_contact_friction,
 )
 from cpva_mbs.morphologies.roller_slot import _RollerContact
@@ -184,12 +200,17 @@ class RollerPathGroup(RollingThenPenalty, AbsorberGroup):
     max_penetration: float = 1e-4
     _cache: dict = field(default_factory=dict, init=False, repr=False, compare=False, hash=False)
 
-    CONTACT_MODELS: ClassVar[tuple[str, ...]] = CONTACT_MODELS
-    """``"rolling"``: ideal rolling, one coordinate per pendulum (the default: the rolling model
-    recovers no contact forces, so ``"auto"`` could only hand over at a slot end);
-    ``"penalty"``: rollers held by penalty contact and stick-slip friction (three coordinates
-    per roller); ``"auto"``: rolling, and the whole run again with penalty contact if the
-    rolling run reaches a slot end (:func:`cpva_mbs.simulate.simulate`)."""
+    CONTACT_MODELS: ClassVar[tuple[str, ...]] = tuple(m for m in CONTACT_MODELS if m != "events")
+    """``"rolling"`` (the default): ideal rolling, one coordinate per pendulum, contact forces
+    recovered from the motion (:mod:`cpva_mbs.contact.rolling_path`); ``"penalty"``: rollers
+    held by penalty contact and stick-slip friction (three coordinates per roller); ``"auto"``:
+    rolling, handing over mid-run to penalty contact while a roller would lift off, slide or
+    reach a slot end (:mod:`cpva_mbs.handover`). (No contact-event model: a roller path has
+    the penalty model only.)"""
+
+    event_model: ClassVar[str] = "penalty"
+    """The detailed model an ``"auto"`` run hands over to while rolling does not hold: the
+    penalty model, the only one this morphology has."""
 
     ROLLING_MARGIN = 0.1
     """Fraction of ``max_travel`` beyond each slot end covered by the inertia fit, so that a
@@ -559,7 +580,7 @@ class RollerPathGroup(RollingThenPenalty, AbsorberGroup):
                                   f"the fit's +-{base.hi:.4g} m) at t = {{time:.6g}} s")}
             tree.add_body(PoseBody(name, carrier, index, inertia, (base.lo, base.hi), beyond))
             tree.add_channel(name, Channel(((index, 1.0),)), role="swing")
-            _TravelCheck(name, index, self.max_travel).register(tree)
+            _PathRollingContact(self, name, index, carrier).register(tree)
 
     def _build_penalty(self, tree: TreeSystem, mount: int, name: str, angle: float, scale: float,
                        delta0: float) -> None:
@@ -604,6 +625,208 @@ class RollerPathGroup(RollingThenPenalty, AbsorberGroup):
         # coordinates); the exact S(phi_A) is a diagnostic
         tree.add_channel(name, Channel(((i_phi_a, self.rho0),)), role="swing")
         tree.diagnostics[f"{name}.arc_length"] = lambda xm, t, q, q_t: edge.arc_length_at(q[i_phi_a])
+
+    # -- hand-over between the rolling and the penalty model (contact_model = "auto") -------
+    def path_angle(self, s):
+        """Polar angle ``phi`` (rad) about the vertex centre of the mid-point path's point at arc
+        length ``s`` (m, float or array), counter-clockwise from the radial line, with
+        ``d phi/ds`` (rad/m) and ``d2 phi/ds2`` (rad/m^2), from the exact path
+        (:meth:`path`). Both rollers' chains have this angle while the rollers are on their
+        edges (translated copies of the path about translated centres), rigid or pressed in
+        along the normal."""
+        path = self.path()
+        s = np.asarray(s, float)
+        v = path.point(s) - self.vertex_centre()
+        d1, d2 = path.derivative(s), path.second_derivative(s)
+        r2 = (v * v).sum(-1)
+        c1 = v[..., 0] * d1[..., 1] - v[..., 1] * d1[..., 0]
+        c2 = v[..., 0] * d2[..., 1] - v[..., 1] * d2[..., 0]
+        phi = np.arctan2(-v[..., 0], v[..., 1])  # CCW from the radial line (+y), as _build_penalty
+        return phi, c1 / r2, c2 / r2 - 2.0 * c1 * (v * d1).sum(-1) / r2 ** 2
+
+    def arc_length_for_angle(self, phi):
+        """The arc length ``s`` (m) whose path point has polar angle ``phi`` (rad, float or
+        array): the inverse of :meth:`path_angle`, by Newton from the edge's fitted arc length
+        ``S(phi)`` (within 1e-10 m of it) to rounding, so that ``s -> phi -> s`` is the
+        identity to ~1e-17 m."""
+        phi = np.asarray(phi, float)
+        s = np.asarray(self.polar_edge().arc_length_at(phi), float)
+        for _ in range(10):
+            value, rate, _ = self.path_angle(s)
+            step = (value - phi) / rate
+            s = s - step
+            if np.max(np.abs(step)) < 1e-15:
+                break
+        return s
+
+    def close_loop(self, phi_a, rho_a, delta_b, phi_a_t=0.0, rho_a_t=0.0):
+        """The penalty chains' body rotation ``b`` and roller B's chain angle ``phi_B`` (rad)
+        and radius ``rho_B`` (m) that close the pin at roller B exactly, for roller A's chain
+        at angle ``phi_a`` (rad) and radius ``rho_a`` (m) and roller B pressed ``delta_b`` (m)
+        into its edge along the normal (``rho_B = R(phi_B) + delta_b / cos(delta)``), and their
+        rates from the given ones, with ``rho_B`` following the edge (``rho_B_t = R'(phi_B)
+        phi_B_t``, the contact's penetration rate 0): ``(b, phi_b, rho_b, b_t, phi_b_t,
+        rho_b_t)``, floats or arrays as the arguments.
+
+        The loop (pendulum frame, the chains' joint rotations pi/2 for both): roller A's centre
+        ``c0 + h e_t + rho_a u(phi_a)`` plus the body's arm ``(2h, 0)`` turned by ``phi_a + b``
+        is roller B's centre ``c0 - h e_t + rho_B u(phi_B)``, ``u(phi) = (-sin phi, cos phi)``.
+        Newton from the rigid translation (``b = -phi_a``, ``phi_B = phi_a``: exact when both
+        rollers are pressed in equally); the residual is at rounding (< 1e-16 m)."""
+        edge, h = self.polar_edge(), self.half_spacing
+        phi_a, rho_a, delta_b, phi_a_t, rho_a_t = np.broadcast_arrays(
+            *(np.asarray(x, float) for x in (phi_a, rho_a, delta_b, phi_a_t, rho_a_t)))
+
+        def unit(phi):
+            return np.stack([-np.sin(phi), np.cos(phi)], axis=-1)
+
+        def turn(v):
+            return np.stack([-v[..., 1], v[..., 0]], axis=-1)
+
+        def cross(u, v):
+            return u[..., 0] * v[..., 1] - u[..., 1] * v[..., 0]
+
+        def col(x):
+            return np.asarray(x, float)[..., None]
+
+        u_a = unit(phi_a)
+        offset = np.array([2.0 * h, 0.0])  # roller B's chain centre less roller A's
+        b, phi_b = -phi_a.copy(), phi_a.copy()
+        for _ in range(30):
+            theta = phi_a + b
+            arm = 2.0 * h * np.stack([np.cos(theta), np.sin(theta)], axis=-1)
+            u_b = unit(phi_b)
+            rho_b = edge.radius_at(phi_b) + delta_b / edge.inverse_norm_at(phi_b)
+            residual = col(rho_a) * u_a + arm - offset - col(rho_b) * u_b
+            j_b = turn(arm)
+            j_phi = -(col(edge.slope_at(phi_b)) * u_b + col(rho_b) * turn(u_b))  # delta_b's slope dropped
+            det = cross(j_b, j_phi)
+            d_b, d_phi = cross(-residual, j_phi) / det, cross(j_b, -residual) / det
+            b, phi_b = b + d_b, phi_b + d_phi
+            if np.max(np.abs(d_b) + np.abs(d_phi)) < 1e-15:
+                break
+        theta = phi_a + b
+        arm = 2.0 * h * np.stack([np.cos(theta), np.sin(theta)], axis=-1)
+        u_b = unit(phi_b)
+        rho_b = edge.radius_at(phi_b) + delta_b / edge.inverse_norm_at(phi_b)
+        slope_b = edge.slope_at(phi_b)
+        j_b = turn(arm)
+        j_phi = -(col(slope_b) * u_b + col(rho_b) * turn(u_b))
+        rhs = -(col(rho_a_t) * u_a + col(rho_a * phi_a_t) * turn(u_a) + col(phi_a_t) * j_b)
+        det = cross(j_b, j_phi)
+        b_t, phi_b_t = cross(rhs, j_phi) / det, cross(j_b, rhs) / det
+        return b, phi_b, rho_b, b_t, phi_b_t, slope_b * phi_b_t
+
+    def pin_gap(self, phi_a, rho_a, b, phi_b, rho_b):
+        """Distance (m) between the body's point at roller B and roller B's centre in the
+        penalty chains' coordinates (0 when :meth:`close_loop` closed the loop)."""
+        h = self.half_spacing
+        theta = np.asarray(phi_a, float) + np.asarray(b, float)
+        gap_x = -rho_a * np.sin(phi_a) + 2.0 * h * np.cos(theta) - 2.0 * h + rho_b * np.sin(phi_b)
+        gap_y = rho_a * np.cos(phi_a) + 2.0 * h * np.sin(theta) - rho_b * np.cos(phi_b)
+        return np.hypot(gap_x, gap_y)
+
+    def _pressed(self, phi, force):
+        """Chain radius ``R(phi) + delta / cos(delta_n)`` (m) of a roller pressed into its edge
+        along the normal by ``delta``, the contact law's static deflection under ``force`` (N,
+        clipped at 0), and ``delta`` (m)."""
+        p, edge = self.contact, self.polar_edge()
+        delta = (np.maximum(np.asarray(force, float), 0.0) / p.stiffness) ** (1.0 / p.exponent)
+        return edge.radius_at(phi) + delta / edge.inverse_norm_at(phi), delta
+
+    def _spin(self, sigma, phi, rho, rho_t, phi_t):
+        """Spin ``psi`` (rad) and rate (rad/s) of a rolling roller of the penalty chain: its
+        slip coordinate ``S(phi) + r (phi + psi)`` at ``sigma`` (m) and its slip
+        ``(rho_t g + rho phi_t) cos(delta) + r (phi_t + psi_t)`` zero
+        (:func:`cpva_mbs.contact.curved_slot.edge_kinematics`)."""
+        r, edge = self.roller_radius, self.polar_edge()
+        psi = (sigma - edge.arc_length_at(phi)) / r - phi
+        omega = -(rho_t * edge.ratio_at(phi) + rho * phi_t) * edge.inverse_norm_at(phi) / r
+        return psi, omega - phi_t
+
+    def to_penalty_state(self, name: str, swing: float, swing_rate: float, signals: dict, memo: dict):
+        """State of the penalty model of pendulum ``name`` continuing a rolling one at arc
+        length ``swing`` (m) and rate ``swing_rate`` (m/s): both chains at the path point's
+        polar angle (:meth:`path_angle`), each roller pressed into its outer edge by the static
+        deflection of its recovered normal force ``signals["<name>.X.normal_force"]`` (N),
+        rho = R(phi) + delta / cos(delta_n) with tan(delta_n) = R'/R, following the edge
+        (penetration rate 0) and rolling (zero slip), its stiction creep set so that the
+        friction law carries the recovered tangential force (:meth:`creep_for`), the pin at
+        roller B closed exactly (:meth:`close_loop`). ``memo["<name>.X.sigma"]`` (m) is each
+        roller's slip coordinate (default 0). Returns ``({link name: (q, v)}, {state name:
+        value})``."""
+        edge = self.polar_edge()
+        phi, dphi, _ = self.path_angle(float(swing))
+        phi, phi_t = float(phi), float(dphi) * float(swing_rate)
+        rho_a, _ = self._pressed(phi, signals[f"{name}.A.normal_force"])
+        _, delta_b = self._pressed(phi, signals[f"{name}.B.normal_force"])
+        rho_a_t = float(edge.slope_at(phi)) * phi_t
+        b, phi_b, rho_b, b_t, phi_b_t, rho_b_t = (float(x) for x in self.close_loop(phi, rho_a, delta_b, phi_t,
+                                                                                       rho_a_t))
+        links, states = {}, {}
+        for x, phi_x, phi_x_t, rho_x, rho_x_t in (("A", phi, phi_t, float(rho_a), rho_a_t),
+                                                  ("B", phi_b, phi_b_t, rho_b, rho_b_t)):
+            sigma = float(memo.get(f"{name}.{x}.sigma", 0.0))
+            psi, psi_t = self._spin(sigma, phi_x, rho_x, rho_x_t, phi_x_t)
+            links[f"{name}.phi{x}"] = (phi_x, phi_x_t)
+            links[f"{name}.rho{x}"] = (rho_x, rho_x_t)
+            links[f"{name}.roller{x}"] = (float(psi), float(psi_t))
+            states[f"{name}.{x}.stiction_anchor"] = sigma - self.creep_for(signals[f"{name}.{x}.tangential_force"],
+                                                                            signals[f"{name}.{x}.normal_force"])
+        links[f"{name}.body"] = (b, b_t)
+        return links, states
+
+    def to_rolling_state(self, name: str, links: dict, states: dict):
+        """State of the rolling model of pendulum ``name`` continuing a penalty one
+        (``links``: every penalty link's ``(q, v)``): the arc length whose path point has roller
+        A's chain angle (:meth:`arc_length_for_angle`) and its rate. Returns ``({link name:
+        (q, v)}, memo)``; ``memo`` keeps each roller's slip coordinate ``S(phi) + r (phi +
+        psi)`` for :meth:`expand_rolling` and the next :meth:`to_penalty_state` (with those,
+        rolling -> penalty -> rolling is the identity to rounding)."""
+        r, edge = self.roller_radius, self.polar_edge()
+        phi, phi_t = (float(x) for x in links[f"{name}.phiA"])
+        s = float(self.arc_length_for_angle(phi))
+        _, dphi, _ = self.path_angle(s)
+        memo = {}
+        for x in "AB":
+            phi_x, psi = float(links[f"{name}.phi{x}"][0]), float(links[f"{name}.roller{x}"][0])
+            memo[f"{name}.{x}.sigma"] = float(edge.arc_length_at(phi_x)) + r * (phi_x + psi)
+        return {name: (s, phi_t / float(dphi))}, memo
+
+    def expand_rolling(self, name: str, swing, swing_t, swing_tt, signals: dict, memo: dict):
+        """The penalty model's coordinates (and stiction anchors) along a rolling history of
+        pendulum ``name`` (arrays: arc length m, m/s, m/s^2; ``signals``: the recovered
+        forces), for one result in the penalty model's layout: the states of
+        :meth:`to_penalty_state` at every sample (the pin closed exactly). Accelerations are the
+        rigid translation's (``phi_B_tt = phi_A_tt``, ``b_tt = -phi_A_tt``, the spin's
+        ``-s_tt/r - phi_tt``, ``rho_tt`` following the edge): they differ from the pressed-in
+        chains' by the deflection's relative size, ~1e-5. Returns ``({link name: (q, q_t,
+        q_tt)}, {state name: array})``."""
+        edge, r = self.polar_edge(), self.roller_radius
+        swing, swing_t, swing_tt = (np.asarray(x, float) for x in (swing, swing_t, swing_tt))
+        phi, dphi, ddphi = self.path_angle(swing)
+        phi_t = dphi * swing_t
+        phi_tt = ddphi * swing_t ** 2 + dphi * swing_tt
+        forces = {x: np.asarray(signals[f"{name}.{x}.normal_force"], float) for x in "AB"}
+        rho_a, _ = self._pressed(phi, forces["A"])
+        _, delta_b = self._pressed(phi, forces["B"])
+        rho_a_t = edge.slope_at(phi) * phi_t
+        b, phi_b, rho_b, b_t, phi_b_t, rho_b_t = self.close_loop(phi, rho_a, delta_b, phi_t, rho_a_t)
+        curvature = np.polynomial.polynomial.polyder(np.asarray(edge.radius, float), 2)
+        links, states = {}, {}
+        for x, phi_x, phi_x_t, rho_x, rho_x_t in (("A", phi, phi_t, rho_a, rho_a_t),
+                                                  ("B", phi_b, phi_b_t, rho_b, rho_b_t)):
+            sigma = float(memo.get(f"{name}.{x}.sigma", 0.0))
+            psi, psi_t = self._spin(sigma, phi_x, rho_x, rho_x_t, phi_x_t)
+            rho_x_tt = np.polynomial.polynomial.polyval(phi_x, curvature) * phi_x_t ** 2 + edge.slope_at(phi_x) * phi_tt
+            links[f"{name}.phi{x}"] = (phi_x, phi_x_t, phi_tt)
+            links[f"{name}.rho{x}"] = (rho_x, rho_x_t, rho_x_tt)
+            links[f"{name}.roller{x}"] = (psi, psi_t, -swing_tt / r - phi_tt)
+            creep = np.array([self.creep_for(ft, fn) for ft, fn in zip(
+                np.asarray(signals[f"{name}.{x}.tangential_force"], float), forces[x])])
+            states[f"{name}.{x}.stiction_anchor"] = sigma - creep
+        links[f"{name}.body"] = (b, b_t, -phi_tt)
+        return links, states
 
 
 
@@ -701,25 +924,79 @@ class _PathRollerContact(_RollerContact):
         return [(self.i_rho, s * q_rho), (self.i_phi, s * q_phi), (self.i_psi, s * q_psi)]
 
 
-class _TravelCheck:
-    """The slot ends: the run fails from the first sample where ``|s| >= max_travel``."""
+class _PathRollingContact:
+    """The two rollers of one rolling pendulum: contact forces recovered from the motion
+    (:func:`cpva_mbs.contact.rolling_path.path_rolling_contact_forces`, per real pendulum) and
+    the conditions under which rolling holds, as roller_slot's rolling model: a roller lifting
+    off (normal force <= 0), sliding (friction use >= 1), or the rollers reaching their slot
+    ends (``|s| >= max_travel``; both at once, ``roller`` "both")."""
 
-    def __init__(self, name: str, index: int, max_travel: float):
-        self.name, self.index, self.max_travel = name, index, max_travel
+    CONDITIONS = (
+        ("normal_force", "lifts off its slot edge (normal force {value:.4g} N <= 0)"),
+        ("friction_use", "would slide (friction use |F_t|/(mu_s F_n) = {value:.4g} >= 1)"),
+    )
+
+    def __init__(self, group: RollerPathGroup, name: str, index: int, carrier):
+        self.group, self.name, self.index, self.carrier = group, name, index, carrier
 
     def register(self, tree: TreeSystem) -> None:
         tree.recoveries.append(self.recover)
         tree.motion_checks.append(self.check)
+        for roller in "AB":
+            tree.groups.setdefault("rollers", []).append(f"{self.name}.{roller}")
+
+    def kinematics(self, s):
+        """:class:`cpva_mbs.contact.rolling_path.PathRollingKinematics` at arc lengths ``s``
+        (m, array): G and the roller centres on the exact path (pendulum frame, radial line
+        +y) and the load-bearing edges' outward normal there (the path's normal,
+        :meth:`cpva_mbs.design.slots.paths.CentrePath.normal`: the polar edges' ``(e_rho - g
+        e_phi)/sqrt(1 + g^2)`` of the penalty model, to its fit's 1e-10)."""
+        from cpva_mbs.contact.rolling_path import PathRollingKinematics
+
+        g, path = self.group, self.group.path()
+        s = np.asarray(s, float)
+        p, dp, ddp = path.point(s), path.derivative(s), path.second_derivative(s)
+        e_r, e_t = np.array([0.0, 1.0]), np.array([-1.0, 0.0])
+        h, d = g.half_spacing, g.mass_offset
+        return PathRollingKinematics((p - d * e_r, dp, ddp), (p + h * e_t, dp, ddp), (p - h * e_t, dp, ddp),
+                                     path.normal(s))
 
     def recover(self, t, q, q_t, q_tt) -> dict:
-        return {f"{self.name}.slot_travel": np.abs(np.asarray(q[self.index], float)) / self.max_travel}
+        from cpva_mbs.contact.rolling_path import path_rolling_contact_forces
+
+        g = self.group
+        w = sum(c * q_t[i] for i, c in self.carrier)
+        w_t = sum(c * q_tt[i] for i, c in self.carrier)
+        s, s_t, s_tt = (np.asarray(x[self.index], float) for x in (q, q_t, q_tt))
+        f = path_rolling_contact_forces(self.kinematics(s), w, w_t, s_t, s_tt, body_mass=g.mass,
+                                        body_inertia=g.inertia, roller_mass=g.roller_mass,
+                                        roller_inertia=g.roller_inertia, roller_radius=g.roller_radius,
+                                        damping=g.damping)
+        p, mu = g.contact, g.friction.static
+        travel = np.abs(s) / g.max_travel
+        out = {f"{self.name}.tangential_residual": f["tangential_residual"], f"{self.name}.slot_travel": travel}
+        for roller in "AB":
+            normal, tangential = f[f"normal_{roller}"], f[f"tangential_{roller}"]
+            key = f"{self.name}.{roller}"
+            out[f"{key}.normal_force"] = normal
+            out[f"{key}.tangential_force"] = tangential
+            with np.errstate(divide="ignore", invalid="ignore"):
+                use = np.where(normal > 0.0, np.abs(tangential) / (mu * np.maximum(normal, 1e-300)), np.inf)
+            out[f"{key}.friction_use"] = use
+            out[f"{key}.slot_travel"] = travel
+            # the contact law's deflection under that force (the rolling model is rigid)
+            out[f"{key}.penetration"] = (np.maximum(normal, 0.0) / p.stiffness) ** (1.0 / p.exponent)
+            out[f"{key}.slip_velocity"] = np.zeros_like(normal)
+            out[f"{key}.contact_state"] = np.full_like(normal, float(ROLLING))  # the model's assumption
+        return out
 
     def check(self, t, signals):
+        first = first_rolling_violation(self.name, t, signals, self.CONDITIONS)
         values = signals[f"{self.name}.slot_travel"]
         bad = np.flatnonzero(values >= 1.0)
-        if not bad.size:
-            return None
-        i = int(bad[0])
-        return (i, {"kind": "rolling", "pendulum": self.name, "roller": "both", "condition": "slot_travel",
-                    "message": (f"{self.name}: the rollers reach their slot ends (travel {float(values[i]):.4g} of "
-                                f"max_travel = {self.max_travel:g} m) at t = {t[i]:.6g} s")})
+        if bad.size and (first is None or bad[0] < first[0]):
+            i = int(bad[0])
+            first = (i, {"kind": "rolling", "pendulum": self.name, "roller": "both", "condition": "slot_travel",
+                         "message": (f"{self.name}: the rollers reach their slot ends (travel {float(values[i]):.4g} "
+                                     f"of max_travel = {self.group.max_travel:g} m) at t = {t[i]:.6g} s")})
+        return first

@@ -61,6 +61,7 @@ from cpva_mbs.morphologies.slot_contact import (
     check_contact_friction,
     contact_friction_tables,
     carrier_speed,
+    first_rolling_violation,
     read_contact_friction,
 )
 from cpva_mbs.morphologies.trapezoidal import (
@@ -107,11 +108,14 @@ class RollerSlotGroup(RollingThenPenalty, AbsorberGroup):
     angle_offset, initial_swing : float
         rad.
     contact_model : str
-        ``"auto"`` (default), ``"rolling"`` or ``"penalty"`` (:attr:`CONTACT_MODELS`).
+        ``"auto"`` (default), ``"rolling"``, ``"events"`` or ``"penalty"`` (:attr:`CONTACT_MODELS`).
     tuning_order : float or None
         The order the slot radius l' (``geometry.link_length``) was solved for with the rollers
         (a model file's ``tuning_order``); it also sets the target order of
         :meth:`design_for` and of the penalty model's step. None: l' as given.
+    event_model : str
+        The model ``"auto"`` hands over to while rolling fails: ``"events"`` (default) or the
+        reference ``"penalty"``.
     """
 
     morphology: ClassVar[str] = "roller_slot"
@@ -131,7 +135,11 @@ class RollerSlotGroup(RollingThenPenalty, AbsorberGroup):
     initial_swing: float = 0.0
     contact_model: str = "auto"
     tuning_order: float | None = None
+    event_model: str = "events"
     _cache: dict = field(default_factory=dict, init=False, repr=False, compare=False, hash=False)
+
+    EVENT_MODELS: ClassVar[tuple[str, ...]] = ("events", "penalty")
+    """What ``"auto"`` may hand over to."""
 
     DERIVING_FIELDS: ClassVar[frozenset[str]] = frozenset({"tuning_order"})
     """Attributes that set others when a model file gives them (``tuning_order`` solves the
@@ -139,10 +147,12 @@ class RollerSlotGroup(RollingThenPenalty, AbsorberGroup):
 
     CONTACT_MODELS: ClassVar[tuple[str, ...]] = CONTACT_MODELS
     """``"rolling"``: ideal rolling, one coordinate per pendulum, contact forces recovered from
-    the motion (:mod:`cpva_mbs.contact.rolling`); ``"penalty"``: rollers held by penalty
-    contact and stick-slip friction (three coordinates per roller); ``"auto"`` (default):
-    rolling, and the whole run again with penalty contact if a roller would lift off, slide
-    or reach a slot end (:func:`cpva_mbs.simulate.simulate`)."""
+    the motion (:mod:`cpva_mbs.contact.rolling`); ``"events"``: the Choi normal contact with
+    rollers switched between rolling, sliding and lifted at events (:mod:`cpva_mbs.contact.roller_events`,
+    explicit RK44); ``"penalty"``: rollers held by penalty contact and stick-slip friction
+    (three coordinates per roller, generalized-alpha; the reference); ``"auto"`` (default):
+    rolling, handed over mid-run to :attr:`event_model` while a roller lifts off, slides or
+    meets a slot end, and back (:mod:`cpva_mbs.handover`)."""
 
     def __post_init__(self) -> None:
         # the reader's checks, in its order and words (fields as the model file names them) ...
@@ -156,6 +166,7 @@ class RollerSlotGroup(RollingThenPenalty, AbsorberGroup):
         assign(self, "tuning_order", checks.optional_number(self.tuning_order, "tuning_order", positive=True,
                                                             maximum=MAX_TUNING_ORDER))
         checks.string(self.contact_model, "contact_model", choices=self.CONTACT_MODELS)
+        checks.string(self.event_model, "event_model", choices=self.EVENT_MODELS)
         assign(self, "slot_clearance", checks.number(self.slot_clearance, "slot_clearance", nonnegative=True,
                                                      unit="m"))
         check_contact_friction(self.contact, self.friction)
@@ -179,7 +190,7 @@ class RollerSlotGroup(RollingThenPenalty, AbsorberGroup):
         # a copy without the roller fields, then the rest here.
         roller_keys = {
             "roller_radius", "roller_mass", "roller_inertia", "slot_clearance", "contact", "friction",
-            "max_swing", "max_penetration", "simulate_each", "contact_model", "tuning_order",
+            "max_swing", "max_penetration", "simulate_each", "contact_model", "tuning_order", "event_model",
         }
         body_data = {k: v for k, v in sec.data.items() if k not in roller_keys | {"initial_swing"}}
         radius = sec.number("roller_radius", positive=True, unit="m")
@@ -206,6 +217,7 @@ class RollerSlotGroup(RollingThenPenalty, AbsorberGroup):
             except ValueError as exc:
                 raise sec.error("tuning_order", str(exc)) from None
         contact_model = sec.string("contact_model", "auto", choices=cls.CONTACT_MODELS)
+        event_model = sec.string("event_model", "events", choices=cls.EVENT_MODELS)
         clearance = sec.number("slot_clearance", 2e-5, nonnegative=True, unit="m")
         contact, friction = read_contact_friction(sec)
         max_swing = sec.number("max_swing", None, positive=True, unit="rad")
@@ -216,7 +228,8 @@ class RollerSlotGroup(RollingThenPenalty, AbsorberGroup):
             sec._used.add(key)
         sec.done(extra_allowed=("morphology",))
         return sec.construct(cls, t_group.count, geometry, radius, mass, inertia, clearance, contact, friction,
-                             max_swing, max_pen, each, t_group.angle_offset, swing0, contact_model, target)
+                             max_swing, max_pen, each, t_group.angle_offset, swing0, contact_model, target,
+                             event_model)
 
     # -- derived geometry ------------------------------------------------------------------
     DEFAULT_MAX_SWING = 0.3
@@ -346,8 +359,160 @@ class RollerSlotGroup(RollingThenPenalty, AbsorberGroup):
                 self._build_rolling(tree, mount, f"{label}.{k}", scale)
             return
         delta0, _ = self.static_loads(carrier_speed(tree, mount))
+        if self.contact_model == "events":
+            for k, _angle in enumerate(angles):
+                self._build_events(tree, mount, f"{label}.{k}", scale, delta0)
+            return
         for k, angle in enumerate(angles):
             self._build_one(tree, mount, f"{label}.{k}", angle, scale, delta0)
+
+    # -- the contact-event model (cpva_mbs.contact.roller_events) ---------------------------
+    EVENT_LINKS = ("X", "Y", "gamma", "spinA", "spinB")
+    """Suffixes of the event model's coordinates: roller A's centre (m), the body's rotation
+    and each roller's spin relative to the rotor (rad)."""
+    BAUMGARTE_RATE = 2000.0
+    """1/s: a rolling roller's slip drift decays at this rate (the constraint is held on the
+    accelerations; ~20 explicit steps)."""
+
+    def event_parameters(self):
+        """:func:`cpva_mbs.contact.roller_events.pendulum_parameters` of one pendulum."""
+        from cpva_mbs.contact.roller_events import pendulum_parameters
+
+        a0, b0, A, B, th_a, th_b = self._chain_geometry()
+        _, _, G = self.central_pose()
+        (lo, hi), (lo_b, hi_b) = self.slot_ranges()
+        g = self.geometry
+        return pendulum_parameters(
+            body_mass=g.mass, body_inertia=g.inertia, roller_mass=self.roller_mass, roller_inertia=self.roller_inertia,
+            roller_radius=self.roller_radius, link_length=g.link_length, clearance=self.slot_clearance, a0=a0, b0=b0,
+            arm_b=B - A, arm_g=G - A, contact=self.contact, friction=self.friction,
+            cap_angles_a=(th_a + lo, th_a + hi), cap_angles_b=(th_b + lo_b, th_b + hi_b),
+            baumgarte=self.BAUMGARTE_RATE)
+
+    def _build_events(self, tree: TreeSystem, mount: int, name: str, scale: float, delta0: float) -> None:
+        """One contact-event pendulum: five massless coordinates on the carrier, started like
+        the penalty model (both rollers pressed in by the static deflection, at rest in the
+        pose of ``initial_swing``)."""
+        from cpva_mbs.mechanics import EventBody
+
+        p0 = pose(self.geometry, self.initial_swing)
+        lk = self.geometry.link_length
+        start = self.penalty_to_events(name, {
+            f"{name}.phiA": (float(self.initial_swing), 0.0), f"{name}.rhoA": (lk + delta0, 0.0),
+            f"{name}.rollerA": (0.0, 0.0), f"{name}.body": (float(p0.coupler_rotation) - self.initial_swing, 0.0),
+            f"{name}.phiB": (float(p0.link_b_rotation), 0.0), f"{name}.rhoB": (lk + delta0, 0.0),
+            f"{name}.rollerB": (0.0, 0.0)})
+        index = []
+        for suffix in self.EVENT_LINKS:
+            q0, v0 = start[f"{name}.{suffix}"]
+            index.append(tree.add_link(Link(f"{name}.{suffix}", mount, "revolute_z", (0.0, 0.0), 0.0, (0.0, 0.0), 0.0,
+                                            q0=q0, v0=v0)))
+        body = EventBody(name, tree.channels["rotor"].terms, tuple(index), self.event_parameters(), scale,
+                         np.zeros(2, np.int64))
+        tree.event_bodies.append(body)
+        for roller in "AB":
+            tree.groups.setdefault("rollers", []).append(f"{name}.{roller}")
+        a0, _, _, _, th_a, _ = self._chain_geometry()
+        # the swing channel is link A's rotation, linearised about the central pose: exact in
+        # the hybrid's results (which keep the penalty model's layout), within O(swing^2) here
+        A, _, _ = self.central_pose()
+        ta = np.array([-math.sin(th_a), math.cos(th_a)]) / lk
+        tree.add_channel(name, Channel(((index[0], float(ta[0])), (index[1], float(ta[1])))), role="swing")
+        bound = self.max_penetration
+        ix, iy, ig = index[0], index[1], index[2]
+        params = body.parameters
+
+        from cpva_mbs.contact import roller_events as ev
+
+        def roller_b(xm, q):
+            c, s_ = xm.cos(q[ig]), xm.sin(q[ig])
+            arm = params[ev.P_BX], params[ev.P_BY]
+            return q[ix] + c * arm[0] - s_ * arm[1], q[iy] + s_ * arm[0] + c * arm[1]
+
+        for tag, centre in (("A", (params[ev.P_A0X], params[ev.P_A0Y])), ("B", (params[ev.P_B0X], params[ev.P_B0Y]))):
+            def outer(xm, t, q, q_t, tag=tag, centre=centre):
+                x, y = (q[ix], q[iy]) if tag == "A" else roller_b(xm, q)
+                return xm.sqrt((x - centre[0]) ** 2 + (y - centre[1]) ** 2) - lk - bound
+
+            tree.checks.append((f"{name}.{tag}: penetration {{value:.3g}} m beyond max_penetration = {bound:g} m into "
+                                f"the outer edge at t = {{time:.6g}} s (roller leaving its slot, or contact too soft)",
+                                outer))
+        tree.handback[name] = [lambda xm, t, q, q_t, body=body: self.events_rolling_margin(body, q)]
+
+    def events_rolling_margin(self, body, q) -> float:
+        """> 0 when ideal rolling would hold again for the event pendulum ``body`` (its state
+        at the start of the current step, ``body.aux``/``body.modes``): both rollers rolling on
+        their outer edges, friction use below ``HANDBACK_FRICTION_USE``, clear of the caps and
+        the inner edges, link A within ``HANDBACK_TRAVEL`` of its travel; else -1."""
+        from cpva_mbs.contact.roller_events import AUX, ROLLING
+
+        aux, mu = body.aux, self.friction.static
+        lk, clr = self.geometry.link_length, self.slot_clearance
+        for j in range(2):
+            b = j * AUX
+            if body.modes[j] != ROLLING or aux[b] <= 0.0 or aux[b + 8] > 0.0 or aux[b] < -clr + 1e-12:
+                return -1.0
+            if abs(aux[b + 4]) >= self.HANDBACK_FRICTION_USE * mu * aux[b + 2]:
+                return -1.0
+        a0, _, _, _, th_a, _ = self._chain_geometry()
+        x, y = q[body.coordinates[0]], q[body.coordinates[1]]
+        phi = math.atan2(y - a0[1], x - a0[0]) - th_a
+        lo, hi = self.swing_range()
+        travel = phi / hi if phi >= 0.0 else phi / lo
+        return 1.0 if travel < self.HANDBACK_TRAVEL and lk > 0 else -1.0
+
+    def penalty_to_events(self, name: str, links: dict) -> dict:
+        """The event model's state of pendulum ``name`` from the penalty model's
+        (``{link name: (q, v)}`` both): the same positions and rates in the other coordinates."""
+        a0, _, _, _, th_a, _ = self._chain_geometry()
+        phi, phi_t = links[f"{name}.phiA"]
+        rho, rho_t = links[f"{name}.rhoA"]
+        b, b_t = links[f"{name}.body"]
+        psi_a, psi_a_t = links[f"{name}.rollerA"]
+        phi_b, phi_b_t = links[f"{name}.phiB"]
+        psi_b, psi_b_t = links[f"{name}.rollerB"]
+        ang = th_a + phi
+        u, un = np.array([math.cos(ang), math.sin(ang)]), np.array([-math.sin(ang), math.cos(ang)])
+        c = a0 + rho * u
+        c_t = rho_t * u + rho * phi_t * un
+        return {f"{name}.X": (float(c[0]), float(c_t[0])), f"{name}.Y": (float(c[1]), float(c_t[1])),
+                f"{name}.gamma": (phi + b, phi_t + b_t), f"{name}.spinA": (phi + psi_a, phi_t + psi_a_t),
+                f"{name}.spinB": (phi_b + psi_b, phi_b_t + psi_b_t)}
+
+    def events_to_penalty(self, name: str, columns: dict) -> dict:
+        """The penalty model's coordinates of pendulum ``name`` (``{link name: (q, q_t, q_tt)}``,
+        arrays or floats) from the event model's, the inverse of :meth:`penalty_to_events`
+        (with the accelerations)."""
+        a0, b0, A, B, th_a, th_b = self._chain_geometry()
+        arm = B - A
+        x, y, gam, sa, sb = (columns[f"{name}.{k}"] for k in self.EVENT_LINKS)
+        cg, sg = np.cos(gam[0]), np.sin(gam[0])
+        rb = (cg * arm[0] - sg * arm[1], sg * arm[0] + cg * arm[1])
+        jrb = (-rb[1], rb[0])
+        # roller centres relative to their slot centres, with rates and accelerations
+        da = (x[0] - a0[0], y[0] - a0[1]), (x[1], y[1]), (x[2], y[2])
+        db = ((x[0] + rb[0] - b0[0], y[0] + rb[1] - b0[1]),
+              (x[1] + gam[1] * jrb[0], y[1] + gam[1] * jrb[1]),
+              (x[2] + gam[2] * jrb[0] - gam[1] ** 2 * rb[0], y[2] + gam[2] * jrb[1] - gam[1] ** 2 * rb[1]))
+
+        def polar(d, theta):
+            (px, py), (vx, vy), (ax, ay) = d
+            rho = np.sqrt(px * px + py * py)
+            rho_t = (px * vx + py * vy) / rho
+            phi_t = (px * vy - py * vx) / rho**2
+            rho_tt = (px * ax + py * ay) / rho + (vx * vx + vy * vy - rho_t**2) / rho
+            phi_tt = (px * ay - py * ax) / rho**2 - 2.0 * rho_t * phi_t / rho
+            return (np.arctan2(py, px) - theta, phi_t, phi_tt), (rho, rho_t, rho_tt)
+
+        phi_a, rho_a = polar(da, th_a)
+        phi_b, rho_b = polar(db, th_b)
+
+        def minus(a, b):
+            return tuple(ai - bi for ai, bi in zip(a, b))
+
+        return {f"{name}.phiA": phi_a, f"{name}.rhoA": rho_a, f"{name}.rollerA": minus(sa, phi_a),
+                f"{name}.body": minus(gam, phi_a), f"{name}.phiB": phi_b, f"{name}.rhoB": rho_b,
+                f"{name}.rollerB": minus(sb, phi_b)}
 
     def _build_rolling(self, tree: TreeSystem, mount: int, name: str, scale: float) -> None:
         """One rolling pendulum (or a representative of ``scale`` synchronous ones): a
@@ -362,7 +527,7 @@ class RollerSlotGroup(RollingThenPenalty, AbsorberGroup):
         beyond = {"kind": "rolling", "pendulum": name, "roller": "A", "condition": "slot_travel",
                   "message": (f"{name}: roller A passes its slot end (swing {{value:.4g}} rad beyond the slot's "
                               f"+-{self.swing_range()[1]:.4g} rad) at t = {{time:.6g}} s: ideal rolling does not hold "
-                              "(contact_model = 'penalty' or 'auto' simulates it)")}
+                              "(contact_model = 'auto', 'events' or 'penalty' simulates it)")}
         tree.add_body(PoseBody(name, carrier, index, inertia, (base.lo, base.hi), beyond))
         tree.add_channel(name, Channel(((index, 1.0),)), role="swing")
         _RollingContact(self, name, index, carrier).register(tree)
@@ -479,17 +644,6 @@ class RollerSlotGroup(RollingThenPenalty, AbsorberGroup):
                                                                             signals[f"{name}.{x}.normal_force"])
         links[f"{name}.body"] = (b, b_t)
         return links, states
-
-    def creep_for(self, tangential_force: float, normal_force: float) -> float:
-        """Stiction creep (m) at which the friction law at zero slip carries
-        ``tangential_force`` (N) under ``normal_force`` (N): F_t = -mu_s F_n S(creep/Delta_max)
-        with S(x) = sin(3 asin(x/2)), so creep = 2 Delta_max sin(asin(y)/3), y = -F_t/(mu_s F_n)
-        (clipped to the law's capacity)."""
-        f = self.friction
-        if not normal_force > 0.0 or f.static <= 0.0:
-            return 0.0
-        y = min(max(-float(tangential_force) / (f.static * float(normal_force)), -1.0), 1.0)
-        return 2.0 * f.max_stiction_deformation * math.sin(math.asin(y) / 3.0)
 
     def to_rolling_state(self, name: str, links: dict, states: dict):
         """State of the rolling model of pendulum ``name`` continuing a penalty one
@@ -640,6 +794,8 @@ class RollerSlotGroup(RollingThenPenalty, AbsorberGroup):
                "max_swing": self.max_swing, "max_penetration": self.max_penetration,
                "simulate_each": self.simulate_each, "angle_offset_deg": checks.to_degrees(self.angle_offset),
                "initial_swing": self.initial_swing, "contact_model": self.contact_model}
+        if self.event_model != "events":  # only when not the default: other files and hashes stay as they were
+            out["event_model"] = self.event_model
         return {k: v for k, v in out.items() if v is not None}
 
 
@@ -862,21 +1018,4 @@ class _RollingContact:
         return out
 
     def check(self, t, signals):
-        first = None
-        for roller in "AB":
-            key = f"{self.name}.{roller}"
-            for signal, text in self.CONDITIONS:
-                values = signals[f"{key}.{signal}"]
-                bad = np.flatnonzero(values <= 0.0) if signal == "normal_force" else np.flatnonzero(values >= 1.0)
-                if bad.size and (first is None or bad[0] < first[0]):
-                    i = int(bad[0])
-                    condition = text.format(value=float(values[i]))
-                    first = (i, {
-                        "kind": "rolling",
-                        "pendulum": self.name,
-                        "roller": roller,
-                        "condition": signal,
-                        "message": (f"{self.name}: roller {roller} {condition} at t = {t[i]:.6g} s: ideal rolling does "
-                                    "not hold (contact_model = 'penalty' or 'auto' simulates it)"),
-                    })
-        return first
+        return first_rolling_violation(self.name, t, signals, self.CONDITIONS)

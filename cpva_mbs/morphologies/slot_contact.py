@@ -8,6 +8,8 @@ from __future__ import annotations
 import dataclasses
 import math
 
+import numpy as np
+
 from cpva_mbs.contact.friction import FrictionParameters
 from cpva_mbs.contact.normal import ContactParameters
 from cpva_mbs.model import checks
@@ -88,6 +90,9 @@ class RollingThenPenalty:
     NUMERICAL_DETUNING_MIN = 1e-6
     """... nor below this (a floor, so that a perfectly tuned design keeps a finite step)."""
 
+    event_model = "penalty"
+    """The model ``"auto"`` hands over to (a group with an ``event_model`` field sets its own)."""
+
     HANDBACK_FRICTION_USE = 0.8
     """The penalty model hands a pendulum back to rolling only while every roller's friction
     use |F_t|/(mu_s F_n) stays below this (and the other conditions of its contact's
@@ -116,6 +121,19 @@ class RollingThenPenalty:
         step = period / self.CONTACT_STEPS_PER_PERIOD
         budget = self.with_contact_model("penalty").max_step(speed)
         return min(step, budget) if budget is not None else step
+
+    def creep_for(self, tangential_force: float, normal_force: float) -> float:
+        """Stiction creep (m) at which the friction law at zero slip carries
+        ``tangential_force`` (N) under ``normal_force`` (N): F_t = -mu_s F_n S(creep/Delta_max)
+        with S(x) = sin(3 asin(x/2)), so creep = 2 Delta_max sin(asin(y)/3), y = -F_t/(mu_s F_n)
+        (clipped to the law's capacity; 0 without load or friction). The hand-over's stiction
+        anchors (``to_penalty_state``, ``expand_rolling``) carry the recovered friction force
+        with it."""
+        f = self.friction
+        if not normal_force > 0.0 or f.static <= 0.0:
+            return 0.0
+        y = min(max(-float(tangential_force) / (f.static * float(normal_force)), -1.0), 1.0)
+        return 2.0 * f.max_stiction_deformation * math.sin(math.asin(y) / 3.0)
 
     def pendulum_names(self, label: str) -> list[str]:
         """Names of the simulated pendula (their swing channels) of this group built as
@@ -164,6 +182,31 @@ class RollingThenPenalty:
         # generalized-alpha (spectral radius 0.9): period error 1.012 (omega h)^2/12, measured
         # by cpva_mbs.exudyn_adapter.period_error
         return math.sqrt(12.0 * budget / 1.012) / (self.highest_frequency_order() * speed)
+
+
+def first_rolling_violation(pendulum: str, t, signals, conditions):
+    """The first sample at which a rolling pendulum's roller breaks one of ``conditions``
+    (``(signal, text)``: ``normal_force`` <= 0, any other signal >= 1), as a motion check
+    returns it (:attr:`cpva_mbs.mechanics.TreeSystem.motion_checks`): ``(index, details)`` or
+    None; ``signals["<pendulum>.<roller>.<signal>"]`` for rollers A and B."""
+    first = None
+    for roller in "AB":
+        key = f"{pendulum}.{roller}"
+        for signal, text in conditions:
+            values = signals[f"{key}.{signal}"]
+            bad = np.flatnonzero(values <= 0.0) if signal == "normal_force" else np.flatnonzero(values >= 1.0)
+            if bad.size and (first is None or bad[0] < first[0]):
+                i = int(bad[0])
+                condition = text.format(value=float(values[i]))
+                first = (i, {
+                    "kind": "rolling",
+                    "pendulum": pendulum,
+                    "roller": roller,
+                    "condition": signal,
+                    "message": (f"{pendulum}: roller {roller} {condition} at t = {t[i]:.6g} s: ideal rolling does "
+                                "not hold (contact_model = 'auto', 'events' or 'penalty' simulates it)"),
+                })
+    return first
 
 
 def carrier_speed(tree, mount: int) -> float:

@@ -127,7 +127,7 @@ def _overloaded(models_dir):
     return replace(model.with_end_time(0.3), analysis=replace(model.analysis, steady_from=0.1))
 
 
-def test_auto_hands_over_to_penalty_and_rolling_fails_clearly(models_dir, tmp_path):
+def test_auto_hands_over_mid_run_and_rolling_fails_clearly(models_dir, tmp_path):
     model = _overloaded(models_dir)
     with pytest.raises(SimulationError) as info:
         cm.simulate(with_contact_model(model, "rolling"), progress=False, failed_result_path=tmp_path / "f.npz")
@@ -136,10 +136,10 @@ def test_auto_hands_over_to_penalty_and_rolling_fails_clearly(models_dir, tmp_pa
     assert info.value.partial is not None and len(info.value.partial.time) > 2
     assert (tmp_path / "f.npz").exists()
     run = cm.simulate(model, progress=False)  # contact_model = "auto" (the default)
-    assert run.meta["contact_models"] == ["rolling+penalty"]
+    assert run.meta["contact_models"][0].startswith("rolling+events")
     first = run.meta["handover"]
     assert first["condition"] == "slot_travel" and first["pendulum"] == "roller_slot[0].0"
-    assert first["from"] == "rolling" and first["to"] == "penalty"
+    assert first["from"] == "rolling" and first["to"] == "events"
     # mid-run: the rolling model's samples up to the hand-over are kept, the penalty model
     # continues from the last of them (a rolling sample before the violation)
     rolling_only = info.value.partial
@@ -149,7 +149,7 @@ def test_auto_hands_over_to_penalty_and_rolling_fails_clearly(models_dir, tmp_pa
     np.testing.assert_allclose(swing[before], rolling_only.swing.reshape(len(rolling_only.time), -1)[:, 0], atol=1e-12)
     segments = run.meta["segments"]
     assert segments[0]["models"] == {"roller_slot[0]": "rolling"} and segments[0]["end_s"] == first["time_s"]
-    assert segments[1]["models"] == {"roller_slot[0]": "penalty"} and segments[1]["start_s"] == first["time_s"]
+    assert segments[1]["models"] == {"roller_slot[0]": "events"} and segments[1]["start_s"] == first["time_s"]
     assert run.time[-1] == pytest.approx(0.3)
     # the penalty rollers did hit the slot end caps
     cap = run.extra["roller_slot[0].0.A.cap_penetration"]

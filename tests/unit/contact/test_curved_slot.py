@@ -169,7 +169,8 @@ def test_generalised_forces_are_the_virtual_power_of_the_contact_force(ellipse_e
 def test_cap_penetration_and_single_valuedness():
     """A roller centre 3 um beyond a cap's circle (radius 1e-5 about its centre at phi_hi): the
     cap penetration is 3e-6 m and the unit vector points from the cap centre to the roller;
-    inside the travel it is -1. A curve that turns back about the centre is refused."""
+    inside the travel it is minus the arc to the nearer end, closing at the travel speed. A
+    curve that turns back about the centre is refused."""
     ends = ((-0.5, 0.03), (0.6, 0.03))
     phi = 0.6 + 1e-4
     e_rho_end = np.array([math.cos(0.6), math.sin(0.6)])
@@ -184,7 +185,12 @@ def test_cap_penetration_and_single_valuedness():
     assert float(pen) == pytest.approx(3e-6, rel=1e-9), pen
     u = (rho * e_rho - cap_c) / target
     assert (float(ur), float(up)) == pytest.approx((float(u @ e_rho), float(u @ e_phi)), rel=1e-9), "unit vector"
-    assert float(cap_penetration(xm, 0.03, 0.0, ends, 1e-5)[0]) == -1.0, "inside the travel"
+    # inside the travel: the arc rho (phi - phi_hi) to the upper end (phi = 0.1 is nearer it
+    # than the mid-travel 0.05), its rate rho phi' + rho' (phi - phi_hi)
+    gap, _, _, rate = cap_penetration(xm, 0.03, 0.1, ends, 1e-5, 0.002, 3.0)
+    assert float(gap) == pytest.approx(0.03 * (0.1 - 0.6), rel=1e-12), "inside the travel"
+    assert float(rate) == pytest.approx(0.03 * 3.0 + 0.002 * (0.1 - 0.6), rel=1e-12)
+    assert float(cap_penetration(xm, 0.03, 0.0, ends, 1e-5)[0]) == pytest.approx(-0.03 * 0.5), "nearer the lower end"
     with pytest.raises(ValueError, match="single-valued"):
         # a circle about a point outside it: the polar angle rises, then falls
         fit_polar_edge(lambda u: 0.01 * np.stack([np.cos(u), np.sin(u)], -1) + np.array([0.05, 0.0]),

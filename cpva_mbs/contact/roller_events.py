@@ -1,0 +1,356 @@
+"""Roller-in-slot pendulum with contact events: compliant normal contact, rigid tangential
+contact (pure NumPy scalar kernels; Numba compiles them in the Exudyn adapter).
+
+The penalty model (``contact_model = "penalty"``) holds each roller by the Choi normal law
+*and* a stick-slip law whose stiction is a stiff, damped tangential spring: its relaxation
+rate (~2e6 1/s) forces an implicit solver, whose Newton iterations and Jacobians then follow
+every contact switch. Here the normal direction keeps the Choi law (impacts, lift-off,
+landings and the normal contact modes stay compliant, as in the penalty model), but the
+tangential direction is rigid and switched per roller (*modes*):
+
+* ``ROLLING``: the slip at the outer contact is held at zero by a constraint; its force (the
+  Lagrange multiplier) is the friction the contact must carry;
+* ``SLIDING``: Coulomb friction ``-mu_d F_n sgn(slip)``, the roller spinning freely;
+* ``LIFTED``: off the outer edge (no normal force, no friction).
+
+Mode changes are events located at the step (:func:`next_modes`): rolling -> sliding when the
+friction needed exceeds ``mu_s F_n``; sliding -> rolling when friction stops the slip within a
+step (a tangential impulse within ``mu_d F_n h``: the slip's Coulomb dynamics are sub-step
+at the rollers' milligram spin inertia); lift-off and landing when the penetration changes
+sign. Without the stiction spring the equations are only as stiff as the normal contact
+modes (the body on its rollers, ~4.5 kHz at 875 rpm, rocking ~12 kHz), so an explicit
+integrator steps through them.
+
+Coordinates of one pendulum (pendulum frame, rotating with its carrier): ``u = (X, Y, gamma,
+psi_A, psi_B)``: roller A's centre (m), the body's rotation from the central pose (rad) and
+each roller's spin relative to the carrier (rad). Roller B's centre is ``c_A + R(gamma) b``
+and the body's centre of mass ``c_A + R(gamma) g`` (``b = B - A``, ``g = G - A`` of the
+central pose). The inner edge carries the normal law with Coulomb friction at ``mu_d``; the end
+caps (semicircles on the slot's mid-line at the slot ends) the normal law alone, damped on the
+penetration rate. Equations per real pendulum, in rotor-frame components, with the carrier's
+rate ``w`` and acceleration ``w'``::
+
+    C u'' + b w' + A^T lambda = f,     A u'' = e      (rolling rows)
+    a w' + b . u''            = f_w                   (the pendulum's share of the carrier)
+
+solved as ``u'' = u0 - u1 w'`` (two right-hand sides of one small KKT system), so that the
+carrier sees ``D = a - b . u1`` and ``H = f_w - b . u0`` (:func:`pendulum_terms`). SI units.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba.extending import register_jitable
+
+ROLLING, SLIDING_POSITIVE, SLIDING_NEGATIVE, LIFTED = 0, 1, -1, 2
+"""Mode codes of a roller's tangential contact (``SLIDING_*``: the sign of the slip)."""
+
+# parameter vector of one pendulum (:func:`pendulum_parameters`)
+(P_MG, P_IG, P_MR, P_IR, P_R, P_LK, P_CLR, P_A0X, P_A0Y, P_B0X, P_B0Y, P_BX, P_BY, P_GX, P_GY, P_K, P_M1, P_C,
+ P_M2, P_M3, P_MUS, P_MUD, P_CAPA_LO, P_CAPA_HI, P_CAPB_LO, P_CAPB_HI, P_BAUMGARTE) = range(27)
+N_PARAMETERS = 27
+AUX = 10
+"""Per roller, what :func:`pendulum_terms` writes into ``aux``: outer penetration (m), its
+rate (m/s), normal force (N), slip (m/s), friction force (N, along the edge's tangent; for a
+rolling roller at w' = 0, see the next two), ``lambda0``, ``lambda1`` (a rolling roller's
+friction is ``-(lambda0 - lambda1 w')``), the slip's effective mass (kg: the tangential
+impulse per unit slip, the other roller free), cap penetration (m), cap force (N)."""
+
+
+def pendulum_parameters(*, body_mass, body_inertia, roller_mass, roller_inertia, roller_radius, link_length,
+                        clearance, a0, b0, arm_b, arm_g, contact, friction, cap_angles_a, cap_angles_b,
+                        baumgarte: float) -> np.ndarray:
+    """The parameter vector of one pendulum (SI; angles of the cap centres as polar angles about
+    the slot centres, rad; ``baumgarte`` 1/s, the rate at which a rolling roller's slip drift is
+    pulled back)."""
+    p = np.zeros(N_PARAMETERS)
+    p[P_MG], p[P_IG], p[P_MR], p[P_IR] = body_mass, body_inertia, roller_mass, roller_inertia
+    p[P_R], p[P_LK], p[P_CLR] = roller_radius, link_length, clearance
+    p[P_A0X], p[P_A0Y] = a0
+    p[P_B0X], p[P_B0Y] = b0
+    p[P_BX], p[P_BY] = arm_b
+    p[P_GX], p[P_GY] = arm_g
+    p[P_K], p[P_M1], p[P_C] = contact.stiffness, contact.exponent, contact.damping
+    p[P_M2], p[P_M3] = contact.damping_exponent, contact.indentation_exponent
+    p[P_MUS], p[P_MUD] = friction.static, friction.dynamic
+    p[P_CAPA_LO], p[P_CAPA_HI] = cap_angles_a
+    p[P_CAPB_LO], p[P_CAPB_HI] = cap_angles_b
+    p[P_BAUMGARTE] = baumgarte
+    return p
+
+
+@register_jitable
+def choi(delta, rate, k, m1, c, m2, m3):
+    """The Choi normal force (N) at penetration ``delta`` (m) and its rate (m/s): 0 out of
+    contact, never pulling (:func:`cpva_mbs.contact.normal.normal_force`)."""
+    if delta <= 0.0:
+        return 0.0
+    force = k * delta**m1
+    if c != 0.0:
+        r = rate if m2 == 1.0 else math.copysign(abs(rate) ** m2, rate)
+        force += c * r * delta**m3
+    return force if force > 0.0 else 0.0
+
+
+@register_jitable
+def _cap(rho, rho_t, phi, phi_t, lo, hi, radius, half_width):
+    """Penetration into the nearer end cap, its rate, and the unit vector from the cap centre to
+    the roller centre in (e_rho, e_phi) components; inside the travel minus the arc to the
+    nearer end and its closing speed (:func:`cpva_mbs.contact.curved_slot.cap_penetration`)."""
+    if phi > hi:
+        end = hi
+    elif phi < lo:
+        end = lo
+    elif phi >= 0.5 * (lo + hi):
+        return rho * (phi - hi), rho_t * (phi - hi) + rho * phi_t, 0.0, 0.0
+    else:
+        return rho * (lo - phi), rho_t * (lo - phi) - rho * phi_t, 0.0, 0.0
+    d = phi - end
+    sd, cd = math.sin(d), math.cos(d)
+    er = rho - radius * cd
+    ep = radius * sd
+    dist = math.sqrt(er * er + ep * ep + 1e-30)
+    rate = (er * (rho_t + radius * sd * phi_t) + ep * radius * cd * phi_t) / dist
+    return dist - half_width, rate, er / dist, ep / dist
+
+
+@register_jitable
+def pendulum_terms(u, du, w, p, modes, out_u0, out_u1, aux):
+    """One pendulum's share of the equations (module docstring): writes ``u0``, ``u1`` (5 each:
+    ``u'' = u0 - u1 w'``) and ``aux`` (2 x :data:`AUX`, per roller A, B) and returns
+    ``(D, H)`` (kg m^2 and N m), the carrier's extra inertia and the pendulum's convective
+    torque on it. ``modes``: the two rollers' tangential modes."""
+    x, y, gam = u[0], u[1], u[2]
+    dx, dy, dgam = du[0], du[1], du[2]
+    cg, sg = math.cos(gam), math.sin(gam)
+    rbx, rby = cg * p[P_BX] - sg * p[P_BY], sg * p[P_BX] + cg * p[P_BY]
+    rgx, rgy = cg * p[P_GX] - sg * p[P_GY], sg * p[P_GX] + cg * p[P_GY]
+    # points (pendulum frame), their relative velocities, Jacobian columns for gamma, and the
+    # relative convective accelerations
+    pts = np.empty((3, 2))
+    vel = np.empty((3, 2))
+    jg = np.empty((3, 2))  # d point / d gamma
+    kap = np.empty((3, 2))
+    masses = np.empty(3)
+    pts[0, 0], pts[0, 1] = x, y  # roller A
+    pts[1, 0], pts[1, 1] = x + rbx, y + rby  # roller B
+    pts[2, 0], pts[2, 1] = x + rgx, y + rgy  # body's centre of mass
+    jg[0, 0], jg[0, 1] = 0.0, 0.0
+    jg[1, 0], jg[1, 1] = -rby, rbx
+    jg[2, 0], jg[2, 1] = -rgy, rgx
+    for i in range(3):
+        vel[i, 0] = dx + dgam * jg[i, 0]
+        vel[i, 1] = dy + dgam * jg[i, 1]
+    kap[0, 0], kap[0, 1] = 0.0, 0.0
+    kap[1, 0], kap[1, 1] = -dgam * dgam * rbx, -dgam * dgam * rby
+    kap[2, 0], kap[2, 1] = -dgam * dgam * rgx, -dgam * dgam * rgy
+    masses[0], masses[1], masses[2] = p[P_MR], p[P_MR], p[P_MG]
+    big_c = np.zeros((5, 5))
+    vec_b = np.zeros(5)
+    f = np.zeros(5)
+    a = 0.0
+    f_w = 0.0
+    for i in range(3):
+        m = masses[i]
+        px, py = pts[i, 0], pts[i, 1]
+        jpx, jpy = -py, px  # J p: the point's velocity per unit carrier rate
+        # absolute convective acceleration: kappa + 2 w J v - w^2 p
+        hx = kap[i, 0] - 2.0 * w * vel[i, 1] - w * w * px
+        hy = kap[i, 1] + 2.0 * w * vel[i, 0] - w * w * py
+        a += m * (px * px + py * py)
+        cols_x = (1.0, 0.0, jg[i, 0])
+        cols_y = (0.0, 1.0, jg[i, 1])
+        for r in range(3):
+            vec_b[r] += m * (cols_x[r] * jpx + cols_y[r] * jpy)
+            f[r] -= m * (cols_x[r] * hx + cols_y[r] * hy)
+            for s in range(3):
+                big_c[r, s] += m * (cols_x[r] * cols_x[s] + cols_y[r] * cols_y[s])
+        f_w -= m * (jpx * hx + jpy * hy)
+    a += p[P_IG] + 2.0 * p[P_IR]
+    vec_b[2] += p[P_IG]
+    vec_b[3] += p[P_IR]
+    vec_b[4] += p[P_IR]
+    big_c[2, 2] += p[P_IG]
+    big_c[3, 3] += p[P_IR]
+    big_c[4, 4] += p[P_IR]
+    # contacts of the two rollers
+    r_roll, lk, clr = p[P_R], p[P_LK], p[P_CLR]
+    k, m1, c, m2, m3 = p[P_K], p[P_M1], p[P_C], p[P_M2], p[P_M3]
+    rows = np.zeros((2, 5))
+    rhs_e = np.zeros(2)
+    active = np.zeros(2, np.int64)
+    n_rows = 0
+    for j in range(2):
+        i = j  # point index of roller j
+        cx, cy = p[P_A0X + 2 * j], p[P_A0Y + 2 * j]
+        dxr, dyr = pts[i, 0] - cx, pts[i, 1] - cy
+        rho = math.sqrt(dxr * dxr + dyr * dyr)
+        nx, ny = dxr / rho, dyr / rho
+        tx, ty = -ny, nx
+        vx, vy = vel[i, 0], vel[i, 1]
+        vn = nx * vx + ny * vy
+        vt = tx * vx + ty * vy
+        spin = du[3 + j]
+        delta = rho - lk
+        fn = choi(delta, vn, k, m1, c, m2, m3)
+        slip = vt + r_roll * spin
+        # inner edge, Coulomb friction on its own slip
+        inner = (lk - clr) - rho
+        fi = choi(inner, -vn, k, m1, c, m2, m3)
+        slip_in = vt - r_roll * spin
+        fti = 0.0
+        if fi > 0.0 and slip_in != 0.0:
+            fti = -p[P_MUD] * fi * (1.0 if slip_in > 0.0 else -1.0)
+        # end caps
+        phi = math.atan2(dyr, dxr)
+        phi_t = vt / rho
+        cap, cap_rate, ur, up = _cap(rho, vn, phi, phi_t, p[P_CAPA_LO + 2 * j], p[P_CAPA_HI + 2 * j],
+                                     lk - 0.5 * clr, 0.5 * clr)
+        fc = choi(cap, cap_rate, k, m1, c, m2, m3)
+        mode = modes[j]
+        ft = 0.0
+        if mode == SLIDING_POSITIVE:
+            ft = -p[P_MUD] * fn
+        elif mode == SLIDING_NEGATIVE:
+            ft = p[P_MUD] * fn
+        # force on the roller's centre (rotor-frame components) and moment about it
+        fx = (-fn + fi - fc * ur) * nx + (ft + fti - fc * up) * tx
+        fy = (-fn + fi - fc * ur) * ny + (ft + fti - fc * up) * ty
+        moment = r_roll * (ft - fti)
+        cols_x = (1.0, 0.0, jg[i, 0])
+        cols_y = (0.0, 1.0, jg[i, 1])
+        for r in range(3):
+            f[r] += cols_x[r] * fx + cols_y[r] * fy
+        f[3 + j] += moment
+        if mode == ROLLING:
+            # slip = t . v + r spin = 0; d/dt: t . (P u'' + kappa) + t' . v + r spin'' = 0
+            ndx, ndy = (vx - vn * nx) / rho, (vy - vn * ny) / rho
+            tdx, tdy = -ndy, ndx
+            for r in range(3):
+                rows[n_rows, r] = tx * cols_x[r] + ty * cols_y[r]
+            rows[n_rows, 3 + j] = r_roll
+            rhs_e[n_rows] = -(tdx * vx + tdy * vy + tx * kap[i, 0] + ty * kap[i, 1]) - p[P_BAUMGARTE] * slip
+            active[n_rows] = j
+            n_rows += 1
+        base = j * AUX
+        aux[base + 0] = delta
+        aux[base + 1] = vn
+        aux[base + 2] = fn
+        aux[base + 3] = slip
+        aux[base + 4] = ft
+        aux[base + 5] = 0.0
+        aux[base + 6] = 0.0
+        aux[base + 7] = 0.0
+        aux[base + 8] = cap
+        aux[base + 9] = fc
+    # the KKT system [C A^T; A 0] with two right-hand sides: (f, e) and (b, 0)
+    size = 5 + n_rows
+    kkt = np.zeros((size, size))
+    rhs = np.zeros((size, 2))
+    for r in range(5):
+        for s in range(5):
+            kkt[r, s] = big_c[r, s]
+        rhs[r, 0] = f[r]
+        rhs[r, 1] = vec_b[r]
+    for q in range(n_rows):
+        for s in range(5):
+            kkt[5 + q, s] = rows[q, s]
+            kkt[s, 5 + q] = rows[q, s]
+        rhs[5 + q, 0] = rhs_e[q]
+    sol = np.linalg.solve(kkt, rhs)
+    for r in range(5):
+        out_u0[r] = sol[r, 0]
+        out_u1[r] = sol[r, 1]
+    for q in range(n_rows):
+        j = active[q]
+        base = j * AUX
+        aux[base + 5] = sol[5 + q, 0]
+        aux[base + 6] = sol[5 + q, 1]
+        aux[base + 4] = -sol[5 + q, 0]  # the friction at w' = 0; the full one: -(l0 - l1 w')
+    # effective mass of each roller's slip, 1 / (A C^-1 A^T), the other roller free
+    for j in range(2):
+        row = slip_row(u, p, j)
+        cinv_a = np.linalg.solve(big_c, row)
+        acc = 0.0
+        for s in range(5):
+            acc += row[s] * cinv_a[s]
+        aux[j * AUX + 7] = 1.0 / acc
+    d = a
+    h = f_w
+    for r in range(5):
+        d -= vec_b[r] * out_u1[r]
+        h -= vec_b[r] * out_u0[r]
+    return d, h
+
+
+@register_jitable
+def slip_row(u, p, j):
+    """The slip row ``A`` (5) of roller ``j`` (0: A, 1: B) at pose ``u``: slip = A . u'."""
+    gam = u[2]
+    cg, sg = math.cos(gam), math.sin(gam)
+    if j == 0:
+        px, py, jgx, jgy = u[0], u[1], 0.0, 0.0
+    else:
+        rbx, rby = cg * p[P_BX] - sg * p[P_BY], sg * p[P_BX] + cg * p[P_BY]
+        px, py, jgx, jgy = u[0] + rbx, u[1] + rby, -rby, rbx
+    dxr, dyr = px - p[P_A0X + 2 * j], py - p[P_A0Y + 2 * j]
+    rho = math.sqrt(dxr * dxr + dyr * dyr)
+    tx, ty = -dyr / rho, dxr / rho
+    row = np.zeros(5)
+    row[0], row[1], row[2] = tx, ty, tx * jgx + ty * jgy
+    row[3 + j] = p[P_R]
+    return row
+
+
+def mass_matrix(u, p):
+    """The pendulum's relative mass matrix ``C`` (5 x 5, kg and kg m^2) at pose ``u``."""
+    gam = u[2]
+    cg, sg = math.cos(gam), math.sin(gam)
+    rbx, rby = cg * p[P_BX] - sg * p[P_BY], sg * p[P_BX] + cg * p[P_BY]
+    rgx, rgy = cg * p[P_GX] - sg * p[P_GY], sg * p[P_GX] + cg * p[P_GY]
+    out = np.zeros((5, 5))
+    for m, jx, jy in ((p[P_MR], 0.0, 0.0), (p[P_MR], -rby, rbx), (p[P_MG], -rgy, rgx)):
+        cols_x = (1.0, 0.0, jx)
+        cols_y = (0.0, 1.0, jy)
+        for r in range(3):
+            for s in range(3):
+                out[r, s] += m * (cols_x[r] * cols_x[s] + cols_y[r] * cols_y[s])
+    out[2, 2] += p[P_IG]
+    out[3, 3] += p[P_IR]
+    out[4, 4] += p[P_IR]
+    return out
+
+
+@register_jitable
+def next_modes(modes, aux, w_t, step, mu_s, mu_d, out):
+    """The rollers' modes for the next step (module docstring) from the state at its start
+    (``aux`` of :func:`pendulum_terms` there, the carrier's acceleration ``w_t``, the step
+    ``step`` s); writes them into ``out`` and returns a bit mask of the rollers whose slip must
+    be projected to zero now (bit 0: A, bit 1: B)."""
+    project = 0
+    for j in range(2):
+        base = j * AUX
+        delta, fn, slip, m_slip = aux[base + 0], aux[base + 2], aux[base + 3], aux[base + 7]
+        mode = modes[j]
+        if delta <= 0.0:
+            out[j] = LIFTED
+            continue
+        if mode == ROLLING:
+            needed = -(aux[base + 5] - aux[base + 6] * w_t)
+            if abs(needed) > mu_s * fn:
+                out[j] = SLIDING_NEGATIVE if needed > 0.0 else SLIDING_POSITIVE
+            else:
+                out[j] = ROLLING
+            continue
+        # sliding or landing: roll once friction can stop the slip within this step
+        if m_slip <= 0.0:
+            m_slip = math.inf
+        stops = abs(slip) * m_slip <= mu_d * fn * step
+        reversed_ = (mode == SLIDING_POSITIVE and slip <= 0.0) or (mode == SLIDING_NEGATIVE and slip >= 0.0)
+        if stops or reversed_:
+            out[j] = ROLLING
+            project |= 1 << j
+        else:
+            out[j] = SLIDING_POSITIVE if slip > 0.0 else SLIDING_NEGATIVE
+    return project
