@@ -341,6 +341,28 @@ def contact_events_from_arrays(time: np.ndarray, signals: Mapping[str, np.ndarra
     return ContactEvents(rollers, (a, b), title)
 
 
+def _peak(t: np.ndarray, force: np.ndarray, k0: int, k1: int) -> float:
+    """The largest force over samples ``k0..k1``, refined by the parabola through the largest
+    sample and its two neighbours (on uneven spacing too) when that sample is a strict local
+    maximum inside the record: an impact lasts only some 8-20 steps, where the sampled maximum
+    alone misses its peak by up to (pi h / duration)^2 / 2 (3 % at 12 steps per contact mode
+    period); the vertex is exact for a quadratic peak and within O(h^4) for a smooth one."""
+    segment = force[k0:k1 + 1]
+    if not segment.size or not np.isfinite(segment).any():
+        return float("nan")
+    i = k0 + int(np.nanargmax(segment))
+    best = float(force[i])
+    if 0 < i < len(force) - 1 and force[i - 1] < best and force[i + 1] < best:
+        (x0, x1, x2), (y0, y1, y2) = t[i - 1:i + 2] - t[i], force[i - 1:i + 2]
+        # Lagrange parabola through the three samples, its vertex
+        d01, d12, d02 = (y1 - y0) / (x1 - x0), (y2 - y1) / (x2 - x1), x2 - x0
+        curvature = (d12 - d01) / d02
+        if curvature < 0.0:
+            slope_at_1 = d01 + curvature * (x1 - x0)
+            best = y1 - slope_at_1 ** 2 / (4.0 * curvature)
+    return best
+
+
 # -- one roller ------------------------------------------------------------------------------
 def _roller_events(name: str, t: np.ndarray, sig: dict[str, np.ndarray], a: float, b: float) -> RollerEvents:
     outer = _contact(sig, "penetration", "normal_force")
@@ -356,8 +378,9 @@ def _roller_events(name: str, t: np.ndarray, sig: dict[str, np.ndarray], a: floa
     length = {s: 0.0 for s in STATES}
     for state, s, e in states:
         length[state] += e - s
-    inside = (t >= a) & (t <= b)
-    forces = [sig[k][inside] for k in ("normal_force", "cap_force") if k in sig]
+    inside = np.flatnonzero((t >= a) & (t <= b))
+    forces = [np.array([_peak(t, sig[k], int(inside[0]), int(inside[-1]))]) for k in ("normal_force", "cap_force")
+              if k in sig and inside.size]
     return RollerEvents(
         roller=name,
         impacts=tuple(impacts),
@@ -412,7 +435,7 @@ def _impacts(name: str, kind: str, t: np.ndarray, mask: np.ndarray, rate: np.nda
         if force is None:
             peak = impulse = float("nan")
         else:
-            peak = float(np.max(force[k0:min(k1, last) + 1]))
+            peak = _peak(t, force, k0, min(k1, last))
             f, s = force[k0 - 1:stop + 1], t[k0 - 1:stop + 1]  # from the last free sample to the separation
             impulse = float(np.sum(0.5 * (f[1:] + f[:-1]) * np.diff(s)))
         out.append(Impact(name, kind, float(t[k0]), b if clipped else float(t[separation]), velocity, peak,

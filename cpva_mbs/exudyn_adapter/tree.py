@@ -786,6 +786,11 @@ def _evaluate(tree: TreeSystem, t, q, q_t, q_tt, history, ok, message, violation
     return diagnostics, (t, q, q_t, q_tt, history, ok, message)
 
 
+MAX_PERIOD_STEPS = 200_000
+"""Steps :func:`period_error` integrates at most (a few tenths of a second)."""
+_ORDER = {"generalized_alpha": 2, "rk44": 4, "rk67": 6, "dopri5": 5}
+
+
 @functools.lru_cache(maxsize=256)
 def period_error(solver: str, omega_h: float, spectral_radius: float = 0.9, periods: int = 200) -> float:
     """Relative period error of ``solver`` at fixed step on the undamped oscillator
@@ -799,6 +804,11 @@ def period_error(solver: str, omega_h: float, spectral_radius: float = 0.9, peri
     """
     if not omega_h > 0:
         raise ValueError(f"omega_h must be > 0, got {omega_h!r}")
+    if 2.0 * math.pi * periods / omega_h > MAX_PERIOD_STEPS:
+        # a very fine step (a slow rotor, a short torque pulse): measure at the finest step the
+        # budget allows and scale by the method's order (the error falls as (omega h)^order)
+        coarsest = 2.0 * math.pi * periods / MAX_PERIOD_STEPS
+        return period_error(solver, coarsest, spectral_radius, periods) * (omega_h / coarsest) ** _ORDER.get(solver, 2)
     container = exudyn.SystemContainer()
     mbs = container.AddSystem()
     node = mbs.AddNode(eii.NodeGenericODE2(referenceCoordinates=[0.0], initialCoordinates=[1.0],

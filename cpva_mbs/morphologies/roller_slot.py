@@ -578,11 +578,13 @@ class RollerSlotGroup(RollingThenPenalty, AbsorberGroup):
     def _chain_geometry(self):
         """Slot centres A0, B0, the central-pose points A, B and the polar chains' joint
         rotations theta_A, theta_B (pendulum frame, m and rad), as :meth:`_build_one` uses them."""
-        g = self.geometry
-        A, B, _ = self.central_pose()
-        a0 = np.array([-g.half_chord, g.chord_distance])
-        b0 = np.array([g.half_chord, g.chord_distance])
-        return a0, b0, A, B, math.atan2(*(A - a0)[::-1]), math.atan2(*(B - b0)[::-1])
+        if "chains" not in self._cache:  # the hand-back monitor asks for it every few steps
+            g = self.geometry
+            A, B, _ = self.central_pose()
+            a0 = np.array([-g.half_chord, g.chord_distance])
+            b0 = np.array([g.half_chord, g.chord_distance])
+            self._cache["chains"] = (a0, b0, A, B, math.atan2(*(A - a0)[::-1]), math.atan2(*(B - b0)[::-1]))
+        return self._cache["chains"]
 
     def close_loop(self, phi_a: float, rho_a: float, rho_b: float, phi_a_t: float = 0.0, rho_a_t: float = 0.0,
                    rho_b_t: float = 0.0) -> tuple[float, float, float, float]:

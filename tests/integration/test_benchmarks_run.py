@@ -30,6 +30,10 @@ def _roller_sizing(out: str) -> list[float]:
 # Per script: a function of its stdout giving the ratios printed in --quick mode, and how many
 # there are (a row that silently disappears fails too).
 RATIOS = {
+    # reference (penalty hand-over) wall / auto wall, and auto / rolling per simulated second:
+    # three scenarios and the paper's CS case
+    "bench_contact_events": (lambda out: re.findall(rf"ratio reference / auto {NUM}   auto / rolling per simulated s {NUM}",
+                                                    out), 4),
     # wall at the default step / wall at half the step
     "bench_dmf": (lambda out: re.findall(rf"wall ratio \(step / half step\): {NUM}", out), 1),
     # solve_ivp's wall / Exudyn's, same equations and grid
