@@ -10,11 +10,11 @@ import warnings
 from collections.abc import Iterator
 from types import ModuleType
 
-from cpva_mbs.cli import design, linear, optimize, run_up, simulate, startup, study
+from cpva_mbs.cli import contact, design, linear, optimize, run_up, simulate, startup, study
 from cpva_mbs.cli.exit_codes import ExitCode
 from cpva_mbs.errors import CpvaError, ModelError, SimulationError, SimulationInterrupted
 
-COMMANDS: dict[str, ModuleType] = {module.NAME: module for module in (simulate, linear, design, study, startup, run_up, optimize)}
+COMMANDS: dict[str, ModuleType] = {module.NAME: module for module in (simulate, linear, design, study, startup, run_up, optimize, contact)}
 """Subcommand name -> its module (``add_parser(subparsers)``, ``run(args) -> int``), in the
 order ``--help`` lists them."""
 

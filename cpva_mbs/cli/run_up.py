@@ -97,7 +97,7 @@ def run(args: argparse.Namespace) -> int:
     print(_table(orders))
     print(_events_text(events))
     if result.meta.get("handover"):
-        print(f"hand-over to penalty contact: {result.meta['handover']['reason']}")
+        print(f"hand-over to the {result.meta['handover'].get('to', 'penalty')} model: {result.meta['handover']['reason']}")
     print(f"wall time {result.wall_time:.2f} s" + (f" (baseline {baseline.wall_time:.2f} s)" if baseline else "")
           + f"; written to {out}/ ({', '.join(Path(f).name for f in files.values())})")
     if stopped is not None:

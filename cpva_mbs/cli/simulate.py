@@ -152,7 +152,7 @@ def run(args: argparse.Namespace) -> int:
     if contact is not None:
         print(_contact_line(contact))
         if contact.get("handover"):
-            print(f"hand-over to penalty contact: {contact['handover']['reason']}")
+            print(f"hand-over to the {contact['handover'].get('to', 'penalty')} model: {contact['handover']['reason']}")
     if case.unison is not None:
         print(case.unison.line())
     print(

@@ -203,10 +203,13 @@ def pendulum_terms(u, du, w, p, modes, out_u0, out_u1, aux):
         if fi > 0.0 and slip_in != 0.0:
             fti = -p[P_MUD] * fi * (1.0 if slip_in > 0.0 else -1.0)
         # end caps
+        # the polar angle on the branch of the slot's caps (their angles may pass +-pi)
+        lo, hi = p[P_CAPA_LO + 2 * j], p[P_CAPA_HI + 2 * j]
+        mid = 0.5 * (lo + hi)
         phi = math.atan2(dyr, dxr)
+        phi = phi - 2.0 * math.pi * math.floor((phi - mid) / (2.0 * math.pi) + 0.5)
         phi_t = vt / rho
-        cap, cap_rate, ur, up = _cap(rho, vn, phi, phi_t, p[P_CAPA_LO + 2 * j], p[P_CAPA_HI + 2 * j],
-                                     lk - 0.5 * clr, 0.5 * clr)
+        cap, cap_rate, ur, up = _cap(rho, vn, phi, phi_t, lo, hi, lk - 0.5 * clr, 0.5 * clr)
         fc = choi(cap, cap_rate, k, m1, c, m2, m3)
         mode = modes[j]
         ft = 0.0
@@ -344,9 +347,7 @@ def next_modes(modes, aux, w_t, step, mu_s, mu_d, out):
                 out[j] = ROLLING
             continue
         # sliding or landing: roll once friction can stop the slip within this step
-        if m_slip <= 0.0:
-            m_slip = math.inf
-        stops = abs(slip) * m_slip <= mu_d * fn * step
+        stops = m_slip > 0.0 and abs(slip) * m_slip <= mu_d * fn * step
         reversed_ = (mode == SLIDING_POSITIVE and slip <= 0.0) or (mode == SLIDING_NEGATIVE and slip >= 0.0)
         if stops or reversed_:
             out[j] = ROLLING
@@ -354,3 +355,66 @@ def next_modes(modes, aux, w_t, step, mu_s, mu_d, out):
         else:
             out[j] = SLIDING_POSITIVE if slip > 0.0 else SLIDING_NEGATIVE
     return project
+
+
+def carrier_accelerations(q, v, external, coords, table, carrier, axial, cr, m_inv, u, kappa,
+                          ev_coords, ev_params, ev_modes, ev_scale, ev_aux, out):  # pragma: no cover
+    """The accelerations of a tree of axial links (the carrier), pose bodies and event
+    pendula, into ``out``: :func:`cpva_mbs.exudyn_adapter.reduced._eliminated_kernel` (whose
+    pose-body loops these are) with the event pendula (``ev_*``: coordinates, parameters, modes,
+    scale, and their ``aux`` written here) joining the carrier's elimination through
+    :func:`pendulum_terms`. It lives beside the pendulum's equations so that Numba's disk cache,
+    which follows the file a compiled function is defined in, is renewed when they change."""
+    n_bodies, degree = coords.shape[0], table.shape[1]
+    w = 0.0
+    for i in range(q.shape[0]):
+        w += carrier[i] * v[i]
+    h_sum = 0.0
+    d_sum = 0.0
+    keep = np.empty((n_bodies, 4))
+    for j in range(n_bodies):
+        k = coords[j]
+        s, sv = q[k], v[k]
+        a = b = c = da = db = dc = 0.0
+        for p in range(degree - 1, -1, -1):  # Horner, highest power first
+            a = a * s + table[0, p, j]
+            b = b * s + table[1, p, j]
+            c = c * s + table[2, p, j]
+            da = da * s + table[3, p, j]
+            db = db * s + table[4, p, j]
+            dc = dc * s + table[5, p, j]
+        beta = b / c
+        h_sum += (0.5 * beta * dc - db) * sv * sv - da * w * sv - 0.5 * beta * da * w * w - beta * external[k]
+        d_sum += a - b * beta
+        keep[j, 0], keep[j, 1], keep[j, 2], keep[j, 3] = c, beta, da, dc
+    n_events = ev_coords.shape[0]
+    ev_u0 = np.empty((n_events, 5))
+    ev_u1 = np.empty((n_events, 5))
+    for e in range(n_events):
+        ue = np.empty(5)
+        due = np.empty(5)
+        for r in range(5):
+            ue[r] = q[ev_coords[e, r]]
+            due[r] = v[ev_coords[e, r]]
+        d_e, h_e = pendulum_terms(ue, due, w, ev_params[e], ev_modes[e], ev_u0[e], ev_u1[e], ev_aux[e])
+        d_sum += ev_scale[e] * d_e
+        h_sum += ev_scale[e] * h_e
+    m = axial.shape[0]
+    g = np.empty(m)
+    ug = 0.0
+    for jj in range(m):
+        g[jj] = external[axial[jj]] + cr[jj] * h_sum
+        ug += u[jj] * g[jj]
+    w_t = ug / (1.0 + kappa * d_sum)  # Sherman-Morrison on the carrier block
+    for jj in range(m):
+        acc = -u[jj] * d_sum * w_t
+        for kk in range(m):
+            acc += m_inv[jj, kk] * g[kk]
+        out[axial[jj]] = acc
+    for j in range(n_bodies):
+        k = coords[j]
+        c, beta, da, dc = keep[j, 0], keep[j, 1], keep[j, 2], keep[j, 3]
+        out[k] = (0.5 * da * w * w - 0.5 * dc * v[k] * v[k] + external[k]) / c - beta * w_t
+    for e in range(n_events):
+        for r in range(5):
+            out[ev_coords[e, r]] = ev_u0[e, r] - ev_u1[e, r] * w_t

@@ -203,68 +203,6 @@ def _eliminated_kernel(q, v, external, coords, table, carrier, axial, cr, m_inv,
         out[k] = (0.5 * da * w * w - 0.5 * dc * v[k] * v[k] + external[k]) / c - beta * w_t
 
 
-def _event_kernel(q, v, external, coords, table, carrier, axial, cr, m_inv, u, kappa,
-                  ev_coords, ev_params, ev_modes, ev_scale, ev_aux, out):  # pragma: no cover
-    """:func:`_eliminated_kernel` with event bodies (``ev_*``: coordinates, parameters, modes,
-    scale, and their ``aux`` written here), which join the carrier's elimination like the pose
-    bodies (:func:`cpva_mbs.contact.roller_events.pendulum_terms`). A kernel of its own, compiled
-    in every process that runs one, because Numba's disk cache would not see a change of the
-    event equations in their own module (the pose-body loops are the same lines)."""
-    n_bodies, degree = coords.shape[0], table.shape[1]
-    w = 0.0
-    for i in range(q.shape[0]):
-        w += carrier[i] * v[i]
-    h_sum = 0.0
-    d_sum = 0.0
-    keep = np.empty((n_bodies, 4))
-    for j in range(n_bodies):
-        k = coords[j]
-        s, sv = q[k], v[k]
-        a = b = c = da = db = dc = 0.0
-        for p in range(degree - 1, -1, -1):  # Horner, highest power first
-            a = a * s + table[0, p, j]
-            b = b * s + table[1, p, j]
-            c = c * s + table[2, p, j]
-            da = da * s + table[3, p, j]
-            db = db * s + table[4, p, j]
-            dc = dc * s + table[5, p, j]
-        beta = b / c
-        h_sum += (0.5 * beta * dc - db) * sv * sv - da * w * sv - 0.5 * beta * da * w * w - beta * external[k]
-        d_sum += a - b * beta
-        keep[j, 0], keep[j, 1], keep[j, 2], keep[j, 3] = c, beta, da, dc
-    n_events = ev_coords.shape[0]
-    ev_u0 = np.empty((n_events, 5))
-    ev_u1 = np.empty((n_events, 5))
-    for e in range(n_events):
-        ue = np.empty(5)
-        due = np.empty(5)
-        for r in range(5):
-            ue[r] = q[ev_coords[e, r]]
-            due[r] = v[ev_coords[e, r]]
-        d_e, h_e = pendulum_terms(ue, due, w, ev_params[e], ev_modes[e], ev_u0[e], ev_u1[e], ev_aux[e])
-        d_sum += ev_scale[e] * d_e
-        h_sum += ev_scale[e] * h_e
-    m = axial.shape[0]
-    g = np.empty(m)
-    ug = 0.0
-    for jj in range(m):
-        g[jj] = external[axial[jj]] + cr[jj] * h_sum
-        ug += u[jj] * g[jj]
-    w_t = ug / (1.0 + kappa * d_sum)  # Sherman-Morrison on the carrier block
-    for jj in range(m):
-        acc = -u[jj] * d_sum * w_t
-        for kk in range(m):
-            acc += m_inv[jj, kk] * g[kk]
-        out[axial[jj]] = acc
-    for j in range(n_bodies):
-        k = coords[j]
-        c, beta, da, dc = keep[j, 0], keep[j, 1], keep[j, 2], keep[j, 3]
-        out[k] = (0.5 * da * w * w - 0.5 * dc * v[k] * v[k] + external[k]) / c - beta * w_t
-    for e in range(n_events):
-        for r in range(5):
-            out[ev_coords[e, r]] = ev_u0[e, r] - ev_u1[e, r] * w_t
-
-
 _COMPILED: list = []
 
 
@@ -284,16 +222,21 @@ def _compiled_kernel():
 _EVENT_KERNELS: dict = {}
 
 
-def _compiled_event_kernel():
-    """:func:`_event_kernel` compiled by Numba, once per process (not cached on disk)."""
-    if "accelerations" not in _EVENT_KERNELS:
-        import numba
+def _njit(function):
+    import numba
 
+    try:  # cached beside its module (Numba renews the cache when that file changes)
+        return numba.njit(cache=True)(function)
+    except RuntimeError:  # no writable cache location: compile in every process (~13 s)
+        return numba.njit(cache=False)(function)
+
+
+def _compiled_event_kernel():
+    """:func:`cpva_mbs.contact.roller_events.carrier_accelerations` compiled by Numba."""
+    if "accelerations" not in _EVENT_KERNELS:
         from cpva_mbs.contact import roller_events
 
-        # the kernel calls the event bodies' equations (a Numba-callable function) by this name
-        globals()["pendulum_terms"] = roller_events.pendulum_terms
-        _EVENT_KERNELS["accelerations"] = numba.njit(cache=False)(_event_kernel)
+        _EVENT_KERNELS["accelerations"] = _njit(roller_events.carrier_accelerations)
     return _EVENT_KERNELS["accelerations"]
 
 
@@ -302,12 +245,10 @@ def event_kernels():
     :func:`~cpva_mbs.contact.roller_events.next_modes` compiled by Numba (cached), for the
     step hook and the stored run's diagnostics."""
     if "pendulum_terms" not in _EVENT_KERNELS:
-        import numba
-
         from cpva_mbs.contact import roller_events
 
         for name in ("pendulum_terms", "next_modes"):
-            _EVENT_KERNELS[name] = numba.njit(cache=False)(getattr(roller_events, name))
+            _EVENT_KERNELS[name] = _njit(getattr(roller_events, name))
     return _EVENT_KERNELS["pendulum_terms"], _EVENT_KERNELS["next_modes"]
 
 
