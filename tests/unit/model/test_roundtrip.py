@@ -33,8 +33,8 @@ SHIPPED = _shipped_models()
 
 def test_every_shipped_model_is_covered():
     assert len(SHIPPED) >= 26
-    assert {p.parent.name for p in SHIPPED} == {"cirelli_morphologies", "mall_dmf_cpva", "operating_range", "robust_design",
-                                                 "zeng_dmf_startup"}
+    assert {p.parent.name for p in SHIPPED} == {"cirelli_morphologies", "contact_events", "mall_dmf_cpva",
+                                                 "operating_range", "robust_design", "zeng_dmf_startup"}
 
 
 @pytest.mark.parametrize("path", SHIPPED, ids=lambda p: p.stem)
