@@ -16,8 +16,9 @@ tangential direction is rigid and switched per roller (*modes*):
 Mode changes are events located at the step (:func:`next_modes`): rolling -> sliding when the
 friction needed exceeds ``mu_s F_n``; sliding -> rolling when friction stops the slip within a
 step (a tangential impulse within ``mu_d F_n h``: the slip's Coulomb dynamics are sub-step
-at the rollers' milligram spin inertia); lift-off and landing when the penetration changes
-sign. Without the stiction spring the equations are only as stiff as the normal contact
+at the rollers' milligram spin inertia); lift-off and landing when the outer edge's normal
+force vanishes and returns. The edges act within the travel and the end caps beyond it (they
+meet the edges tangentially at the end angles), so the boundary's force is continuous there. Without the stiction spring the equations are only as stiff as the normal contact
 modes (the body on its rollers, ~4.5 kHz at 875 rpm, rocking ~12 kHz), so an explicit
 integrator steps through them.
 
@@ -192,23 +193,24 @@ def pendulum_terms(u, du, w, p, modes, out_u0, out_u1, aux):
         vn = nx * vx + ny * vy
         vt = tx * vx + ty * vy
         spin = du[3 + j]
-        delta = rho - lk
-        fn = choi(delta, vn, k, m1, c, m2, m3)
-        slip = vt + r_roll * spin
-        # inner edge, Coulomb friction on its own slip
-        inner = (lk - clr) - rho
-        fi = choi(inner, -vn, k, m1, c, m2, m3)
-        slip_in = vt - r_roll * spin
-        fti = 0.0
-        if fi > 0.0 and slip_in != 0.0:
-            fti = -p[P_MUD] * fi * (1.0 if slip_in > 0.0 else -1.0)
-        # end caps
         # the polar angle on the branch of the slot's caps (their angles may pass +-pi)
         lo, hi = p[P_CAPA_LO + 2 * j], p[P_CAPA_HI + 2 * j]
         mid = 0.5 * (lo + hi)
         phi = math.atan2(dyr, dxr)
         phi = phi - 2.0 * math.pi * math.floor((phi - mid) / (2.0 * math.pi) + 0.5)
         phi_t = vt / rho
+        # the edges bound the travel, the end caps (tangent to them at the end angles) beyond it
+        on_edge = lo <= phi <= hi
+        delta = rho - lk
+        fn = choi(delta, vn, k, m1, c, m2, m3) if on_edge else 0.0
+        slip = vt + r_roll * spin
+        # inner edge, Coulomb friction on its own slip
+        inner = (lk - clr) - rho
+        fi = choi(inner, -vn, k, m1, c, m2, m3) if on_edge else 0.0
+        slip_in = vt - r_roll * spin
+        fti = 0.0
+        if fi > 0.0 and slip_in != 0.0:
+            fti = -p[P_MUD] * fi * (1.0 if slip_in > 0.0 else -1.0)
         cap, cap_rate, ur, up = _cap(rho, vn, phi, phi_t, lo, hi, lk - 0.5 * clr, 0.5 * clr)
         fc = choi(cap, cap_rate, k, m1, c, m2, m3)
         mode = modes[j]
@@ -334,9 +336,9 @@ def next_modes(modes, aux, w_t, step, mu_s, mu_d, out):
     project = 0
     for j in range(2):
         base = j * AUX
-        delta, fn, slip, m_slip = aux[base + 0], aux[base + 2], aux[base + 3], aux[base + 7]
+        fn, slip, m_slip = aux[base + 2], aux[base + 3], aux[base + 7]
         mode = modes[j]
-        if delta <= 0.0:
+        if fn <= 0.0:  # off the outer edge (or past the slot end, in its cap)
             out[j] = LIFTED
             continue
         if mode == ROLLING:

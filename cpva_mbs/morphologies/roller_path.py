@@ -884,6 +884,11 @@ class _PathRollerContact(_RollerContact):
                                           q_t[self.i_rho], q_t[self.i_phi])
         return pen, rate
 
+    @property
+    def travel_bounds(self) -> tuple[float, float]:
+        """The polar angles of the caps' centres (the travel's ends), rad."""
+        return self.ends[0][0], self.ends[1][0]
+
     def travel(self, xm, q):
         """Fraction of the way to the nearer slot end (1 = at ``max_travel``), by the polar angle
         of the caps' centres."""
@@ -897,7 +902,7 @@ class _PathRollerContact(_RollerContact):
         rho, phi, psi = q[self.i_rho], q[self.i_phi], q[self.i_psi]
         # outer edge: normal force -f_n n, stick-slip friction along t
         pen, pen_rate, slip, gg, n_len = self._edge(xm, q, q_t, 1.0)
-        fo = normal_force(xm, pen, pen_rate, g.contact)
+        fo = self.on_edge(xm, q, normal_force(xm, pen, pen_rate, g.contact))
         width = g.friction.max_stiction_deformation
         creep = xm.minimum(xm.maximum(self.sigma(phi, psi) - self.anchor.current, xm.real(-width)), xm.real(width))
         ft = friction_force(xm, slip, creep, fo, g.friction)
@@ -905,10 +910,10 @@ class _PathRollerContact(_RollerContact):
         # inner edge: regularised Coulomb; out of contact where() skips it in the recorded
         # expression (Exudyn's IfThenElse is lazy, its trees share no subexpressions)
         inner, inner_rate, inner_slip, _, _ = self._edge(xm, q, q_t, -1.0)
-        fi = normal_force(xm, inner, inner_rate, g.contact)
+        fi = self.on_edge(xm, q, normal_force(xm, inner, inner_rate, g.contact))
         fti = coulomb_force(xm, inner_slip, fi, g.friction.dynamic, g.friction.transition_velocity)
         i_rho, i_phi, i_psi = edge_generalised_forces(rho, gg, n_len, fi, fti, r, -1.0)
-        touching = inner > 0.0
+        touching = fi > 0.0
         zero = xm.real(0.0)
         q_rho = q_rho + xm.where(touching, i_rho, zero)
         q_phi = q_phi + xm.where(touching, i_phi, zero)

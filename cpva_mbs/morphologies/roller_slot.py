@@ -450,7 +450,7 @@ class RollerSlotGroup(RollingThenPenalty, AbsorberGroup):
         lk, clr = self.geometry.link_length, self.slot_clearance
         for j in range(2):
             b = j * AUX
-            if body.modes[j] != ROLLING or aux[b] <= 0.0 or aux[b + 8] > 0.0 or aux[b] < -clr + 1e-12:
+            if body.modes[j] != ROLLING or aux[b + 2] <= 0.0 or aux[b + 8] > 0.0 or aux[b] < -clr + 1e-12:
                 return -1.0
             if abs(aux[b + 4]) >= self.HANDBACK_FRICTION_USE * mu * aux[b + 2]:
                 return -1.0
@@ -873,6 +873,19 @@ class _RollerContact:
         pen, _, _, rate = self._cap(xm, q[self.i_rho], q[self.i_phi], q_t[self.i_rho], q_t[self.i_phi])
         return pen, rate
 
+    def on_edge(self, xm, q, value):
+        """``value`` (an edge's force) within the travel, 0 beyond a slot end: there the end
+        cap, which meets the edges tangentially at the end angle, is the boundary alone (both
+        acting would double the normal force the moment a pressed roller passes the end)."""
+        phi, zero = q[self.i_phi], xm.real(0.0)
+        lo, hi = self.travel_bounds
+        return xm.where(phi > hi, zero, xm.where(phi < lo, zero, value))
+
+    @property
+    def travel_bounds(self) -> tuple[float, float]:
+        """The end angles of the travel (the chain's polar coordinate phi), rad."""
+        return self.phi_lo, self.phi_hi
+
     def travel(self, xm, q):
         """Fraction of the way from the central pose to the nearer slot end (1 = at its end)."""
         phi = q[self.i_phi]
@@ -892,7 +905,7 @@ class _RollerContact:
         sliding, lifted off the outer edge, impact = in an end cap)."""
         g = self.group
         pen, pen_rate, slip = self.outer(xm, q, q_t)
-        fo = normal_force(xm, pen, pen_rate, g.contact)
+        fo = self.on_edge(xm, q, normal_force(xm, pen, pen_rate, g.contact))
         width = g.friction.max_stiction_deformation
         creep = xm.minimum(xm.maximum(self.sigma(q[self.i_phi], q[self.i_psi]) - self.anchor.current,
                                       xm.real(-width)), xm.real(width))
@@ -940,18 +953,18 @@ class _RollerContact:
         rho_t, phi_t = q_t[self.i_rho], q_t[self.i_phi]
         omega = phi_t + q_t[self.i_psi]
         # outer edge: normal force toward the slot centre, stick-slip friction
-        fo = normal_force(xm, rho - self.lk, rho_t, g.contact)
+        fo = self.on_edge(xm, q, normal_force(xm, rho - self.lk, rho_t, g.contact))
         width = g.friction.max_stiction_deformation
         creep = xm.minimum(xm.maximum(self.sigma(phi, psi) - self.anchor.current, xm.real(-width)), xm.real(width))
         ft = friction_force(xm, rho * phi_t + r * omega, creep, fo, g.friction)
         # inner edge: normal force away from the centre, regularised Coulomb friction
         inner = (self.lk - clr) - rho
-        fi = normal_force(xm, inner, -rho_t, g.contact)
+        fi = self.on_edge(xm, q, normal_force(xm, inner, -rho_t, g.contact))
         # Out of contact fi = 0 and so is the friction: where() skips evaluating it in the
         # recorded expression (Exudyn's IfThenElse is lazy; no subexpression sharing, so each
         # use costs a full evaluation). Same value (up to the sign of a zero) on every backend.
-        fti = xm.where(inner > 0.0, coulomb_force(xm, rho * phi_t - r * omega, fi, g.friction.dynamic,
-                                                  g.friction.transition_velocity), xm.real(0.0))
+        fti = xm.where(fi > 0.0, coulomb_force(xm, rho * phi_t - r * omega, fi, g.friction.dynamic,
+                                               g.friction.transition_velocity), xm.real(0.0))
         # end caps: pushed back toward the cap centre (only inside a cap: elsewhere fc = 0),
         # with the contact law's damping on the penetration rate (what makes an impact lose energy)
         cap, ur, up, cap_rate = self._cap(xm, rho, phi, rho_t, phi_t)

@@ -189,18 +189,20 @@ def contact_forces(geo, q, qd, modes):
             q_force[:] += jc.T @ force
             q_force[4 + j] += offset[0] * force[1] - offset[1] * force[0]
 
+        centre = cap_centre(geo, q, j)
+        # the edges bound the travel only: beyond an end angle the cap alone is the boundary
+        on_edge = centre is None
         delta = outer_penetration(geo, q, j)
         rate = _along(lambda z: outer_penetration(geo, z, j), q, qd)
-        fn = choi(geo, delta, rate)
+        fn = choi(geo, delta, rate) if on_edge else 0.0
         s = slip(geo, q, qd, j)
         ft = {SPOS: -geo.mu_d * fn, SNEG: geo.mu_d * fn}.get(int(modes[j]), 0.0)
         apply(-fn * n + ft * t, geo.r * n)
         inner = inner_penetration(geo, q, j)
-        fi = choi(geo, inner, _along(lambda z: inner_penetration(geo, z, j), q, qd))
+        fi = choi(geo, inner, _along(lambda z: inner_penetration(geo, z, j), q, qd)) if on_edge else 0.0
         s_in = slip(geo, q, qd, j, side=-1.0)
         fti = -geo.mu_d * fi * np.sign(s_in)
         apply(fi * n + fti * t, -geo.r * n)
-        centre = cap_centre(geo, q, j)
         cap, fc = -1.0, 0.0
         if centre is not None:
             cap = cap_penetration(geo, q, j, centre)
@@ -340,12 +342,17 @@ def _states(geo, rng, delta0):
         qd = rolling_rates(geo, q, w, rng.normal(size=2) * 0.05, rng.normal() * 3.0)
         qd[5] += rng.normal() * 30.0
         out.append((f"mixed{k}", q, qd, (ROLL, SPOS if slip(geo, q, qd, 1) > 0 else SNEG)))
-    # roller A past the upper end cap (on the slot's mid-line), roller B on the inner edge
+    # roller A past the upper end cap (on the slot's mid-line), roller B toward its inner edge
+    # (past its own end as well here: the edges act within the travel only)
     hi = geo.caps[0][1]
     radius = lk - 0.5 * clr
     q = pose(geo, hi + (0.5 * clr + 6e-7) / radius, radius, lk - clr - 7e-7)
     qd = np.concatenate([[SPEED], rng.normal(size=5) * [0.05, 0.05, 3.0, 20.0, 20.0]])
     out.append(("cap_and_inner", q, qd, (LIFT, LIFT)))
+    # within the travel: roller A pressed on its outer edge and sliding, roller B on its inner edge
+    q = pose(geo, swing(), pressed(), lk - clr - 7e-7)
+    qd = np.concatenate([[SPEED], rng.normal(size=5) * [0.05, 0.05, 3.0, 20.0, 20.0]])
+    out.append(("inner", q, qd, (SPOS if slip(geo, q, qd, 0) > 0 else SNEG, LIFT)))
     return out
 
 
@@ -620,8 +627,10 @@ def test_next_modes_lift_off_and_landing():
     assert _next((LIFT, LIFT), _slips(0.5, -0.5)) == ((SPOS, SNEG), 0)
     # landing with a slip friction stops within the step -> rolls, projected
     assert _next((LIFT, LIFT), _slips(1e-3, 0.5)) == ((ROLL, SPOS), 1)
-    # one roller lifts while the other keeps rolling
-    assert _next((ROLL, ROLL), _aux([{**CONTACT, "delta": -1e-8}, CONTACT])) == ((LIFT, ROLL), 0)
+    # one roller lifts while the other keeps rolling (the edge's force gone)
+    assert _next((ROLL, ROLL), _aux([{**CONTACT, "delta": -1e-8, "fn": 0.0}, CONTACT])) == ((LIFT, ROLL), 0)
+    # past its slot end a roller pressed outward is in its cap: the edge carries nothing, lifted
+    assert _next((ROLL, ROLL), _aux([{**CONTACT, "delta": 1e-7, "fn": 0.0}, CONTACT])) == ((LIFT, ROLL), 0)
 
 
 def test_next_modes_slip_direction_is_physical(model):
