@@ -233,7 +233,8 @@ class OperatingMapSpec:
         ``"stop"`` (default): a swing that reaches a slot end or a four-bar's usable range ends
         the run there and the point is reported *saturated* (roller slots run with the rolling
         model only). ``"simulate"``: roller slots keep their contact model (``"auto"`` hands
-        over to penalty contact and simulates the end-cap impacts; much slower).
+        over mid-run to the contact-event model and simulates the end-cap strikes, about 3 s
+        of wall per simulated second while they last).
     """
 
     speed_rpm: tuple[float, ...]
@@ -260,7 +261,7 @@ def _map_cases(cases: list[StudyCase], grid: OperatingMapSpec, source: str) -> l
         if base.run_up is not None:
             raise ModelError(f"case {case.name!r}: a map runs steady cases; its model has a [run_up]",
                              source=source, field="map")
-        if grid.at_limit == "stop":  # stop at the slot end instead of handing over to penalty contact
+        if grid.at_limit == "stop":  # stop at the slot end instead of handing over to the event model
             absorbers = tuple(dataclasses.replace(g, contact_model="rolling")
                               if getattr(g, "contact_model", None) == "auto" else g for g in base.absorbers)
             base = dataclasses.replace(base, absorbers=absorbers)
