@@ -270,8 +270,8 @@ def _to_canonical(raw: RawSolution, tree, canon_tree, names, managed, mode, pend
             elif mode[g] == "events":
                 links = variant[g]["events"].events_to_penalty(name, columns)
                 # no stiction spring in the event model: its anchors sit at zero creep
-                anchors = {f"{name}.{x}.stiction_anchor": penalty.geometry.link_length * links[f"{name}.phi{x}"][0]
-                           + penalty.roller_radius * (links[f"{name}.phi{x}"][0] + links[f"{name}.roller{x}"][0])
+                anchors = {f"{name}.{x}.stiction_anchor": penalty.slip_coordinate(links[f"{name}.phi{x}"][0],
+                                                                                  links[f"{name}.roller{x}"][0])
                            for x in "AB"}
             else:
                 continue

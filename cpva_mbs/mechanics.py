@@ -371,6 +371,8 @@ class EventBody:
     modes: object
     aux: object = None
     initial_modes: tuple[int, int] = (0, 0)
+    kind: int = 0
+    """The slots: :data:`cpva_mbs.contact.roller_events.CIRCULAR` (0) or ``CURVED`` (1)."""
 
 
 @dataclass

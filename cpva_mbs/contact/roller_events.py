@@ -46,6 +46,9 @@ from numba.extending import register_jitable
 
 ROLLING, SLIDING_POSITIVE, SLIDING_NEGATIVE, LIFTED = 0, 1, -1, 2
 """Mode codes of a roller's tangential contact (``SLIDING_*``: the sign of the slip)."""
+CIRCULAR, CURVED = 0, 1
+"""Slot kinds of an event pendulum: circular (roller_slot, :func:`pendulum_terms`) or curved
+polar edges (roller_path, :func:`path_pendulum_terms`)."""
 
 # parameter vector of one pendulum (:func:`pendulum_parameters`)
 (P_MG, P_IG, P_MR, P_IR, P_R, P_LK, P_CLR, P_A0X, P_A0Y, P_B0X, P_B0Y, P_BX, P_BY, P_GX, P_GY, P_K, P_M1, P_C,
@@ -117,11 +120,12 @@ def _cap(rho, rho_t, phi, phi_t, lo, hi, radius, half_width):
 
 
 @register_jitable
-def pendulum_terms(u, du, w, p, modes, out_u0, out_u1, aux):
-    """One pendulum's share of the equations (module docstring): writes ``u0``, ``u1`` (5 each:
-    ``u'' = u0 - u1 w'``) and ``aux`` (2 x :data:`AUX`, per roller A, B) and returns
-    ``(D, H)`` (kg m^2 and N m), the carrier's extra inertia and the pendulum's convective
-    torque on it. ``modes``: the two rollers' tangential modes."""
+def _inertia(u, du, w, p):
+    """The pendulum's inertia in its coordinates ``u`` (rates ``du``) on a carrier turning at
+    ``w``: the points (roller A, roller B, the body's centre of mass; pendulum frame), their
+    relative velocities, their Jacobian columns for gamma and their relative convective
+    accelerations, the relative mass matrix ``C``, the coupling ``b``, the convective forces
+    ``f`` on ``u``, the carrier's inertia ``a`` and its convective torque ``f_w``."""
     x, y, gam = u[0], u[1], u[2]
     dx, dy, dgam = du[0], du[1], du[2]
     cg, sg = math.cos(gam), math.sin(gam)
@@ -175,6 +179,62 @@ def pendulum_terms(u, du, w, p, modes, out_u0, out_u1, aux):
     big_c[2, 2] += p[P_IG]
     big_c[3, 3] += p[P_IR]
     big_c[4, 4] += p[P_IR]
+    return pts, vel, jg, kap, big_c, vec_b, f, a, f_w
+
+
+@register_jitable
+def _solve(big_c, vec_b, f, a, f_w, rows, rhs_e, active, n_rows, slip_rows, out_u0, out_u1, aux):
+    """The KKT system of a pendulum with ``n_rows`` rolling rows (``rows``, right-hand sides
+    ``rhs_e``, their rollers ``active``): writes ``u0``, ``u1``, each rolling roller's
+    multipliers and both rollers' slip masses (from ``slip_rows``) into ``aux``; returns
+    ``(D, H)``."""
+    # the KKT system [C A^T; A 0] with two right-hand sides: (f, e) and (b, 0)
+    size = 5 + n_rows
+    kkt = np.zeros((size, size))
+    rhs = np.zeros((size, 2))
+    for r in range(5):
+        for s in range(5):
+            kkt[r, s] = big_c[r, s]
+        rhs[r, 0] = f[r]
+        rhs[r, 1] = vec_b[r]
+    for q in range(n_rows):
+        for s in range(5):
+            kkt[5 + q, s] = rows[q, s]
+            kkt[s, 5 + q] = rows[q, s]
+        rhs[5 + q, 0] = rhs_e[q]
+    sol = np.linalg.solve(kkt, rhs)
+    for r in range(5):
+        out_u0[r] = sol[r, 0]
+        out_u1[r] = sol[r, 1]
+    for q in range(n_rows):
+        j = active[q]
+        base = j * AUX
+        aux[base + 5] = sol[5 + q, 0]
+        aux[base + 6] = sol[5 + q, 1]
+        aux[base + 4] = -sol[5 + q, 0]  # the friction at w' = 0; the full one: -(l0 - l1 w')
+    # effective mass of each roller's slip, 1 / (A C^-1 A^T), the other roller free
+    for j in range(2):
+        row = slip_rows[j]
+        cinv_a = np.linalg.solve(big_c, row)
+        acc = 0.0
+        for s in range(5):
+            acc += row[s] * cinv_a[s]
+        aux[j * AUX + 7] = 1.0 / acc
+    d = a
+    h = f_w
+    for r in range(5):
+        d -= vec_b[r] * out_u1[r]
+        h -= vec_b[r] * out_u0[r]
+    return d, h
+
+
+@register_jitable
+def pendulum_terms(u, du, w, p, modes, out_u0, out_u1, aux):
+    """One pendulum's share of the equations (module docstring): writes ``u0``, ``u1`` (5 each:
+    ``u'' = u0 - u1 w'``) and ``aux`` (2 x :data:`AUX`, per roller A, B) and returns
+    ``(D, H)`` (kg m^2 and N m), the carrier's extra inertia and the pendulum's convective
+    torque on it. ``modes``: the two rollers' tangential modes."""
+    pts, vel, jg, kap, big_c, vec_b, f, a, f_w = _inertia(u, du, w, p)
     # contacts of the two rollers
     r_roll, lk, clr = p[P_R], p[P_LK], p[P_CLR]
     k, m1, c, m2, m3 = p[P_K], p[P_M1], p[P_C], p[P_M2], p[P_M3]
@@ -249,44 +309,9 @@ def pendulum_terms(u, du, w, p, modes, out_u0, out_u1, aux):
         aux[base + 7] = 0.0
         aux[base + 8] = cap
         aux[base + 9] = fc
-    # the KKT system [C A^T; A 0] with two right-hand sides: (f, e) and (b, 0)
-    size = 5 + n_rows
-    kkt = np.zeros((size, size))
-    rhs = np.zeros((size, 2))
-    for r in range(5):
-        for s in range(5):
-            kkt[r, s] = big_c[r, s]
-        rhs[r, 0] = f[r]
-        rhs[r, 1] = vec_b[r]
-    for q in range(n_rows):
-        for s in range(5):
-            kkt[5 + q, s] = rows[q, s]
-            kkt[s, 5 + q] = rows[q, s]
-        rhs[5 + q, 0] = rhs_e[q]
-    sol = np.linalg.solve(kkt, rhs)
-    for r in range(5):
-        out_u0[r] = sol[r, 0]
-        out_u1[r] = sol[r, 1]
-    for q in range(n_rows):
-        j = active[q]
-        base = j * AUX
-        aux[base + 5] = sol[5 + q, 0]
-        aux[base + 6] = sol[5 + q, 1]
-        aux[base + 4] = -sol[5 + q, 0]  # the friction at w' = 0; the full one: -(l0 - l1 w')
-    # effective mass of each roller's slip, 1 / (A C^-1 A^T), the other roller free
-    for j in range(2):
-        row = slip_row(u, p, j)
-        cinv_a = np.linalg.solve(big_c, row)
-        acc = 0.0
-        for s in range(5):
-            acc += row[s] * cinv_a[s]
-        aux[j * AUX + 7] = 1.0 / acc
-    d = a
-    h = f_w
-    for r in range(5):
-        d -= vec_b[r] * out_u1[r]
-        h -= vec_b[r] * out_u0[r]
-    return d, h
+    slip_rows = np.empty((2, 5))
+    slip_rows[0], slip_rows[1] = slip_row(u, p, 0), slip_row(u, p, 1)
+    return _solve(big_c, vec_b, f, a, f_w, rows, rhs_e, active, n_rows, slip_rows, out_u0, out_u1, aux)
 
 
 @register_jitable
@@ -359,13 +384,243 @@ def next_modes(modes, aux, w_t, step, mu_s, mu_d, out):
     return project
 
 
+# -- curved slots (the roller_path morphology) -------------------------------------------------
+# Roller pendulum in CURVED slots with contact events: :mod:`cpva_mbs.contact.roller_events`
+# (compliant normal contact, rigid switched tangential contact) with each roller's outer edge a
+# polar curve ``R(phi)`` about the roller's own centre instead of a circle (SI units).
+#
+# Same coordinates ``u = (X, Y, gamma, psi_A, psi_B)``, the same equations, modes, ``aux`` layout
+# and contract as :func:`cpva_mbs.contact.roller_events.pendulum_terms`: only the slot geometry
+# differs, that of :mod:`cpva_mbs.contact.curved_slot` (the roller_path morphology's penalty
+# model). For roller ``j`` about its centre ``c_j`` with polar angle ``phi`` measured
+# counter-clockwise from the axis angle ``theta_j`` (``e_rho``, ``e_phi`` the polar unit vectors
+# in the pendulum frame), ``R(phi)`` a power series, ``g = R'/R``, ``w = 1/sqrt(1 + g^2)``
+# (``cos(delta)``):
+#
+# * outward normal ``n = w (e_rho - g e_phi)``, tangent ``t = w (e_phi + g e_rho)`` (``n x t = 1``,
+#   ``J n = t``);
+# * outer penetration ``(rho - R(phi)) w`` (:func:`~cpva_mbs.contact.curved_slot.edge_kinematics`)
+#   and its exact time derivative ``(rho' - R' phi') w + (rho - R) (dw/dphi) phi'`` (the penalty
+#   model drops the last term, ``O(penetration x curvature)``: ~1e-5 relative);
+# * inner edge ``slot_clearance`` inside the outer one along ``n``: penetration
+#   ``-(rho - R) w - clearance``;
+# * slip at the outer contact ``t . c_j' + r psi_j'``; the outer normal force ``-F_n n``, friction
+#   along ``t``; the rolling row's time derivative uses ``dt/dphi``;
+# * end caps: circles of radius ``clearance/2`` about the slot mid-line points at the travel's end
+#   angles (``(phi, radius)`` each, :meth:`cpva_mbs.morphologies.roller_path.RollerPathGroup.cap_centres`),
+#   the geometry of :func:`~cpva_mbs.contact.curved_slot.cap_penetration`; edges act within the
+#   travel only.
+#
+# On a circle (``R = l'``, axis angle 0, cap radii ``l' - clearance/2``) every term is
+# roller_events' (tests/integration/test_roller_path_events.py checks this to rounding).
+#
+# Parameter vector: roller_events' :data:`~cpva_mbs.contact.roller_events.N_PARAMETERS` entries
+# (``P_LK`` unused; the cap angles are polar angles relative to the axis angles) followed by
+# :data:`P_AXIS_A`, :data:`P_AXIS_B`, the four cap radii, the number of series coefficients and
+# the coefficients of ``R(phi)`` (lowest order first; one series for both rollers: translated
+# copies about translated centres). :func:`path_pendulum_parameters` builds it
+# (:meth:`cpva_mbs.morphologies.roller_path.RollerPathGroup.event_parameters` for a group).
+
+P_AXIS_A, P_AXIS_B = N_PARAMETERS, N_PARAMETERS + 1
+"""Axis angle (rad, pendulum frame) of ``phi = 0`` for roller A's and B's polar edge."""
+P_CAPR_A_LO, P_CAPR_A_HI, P_CAPR_B_LO, P_CAPR_B_HI = range(N_PARAMETERS + 2, N_PARAMETERS + 6)
+"""Radii (m) of the cap centres about each roller's centre, at the low and the high end."""
+P_NCOEF = N_PARAMETERS + 6
+"""Number of coefficients of ``R(phi)``; they follow from :data:`P_COEF` on."""
+P_COEF = N_PARAMETERS + 7
+
+
+def path_pendulum_parameters(*, radius_series, axis_angles, cap_ends_a, cap_ends_b, **kwargs) -> np.ndarray:
+    """The parameter vector of one pendulum in curved slots (module docstring).
+
+    Parameters
+    ----------
+    radius_series : sequence of float
+        Coefficients of ``R(phi)`` (m), lowest order first
+        (:attr:`cpva_mbs.contact.curved_slot.PolarEdge.radius`).
+    axis_angles : (float, float)
+        Direction (rad, pendulum frame) of ``phi = 0`` about roller A's and B's centre.
+    cap_ends_a, cap_ends_b : ((phi_lo, radius_lo), (phi_hi, radius_hi))
+        Each roller's cap centres: polar angle (rad, relative to its axis) and radius (m).
+    **kwargs
+        :func:`cpva_mbs.contact.roller_events.pendulum_parameters`'s arguments except the cap
+        angles (taken from the ends) and ``link_length`` (unused; default the series' constant).
+    """
+    coefficients = np.asarray(radius_series, float)
+    kwargs.setdefault("link_length", float(coefficients[0]))
+    (lo_a, r_lo_a), (hi_a, r_hi_a) = cap_ends_a
+    (lo_b, r_lo_b), (hi_b, r_hi_b) = cap_ends_b
+    base = pendulum_parameters(cap_angles_a=(lo_a, hi_a), cap_angles_b=(lo_b, hi_b), **kwargs)
+    extra = np.array([axis_angles[0], axis_angles[1], r_lo_a, r_hi_a, r_lo_b, r_hi_b, float(len(coefficients))])
+    return np.concatenate([base, extra, coefficients])
+
+
+@register_jitable
+def edge_shape(p, phi):
+    """``(R, R', R'')`` (m, m/rad, m/rad^2) of the parameters' series at ``phi`` (Horner)."""
+    n = int(p[P_NCOEF])
+    r0 = r1 = r2 = 0.0
+    for k in range(n - 1, -1, -1):
+        c = p[P_COEF + k]
+        r2 = r2 * phi + k * (k - 1) * c if k >= 2 else r2
+        r1 = r1 * phi + k * c if k >= 1 else r1
+        r0 = r0 * phi + c
+    return r0, r1, r2
+
+
+@register_jitable
+def _frame(px, py, p, j):
+    """Roller ``j``'s polar coordinates about its centre: ``(rho, phi, er_x, er_y)``, ``phi``
+    relative to its axis on the branch of its caps (their mid-angle within pi)."""
+    dxr, dyr = px - p[P_A0X + 2 * j], py - p[P_A0Y + 2 * j]
+    rho = math.sqrt(dxr * dxr + dyr * dyr)
+    lo, hi = p[P_CAPA_LO + 2 * j], p[P_CAPA_HI + 2 * j]
+    mid = 0.5 * (lo + hi)
+    phi = math.atan2(dyr, dxr) - p[P_AXIS_A + j]
+    phi = phi - 2.0 * math.pi * math.floor((phi - mid) / (2.0 * math.pi) + 0.5)
+    return rho, phi, dxr / rho, dyr / rho
+
+
+@register_jitable
+def _path_cap(rho, rho_t, phi, phi_t, lo, hi, r_lo, r_hi, half_width):
+    """Penetration into the nearer end cap, its rate and the unit vector from the cap centre to
+    the roller centre in (e_rho, e_phi) components (caps at ``(lo, r_lo)`` and ``(hi, r_hi)``);
+    inside the travel minus the arc to the nearer end and its closing speed
+    (:func:`cpva_mbs.contact.curved_slot.cap_penetration`)."""
+    if phi > hi:
+        end, radius = hi, r_hi
+    elif phi < lo:
+        end, radius = lo, r_lo
+    elif phi >= 0.5 * (lo + hi):
+        return rho * (phi - hi), rho_t * (phi - hi) + rho * phi_t, 0.0, 0.0
+    else:
+        return rho * (lo - phi), rho_t * (lo - phi) - rho * phi_t, 0.0, 0.0
+    d = phi - end
+    sd, cd = math.sin(d), math.cos(d)
+    er = rho - radius * cd
+    ep = radius * sd
+    dist = math.sqrt(er * er + ep * ep + 1e-30)
+    rate = (er * (rho_t + radius * sd * phi_t) + ep * radius * cd * phi_t) / dist
+    return dist - half_width, rate, er / dist, ep / dist
+
+
+@register_jitable
+def path_pendulum_terms(u, du, w, p, modes, out_u0, out_u1, aux):
+    """:func:`cpva_mbs.contact.roller_events.pendulum_terms` for curved slots (module
+    docstring): writes ``u0``, ``u1`` (``u'' = u0 - u1 w'``) and ``aux`` (2 x :data:`AUX`; the
+    penetration and its rate along the edge's normal, the slip and friction along its tangent)
+    and returns ``(D, H)`` (kg m^2, N m)."""
+    pts, vel, jg, kap, big_c, vec_b, f, a, f_w = _inertia(u, du, w, p)
+    r_roll, clr = p[P_R], p[P_CLR]
+    k, m1, c, m2, m3 = p[P_K], p[P_M1], p[P_C], p[P_M2], p[P_M3]
+    rows = np.zeros((2, 5))
+    rhs_e = np.zeros(2)
+    active = np.zeros(2, np.int64)
+    n_rows = 0
+    for j in range(2):
+        i = j
+        rho, phi, erx, ery = _frame(pts[i, 0], pts[i, 1], p, j)
+        epx, epy = -ery, erx
+        vx, vy = vel[i, 0], vel[i, 1]
+        rho_t = erx * vx + ery * vy
+        phi_t = (epx * vx + epy * vy) / rho
+        big_r, slope, curv = edge_shape(p, phi)
+        g = slope / big_r
+        g_phi = curv / big_r - g * g
+        wn = 1.0 / math.sqrt(1.0 + g * g)
+        w_phi = -g * g_phi * wn * wn * wn
+        nx, ny = wn * (erx - g * epx), wn * (ery - g * epy)
+        tx, ty = -ny, nx  # = w (e_phi + g e_rho)
+        vt = tx * vx + ty * vy
+        spin = du[3 + j]
+        lo, hi = p[P_CAPA_LO + 2 * j], p[P_CAPA_HI + 2 * j]
+        on_edge = lo <= phi <= hi
+        gap = rho - big_r
+        delta = gap * wn
+        rate = (rho_t - slope * phi_t) * wn + gap * w_phi * phi_t
+        fn = choi(delta, rate, k, m1, c, m2, m3) if on_edge else 0.0
+        slip = vt + r_roll * spin
+        inner = -delta - clr
+        fi = choi(inner, -rate, k, m1, c, m2, m3) if on_edge else 0.0
+        slip_in = vt - r_roll * spin
+        fti = 0.0
+        if fi > 0.0 and slip_in != 0.0:
+            fti = -p[P_MUD] * fi * (1.0 if slip_in > 0.0 else -1.0)
+        cap, cap_rate, ur, up = _path_cap(rho, rho_t, phi, phi_t, lo, hi, p[P_CAPR_A_LO + 2 * j],
+                                          p[P_CAPR_A_HI + 2 * j], 0.5 * clr)
+        fc = choi(cap, cap_rate, k, m1, c, m2, m3)
+        mode = modes[j]
+        ft = 0.0
+        if mode == SLIDING_POSITIVE:
+            ft = -p[P_MUD] * fn
+        elif mode == SLIDING_NEGATIVE:
+            ft = p[P_MUD] * fn
+        fx = (-fn + fi) * nx + (ft + fti) * tx - fc * (ur * erx + up * epx)
+        fy = (-fn + fi) * ny + (ft + fti) * ty - fc * (ur * ery + up * epy)
+        moment = r_roll * (ft - fti)
+        cols_x = (1.0, 0.0, jg[i, 0])
+        cols_y = (0.0, 1.0, jg[i, 1])
+        for r in range(3):
+            f[r] += cols_x[r] * fx + cols_y[r] * fy
+        f[3 + j] += moment
+        if mode == ROLLING:
+            # slip = t . v + r spin = 0; d/dt: t . (P u'' + kappa) + (dt/dphi) phi' . v + r spin'' = 0
+            # dt/dphi = w' (e_phi + g e_rho) + w ((g' - 1) e_rho + g e_phi)
+            dtx = w_phi * (epx + g * erx) + wn * ((g_phi - 1.0) * erx + g * epx)
+            dty = w_phi * (epy + g * ery) + wn * ((g_phi - 1.0) * ery + g * epy)
+            for r in range(3):
+                rows[n_rows, r] = tx * cols_x[r] + ty * cols_y[r]
+            rows[n_rows, 3 + j] = r_roll
+            rhs_e[n_rows] = (-(phi_t * (dtx * vx + dty * vy) + tx * kap[i, 0] + ty * kap[i, 1])
+                             - p[P_BAUMGARTE] * slip)
+            active[n_rows] = j
+            n_rows += 1
+        base = j * AUX
+        aux[base + 0] = delta
+        aux[base + 1] = rate
+        aux[base + 2] = fn
+        aux[base + 3] = slip
+        aux[base + 4] = ft
+        aux[base + 5] = 0.0
+        aux[base + 6] = 0.0
+        aux[base + 7] = 0.0
+        aux[base + 8] = cap
+        aux[base + 9] = fc
+    slip_rows = np.empty((2, 5))
+    slip_rows[0], slip_rows[1] = path_slip_row(u, p, 0), path_slip_row(u, p, 1)
+    return _solve(big_c, vec_b, f, a, f_w, rows, rhs_e, active, n_rows, slip_rows, out_u0, out_u1, aux)
+
+
+@register_jitable
+def path_slip_row(u, p, j):
+    """The slip row ``A`` (5) of roller ``j`` (0: A, 1: B) at pose ``u``: slip = A . u', the
+    roller centre's velocity along its edge's tangent plus ``r psi_j'``."""
+    gam = u[2]
+    cg, sg = math.cos(gam), math.sin(gam)
+    if j == 0:
+        px, py, jgx, jgy = u[0], u[1], 0.0, 0.0
+    else:
+        rbx, rby = cg * p[P_BX] - sg * p[P_BY], sg * p[P_BX] + cg * p[P_BY]
+        px, py, jgx, jgy = u[0] + rbx, u[1] + rby, -rby, rbx
+    rho, phi, erx, ery = _frame(px, py, p, j)
+    big_r, slope, _ = edge_shape(p, phi)
+    g = slope / big_r
+    wn = 1.0 / math.sqrt(1.0 + g * g)
+    tx, ty = wn * (-ery + g * erx), wn * (erx + g * ery)
+    row = np.zeros(5)
+    row[0], row[1], row[2] = tx, ty, tx * jgx + ty * jgy
+    row[3 + j] = p[P_R]
+    return row
+
+
 def carrier_accelerations(q, v, external, coords, table, carrier, axial, cr, m_inv, u, kappa,
-                          ev_coords, ev_params, ev_modes, ev_scale, ev_aux, out):  # pragma: no cover
+                          ev_coords, ev_params, ev_modes, ev_scale, ev_aux, ev_kind, out):  # pragma: no cover
     """The accelerations of a tree of axial links (the carrier), pose bodies and event
     pendula, into ``out``: :func:`cpva_mbs.exudyn_adapter.reduced._eliminated_kernel` (whose
     pose-body loops these are) with the event pendula (``ev_*``: coordinates, parameters, modes,
-    scale, and their ``aux`` written here) joining the carrier's elimination through
-    :func:`pendulum_terms`. It lives beside the pendulum's equations so that Numba's disk cache,
+    scale, and their ``aux`` written here; ``ev_kind``: :data:`CIRCULAR` or :data:`CURVED`
+    slots, each body's parameters padded to the longest) joining the carrier's elimination
+    through :func:`pendulum_terms` or :func:`path_pendulum_terms`. It lives beside the pendulum's equations so that Numba's disk cache,
     which follows the file a compiled function is defined in, is renewed when they change."""
     n_bodies, degree = coords.shape[0], table.shape[1]
     w = 0.0
@@ -398,7 +653,10 @@ def carrier_accelerations(q, v, external, coords, table, carrier, axial, cr, m_i
         for r in range(5):
             ue[r] = q[ev_coords[e, r]]
             due[r] = v[ev_coords[e, r]]
-        d_e, h_e = pendulum_terms(ue, due, w, ev_params[e], ev_modes[e], ev_u0[e], ev_u1[e], ev_aux[e])
+        if ev_kind[e] == CURVED:
+            d_e, h_e = path_pendulum_terms(ue, due, w, ev_params[e], ev_modes[e], ev_u0[e], ev_u1[e], ev_aux[e])
+        else:
+            d_e, h_e = pendulum_terms(ue, due, w, ev_params[e], ev_modes[e], ev_u0[e], ev_u1[e], ev_aux[e])
         d_sum += ev_scale[e] * d_e
         h_sum += ev_scale[e] * h_e
     m = axial.shape[0]

@@ -241,15 +241,18 @@ def _compiled_event_kernel():
 
 
 def event_kernels():
-    """``(terms, next_modes)``: :func:`cpva_mbs.contact.roller_events.pendulum_terms` and
-    :func:`~cpva_mbs.contact.roller_events.next_modes` compiled by Numba (cached), for the
-    step hook and the stored run's diagnostics."""
-    if "pendulum_terms" not in _EVENT_KERNELS:
-        from cpva_mbs.contact import roller_events
+    """``({slot kind: terms}, next_modes)``: :func:`cpva_mbs.contact.roller_events.pendulum_terms`
+    (circular slots), :func:`~cpva_mbs.contact.roller_events.path_pendulum_terms` (curved) and
+    :func:`~cpva_mbs.contact.roller_events.next_modes` compiled by Numba (cached), for the step
+    hook and the stored run's diagnostics."""
+    from cpva_mbs.contact import roller_events
 
-        for name in ("pendulum_terms", "next_modes"):
+    if "pendulum_terms" not in _EVENT_KERNELS:
+        for name in ("pendulum_terms", "path_pendulum_terms", "next_modes"):
             _EVENT_KERNELS[name] = _njit(getattr(roller_events, name))
-    return _EVENT_KERNELS["pendulum_terms"], _EVENT_KERNELS["next_modes"]
+    terms = {roller_events.CIRCULAR: _EVENT_KERNELS["pendulum_terms"],
+             roller_events.CURVED: _EVENT_KERNELS["path_pendulum_terms"]}
+    return terms, _EVENT_KERNELS["next_modes"]
 
 
 class CompiledAccelerations:
@@ -295,7 +298,10 @@ class CompiledAccelerations:
                 table[r, : len(c), j] = c
                 table[r + 3, : len(c) - 1, j] = c[1:] * np.arange(1, len(c))
         self.events = events
-        self.ev_params = (np.array([e.parameters for e in events], float) if events else np.zeros((0, 1)))
+        width = max((len(e.parameters) for e in events), default=1)  # circular and curved slots, padded
+        self.ev_params = np.zeros((len(events), width))
+        for k, e in enumerate(events):
+            self.ev_params[k, :len(e.parameters)] = e.parameters
         self.ev_modes = np.zeros((len(events), 2), np.int64)
         from cpva_mbs.contact.roller_events import AUX
 
@@ -307,7 +313,8 @@ class CompiledAccelerations:
                       np.array(axial, np.int64), cr, m_inv, u, float(cr @ u))
         if events:
             self._args += (np.array([e.coordinates for e in events], np.int64).reshape(len(events), 5),
-                           self.ev_params, self.ev_modes, np.array([e.scale for e in events], float), self.ev_aux)
+                           self.ev_params, self.ev_modes, np.array([e.scale for e in events], float), self.ev_aux,
+                           np.array([e.kind for e in events], np.int64))
             self._kernel = _compiled_event_kernel()
         else:
             self._kernel = _compiled_kernel()

@@ -397,25 +397,26 @@ class _EventStepper:
             idx = body.coordinates
             u = np.array([q[i] for i in idx])
             du = np.array([v[i] for i in idx])
-            p = body.parameters
-            self.terms(u, du, w, p, body.modes, self.u0, self.u1, body.aux)
+            p, terms = body.parameters, self.terms[body.kind]
+            terms(u, du, w, p, body.modes, self.u0, self.u1, body.aux)
             project = self.next_modes(body.modes, body.aux, w_t, self.step, p[self.ev.P_MUS], p[self.ev.P_MUD], self.new)
             body.modes[:] = self.new
             if project:
-                du_new = self._project(u, du, p, body.modes)
+                du_new = self._project(u, du, p, body.modes, body.kind)
                 changes = changes or {}
                 for i, value in zip(idx, du_new):
                     changes[i] = float(value)
-                self.terms(u, du_new, w, p, body.modes, self.u0, self.u1, body.aux)
+                terms(u, du_new, w, p, body.modes, self.u0, self.u1, body.aux)
             row.append(tuple(int(m) for m in body.modes))
         if not self.history or self.history[-1][1] != row:
             self.history.append((float(t), row))
         return changes
 
-    def _project(self, u, du, p, modes):
+    def _project(self, u, du, p, modes, kind):
         """Rates with the slip of every rolling roller zeroed by the smallest impulse in the
         pendulum's kinetic metric: du - C^-1 A^T (A C^-1 A^T)^-1 A du."""
-        rows = [self.ev.slip_row(u, p, j) for j in range(2) if modes[j] == self.ev.ROLLING]
+        row = self.ev.path_slip_row if kind == self.ev.CURVED else self.ev.slip_row
+        rows = [row(u, p, j) for j in range(2) if modes[j] == self.ev.ROLLING]
         if not rows:
             return du
         a = np.array(rows)
@@ -443,10 +444,10 @@ class _EventStepper:
         for k, body in enumerate(self.bodies):
             idx = list(body.coordinates)
             values = np.empty((len(t), 2, 7))
-            p = body.parameters
+            p, terms = body.parameters, self.terms[body.kind]
             for i in range(len(t)):
                 mode[:] = modes[i, k]
-                self.terms(q[i, idx], q_t[i, idx], w[i], p, mode, self.u0, self.u1, aux)
+                terms(q[i, idx], q_t[i, idx], w[i], p, mode, self.u0, self.u1, aux)
                 for j in range(2):
                     b = j * self.ev.AUX
                     friction = -(aux[b + 5] - aux[b + 6] * w_t[i]) if mode[j] == self.ev.ROLLING else aux[b + 4]

@@ -198,19 +198,19 @@ class RollerPathGroup(RollingThenPenalty, AbsorberGroup):
     contact: ContactParameters = field(default_factory=ContactParameters.paper)
     friction: FrictionParameters = field(default_factory=FrictionParameters.paper)
     max_penetration: float = 1e-4
+    event_model: str = "events"
     _cache: dict = field(default_factory=dict, init=False, repr=False, compare=False, hash=False)
 
-    CONTACT_MODELS: ClassVar[tuple[str, ...]] = tuple(m for m in CONTACT_MODELS if m != "events")
+    CONTACT_MODELS: ClassVar[tuple[str, ...]] = CONTACT_MODELS
     """``"rolling"`` (the default): ideal rolling, one coordinate per pendulum, contact forces
-    recovered from the motion (:mod:`cpva_mbs.contact.rolling_path`); ``"penalty"``: rollers
-    held by penalty contact and stick-slip friction (three coordinates per roller); ``"auto"``:
-    rolling, handing over mid-run to penalty contact while a roller would lift off, slide or
-    reach a slot end (:mod:`cpva_mbs.handover`). (No contact-event model: a roller path has
-    the penalty model only.)"""
-
-    event_model: ClassVar[str] = "penalty"
-    """The detailed model an ``"auto"`` run hands over to while rolling does not hold: the
-    penalty model, the only one this morphology has."""
+    recovered from the motion (:mod:`cpva_mbs.contact.rolling_path`); ``"events"``: the
+    contact-event model on the curved edges (:func:`cpva_mbs.contact.roller_events.path_pendulum_terms`);
+    ``"penalty"``: rollers held by penalty contact and stick-slip friction (three coordinates
+    per roller); ``"auto"``: rolling, handing over mid-run to :attr:`event_model` while a
+    roller would lift off, slide or reach a slot end (:mod:`cpva_mbs.handover`)."""
+    EVENT_MODELS: ClassVar[tuple[str, ...]] = ("events", "penalty")
+    EVENT_KIND: ClassVar[int] = 1
+    """Curved slots (:data:`cpva_mbs.contact.roller_events.CURVED`)."""
 
     ROLLING_MARGIN = 0.1
     """Fraction of ``max_travel`` beyond each slot end covered by the inertia fit, so that a
@@ -218,6 +218,7 @@ class RollerPathGroup(RollingThenPenalty, AbsorberGroup):
 
     def __post_init__(self) -> None:
         assign(self, "count", checks.integer(self.count, "count", minimum=1))
+        checks.string(self.event_model, "event_model", choices=self.EVENT_MODELS)
         assign(self, "mass", checks.number(self.mass, "mass", positive=True, unit="kg"))
         assign(self, "inertia", checks.number(self.inertia, "inertia", nonnegative=True, unit="kg m^2"))
         assign(self, "rho0", checks.number(self.rho0, "rho0", positive=True, unit="m"))
@@ -310,6 +311,7 @@ class RollerPathGroup(RollingThenPenalty, AbsorberGroup):
         r_inertia = sec.number("roller_inertia", 0.5 * r_mass * radius ** 2, nonnegative=True, unit="kg m^2")
         travel = sec.number("max_travel", positive=True, unit="m")
         contact_model = sec.string("contact_model", "rolling", choices=cls.CONTACT_MODELS)
+        event_model = sec.string("event_model", "events", choices=cls.EVENT_MODELS)
         clearance = sec.number("slot_clearance", 2e-5, nonnegative=True, unit="m")
         contact, friction = read_contact_friction(sec)
         max_pen = sec.number("max_penetration", 1e-4, positive=True, unit="m")
@@ -322,7 +324,7 @@ class RollerPathGroup(RollingThenPenalty, AbsorberGroup):
                              shape=shape, lam=lam, vertex_radius=vertex, tuning_order=order, mass_offset=offset,
                              simulate_each=each, angle_offset=math.radians(offset_deg), initial_swing=swing0,
                              contact_model=contact_model, damping=damping, slot_clearance=clearance,
-                             contact=contact, friction=friction, max_penetration=max_pen)
+                             contact=contact, friction=friction, max_penetration=max_pen, event_model=event_model)
 
     def to_dict(self) -> dict:
         """The group's ``[[absorbers]]`` table (``tuning_order`` or ``vertex_radius`` as given)."""
@@ -337,6 +339,8 @@ class RollerPathGroup(RollingThenPenalty, AbsorberGroup):
                "slot_clearance": self.slot_clearance,
                **contact_friction_tables(self.contact, self.friction),
                "max_penetration": self.max_penetration}
+        if self.event_model != "events":  # only when not the default
+            out["event_model"] = self.event_model
         return {k: v for k, v in out.items() if v is not None}
 
     # -- derived quantities --------------------------------------------------------------
@@ -527,6 +531,69 @@ class RollerPathGroup(RollingThenPenalty, AbsorberGroup):
             out.append((math.atan2(mid[1], mid[0]), math.hypot(*mid)))
         return out[0], out[1]
 
+    def event_parameters(self) -> np.ndarray:
+        """:func:`cpva_mbs.contact.roller_events.path_pendulum_parameters` of one pendulum, for the
+        curved-slot contact-event kernel (``contact_model = "events"``). Pendulum frame: radial line +y; roller A's centre turns about
+        the vertex centre shifted by ``+h e_t = (-h, 0)``, B's by ``(h, 0)``, both edges'
+        ``phi = 0`` along +y; the central pose (``gamma = 0``) has the rollers at
+        ``(-+h, R0)`` and G at ``(0, R0 - d)``; roller_slot's Baumgarte rate."""
+        from cpva_mbs.contact.roller_events import path_pendulum_parameters
+        from cpva_mbs.morphologies.roller_slot import RollerSlotGroup
+
+        c0, h, r0 = self.vertex_centre(), self.half_spacing, self.vertex_radius_value
+        a, b, g = np.array([-h, r0]), np.array([h, r0]), np.array([0.0, r0 - self.mass_offset])
+        ends = self.cap_centres()
+        return path_pendulum_parameters(
+            radius_series=self.polar_edge().radius, axis_angles=(0.5 * math.pi, 0.5 * math.pi), cap_ends_a=ends,
+            cap_ends_b=ends, body_mass=self.mass, body_inertia=self.inertia, roller_mass=self.roller_mass,
+            roller_inertia=self.roller_inertia, roller_radius=self.roller_radius, clearance=self.slot_clearance,
+            a0=c0 + np.array([-h, 0.0]), b0=c0 + np.array([h, 0.0]), arm_b=b - a, arm_g=g - a,
+            contact=self.contact, friction=self.friction, baumgarte=RollerSlotGroup.BAUMGARTE_RATE)
+
+    # -- the contact-event model's hooks (RollingThenPenalty.build_event_pendulum) ----------
+    def _chain_geometry(self):
+        """The penalty chains' centres (roller A's vertex centre shifted by ``(-h, 0)``, B's by
+        ``(h, 0)``), the central pose's roller centres ``(-+h, R0)`` and the chains' joint
+        rotations (pi/2: ``phi = 0`` along the radial line), pendulum frame, m and rad."""
+        c0, h, r0 = self.vertex_centre(), self.half_spacing, self.vertex_radius_value
+        return (c0 + np.array([-h, 0.0]), c0 + np.array([h, 0.0]), np.array([-h, r0]), np.array([h, r0]),
+                0.5 * math.pi, 0.5 * math.pi)
+
+    def event_start(self, name: str, delta0: float) -> dict:
+        """The penalty model's links of pendulum ``name`` at the start (:meth:`_build_penalty`:
+        on the path at arc length ``initial_swing``, both rollers pressed in by ``delta0`` m)."""
+        edge = self.polar_edge()
+        v0 = self.path().point(self.initial_swing) - self.vertex_centre()
+        phi0 = math.atan2(-v0[0], v0[1])
+        g0 = float(edge.slope_at(phi0)) / float(edge.radius_at(phi0))
+        rho = float(edge.radius_at(phi0)) + delta0 * math.sqrt(1.0 + g0 * g0)
+        return {f"{name}.phiA": (phi0, 0.0), f"{name}.rhoA": (rho, 0.0), f"{name}.rollerA": (0.0, 0.0),
+                f"{name}.body": (-phi0, 0.0), f"{name}.phiB": (phi0, 0.0), f"{name}.rhoB": (rho, 0.0),
+                f"{name}.rollerB": (0.0, 0.0)}
+
+    def outer_penetration(self, xm, j: int, x, y):
+        """Roller ``j``'s penetration into its curved outer edge (m) with its centre at ``(x, y)``:
+        ``(rho - R(phi)) cos(delta)`` as the penalty model's."""
+        a0, b0, *_ = self._chain_geometry()
+        cx, cy = (a0, b0)[j]
+        edge = self.polar_edge()
+        phi = xm.atan2(y - cy, x - cx) - 0.5 * math.pi
+        rho = xm.sqrt((x - cx) ** 2 + (y - cy) ** 2)
+        return (rho - edge.radius_at(phi)) * edge.inverse_norm_at(phi)
+
+    def slip_coordinate(self, phi, psi):
+        """A roller's slip coordinate S(phi) + r (phi + psi) (m; S the edge's arc length)."""
+        return self.polar_edge().arc_length_at(phi) + self.roller_radius * (phi + psi)
+
+    def event_travel_bounds(self) -> tuple[float, float]:
+        """The travel of roller A's chain angle (rad): the polar angles of the caps' centres."""
+        (lo, _), (hi, _) = self.cap_centres()
+        return lo, hi
+
+    def event_swing_scale(self) -> float:
+        """The swing per metre of roller A's centre along its path at the vertex: 1 (m of arc)."""
+        return 1.0
+
     def static_loads(self, speed: float) -> tuple[float, float]:
         """Static penetration ``delta`` (m) and normal force per roller (N) of a pendulum at
         rest in its central pose at rotor speed ``speed`` (rad/s): both contact normals are the
@@ -560,10 +627,13 @@ class RollerPathGroup(RollingThenPenalty, AbsorberGroup):
         scale = 1.0 if self.simulate_each else float(self.count)
         if not self.simulate_each:
             angles = angles[:1]
-        if self.contact_model == "penalty":
+        if self.contact_model in ("penalty", "events"):
             delta0, _ = self.static_loads(carrier_speed(tree, mount))
             for k, angle in enumerate(angles):
-                self._build_penalty(tree, mount, f"{label}.{k}", angle, scale, delta0)
+                if self.contact_model == "events":
+                    self.build_event_pendulum(tree, mount, f"{label}.{k}", scale, delta0)
+                else:
+                    self._build_penalty(tree, mount, f"{label}.{k}", angle, scale, delta0)
             return
         base = self.rolling_inertia()
         inertia = InertiaPolynomials(base.lo, base.hi,

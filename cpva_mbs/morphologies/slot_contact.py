@@ -135,6 +135,133 @@ class RollingThenPenalty:
         y = min(max(-float(tangential_force) / (f.static * float(normal_force)), -1.0), 1.0)
         return 2.0 * f.max_stiction_deformation * math.sin(math.asin(y) / 3.0)
 
+    # -- the contact-event model, shared by the roller groups ------------------------------
+    EVENT_LINKS = ("X", "Y", "gamma", "spinA", "spinB")
+    """Suffixes of the event model's coordinates: roller A's centre (m), the body's rotation
+    and each roller's spin relative to the rotor (rad)."""
+    BAUMGARTE_RATE = 2000.0
+    """1/s: a rolling roller's slip drift decays at this rate (the constraint is held on the
+    accelerations; ~20 explicit steps)."""
+
+    def build_event_pendulum(self, tree, mount: int, name: str, scale: float, delta0: float) -> None:
+        """One contact-event pendulum (:class:`cpva_mbs.mechanics.EventBody`): five massless
+        coordinates on the carrier, started where the penalty model starts
+        (:meth:`event_start`), the group's ``event_parameters`` and ``EVENT_KIND``; a
+        penetration beyond ``max_penetration`` into an outer edge fails the run; the swing
+        channel is link A's travel linearised about the central pose (exact in the results of
+        ``simulate``, which keep the penalty model's layout)."""
+        from cpva_mbs.mechanics import Channel, EventBody, Link
+
+        start = self.penalty_to_events(name, self.event_start(name, delta0))
+        index = []
+        for suffix in self.EVENT_LINKS:
+            q0, v0 = start[f"{name}.{suffix}"]
+            index.append(tree.add_link(Link(f"{name}.{suffix}", mount, "revolute_z", (0.0, 0.0), 0.0, (0.0, 0.0), 0.0,
+                                            q0=q0, v0=v0)))
+        body = EventBody(name, tree.channels["rotor"].terms, tuple(index), self.event_parameters(), scale,
+                         np.zeros(2, np.int64), kind=self.EVENT_KIND)
+        tree.event_bodies.append(body)
+        for roller in "AB":
+            tree.groups.setdefault("rollers", []).append(f"{name}.{roller}")
+        _, _, _, _, th_a, _ = self._chain_geometry()
+        t_a = np.array([-math.sin(th_a), math.cos(th_a)]) * self.event_swing_scale()
+        tree.add_channel(name, Channel(((index[0], float(t_a[0])), (index[1], float(t_a[1])))), role="swing")
+        bound = self.max_penetration
+        ix, iy, ig = index[0], index[1], index[2]
+        _, _, A, B, _, _ = self._chain_geometry()
+        arm = B - A
+
+        def centre(xm, q, j):
+            if j == 0:
+                return q[ix], q[iy]
+            c, s_ = xm.cos(q[ig]), xm.sin(q[ig])
+            return q[ix] + c * arm[0] - s_ * arm[1], q[iy] + s_ * arm[0] + c * arm[1]
+
+        for j, tag in enumerate("AB"):
+            def outer(xm, t, q, q_t, j=j):
+                return self.outer_penetration(xm, j, *centre(xm, q, j)) - bound
+
+            tree.checks.append((f"{name}.{tag}: penetration {{value:.3g}} m beyond max_penetration = {bound:g} m into "
+                                f"the outer edge at t = {{time:.6g}} s (roller leaving its slot, or contact too soft)",
+                                outer))
+        tree.handback[name] = [lambda xm, t, q, q_t, body=body: self.events_rolling_margin(body, q)]
+
+    def events_rolling_margin(self, body, q) -> float:
+        """> 0 when ideal rolling would hold again for the event pendulum ``body`` (its state
+        at the start of the current step, ``body.aux``/``body.modes``): both rollers rolling on
+        their outer edges (a normal force, clear of the caps and off the inner edges), friction
+        use below :attr:`HANDBACK_FRICTION_USE`, link A within :attr:`HANDBACK_TRAVEL` of its
+        travel; else -1."""
+        from cpva_mbs.contact.roller_events import AUX, ROLLING
+
+        aux, mu, clr = body.aux, self.friction.static, self.slot_clearance
+        for j in range(2):
+            b = j * AUX
+            if body.modes[j] != ROLLING or aux[b + 2] <= 0.0 or aux[b + 8] > 0.0 or aux[b] < -clr + 1e-12:
+                return -1.0
+            if abs(aux[b + 4]) >= self.HANDBACK_FRICTION_USE * mu * aux[b + 2]:
+                return -1.0
+        a0, _, _, _, th_a, _ = self._chain_geometry()
+        x, y = q[body.coordinates[0]], q[body.coordinates[1]]
+        phi = math.atan2(y - a0[1], x - a0[0]) - th_a
+        lo, hi = self.event_travel_bounds()
+        travel = phi / hi if phi >= 0.0 else phi / lo
+        return 1.0 if travel < self.HANDBACK_TRAVEL else -1.0
+
+
+    def penalty_to_events(self, name: str, links: dict) -> dict:
+        """The event model's state of pendulum ``name`` from the penalty model's
+        (``{link name: (q, v)}`` both): the same positions and rates in the other coordinates."""
+        a0, _, _, _, th_a, _ = self._chain_geometry()
+        phi, phi_t = links[f"{name}.phiA"]
+        rho, rho_t = links[f"{name}.rhoA"]
+        b, b_t = links[f"{name}.body"]
+        psi_a, psi_a_t = links[f"{name}.rollerA"]
+        phi_b, phi_b_t = links[f"{name}.phiB"]
+        psi_b, psi_b_t = links[f"{name}.rollerB"]
+        ang = th_a + phi
+        u, un = np.array([math.cos(ang), math.sin(ang)]), np.array([-math.sin(ang), math.cos(ang)])
+        c = a0 + rho * u
+        c_t = rho_t * u + rho * phi_t * un
+        return {f"{name}.X": (float(c[0]), float(c_t[0])), f"{name}.Y": (float(c[1]), float(c_t[1])),
+                f"{name}.gamma": (phi + b, phi_t + b_t), f"{name}.spinA": (phi + psi_a, phi_t + psi_a_t),
+                f"{name}.spinB": (phi_b + psi_b, phi_b_t + psi_b_t)}
+
+    def events_to_penalty(self, name: str, columns: dict) -> dict:
+        """The penalty model's coordinates of pendulum ``name`` (``{link name: (q, q_t, q_tt)}``,
+        arrays or floats) from the event model's, the inverse of :meth:`penalty_to_events`
+        (with the accelerations)."""
+        a0, b0, A, B, th_a, th_b = self._chain_geometry()
+        arm = B - A
+        x, y, gam, sa, sb = (columns[f"{name}.{k}"] for k in self.EVENT_LINKS)
+        cg, sg = np.cos(gam[0]), np.sin(gam[0])
+        rb = (cg * arm[0] - sg * arm[1], sg * arm[0] + cg * arm[1])
+        jrb = (-rb[1], rb[0])
+        # roller centres relative to their slot centres, with rates and accelerations
+        da = (x[0] - a0[0], y[0] - a0[1]), (x[1], y[1]), (x[2], y[2])
+        db = ((x[0] + rb[0] - b0[0], y[0] + rb[1] - b0[1]),
+              (x[1] + gam[1] * jrb[0], y[1] + gam[1] * jrb[1]),
+              (x[2] + gam[2] * jrb[0] - gam[1] ** 2 * rb[0], y[2] + gam[2] * jrb[1] - gam[1] ** 2 * rb[1]))
+
+        def polar(d, theta):
+            (px, py), (vx, vy), (ax, ay) = d
+            rho = np.sqrt(px * px + py * py)
+            rho_t = (px * vx + py * vy) / rho
+            phi_t = (px * vy - py * vx) / rho**2
+            rho_tt = (px * ax + py * ay) / rho + (vx * vx + vy * vy - rho_t**2) / rho
+            phi_tt = (px * ay - py * ax) / rho**2 - 2.0 * rho_t * phi_t / rho
+            return (np.arctan2(py, px) - theta, phi_t, phi_tt), (rho, rho_t, rho_tt)
+
+        phi_a, rho_a = polar(da, th_a)
+        phi_b, rho_b = polar(db, th_b)
+
+        def minus(a, b):
+            return tuple(ai - bi for ai, bi in zip(a, b))
+
+        return {f"{name}.phiA": phi_a, f"{name}.rhoA": rho_a, f"{name}.rollerA": minus(sa, phi_a),
+                f"{name}.body": minus(gam, phi_a), f"{name}.phiB": phi_b, f"{name}.rhoB": rho_b,
+                f"{name}.rollerB": minus(sb, phi_b)}
+
     def pendulum_names(self, label: str) -> list[str]:
         """Names of the simulated pendula (their swing channels) of this group built as
         ``label``: one representative, or each with ``simulate_each``."""

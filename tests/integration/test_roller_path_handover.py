@@ -34,8 +34,8 @@ def _group(models_dir, shape):
     return group
 
 
-def _with(model, contact_model):
-    return replace(model, absorbers=tuple(g.with_contact_model(contact_model) for g in model.absorbers))
+def _with(model, contact_model, **fields):
+    return replace(model, absorbers=tuple(replace(g.with_contact_model(contact_model), **fields) for g in model.absorbers))
 
 
 def _rolling_tree(group):
@@ -315,7 +315,7 @@ def test_auto_hands_over_mid_run_at_the_slot_end(models_dir, shape, tmp_path):
         cm.simulate(_with(model, "rolling"), progress=False, step=step)
     assert info.value.violation["condition"] == "slot_travel"
     rolling_only = info.value.partial
-    run = cm.simulate(_with(model, "auto"), progress=False, step=step)
+    run = cm.simulate(_with(model, "auto", event_model="penalty"), progress=False, step=step)
     assert run.meta["contact_models"] == ["rolling+penalty"]
     first = run.meta["handovers"][0]
     assert first["condition"] == "slot_travel" and first["pendulum"] == NAME
@@ -366,7 +366,7 @@ def test_penalty_hands_back_to_rolling_once_rolling_holds(models_dir, monkeypatc
         return found
 
     monkeypatch.setattr(roller_path._PathRollingContact, "check", forced)
-    run = cm.simulate(_with(model, "auto"), progress=False, step=1e-3)
+    run = cm.simulate(_with(model, "auto", event_model="penalty"), progress=False, step=1e-3)
     moves = [(h["from"], h["to"]) for h in run.meta["handovers"]]
     assert moves[:2] == [("rolling", "penalty"), ("penalty", "rolling")], run.meta["handovers"]
     back = run.meta["handovers"][1]["time_s"]
