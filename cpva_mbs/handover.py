@@ -28,6 +28,7 @@ import dataclasses
 import math
 import numpy as np
 
+from cpva_mbs.errors import ModelError
 from cpva_mbs.exudyn_adapter import RawSolution, evaluate_diagnostics, solve
 from cpva_mbs.stepping import default_step, model_solver
 
@@ -43,6 +44,10 @@ wastes at most the rest of its chunk."""
 MONITOR_STEPS = 5
 """Penalty steps between two evaluations of the rolling conditions."""
 
+
+EVENT_ROTORS = ("rigid", "dmf")
+"""Rotor types the contact-event model runs on (every link turning about the axis: the
+eliminated ODE)."""
 
 EVENT_SOLVER = "rk44"
 """The explicit solver of the event model's stretches (its step resolves the normal contact
@@ -68,6 +73,12 @@ def run_hybrid(model, *, end_time: float, step: float | None, progress=None):
                if getattr(group, "contact_model", None) in ("auto", "events")]
     auto = [g for g in managed if model.absorbers[g].contact_model == "auto"]
     detailed = {g: (model.absorbers[g].event_model if g in auto else "events") for g in managed}
+    for g in managed:
+        if detailed[g] == "events" and model.rotor.type not in EVENT_ROTORS:
+            which = "event_model" if g in auto else "contact_model"
+            raise ModelError(f"the contact-event model runs with the rotor in one explicit ODE, on a rigid or DMF "
+                             f"rotor only, not on a {model.rotor.type!r} rotor: give {which} = 'penalty'",
+                             source=model.path, field=f"absorbers[{g}].{which}")
     variant = {g: {m: model.absorbers[g].with_contact_model(m) for m in {"rolling", "penalty", detailed[g]}}
                for g in managed}
     mode = {g: ("rolling" if g in auto else "events") for g in managed}
