@@ -63,3 +63,16 @@ def test_api_doc_operating_range_block_runs(tmp_path, monkeypatch):
     # at full load CONV-CS reaches its slot end at 700 rpm, not at 3000 rpm (docs/results.md table)
     assert list(omap.saturation_speed("CONV-CS")) == [700.0]
     assert namespace["half"].excitation.amplitudes_at(1500.0)[0] < namespace["engine"].excitation.amplitudes_at(1500.0)[0]
+
+
+def test_api_doc_contact_events_block_runs(monkeypatch):
+    """The slip scenario's hand-over and back, the slide of roller B (about 0.6 ms) and the
+    paper law's restitution at 0.2 m/s on 0.36 kg (docs/results.md, contact.impact)."""
+    matplotlib.use("Agg")
+    block = _python_block("docs/api.md", "## Contact events")
+    monkeypatch.chdir(ROOT)
+    namespace = _run(block)
+    assert [(h["from"], h["to"]) for h in namespace["run"].meta["handovers"]] == [("rolling", "events"),
+                                                                                ("events", "rolling")]
+    assert 3e-4 < namespace["sliding"] < 1e-3
+    assert [(h["from"], h["to"]) for h in namespace["reference"].meta["handovers"]][0] == ("rolling", "penalty")
