@@ -101,11 +101,13 @@ class RollingThenPenalty:
     """... and its travel below this fraction of the way to the slot ends, so that the rolling
     model does not meet its own limits (friction use 1, travel 1) straight away."""
 
-    CONTACT_STEPS_PER_PERIOD = 12
+    CONTACT_STEPS_PER_PERIOD = 16
     """Steps per period of the pendulum's normal contact mode (the body on its two rollers'
-    edge stiffness, linearised at the static load) that the penalty model takes while it
-    simulates contact events mid-run (:meth:`event_step`): impacts, lift-off and landings are
-    that mode's motion."""
+    edge stiffness, linearised at the static load) that the detailed models take while they
+    simulate contact events mid-run (:meth:`event_step`): impacts, lift-off and landings are
+    that mode's motion. Measured on the first end-cap strike of the saturation scenario
+    (models/contact_events, the ramp cut to 0.05 s): roller A's peak force is 803.4 N at 16,
+    802.7 N at 32 and 803.2 N at 48 steps (0.1 %), but 788.9 N at 12 (1.8 % low)."""
 
     def event_step(self, speed: float) -> float:
         """Step (s) of the penalty model's stretches within an ``"auto"`` run at rotor speed

@@ -64,9 +64,9 @@ def test_first_end_cap_strike_matches_the_penalty_model(models_dir):
     are reached at 0.08 s): the first strike of each roller on its end cap, from ``auto``
     (rolling, then the event model) against the penalty model run on its own from t = 0 at the
     half the event model's step. The
-    approach speed (the travel speed into the cap) within 2 % (measured 0.1 %), and the peak
-    cap force within 2 % (measured 0.03 % and 0.45 % for rollers A and B against the reference
-    at half the step; 1.2 % and 2.5 % at the same step, 0.7 % and 0.1 % at a quarter). The
+    approach speed (the travel speed into the cap) within 2 % (measured 0.01 %), and the peak
+    cap force within 2 % (measured 0.44 % and 0.51 % for rollers A and B against the reference
+    at half the step; 0.95 % and 2.2 % at the same step, 0.32 % and 0.06 % at a quarter). The
     strikes start within one output step of each other."""
     model = _scenario(models_dir, "saturation", 0.09)
     model = replace(model, excitation=replace(model.excitation, ramp_time=0.05))
