@@ -233,7 +233,7 @@ class OperatingMapSpec:
         ``"stop"`` (default): a swing that reaches a slot end or a four-bar's usable range ends
         the run there and the point is reported *saturated* (roller slots run with the rolling
         model only). ``"simulate"``: roller slots keep their contact model (``"auto"`` hands
-        over mid-run to the contact-event model and simulates the end-cap strikes, about 3 s
+        over mid-run to the contact-event model and simulates the end-cap strikes, about 4 s
         of wall per simulated second while they last).
     """
 
