@@ -92,7 +92,6 @@ def run_hybrid(model, *, end_time: float, step: float | None, progress=None):
     canonical = model_for({g: "penalty" for g in managed})
     canon_tree = canonical.build_tree()
     names = [link.name for link in canon_tree.links]
-    all_rolling = model_for({g: ("rolling" if g in auto else "events") for g in managed})
     grid = step if step is not None else (model.simulation.step or default_step(model_for({g: "rolling" for g in managed})))
     # the detailed stretches resolve the contact's normal mode (impacts, lift-off, landings),
     # with a whole number of steps per output sample
@@ -218,7 +217,6 @@ def run_hybrid(model, *, end_time: float, step: float | None, progress=None):
             chunk = FIRST_CHUNK
         else:
             chunk *= 2.0
-    del all_rolling
     raw = _join(pieces, canon_tree, names, failure, segments)
     return canonical, canon_tree, raw, {"handovers": handovers, "segments": segments}
 

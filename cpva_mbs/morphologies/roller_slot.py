@@ -69,7 +69,6 @@ from cpva_mbs.morphologies.trapezoidal import (
     FIT_LIMIT,
     TrapezoidalGroup,
     check_trapezoid_angles,
-    inertia_functions,
     trapezoid_fields,
 )
 from cpva_mbs.options import CONTACT_MODELS

@@ -601,7 +601,7 @@ def _slips(slip_a, slip_b):
 
 
 def test_next_modes_sliding_to_rolling():
-    h, mu_d = 1e-6, 0.2  # mu_d F_n h = 2e-5 N s; stopping impulse |slip| m_slip
+    h = 1e-6  # mu_d F_n h = 2e-5 N s (_next's mu_d = 0.2, F_n = 100 N); stopping impulse |slip| m_slip
     # keeps sliding: |slip| m = 5e-4 > 2e-5
     assert _next((SPOS, SNEG), _slips(0.5, -0.5), step=h) == ((SPOS, SNEG), 0)
     # stops within the step: 1e-2 * 1e-3 = 1e-5 <= 2e-5 -> rolls, its slip projected (bit j)
