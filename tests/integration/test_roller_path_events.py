@@ -27,12 +27,13 @@ from cpva_mbs.contact import roller_events as ev
 from cpva_mbs.contact import roller_events as pe  # the curved-slot kernels' names
 from cpva_mbs.contact.normal import ContactParameters, normal_force
 from cpva_mbs.xmath import PYMATH
+from tests.event_pendulum import (_along, _perp, centre_jacobian, convective, kinetic_energy, mass, positions,
+                                  velocities)
 
 ROOT = Path(__file__).resolve().parents[2]
 MODEL = ROOT / "models" / "robust_design" / "rp_tautochrone_order1.toml"
 CIRCLE_MODEL = ROOT / "models" / "cirelli_morphologies" / "cs_conv_order1.toml"
 SPEED = 875.0 * math.pi / 30.0
-H_CS = 1e-20
 ROLL, SPOS, SNEG, LIFT = ev.ROLLING, ev.SLIDING_POSITIVE, ev.SLIDING_NEGATIVE, ev.LIFTED
 
 
@@ -62,65 +63,8 @@ class Geo:
         return np.polynomial.polynomial.polyval(phi, self.dseries)
 
 
-def _rot(gam, v):
-    c, s = np.cos(gam), np.sin(gam)
-    return np.array([c * v[0] - s * v[1], s * v[0] + c * v[1]])
-
-
-def _perp(v):
-    return np.array([-v[1], v[0]])
-
-
 def _unit(angle):
     return np.array([np.cos(angle), np.sin(angle)])
-
-
-def positions(geo, q):
-    ca = np.array([q[1], q[2]])
-    return ca, ca + _rot(q[3], geo.b), ca + _rot(q[3], geo.g)
-
-
-def velocities(geo, q, qd):
-    va = np.array([qd[1], qd[2]])
-    return va, va + qd[3] * _perp(_rot(q[3], geo.b)), va + qd[3] * _perp(_rot(q[3], geo.g))
-
-
-def centre_jacobian(geo, q, j):
-    out = np.zeros((2, 6), dtype=np.result_type(q, float))
-    out[0, 1] = out[1, 2] = 1.0
-    if j == 1:
-        out[:, 3] = _perp(_rot(q[3], geo.b))
-    return out
-
-
-def kinetic_energy(geo, q, qd):
-    w = qd[0]
-    t = 0.5 * geo.J * w * w
-    for m, p, v in zip((geo.mr, geo.mr, geo.mg), positions(geo, q), velocities(geo, q, qd)):
-        va = v + w * _perp(p)
-        t = t + 0.5 * m * (va[0] * va[0] + va[1] * va[1])
-    return t + 0.5 * geo.ig * (w + qd[3]) ** 2 + 0.5 * geo.ir * ((w + qd[4]) ** 2 + (w + qd[5]) ** 2)
-
-
-def mass(geo, q):
-    e = np.eye(6)
-    t1 = [kinetic_energy(geo, q, e[i]) for i in range(6)]
-    m = np.zeros((6, 6), dtype=np.result_type(q, float))
-    for i in range(6):
-        m[i, i] = 2.0 * t1[i]
-        for k in range(i + 1, 6):
-            m[i, k] = m[k, i] = kinetic_energy(geo, q, e[i] + e[k]) - t1[i] - t1[k]
-    return m
-
-
-def convective(geo, q, qd):
-    dm = np.imag(mass(geo, q + 1j * H_CS * qd) @ qd) / H_CS
-    dtdq = np.array([np.imag(kinetic_energy(geo, q + 1j * H_CS * e, qd)) / H_CS for e in np.eye(6)])
-    return dm - dtdq
-
-
-def _along(f, q, qd):
-    return np.imag(f(q + 1j * H_CS * qd)) / H_CS
 
 
 def polar(geo, q, j):
