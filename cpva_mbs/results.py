@@ -43,7 +43,7 @@ from cpva_mbs.signals import base_order, line_spectrum, steady_window
 
 FORMAT_VERSION = 2
 """2: compact histories (``meta["history"]``), an optional ``extra_time``; version-1 files
-(full histories, before compaction existed) still load."""
+(full histories only) load too."""
 
 READABLE_VERSIONS = (1, 2)
 

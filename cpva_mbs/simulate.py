@@ -241,7 +241,7 @@ def simulate_baseline(
     if store is not None:
         hit = store.get(key)
         if hit is not None:
-            hit = hit if full_history else hit.compact()  # a full file written before compaction existed
+            hit = hit if full_history else hit.compact()  # a stored full history (format version 1)
             hit.meta["cached"] = True
             return hit
     result = simulate(base, end_time=end_time, step=step, solver=solver, progress=progress, full_history=full_history)

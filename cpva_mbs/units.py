@@ -25,7 +25,7 @@ MM_TO_M = 1e-3
 
 def rpm_to_rad_s(speed_rpm: float) -> float:
     """Speed in rad/s of ``speed_rpm`` (rpm)."""
-    return speed_rpm * math.pi / 30.0  # kept as written since the first release: bit-identical results
+    return speed_rpm * math.pi / 30.0  # this order of operations: stored results depend on it to the bit
 
 
 def rad_s_to_rpm(speed: float) -> float:

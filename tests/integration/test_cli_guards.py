@@ -1,6 +1,6 @@
-"""The command line refuses before running what it cannot do well (issue 12, items 3, 4 and
-6): runs beyond the size limits, steps above the Nyquist limit, unwritable --out/--cache,
-windows inside the excitation ramp; it exits 130 on Ctrl-C naming the partial result, flags
+"""The command line refuses before running what it cannot do well: runs beyond the size
+limits, steps above the Nyquist limit, unwritable --out/--cache, windows inside the excitation
+ramp; it exits 130 on Ctrl-C naming the partial result, flags
 a whirling pendulum and never writes NaN into JSON. Every error is one line, no traceback."""
 from __future__ import annotations
 

@@ -35,7 +35,7 @@ BASELINE = FOLDER / "startup_baseline.toml"
 CPVA = FOLDER / "startup_cpva.toml"
 INDEPENDENT_HZ = [(0.0, 0.005), (3.77, 0.005), (279, 0.5), (470, 0.5), (973, 0.5), (1562, 0.5), (2171, 0.5),
                   (2598, 0.5)]
-"""An independent torsional library's natural frequencies of the baseline chain (issue 12),
+"""An independent torsional library's natural frequencies of the baseline chain,
 each with half a unit of its last printed digit."""
 README_HZ = ("0", "3.77", "279.4", "470.1", "972.6", "1562", "2171", "2598")
 """The README's printed modes of the baseline chain (section "DMF driveline start-up"), Hz."""
