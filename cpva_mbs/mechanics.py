@@ -14,6 +14,8 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Callable, Literal, Sequence
 
+from cpva_mbs.xmath import cubic_step
+
 JointType = Literal["revolute_z", "prismatic_x", "prismatic_y"]
 
 ForceKernel = Callable[..., Sequence[tuple[int, object]]]
@@ -170,10 +172,16 @@ class InertiaPolynomials:
 
     def eliminated(self, *, tolerance: float = 1e-10, max_degree: int = 60) -> "EliminatedBody":
         """The body's equations solved for its own acceleration (:class:`EliminatedBody`),
-        fitted once and cached."""
+        fitted once per process for equal polynomials (a hand-over rebuilds its trees)."""
         cached = getattr(self, "_eliminated", None)
         if cached is None:
-            cached = EliminatedBody.fit(self, tolerance=tolerance, max_degree=max_degree)
+            key = (self.lo, self.hi, self.coefficients, tolerance, max_degree)
+            cached = _ELIMINATED.get(key)
+            if cached is None:
+                cached = EliminatedBody.fit(self, tolerance=tolerance, max_degree=max_degree)
+                if len(_ELIMINATED) >= 256:  # a bound for long sweeps in one process
+                    _ELIMINATED.clear()
+                _ELIMINATED[key] = cached
             object.__setattr__(self, "_eliminated", cached)
         return cached
 
@@ -182,6 +190,10 @@ class InertiaPolynomials:
         speed (potential -1/2 A w^2), valid when s = 0 is the central pose."""
         a2 = 2.0 * self.coefficients[0][2]
         return -a2 / (2.0 * self.coefficients[2][0])
+
+
+_ELIMINATED: dict = {}
+"""The fitted :class:`EliminatedBody` of each body's polynomials (and the fit's settings)."""
 
 
 def horner(coefficients, s):
@@ -399,6 +411,44 @@ class DiscreteState:
     def __post_init__(self) -> None:
         if self.current is None:
             self.current = self.initial
+
+
+@dataclass(frozen=True)
+class SineTorque:
+    """A force kernel (:data:`ForceKernel`) that is also data: the ramped sum of sines
+    T(t) = S(t) sum_i T_i sin(n_i x + phi_i) (N m) on ``coordinate``, with x = ``speed`` t
+    (rad/s times s) or, with ``angle``, the coordinate itself (rad), and S the cubic step from
+    0 at t = 0 to 1 at ``ramp_time`` (s; none when 0). A solver adapter may evaluate it in
+    compiled code from these fields (:meth:`packed`) instead of calling it."""
+
+    coordinate: int
+    orders: tuple[float, ...]
+    amplitudes: tuple[float, ...]  # N m
+    phases: tuple[float, ...]  # rad
+    speed: float  # rad/s
+    ramp_time: float  # s
+    angle: bool = False
+
+    def __call__(self, xm, t, q, q_t):
+        base = q[self.coordinate] if self.angle else self.speed * t
+        total = xm.real(0.0)
+        for order, amplitude, phase in zip(self.orders, self.amplitudes, self.phases):
+            total = total + amplitude * xm.sin(order * base + phase)
+        if self.ramp_time > 0:
+            total = cubic_step(xm, t, 0.0, xm.real(0.0), self.ramp_time, xm.real(1.0)) * total
+        return [(self.coordinate, total)]
+
+    def packed(self):
+        """The fields as one float array: [coordinate, angle (0/1), speed, ramp_time, count,
+        orders..., amplitudes..., phases...]."""
+        import numpy as np
+
+        return np.array([self.coordinate, float(self.angle), self.speed, self.ramp_time, len(self.orders),
+                         *self.orders, *self.amplitudes, *self.phases], float)
+
+
+NO_SINE_TORQUE = (-1.0,)
+"""The :meth:`SineTorque.packed` of no torque (a negative coordinate)."""
 
 
 @dataclass

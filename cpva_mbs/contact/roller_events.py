@@ -333,6 +333,7 @@ def slip_row(u, p, j):
     return row
 
 
+@register_jitable
 def mass_matrix(u, p):
     """The pendulum's relative mass matrix ``C`` (5 x 5, kg and kg m^2) at pose ``u``."""
     gam = u[2]
@@ -613,15 +614,113 @@ def path_slip_row(u, p, j):
     return row
 
 
-def carrier_accelerations(q, v, external, coords, table, carrier, axial, cr, m_inv, u, kappa,
+def step_modes(q, v, a, carrier, coords, p, kind, step, modes, aux, u, du, u0, u1, new):  # pragma: no cover
+    """The start-of-step update of one event pendulum (compiled by the adapter's step hook):
+    its terms at the step's start state (the tree's coordinates ``q``, rates ``v`` and
+    accelerations ``a``; its ``coords`` in them; ``carrier`` the carrier's rate row) into
+    ``aux``, and its rollers' next modes (:func:`next_modes`) into ``modes``. ``u``, ``du``,
+    ``u0``, ``u1``, ``new``: work arrays (5, 5, 5, 5, 2). When a roller starts to roll, its
+    slip is zeroed by the smallest impulse in the pendulum's kinetic metric (the carrier,
+    ~1e6 times the rollers' spin inertia, held): du - C^-1 A^T (A C^-1 A^T)^-1 A du over the
+    slip rows ``A`` of every rolling roller; ``du`` then holds those rates and ``aux`` the
+    terms at them. Returns the projection mask of :func:`next_modes` plus 4 when a mode
+    changed."""
+    w = 0.0
+    w_t = 0.0
+    for i in range(q.shape[0]):
+        w += carrier[i] * v[i]
+        w_t += carrier[i] * a[i]
+    for r in range(5):
+        u[r] = q[coords[r]]
+        du[r] = v[coords[r]]
+    if kind == CURVED:
+        path_pendulum_terms(u, du, w, p, modes, u0, u1, aux)
+    else:
+        pendulum_terms(u, du, w, p, modes, u0, u1, aux)
+    flags = next_modes(modes, aux, w_t, step, p[P_MUS], p[P_MUD], new)
+    for j in range(2):
+        if new[j] != modes[j]:
+            flags |= 4
+            modes[j] = new[j]
+    if flags & 3:
+        n_rows = 0
+        for j in range(2):
+            if modes[j] == ROLLING:
+                n_rows += 1
+        rows = np.empty((n_rows, 5))
+        k = 0
+        for j in range(2):
+            if modes[j] == ROLLING:
+                rows[k] = path_slip_row(u, p, j) if kind == CURVED else slip_row(u, p, j)
+                k += 1
+        cinv_at = np.linalg.solve(mass_matrix(u, p), np.ascontiguousarray(rows.T))
+        lam = np.linalg.solve(rows @ cinv_at, rows @ du)
+        du -= cinv_at @ lam
+        if kind == CURVED:
+            path_pendulum_terms(u, du, w, p, modes, u0, u1, aux)
+        else:
+            pendulum_terms(u, du, w, p, modes, u0, u1, aux)
+    return flags
+
+
+def sample_signals(q, q_t, w, w_t, modes, p, kind, out):  # pragma: no cover
+    """The per-roller contact signals of one event pendulum on stored samples (compiled by
+    the adapter): ``q``, ``q_t`` its coordinates and rates (samples x 5), ``w``, ``w_t`` the
+    carrier's rate and acceleration (rad/s, rad/s^2), ``modes`` (samples x 2) the modes in
+    force; into ``out`` (samples x 2 x 7): penetration (m), its rate (m/s), normal force (N),
+    slip velocity (m/s), tangential force (N; a rolling roller's the constraint's, at the
+    carrier's acceleration), cap penetration (m) and cap force (N)."""
+    u0, u1, aux = np.empty(5), np.empty(5), np.empty(2 * AUX)
+    u, du = np.empty(5), np.empty(5)
+    mode = np.empty(2, np.int64)
+    for i in range(q.shape[0]):
+        for r in range(5):
+            u[r], du[r] = q[i, r], q_t[i, r]
+        mode[0], mode[1] = modes[i, 0], modes[i, 1]
+        if kind == CURVED:
+            path_pendulum_terms(u, du, w[i], p, mode, u0, u1, aux)
+        else:
+            pendulum_terms(u, du, w[i], p, mode, u0, u1, aux)
+        for j in range(2):
+            b = j * AUX
+            friction = -(aux[b + 5] - aux[b + 6] * w_t[i]) if mode[j] == ROLLING else aux[b + 4]
+            out[i, j, 0], out[i, j, 1], out[i, j, 2], out[i, j, 3] = aux[b], aux[b + 1], aux[b + 2], aux[b + 3]
+            out[i, j, 4], out[i, j, 5], out[i, j, 6] = friction, aux[b + 8], aux[b + 9]
+
+
+@register_jitable
+def sine_torque(t, q, exc):
+    """The torque (N m) of a packed :class:`cpva_mbs.mechanics.SineTorque` (``exc``) at time
+    ``t`` (s) and coordinates ``q``: the same operations as its ``__call__``."""
+    count = int(exc[4])
+    base = q[int(exc[0])] if exc[1] != 0.0 else exc[2] * t
+    total = 0.0
+    for i in range(count):
+        total = total + exc[5 + count + i] * math.sin(exc[5 + i] * base + exc[5 + 2 * count + i])
+    ramp = exc[3]
+    if ramp > 0.0:
+        z = min(max(t / ramp, 0.0), 1.0)
+        total = (z * z * (3.0 - 2.0 * z)) * total
+    return total
+
+
+def carrier_accelerations(t, q, v, forces, damping, exc, coords, table, carrier, axial, cr, m_inv, u, kappa,
                           ev_coords, ev_params, ev_modes, ev_scale, ev_aux, ev_kind, out):  # pragma: no cover
     """The accelerations of a tree of axial links (the carrier), pose bodies and event
     pendula, into ``out``: :func:`cpva_mbs.exudyn_adapter.reduced._eliminated_kernel` (whose
     pose-body loops these are) with the event pendula (``ev_*``: coordinates, parameters, modes,
     scale, and their ``aux`` written here; ``ev_kind``: :data:`CIRCULAR` or :data:`CURVED`
     slots, each body's parameters padded to the longest) joining the carrier's elimination
-    through :func:`pendulum_terms` or :func:`path_pendulum_terms`. It lives beside the pendulum's equations so that Numba's disk cache,
+    through :func:`pendulum_terms` or :func:`path_pendulum_terms`; the generalised forces are
+    ``forces`` (the tree's Python force kernels), minus the links' viscous ``damping`` times
+    the rates, plus ``exc``, a packed :class:`cpva_mbs.mechanics.SineTorque` at time ``t`` (s;
+    none when ``exc[0] < 0``). It lives beside the pendulum's equations so that Numba's disk cache,
     which follows the file a compiled function is defined in, is renewed when they change."""
+    external = np.empty(q.shape[0])
+    for i in range(q.shape[0]):
+        external[i] = forces[i] - damping[i] * v[i]
+    if exc[0] >= 0.0:  # the excitation, compiled here rather than called from Python
+        external[int(exc[0])] += sine_torque(t, q, exc)
     n_bodies, degree = coords.shape[0], table.shape[1]
     w = 0.0
     for i in range(q.shape[0]):

@@ -27,7 +27,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from cpva_mbs.mechanics import TreeSystem
+from cpva_mbs.mechanics import NO_SINE_TORQUE, SineTorque, TreeSystem
 
 
 def _body_coordinates(tree: TreeSystem) -> set[int]:
@@ -241,18 +241,15 @@ def _compiled_event_kernel():
 
 
 def event_kernels():
-    """``({slot kind: terms}, next_modes)``: :func:`cpva_mbs.contact.roller_events.pendulum_terms`
-    (circular slots), :func:`~cpva_mbs.contact.roller_events.path_pendulum_terms` (curved) and
-    :func:`~cpva_mbs.contact.roller_events.next_modes` compiled by Numba (cached), for the step
-    hook and the stored run's diagnostics."""
+    """``(step_modes, sample_signals)``: :func:`cpva_mbs.contact.roller_events.step_modes` and
+    :func:`~cpva_mbs.contact.roller_events.sample_signals` compiled by Numba (cached), for the
+    step hook and the stored run's diagnostics."""
     from cpva_mbs.contact import roller_events
 
-    if "pendulum_terms" not in _EVENT_KERNELS:
-        for name in ("pendulum_terms", "path_pendulum_terms", "next_modes"):
+    if "step_modes" not in _EVENT_KERNELS:
+        for name in ("step_modes", "sample_signals"):
             _EVENT_KERNELS[name] = _njit(getattr(roller_events, name))
-    terms = {roller_events.CIRCULAR: _EVENT_KERNELS["pendulum_terms"],
-             roller_events.CURVED: _EVENT_KERNELS["path_pendulum_terms"]}
-    return terms, _EVENT_KERNELS["next_modes"]
+    return _EVENT_KERNELS["step_modes"], _EVENT_KERNELS["sample_signals"]
 
 
 class CompiledAccelerations:
@@ -277,6 +274,10 @@ class CompiledAccelerations:
         self._xm = PYMATH
         self._n = n = tree.size
         self._kernels = tuple(tree.forces)
+        self._exc = np.array(NO_SINE_TORQUE, float)
+        self._no_forces = np.zeros(n)
+        self._memo = None
+        self._no_forces.flags.writeable = False
         self._damping = np.array([link.damping for link in tree.links], float)
         axial = _axial(tree)
         assert axial is not None, "eligible() accepted a tree with a non-axial link"
@@ -316,6 +317,11 @@ class CompiledAccelerations:
                            self.ev_params, self.ev_modes, np.array([e.scale for e in events], float), self.ev_aux,
                            np.array([e.kind for e in events], np.int64))
             self._kernel = _compiled_event_kernel()
+            sines = [k for k in self._kernels if isinstance(k, SineTorque)]
+            if sines:  # the excitation is evaluated inside the compiled kernel
+                self._exc = sines[0].packed()
+                self._kernels = tuple(k for k in self._kernels if k is not sines[0])
+            self._args = (self._damping, self._exc) + self._args
         else:
             self._kernel = _compiled_kernel()
 
@@ -324,12 +330,39 @@ class CompiledAccelerations:
         rates ``q_t`` (sequences of floats)."""
         q = np.asarray(q, float)
         v = np.asarray(q_t, float)
-        external = -self._damping * v
-        if self._kernels:
-            ql, vl = q.tolist(), v.tolist()  # plain floats: the kernels' scalar arithmetic is cheaper
-            for kernel in self._kernels:
-                for index, value in kernel(self._xm, t, ql, vl):
-                    external[index] += value
         out = np.empty(self._n)
+        if self.events:
+            self._kernel(float(t), q, v, self._forces(t, q, v), *self._args, out)
+            return out
+        external = self._forces(t, q, v) - self._damping * v
         self._kernel(q, v, external, *self._args, out)
         return out
+
+    def exudyn_function(self, mbs, t: float, item_number: int, q, q_t) -> np.ndarray:
+        """:meth:`__call__` with the arguments of Exudyn's ``forceUserFunction`` (which passes
+        lists of floats). With event pendula, a call at the last call's time and state
+        returns its result: Exudyn's explicit solvers evaluate the end-of-step accelerations
+        and then the next step's first stage at the same point (one call in five for RK44).
+        The step hook calls :meth:`forget` when it changes a mode or a rate in between."""
+        memo = self._memo
+        if memo is not None and t == memo[0] and q == memo[1] and q_t == memo[2]:
+            return memo[3]
+        out = self(t, q, q_t)
+        if self.events:
+            self._memo = (t, q, q_t, out)
+        return out
+
+    def forget(self) -> None:
+        """Drop the remembered last call (:meth:`exudyn_function`)."""
+        self._memo = None
+
+    def _forces(self, t: float, q: np.ndarray, v: np.ndarray) -> np.ndarray:
+        """The Python force kernels' generalised forces (a shared zero vector when none)."""
+        if not self._kernels:
+            return self._no_forces
+        external = np.zeros(self._n)
+        ql, vl = q.tolist(), v.tolist()  # plain floats: the kernels' scalar arithmetic is cheaper
+        for kernel in self._kernels:
+            for index, value in kernel(self._xm, t, ql, vl):
+                external[index] += value
+        return external

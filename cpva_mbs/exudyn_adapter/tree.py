@@ -160,13 +160,8 @@ def _add_eliminated_ode(mbs, tree: TreeSystem, python: bool = False):
     )
     if python:
         rhs = CompiledAccelerations(tree)
-
-        def python_accelerations(mbs_, t, item_number, q, q_t):
-            return rhs(t, q, q_t)
-
-        python_accelerations.rhs = rhs
-        mbs.SetObjectParameter(obj, "forceUserFunction", python_accelerations)
-        return node, obj, python_accelerations
+        mbs.SetObjectParameter(obj, "forceUserFunction", rhs.exudyn_function)
+        return node, obj, rhs
     recorded = record_vector_function(
         mbs, obj, "forceUserFunction", lambda t, q, q_t: accelerations(SYMBOLIC, tree, t, q, q_t), n
     )
@@ -369,60 +364,45 @@ class _EventStepper:
     their kernel at the step's start state (``aux``), the rollers' next modes, and the velocity
     projection that zeroes the slip of a roller that starts to roll (a tangential impulse on
     the pendulum's own coordinates; the carrier, ~1e6 times the rollers' spin inertia, is
-    held). Keeps the modes' history for the stored run."""
+    held). Keeps the modes' history for the stored run; ``forget`` drops the right-hand
+    side's memo of its last call when a mode or a rate changes."""
 
-    def __init__(self, tree: TreeSystem, step: float):
+    def __init__(self, tree: TreeSystem, step: float, forget: Callable[[], None]):
         from cpva_mbs.contact import roller_events as ev
         from cpva_mbs.exudyn_adapter.reduced import event_kernels
 
         self.ev = ev
-        self.terms, self.next_modes = event_kernels()
+        self.step_modes, self.sample_signals = event_kernels()
         self.bodies = tree.event_bodies
         self.step = step
         carrier = np.zeros(tree.size)
         for i, c in self.bodies[0].carrier:
             carrier[i] += c
         self.carrier = carrier
-        self.u0, self.u1 = np.empty(5), np.empty(5)
-        self.new = np.empty(2, np.int64)
+        self.coords = [np.array(b.coordinates, np.int64) for b in self.bodies]
+        self.work = tuple(np.empty(5) for _ in range(4)) + (np.empty(2, np.int64),)
         self.history: list = []  # (t, [modes of every body]) in force from t on
+        self.forget = forget  # the right-hand side's memo of its last call, dropped on a change
 
-    def __call__(self, t: float, q, v, a) -> dict | None:
-        """``{coordinate: new rate}`` for the coordinates whose rates change now, or None."""
-        w = float(self.carrier @ v)
-        w_t = float(self.carrier @ a)
+    def __call__(self, t: float, q: np.ndarray, v: np.ndarray, a: np.ndarray) -> dict | None:
+        """``{coordinate: new rate}`` for the coordinates whose rates change now, or None
+        (``q``, ``v``, ``a``: the tree's coordinates, rates and accelerations, float arrays)."""
         changes = None
-        row = []
-        for body in self.bodies:
-            idx = body.coordinates
-            u = np.array([q[i] for i in idx])
-            du = np.array([v[i] for i in idx])
-            p, terms = body.parameters, self.terms[body.kind]
-            terms(u, du, w, p, body.modes, self.u0, self.u1, body.aux)
-            project = self.next_modes(body.modes, body.aux, w_t, self.step, p[self.ev.P_MUS], p[self.ev.P_MUD], self.new)
-            body.modes[:] = self.new
-            if project:
-                du_new = self._project(u, du, p, body.modes, body.kind)
+        changed = not self.history
+        for body, idx in zip(self.bodies, self.coords):
+            p = body.parameters
+            flags = self.step_modes(q, v, a, self.carrier, idx, p, body.kind, self.step, body.modes, body.aux,
+                                    *self.work)
+            if flags:
+                self.forget()
+            changed = changed or flags & 4
+            if flags & 3:  # the projected rates
                 changes = changes or {}
-                for i, value in zip(idx, du_new):
-                    changes[i] = float(value)
-                terms(u, du_new, w, p, body.modes, self.u0, self.u1, body.aux)
-            row.append(tuple(int(m) for m in body.modes))
-        if not self.history or self.history[-1][1] != row:
-            self.history.append((float(t), row))
+                for i, value in zip(idx.tolist(), self.work[1].tolist()):
+                    changes[i] = value
+        if changed:
+            self.history.append((float(t), [tuple(int(m) for m in body.modes) for body in self.bodies]))
         return changes
-
-    def _project(self, u, du, p, modes, kind):
-        """Rates with the slip of every rolling roller zeroed by the smallest impulse in the
-        pendulum's kinetic metric: du - C^-1 A^T (A C^-1 A^T)^-1 A du."""
-        row = self.ev.path_slip_row if kind == self.ev.CURVED else self.ev.slip_row
-        rows = [row(u, p, j) for j in range(2) if modes[j] == self.ev.ROLLING]
-        if not rows:
-            return du
-        a = np.array(rows)
-        c = self.ev.mass_matrix(u, p)
-        cinv_at = np.linalg.solve(c, a.T)
-        return du - cinv_at @ np.linalg.solve(a @ cinv_at, a @ du)
 
     def modes_at(self, times: np.ndarray) -> np.ndarray:
         """Modes (samples x bodies x 2) in force at ``times`` (s)."""
@@ -438,20 +418,14 @@ class _EventStepper:
         modes = self.modes_at(t)
         w = q_t @ self.carrier
         w_t = q_tt @ self.carrier
-        aux = np.empty(2 * self.ev.AUX)
-        mode = np.empty(2, np.int64)
         out = {}
         for k, body in enumerate(self.bodies):
             idx = list(body.coordinates)
             values = np.empty((len(t), 2, 7))
-            p, terms = body.parameters, self.terms[body.kind]
-            for i in range(len(t)):
-                mode[:] = modes[i, k]
-                terms(q[i, idx], q_t[i, idx], w[i], p, mode, self.u0, self.u1, aux)
-                for j in range(2):
-                    b = j * self.ev.AUX
-                    friction = -(aux[b + 5] - aux[b + 6] * w_t[i]) if mode[j] == self.ev.ROLLING else aux[b + 4]
-                    values[i, j] = (aux[b + 0], aux[b + 1], aux[b + 2], aux[b + 3], friction, aux[b + 8], aux[b + 9])
+            p = body.parameters
+            self.sample_signals(np.ascontiguousarray(q[:, idx]), np.ascontiguousarray(q_t[:, idx]),
+                                np.ascontiguousarray(w, float), np.ascontiguousarray(w_t, float),
+                                np.ascontiguousarray(modes[:, k]), p, body.kind, values)
             for j, tag in enumerate("AB"):
                 name = f"{body.name}.{tag}"
                 pen, rate, fn, slip, ft, cap, fc = (values[:, j, c] for c in range(7))
@@ -551,7 +525,8 @@ def solve(
     checks = tree.checks
     ode2_index = handles["ode2_index"]
     get_q, get_v = system_data.GetODE2Coordinates, system_data.GetODE2Coordinates_t
-    if ode2_index == list(range(len(ode2_index))):
+    identity = ode2_index == list(range(len(ode2_index)))
+    if identity:
 
         def coordinates():
             return get_q().tolist(), get_v().tolist()
@@ -562,16 +537,17 @@ def solve(
             return pick(get_q().tolist()), pick(get_v().tolist())
 
     period = step * max(1, int(round((monitor_period or step) / step)))
-    stepper = _EventStepper(tree, step) if tree.event_bodies else None
+    stepper = _EventStepper(tree, step, handles["user_function"].forget) if tree.event_bodies else None
     if stepper is not None:
         get_a, set_v = system_data.GetODE2Coordinates_tt, system_data.SetODE2Coordinates_t
         where_v = {i: j for i, j in enumerate(ode2_index)}
 
     def pre_step(mbs_, t):
         if stepper is not None:
-            q_now, v_now = coordinates()
-            a_all = get_a()
-            changes = stepper(t, q_now, v_now, [a_all[j] for j in ode2_index])
+            if identity:
+                changes = stepper(t, get_q(), get_v(), get_a())
+            else:
+                changes = stepper(t, get_q()[ode2_index], get_v()[ode2_index], get_a()[ode2_index])
             if changes:
                 v_all = get_v()
                 for i, value in changes.items():

@@ -15,7 +15,7 @@ from dataclasses import dataclass, field, fields, is_dataclass, replace
 from typing import TYPE_CHECKING, Any
 
 from cpva_mbs.errors import ModelError
-from cpva_mbs.mechanics import TreeSystem
+from cpva_mbs.mechanics import SineTorque, TreeSystem
 from cpva_mbs.model import checks
 from cpva_mbs.model.amplitudes import AmplitudeTable
 from cpva_mbs.model.drive import Drive, drive_problem
@@ -507,7 +507,11 @@ class Model:
             def speed_now(xm, t):  # a run-up's amplitudes follow its reference speed (an amplitude table)
                 return run_up.speed(xm, t) if run_up is not None else None
 
-            if excitation.reference == "angle":  # the excited body's coordinate is its absolute angle
+            if excitation.table is None:  # constant amplitudes: a kernel the adapter may compile
+                tree.add_force(SineTorque(excited, excitation.orders, excitation.amplitudes_at(rad_s_to_rpm(speed)),
+                                          excitation.phases, speed, excitation.ramp_time,
+                                          angle=excitation.reference == "angle"))
+            elif excitation.reference == "angle":  # the excited body's coordinate is its absolute angle
                 tree.add_force(lambda xm, t, q, q_t: [(excited, excitation.torque(xm, t, speed, q[excited],
                                                                                   speed_now=speed_now(xm, t)))])
             else:

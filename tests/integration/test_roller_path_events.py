@@ -457,7 +457,7 @@ def test_compiled_carrier_kernel_matches(model, states):
     for name, q, qd, modes in states[:6]:
         out = np.empty(6)
         ev_aux = np.zeros((1, 2 * ev.AUX))
-        kernel(q, qd, np.zeros(6), coords, table, carrier, axial, cr, m_inv, u, float(cr @ u),
+        kernel(0.0, q, qd, np.zeros(6), np.zeros(6), np.array([-1.0]), coords, table, carrier, axial, cr, m_inv, u, float(cr @ u),
                np.arange(1, 6, dtype=np.int64).reshape(1, 5), geo.p.reshape(1, -1), np.array([modes], np.int64),
                np.ones(1), ev_aux, np.array([pe.CURVED], np.int64), out)
         ref, aux, _, _ = kernel_accelerations(geo, q, qd, modes)
