@@ -11,8 +11,10 @@ names):
 - the rotor's angle, speed and acceleration and every other channel's value (the pendulum
   swings) on a time axis tied to the analysis band: inside the model's steady window at
   :data:`SAMPLES_PER_TOP_ORDER` samples per period of the band's highest order (the raw
-  samples when the solver's step is coarser), before it :data:`TRANSIENT_DECIMATION` times
-  coarser. In the window the rotor acceleration is band-limited exactly: its values are the
+  samples when the solver's step is coarser, and always when the excitation follows the
+  rotor's angle, whose orders may be read in that angle: every raw sample from the window's
+  start on), before it :data:`TRANSIENT_DECIMATION` times coarser. Otherwise, in the window
+  the rotor acceleration is band-limited exactly: its values are the
   spectrum's cubic-spline resampling truncated to the lines below the new Nyquist order,
   so every spectral line the analysis reads (%Att, order-wise amplitudes, harmonics) is the
   full result's to round-off; :meth:`Result.compact` checks this against the full result
@@ -39,7 +41,7 @@ from pathlib import Path
 import numpy as np
 
 from cpva_mbs.fileio import atomic_savez, json_default
-from cpva_mbs.signals import base_order, line_spectrum, steady_window
+from cpva_mbs.signals import base_order, follows_angle, line_spectrum, steady_window
 
 FORMAT_VERSION = 2
 """2: compact histories (``meta["history"]``), an optional ``extra_time``; version-1 files
@@ -294,14 +296,19 @@ def _compact(result: Result, samples_per_top_order: int) -> Result:
         except ValueError:  # e.g. a failed run that ended before its window
             window = None
     acc = result.channel("rotor", 2)
-    if window is not None and p_target < p_full:
+    # an excitation that follows the rotor's angle may be analysed in that angle (order
+    # tracking over whole base periods of the angle from steady_from on): the window then
+    # keeps every raw sample, angles included
+    in_angle = follows_angle(meta)
+    if window is not None and p_target < p_full and not in_angle:
         built = _band_limited(result, t, acc, window, period, base, p_target)
         if built is not None:
             return built
     # raw samples from a little before the window (the spectrum's spline reads 4 samples
     # before it), or over the last base period when there is no window (a failed run: its end)
     if window is not None:
-        first = max(int(np.searchsorted(t, window[0])) - 8, 0)
+        start = min(window[0], float(meta["steady_from"])) if in_angle else window[0]
+        first = max(int(np.searchsorted(t, start)) - 8, 0)
     else:
         first = max(int(np.searchsorted(t, t[-1] - period)), 0)
     rate = min(p_target, p_full)  # samples per base period kept at the end

@@ -9,6 +9,13 @@ No trend is removed: over whole revolutions a constant level is orthogonal to ev
 a fitted linear trend is not (removing it would take 15 % off a sine of order 2); a slow trend
 of the signal leaks into order k by about its change over the window / (pi k).
 Time and speed of a window are those at its centre and its mean speed.
+
+The resampling is by cubic splines (the time at each grid angle from the time over the angle,
+each signal from its values over the time). Linear interpolation would read an order of
+angular frequency w = n Omega sampled every h with the mean gain ``1 - (w h)^2 / 12``: 3.2e-3
+low at order 1, 1500 rpm, h = 1.25 ms. The not-a-knot cubic spline's error is of fourth order
+in w h; on a chirp at the shipped run-up steps (w h up to 0.25) the order amplitude is within
+1e-5 of the signal's (tests/unit/analysis/test_angle_orders.py).
 """
 from __future__ import annotations
 
@@ -17,6 +24,7 @@ from dataclasses import dataclass
 from typing import Any, Sequence
 
 import numpy as np
+from scipy.interpolate import CubicSpline, PchipInterpolator
 
 from cpva_mbs.units import RAD_S_TO_RPM
 
@@ -27,6 +35,10 @@ def resample_to_angle(time: np.ndarray, angle: np.ndarray, signals: Sequence[np.
 
     Only the part after the angle last fell below its starting value is used, and the angle
     is made non-decreasing (a crank rocking back at standstill is not a revolution).
+    The time at each grid angle comes from a cubic spline of the time over the (strictly
+    increasing) angle, or a monotone (PCHIP) one where the angle stood still so that the
+    cubic would not be monotone; each signal from a cubic spline over the time (linear where
+    the time does not increase strictly).
 
     Returns
     -------
@@ -48,7 +60,15 @@ def resample_to_angle(time: np.ndarray, angle: np.ndarray, signals: Sequence[np.
     theta = np.arange(monotone[0], monotone[-1], spacing)
     # strictly increasing support for the interpolation: drop the flat (rocking) stretches
     keep = np.concatenate(([True], np.diff(monotone) > 0))
-    t = np.interp(theta, monotone[keep], time[keep])
+    support, at = monotone[keep], time[keep]
+    if len(support) >= 4:
+        t = CubicSpline(support, at)(theta)
+        if np.any(np.diff(t) < 0):
+            t = PchipInterpolator(support, at)(theta)
+    else:
+        t = np.interp(theta, support, at)
+    if len(time) >= 4 and np.all(np.diff(time) > 0):
+        return theta, t, [CubicSpline(time, np.asarray(s, float), axis=0)(t) for s in signals]
     return theta, t, [np.interp(t, time, np.asarray(s, float)) for s in signals]
 
 

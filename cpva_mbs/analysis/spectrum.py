@@ -1,4 +1,6 @@
-"""Amplitude spectra of rotor signals over a leakage-free steady window."""
+"""Amplitude spectra of rotor signals over a leakage-free steady window: in time at the nominal
+speed, or in the rotor's own angle (order tracking) when the excitation follows the angle and the
+mean speed has left the nominal one (docs/theory.md, "Orders in the rotor's angle")."""
 from __future__ import annotations
 
 import math
@@ -7,7 +9,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from cpva_mbs.results import Result
-from cpva_mbs.signals import base_order, line_spectrum, order_key, steady_window  # noqa: F401 (public here too)
+from cpva_mbs.signals import (angle_line_spectrum, base_order, line_spectrum, order_key,  # noqa: F401 (public here too)
+                              reference_channel, steady_window, window_speed)
 
 
 @dataclass
@@ -30,6 +33,14 @@ class Spectrum:
     speed : float
         Nominal rotor speed, rad/s.
     label, unit : str
+    reference : {"time", "angle"}
+        ``"time"``: the window is whole base periods at the nominal speed and ``order`` is the
+        frequency over the nominal speed. ``"angle"``: the signal was resampled onto the
+        rotor's angle (order tracking); the window is whole base periods of that angle and
+        ``order`` is cycles per revolution, ``frequency`` at the window's mean speed.
+    mean_speed, speed_drift : float
+        The window's mean speed of the reference angle and its change over the window,
+        rad/s (NaN when not measured).
     """
 
     frequency: np.ndarray
@@ -41,6 +52,9 @@ class Spectrum:
     speed: float
     label: str = ""
     unit: str = "rad/s^2"
+    reference: str = "time"
+    mean_speed: float = float("nan")
+    speed_drift: float = float("nan")
 
     def index_of_order(self, order: float) -> int:
         """Spectral line of ``order``; it must be a whole multiple of the base order."""
@@ -101,19 +115,41 @@ def spectrum(
     steady_from: float | None = None,
     base: float | None = None,
     label: str | None = None,
+    reference: str = "time",
+    periods: int | None = None,
 ) -> Spectrum:
     """Spectrum of a result's channel (default: rotor angular acceleration, rad/s^2) over the
-    steady window of its model (see :func:`spectrum_of`)."""
+    steady window of its model.
+
+    Parameters
+    ----------
+    reference : {"time", "angle"}
+        ``"time"``: whole base periods at the nominal speed (:func:`spectrum_of`).
+        ``"angle"``: the channel resampled onto the angle of the body the excitation acts on
+        (a DMF's primary, else the rotor: :func:`cpva_mbs.signals.reference_channel`), whole
+        base periods of that angle (:func:`cpva_mbs.signals.angle_line_spectrum`).
+    periods : int, optional
+        With ``reference = "angle"``: the number of base periods (default: all that start at
+        or after the window's start).
+
+    The spectrum carries the window's mean speed of the reference angle and its drift
+    (:func:`cpva_mbs.signals.window_speed`, rad/s).
+    """
     meta = result.meta
     start = steady_from if steady_from is not None else meta["steady_from"]
     b = base if base is not None else base_order(meta.get("excitation_orders", []))
     unit = {0: "rad", 1: "rad/s", 2: "rad/s^2"}[derivative]
-    return spectrum_of(
-        result.time,
-        result.channel(channel, derivative),
-        speed=meta["speed"],
-        base=b,
-        steady_from=start,
-        label=label if label is not None else meta.get("title", ""),
-        unit=unit,
-    )
+    name = label if label is not None else meta.get("title", "")
+    speed = meta["speed"]
+    angle = result.channel(reference_channel(result.channels), 0)
+    signal = result.channel(channel, derivative)
+    if reference == "time":
+        out = spectrum_of(result.time, signal, speed=speed, base=b, steady_from=start, label=name, unit=unit)
+    elif reference == "angle":
+        frequency, order, amplitude, window, count = angle_line_spectrum(
+            result.time, angle, signal, speed=speed, base=b, steady_from=start, periods=periods)
+        out = Spectrum(frequency, order, amplitude, window, count, b, speed, name, unit, reference="angle")
+    else:
+        raise ValueError(f"reference must be 'time' or 'angle', got {reference!r}")
+    out.mean_speed, out.speed_drift = window_speed(result.time, angle, *out.window)
+    return out
