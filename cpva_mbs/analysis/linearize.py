@@ -44,12 +44,12 @@ def linear_system(model: Model, speed: float | None = None) -> LinearSystem:
     rotor, pendula = _parts(model)
     system = linear_matrices(rotor, pendula, model.speed if speed is None else speed)
     carrier = system.dof_names[system.carrier_index]
-    for g, (group, indices) in enumerate(zip(model.absorbers, system.pendulum_groups), start=1):
+    for g, (group, indices) in enumerate(zip(model.absorbers, system.pendulum_groups)):  # from 0, as absorbers.<g>
         what = SWING_COORDINATE.get(group.morphology, "swing coordinate")
         for j, i in enumerate(indices, start=1):
             system.dof_descriptions[i] = (
                 f"{system.dof_names[i]}: {group.morphology} group {g}, pendulum {j} of {len(indices)}: {what} "
-                f"relative to the carrier ({carrier}), rad (linear order {pendula[g - 1].tuned_order:.4g})")
+                f"relative to the carrier ({carrier}), rad (linear order {pendula[g].tuned_order:.4g})")
     return system
 
 

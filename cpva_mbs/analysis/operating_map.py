@@ -94,6 +94,10 @@ class OperatingMap:
     min_normal_force : ndarray
         Smallest roller normal force, N; NaN without rollers.
     title : str
+    percent_reason : ndarray of str or None
+        Why a complete run's %Att is undefined (NaN), e.g. zero excitation (the case's
+        ``attenuation_percent_reason``); ``""`` where it is defined or not known. Such a point
+        is *undefined* (:meth:`undefined`): never counted as passing.
     """
 
     speed_rpm: np.ndarray
@@ -107,6 +111,7 @@ class OperatingMap:
     max_friction_use: np.ndarray
     min_normal_force: np.ndarray
     title: str = ""
+    percent_reason: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         self.speed_rpm = np.asarray(self.speed_rpm, float)
@@ -136,6 +141,11 @@ class OperatingMap:
         self.status = np.asarray(self.status, str)
         if self.status.shape != shape:
             raise ValueError(f"OperatingMap.status: expected shape {shape}, got {self.status.shape}")
+        if self.percent_reason is None:
+            self.percent_reason = np.full(shape, "", dtype=object).astype(str)
+        self.percent_reason = np.asarray(self.percent_reason, str)
+        if self.percent_reason.shape != shape:
+            raise ValueError(f"OperatingMap.percent_reason: expected shape {shape}, got {self.percent_reason.shape}")
 
     # -- construction --------------------------------------------------------------------
     @classmethod
@@ -150,8 +160,8 @@ class OperatingMap:
             Keys: ``"group"``, ``"speed_rpm"`` (rpm), ``"load"`` [-] (required);
             ``"percent"`` (%), ``"orderwise_percent"`` (dict order label -> %), ``"max_swing"``
             (rad), ``"swing_limit"`` (rad, None without a limit), ``"status"`` (default
-            ``"complete"``), ``"max_friction_use"`` [-], ``"min_normal_force_n"`` (N). A
-            missing key or None is NaN.
+            ``"complete"``), ``"max_friction_use"`` [-], ``"min_normal_force_n"`` (N),
+            ``"percent_reason"`` (why the %Att is undefined). A missing key or None is NaN.
         title : str
         groups : sequence of str or None
             Design labels in their order (default: as they first appear in ``rows``); a design
@@ -190,6 +200,7 @@ class OperatingMap:
         shape = (len(groups), len(loads), len(speeds))
         arrays = {name: np.full(shape, np.nan) for name in _ARRAYS}
         status = np.full(shape, "missing", dtype=object)
+        reasons = np.full(shape, "", dtype=object)
         labels = list(dict.fromkeys(str(o) for _, row in parsed for o in (row.get("orderwise_percent") or {})))
         orderwise = {label: np.full(shape, np.nan) for label in labels}
         limits: list[list[float]] = [[] for _ in groups]
@@ -211,6 +222,7 @@ class OperatingMap:
             for label, value in (row.get("orderwise_percent") or {}).items():
                 orderwise[str(label)][at] = _number(value, f"row {k} orderwise_percent[{label!r}]")
             status[at] = str(row.get("status") or "complete")
+            reasons[at] = str(row.get("percent_reason") or "")
             limit = _number(row.get("swing_limit"), f"row {k} 'swing_limit'")
             if math.isfinite(limit):
                 limits[at[0]].append(limit)
@@ -222,7 +234,8 @@ class OperatingMap:
                                      f"{sorted(set(values))} rad; a design has one")
                 swing_limit[i] = values[0]
         return cls(speeds, loads, groups, arrays["percent"], orderwise, arrays["max_swing"], swing_limit,
-                   status.astype(str), arrays["max_friction_use"], arrays["min_normal_force"], title)
+                   status.astype(str), arrays["max_friction_use"], arrays["min_normal_force"], title,
+                   reasons.astype(str))
 
     @classmethod
     def from_csv(cls, path: str | Path, title: str = "") -> "OperatingMap":
@@ -233,7 +246,7 @@ class OperatingMap:
             rows = [{"group": r["group"], "speed_rpm": r["speed_rpm"], "load": r["load"], "status": r["status"],
                      "percent": r["percent"], "max_swing": r["max_swing_rad"],
                      "swing_limit": r["swing_limit_rad"] or None, "max_friction_use": r["max_friction_use"],
-                     "min_normal_force_n": r["min_normal_force_n"],
+                     "min_normal_force_n": r["min_normal_force_n"], "percent_reason": r.get("percent_reason"),
                      "orderwise_percent": {label: r[name] for label, name in orders}} for r in reader]
         return cls.from_rows(rows, title)
 
@@ -256,6 +269,44 @@ class OperatingMap:
         reached the limit (swing_ratio >= 1)."""
         with np.errstate(invalid="ignore"):
             return (self.status == "saturated") | (self.swing_ratio >= 1.0)
+
+    def undefined(self, quantity: str = "percent") -> np.ndarray:
+        """Boolean (groups, n_load, n_speed): the run completed and did not saturate, but its
+        ``quantity`` is NaN (e.g. %Att over zero excitation: 0/0, :attr:`percent_reason`).
+        Such a point is shown as undefined and never counts as passing a level."""
+        return (self.status == "complete") & ~self.saturated & np.isnan(self.quantity(quantity))
+
+    def lowest(self, group: str, quantity: str = "percent") -> list[dict[str, Any]]:
+        """Per load: the lowest ``quantity`` of design ``group`` over its complete runs with a
+        value, and what that minimum leaves out.
+
+        Returns
+        -------
+        list of dict, one per load
+            ``"value"`` (NaN when no complete run has one), ``"saturated"`` (points that
+            reached the limit: they stopped and have no value, so the minimum cannot include
+            them), ``"undefined"`` (complete runs whose value is undefined), ``"other"``
+            (failed or missing points), ``"reasons"`` (the distinct reasons of the undefined
+            points).
+        """
+        g = self.group_index(group)
+        values, saturated, undefined = self.quantity(quantity)[g], self.saturated[g], self.undefined(quantity)[g]
+        out = []
+        for i in range(len(self.load)):
+            ok = (self.status[g, i] == "complete") & ~saturated[i] & np.isfinite(values[i])
+            out.append({"value": float(values[i][ok].min()) if ok.any() else math.nan,
+                        "saturated": int(saturated[i].sum()), "undefined": int(undefined[i].sum()),
+                        "other": int((~ok & ~saturated[i] & ~undefined[i]).sum()),
+                        "reasons": sorted({str(r) for r in self.percent_reason[g, i][undefined[i]] if str(r)})})
+        return out
+
+    def row_undefined(self, group: str, quantity: str = "percent") -> np.ndarray:
+        """Per load (n_load,): the row holds no value at all, no point saturated, and at
+        least one complete run whose value is undefined: :meth:`drop_below` is NaN there for
+        no reason of passing, and the level is not met."""
+        g = self.group_index(group)
+        values, saturated = self.quantity(quantity)[g], self.saturated[g]
+        return ~np.isfinite(values).any(axis=1) & ~saturated.any(axis=1) & self.undefined(quantity)[g].any(axis=1)
 
     def group_index(self, group: str) -> int:
         """Index of design ``group`` in :attr:`groups`."""
@@ -310,9 +361,11 @@ class OperatingMap:
         at or above the level.
 
         Conventions: NaN when the row never drops below (every point at or above the level)
-        or holds no data at all (every value NaN and no point saturated); ``+inf`` when the
-        point at the highest grid speed is below (no crossing inside the grid: the speed below
-        which it is under the level lies above the map).
+        or holds no data at all (every value NaN and no point saturated: :meth:`row_undefined`
+        tells a row of undefined values, which does not pass, from one never below); ``+inf``
+        when the point at the highest grid speed is below (no crossing inside the grid: the
+        speed below which it is under the level lies above the map). An undefined point
+        (:meth:`undefined`) counts as below.
 
         Returns
         -------
@@ -366,6 +419,7 @@ class OperatingMap:
                         "swing_limit": limit if math.isfinite(limit) else None,
                         "max_friction_use": float(self.max_friction_use[at]),
                         "min_normal_force_n": float(self.min_normal_force[at]),
+                        "percent_reason": str(self.percent_reason[at]) or None,
                     })
         return rows
 
@@ -373,14 +427,16 @@ class OperatingMap:
         """Columns of :meth:`to_csv`."""
         return ["group", "speed_rpm", "load", "status", "saturated", "percent",
                 *[f"order_{label}_percent" for label in self.orderwise], "max_swing_rad", "swing_limit_rad",
-                "swing_ratio", "max_friction_use", "min_normal_force_n"]
+                "swing_ratio", "max_friction_use", "min_normal_force_n", "percent_reason"]
 
     def to_csv(self, path: str | Path) -> Path:
         """Write one row per (group, load, speed) (columns :meth:`csv_header`), atomically.
 
         Numbers are written exactly (shortest round-trip form); an empty cell is NaN (not
         computed, or no limit); ``saturated`` is ``true``/``false``; ``swing_ratio`` and
-        ``saturated`` are derived (:attr:`swing_ratio`, :attr:`saturated`)."""
+        ``saturated`` are derived (:attr:`swing_ratio`, :attr:`saturated`);
+        ``percent_reason`` says why a complete run's %Att is undefined (empty otherwise). A
+        saturated point's ``max_swing_rad`` is the largest swing of its run up to the stop."""
         def cell(value: float) -> str:
             return repr(float(value)) if not math.isnan(value) else ""
 
@@ -398,7 +454,7 @@ class OperatingMap:
                             "true" if saturated[at] else "false", cell(self.percent[at]),
                             *[cell(v[at]) for v in self.orderwise.values()], cell(self.max_swing[at]),
                             cell(self.swing_limit[g]), cell(ratio[at]), cell(self.max_friction_use[at]),
-                            cell(self.min_normal_force[at])])
+                            cell(self.min_normal_force[at]), str(self.percent_reason[at])])
         return path
 
     def summary_table(self, level: float = 80.0, quantity: str = "percent") -> str:
@@ -415,9 +471,14 @@ class OperatingMap:
         for g, group in enumerate(self.groups):
             drop, sat = self.drop_below(group, level, quantity), self.saturation_speed(group)
             values = self.quantity(quantity)[g]
+            undefined_rows = self.row_undefined(group, quantity)
+            reasons = self.percent_reason[g]
             for i, frac in enumerate(self.load):
                 has_data = bool(np.isfinite(values[i]).any() or self.saturated[g, i].any())
-                if not has_data:
+                if undefined_rows[i]:
+                    why = "; ".join(sorted({str(r) for r in reasons[i] if str(r)})) or "the value is NaN"
+                    drop_text = f"undefined ({why})"
+                elif not has_data:
                     drop_text = "no data"
                 elif math.isnan(drop[i]):
                     drop_text = "never (on the grid)"
@@ -432,7 +493,7 @@ class OperatingMap:
         span = f"{self.speed_rpm[0]:g}–{top}" if len(self.speed_rpm) > 1 else top
         lines.append(f"Speeds {span} rpm. The drop-below speed is interpolated linearly "
                      f"between the grid speeds around the highest speed where {name} is under {level:g}{unit}; "
-                     "a saturated or uncomputed point counts as under the level.")
+                     "a saturated, undefined or uncomputed point counts as under the level.")
         return "\n".join(lines)
 
     def plot(self, quantity: str = "percent", *, levels: Any = None, threshold: float | None = 80.0,

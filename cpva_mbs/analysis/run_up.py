@@ -12,10 +12,11 @@ yet at its amplitude there.
 * :func:`run_up_orders`: the excitation orders (or given ones) per window, with the swing;
 * :func:`run_up_order_map`: every order on the windows' 1/N grid up to a maximum (the order
   map, a waterfall seen from above);
-* :func:`run_up_events`: where the sweep meets a limit (slot end, swing limit), jumps, and
-  roller lift-off or sliding. The detection works on plain arrays
-  (:func:`limit_events`, :func:`jump_events`, :func:`threshold_events`, :func:`stop_event`);
-  :func:`run_up_events` only reads them from the analysis and the result.
+* :func:`run_up_events`: where the sweep meets a limit (slot end, swing limit), a pendulum
+  swings beyond 90 deg or turns over its pivot, jumps, and roller lift-off or sliding. The
+  detection works on plain arrays (:func:`limit_events`, :func:`swing_events`,
+  :func:`jump_events`, :func:`threshold_events`, :func:`stop_event`); :func:`run_up_events`
+  only reads them from the analysis and the result.
 """
 from __future__ import annotations
 
@@ -29,9 +30,9 @@ import numpy as np
 from cpva_mbs.analysis.orders import order_track, resample_to_angle, window_starts
 from cpva_mbs.units import RAD_S_TO_RPM
 
-__all__ = ["EVENT_KINDS", "RunUpEvent", "RunUpOrderMap", "RunUpOrders", "jump_events", "limit_events",
-           "mean_speed_at", "run_up_events", "run_up_order_map", "run_up_orders", "stop_event",
-           "threshold_events"]
+__all__ = ["EVENT_KINDS", "QUARTER_TURN_RAD", "RunUpEvent", "RunUpOrderMap", "RunUpOrders", "jump_events",
+           "limit_events", "mean_speed_at", "run_up_events", "run_up_order_map", "run_up_orders", "stop_event",
+           "swing_events", "threshold_events"]
 
 DEFAULT_REVOLUTIONS = 8.0
 """Window length, revolutions of the rotor: orders that are multiples of 1/8 are exact, and a
@@ -41,8 +42,17 @@ ORDER_MAP_SPAN = 2.5
 """Default top of the order map, x the highest excitation order: it shows the excited orders,
 the harmonics a circular pendulum adds at twice them, and the gaps between."""
 
-EVENT_KINDS = ("slot_end", "swing_limit", "jump", "lift_off", "slide")
+EVENT_KINDS = ("slot_end", "swing_limit", "past_90_deg", "turn_over", "jump", "lift_off", "slide")
 """What :func:`run_up_events` reports."""
+
+QUARTER_TURN_RAD = math.pi / 2
+"""|swing| (rad) beyond which a pendulum is past the peak of its centrifugal restoring torque
+(the attenuation analysis's warning level, :data:`cpva_mbs.analysis.attenuation.SWING_LIMIT_RAD`):
+a ``"past_90_deg"`` event. Past pi it has turned over its pivot: a ``"turn_over"`` event."""
+
+ARC_LENGTH_SWING = frozenset({"roller_path"})
+"""Morphologies whose swing coordinate is an arc length (m), not an angle: their groups stop at
+their own ``max_travel`` (a limit event) and are not judged against 90 deg or pi."""
 
 _GROUP = re.compile(r"^(?P<group>[A-Za-z_]+\[\d+\])(?:\.|$)")
 # the simulation's violation conditions (Result.meta["violation"]["condition"]) -> event kind
@@ -343,7 +353,9 @@ class RunUpEvent:
     ----------
     kind : str
         ``"slot_end"`` (a roller-in-slot group's swing reached its slot end), ``"swing_limit"``
-        (another group's swing reached its limit, e.g. a four-bar's usable range), ``"jump"``
+        (another group's swing reached its limit, e.g. a four-bar's usable range),
+        ``"past_90_deg"`` (a pendulum swung beyond pi/2), ``"turn_over"`` (a pendulum turned
+        over its pivot, |swing| past pi), ``"jump"``
         (an order amplitude or a swing changed abruptly between adjacent windows),
         ``"lift_off"`` (a roller's recovered normal force <= 0), ``"slide"`` (a roller's
         friction use >= 1).
@@ -356,7 +368,8 @@ class RunUpEvent:
     pendulum : str or None
         Pendulum or roller (``"roller_slot[0].0.A"``), if the event belongs to one.
     value : float
-        The swing max (rad) for a limit, the amplitude ratio after/before for a jump, the
+        The swing max (rad) for a limit or a swing past 90 deg, the number of turns for a
+        turn-over, the amplitude ratio after/before for a jump, the
         smallest normal force (N) for a lift-off, the largest friction use for a slide.
     message : str
         One line saying what happened.
@@ -421,6 +434,71 @@ def limit_events(time: np.ndarray, speed_rpm: np.ndarray, group_swing_max: Mappi
             events.append(RunUpEvent(kind, float(time[i]), float(speed_rpm[i]), group, None, float(peak[i]),
                                      f"{group} {what} (max |swing| {peak[i]:.4g} rad >= {limit:.4g} rad) at "
                                      f"{speed_rpm[i]:.0f} rpm, t = {time[i]:.3f} s", "swing"))
+    return events
+
+
+def swing_events(time: np.ndarray, swing: np.ndarray, groups: Mapping[str, Sequence[int]],
+                 names: Sequence[str], *, speed_time: np.ndarray, speed_rpm: np.ndarray) -> list[RunUpEvent]:
+    """Per absorber group whose swing is an angle: the first sample at which one of its
+    pendula swings beyond :data:`QUARTER_TURN_RAD` (``"past_90_deg"``) and the first at which
+    one turns over its pivot, |swing| past pi (``"turn_over"``).
+
+    Parameters
+    ----------
+    time : ndarray, shape (n,)
+        Sample times, s.
+    swing : ndarray, shape (n, pendula)
+        Swing coordinates (``Result.swing``), rad; unwrapped (a pendulum that whirls keeps
+        counting).
+    groups : mapping of str to sequence of int
+        Columns of ``swing`` per group label (``"point_mass[0]"``, :func:`swing_groups`);
+        groups of :data:`ARC_LENGTH_SWING` morphologies are skipped.
+    names : sequence of str
+        Name of each column (the swing channels, ``"point_mass[0].1"``).
+    speed_time, speed_rpm : ndarray
+        Mean speed (rpm) against time (s), interpolated at each event.
+
+    Returns
+    -------
+    list of RunUpEvent
+        ``value``: the largest |swing| of the group (rad) for ``"past_90_deg"``; for
+        ``"turn_over"`` the most turns of any of its pendula, counted as the attenuation
+        analysis does: the odd multiples of pi below its largest |swing|.
+    """
+    time = np.asarray(time, float)
+    swing = np.abs(np.asarray(swing, float))
+    events = []
+    if not len(time) or swing.ndim != 2:
+        return events
+    for group, columns in groups.items():
+        columns = list(columns)
+        if not columns or group.partition("[")[0] in ARC_LENGTH_SWING:
+            continue
+        block = swing[:, columns]
+        peaks = np.nanmax(block, axis=0)
+        worst = int(np.argmax(peaks))
+        peak = float(peaks[worst])
+        for kind, level in (("past_90_deg", QUARTER_TURN_RAD), ("turn_over", math.pi)):
+            beyond = np.flatnonzero((block > level).any(axis=1))
+            if not beyond.size:
+                continue
+            i = int(beyond[0])
+            col = columns[int(np.argmax(block[i] > level))]
+            who = str(names[col]) if col < len(names) else group
+            at = float(time[i])
+            rpm = float(np.interp(at, speed_time, speed_rpm))
+            if kind == "past_90_deg":
+                value = peak
+                message = (f"{who} swings beyond 90 deg ({level:.4g} rad) at {rpm:.0f} rpm, t = {at:.3f} s "
+                           f"(group's largest |swing| {peak:.4g} rad): past the peak of its restoring torque")
+            else:
+                value = float(int((peak + math.pi) // (2.0 * math.pi)))
+                most = str(names[columns[worst]]) if columns[worst] < len(names) else group
+                count = f"{value:.0f} time(s) in the run" if most == who else f"{most}: {value:.0f} time(s) in the run"
+                message = (f"{who} turns over its pivot at {rpm:.0f} rpm, t = {at:.3f} s ({count}, |swing| up to "
+                           f"{peak:.4g} rad): it whirls instead of absorbing, the order amplitudes from there "
+                           "describe no working absorber")
+            events.append(RunUpEvent(kind, at, rpm, group, who, value, message, "swing"))
     return events
 
 
@@ -657,6 +735,9 @@ def run_up_events(
 
     * ``"slot_end"`` / ``"swing_limit"``: the first window in which a group's largest |swing|
       reaches its limit (:func:`limit_events`), and the limit at which the run stopped;
+    * ``"past_90_deg"`` / ``"turn_over"``: the first sample at which a pendulum of a group
+      swings beyond 90 deg, or turns over its pivot (|swing| past pi), over the whole run, for
+      every morphology whose swing is an angle (:func:`swing_events`);
     * ``"jump"``: an order amplitude (with absorbers) or a group's swing changing by more than
       ``jump_ratio`` between adjacent windows while the speed moved by less than
       ``speed_step`` (:func:`jump_events`, which explains the defaults);
@@ -712,6 +793,11 @@ def run_up_events(
     speed_time, speed = (time, mean_speed_at(time, result.channel("rotor"), time)) if len(time) > 1 else \
         (orders.time, orders.speed_rpm)
     window = float(orders.revolutions * 60.0 / max(np.min(orders.speed_rpm), 1e-9)) if len(orders.speed_rpm) else 0.0
+    swing = np.asarray(getattr(result, "swing", np.zeros((len(time), 0))), float)
+    if swing.ndim == 2 and swing.shape[1] and len(time) == len(swing):
+        names = list((getattr(result, "roles", None) or {}).get("swing", []))
+        events += swing_events(time, swing, swing_groups(result) or {"pendula": range(swing.shape[1])}, names,
+                               speed_time=speed_time, speed_rpm=speed)
     extra = getattr(result, "extra", None) or {}
     diag_time = np.asarray(result.diagnostics_time, float) if extra else np.zeros(0)
     for kind, signal, threshold in (("lift_off", "normal_force", {"below": 0.0}), ("slide", "friction_use",

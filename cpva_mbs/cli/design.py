@@ -7,6 +7,10 @@ circle and the tautochrone of the same ``rho0`` and tuning beside it; ``--out`` 
 ``<stem>_group<i>_path_order.png`` (order vs arc-length amplitude of the three paths) and the two
 slot outlines for a travel of ``±max_travel`` (:func:`cpva_mbs.design.slots.bifilar_slots`):
 ``<stem>_group<i>_slots_A.csv``/``_B.csv`` (m), ``.svg``/``.dxf`` (mm) and a ``.png`` drawing.
+
+Every file written is printed as a ``written: <path>`` line (``--json``: ``files``). Groups are
+counted from 0, as in the printed ``[i]``, the file names and the model paths
+(``absorbers.<i>``), in the figure titles and legends too.
 """
 from __future__ import annotations
 
@@ -80,7 +84,7 @@ def run(args: argparse.Namespace) -> int:
     for message in warnings:
         print(f"warning: {message}")
     for path in files.values():
-        print(f"figure: {path}")
+        print(f"written: {path}")
     return ExitCode.OK
 
 
@@ -193,7 +197,7 @@ def _roller_path_outputs(model, curves: dict[int, PathOrderCurves], out: Path,
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from cpva_mbs.design.slots import bifilar_slots, export_dxf, export_svg, plot_slots, slot_separation
+    from cpva_mbs.design.slots import bifilar_slots, plot_slots, slot_separation
     from cpva_mbs.plots.design import plot_path_order_comparison
 
     out.mkdir(parents=True, exist_ok=True)
@@ -203,7 +207,7 @@ def _roller_path_outputs(model, curves: dict[int, PathOrderCurves], out: Path,
         group = model.absorbers[i]
         ax = plot_path_order_comparison(
             data.amplitude, data.orders, linear_order=data.linear_order,
-            title=f"{model.meta.title}\ngroup {i + 1}: {data.shape} path vs circle and tautochrone, rollers included")
+            title=f"{model.meta.title}\ngroup {i}: {data.shape} path vs circle and tautochrone, rollers included")
         ax.figure.set_layout_engine("constrained")
         path = out / f"{stem}_group{i}_path_order.png"
         ax.figure.savefig(path, dpi=120)
@@ -224,17 +228,30 @@ def _roller_path_outputs(model, curves: dict[int, PathOrderCurves], out: Path,
         gap = slot_separation(*slots)
         if not gap > 0.0:
             warnings.append(f"[{i}] roller_path: {_overlap_message(slots_for, gap, group)}")
-        base = out / f"{stem}_group{i}_slots"
-        for slot in slots:
-            slot.to_csv(f"{base}_{slot.name[-1]}.csv")
-        export_svg(slots, f"{base}.svg")
-        export_dxf(slots, f"{base}.dxf")
-        ax = plot_slots(slots, title=f"{model.meta.title}\ngroup {i + 1}: slots A (+h e_t) and B (rotor frame)")
-        ax.figure.set_layout_engine("constrained")
-        ax.figure.savefig(f"{base}.png", dpi=120)
+        ax = plot_slots(slots, title=f"{model.meta.title}\ngroup {i}: slots A (+h e_t) and B (rotor frame)")
+        files.update(_slot_files(slots, ax.figure, out / f"{stem}_group{i}_slots", f"group{i}_slots"))
         plt.close(ax.figure)
-        files[f"group{i}_slots"] = str(base) + ".{csv,svg,dxf,png}"
     return files, warnings
+
+
+def _slot_files(slots, figure, base: Path, key: str) -> dict[str, str]:
+    """Write a group's slot outlines: one CSV per slot (``<base>_A.csv``, ``<base>_B.csv``, m),
+    the SVG and DXF drawings (mm) and ``figure`` as PNG; returns each file's path by name
+    (``<key>_A_csv``, ``<key>_B_csv``, ``<key>_svg``, ``<key>_dxf``, ``<key>_png``)."""
+    from cpva_mbs.design.slots import export_dxf, export_svg
+
+    files: dict[str, str] = {}
+    for slot in slots:
+        tag = slot.name[-1]
+        path = Path(f"{base}_{tag}.csv")
+        slot.to_csv(path)
+        files[f"{key}_{tag}_csv"] = str(path)
+    files[f"{key}_svg"] = str(export_svg(slots, f"{base}.svg"))
+    files[f"{key}_dxf"] = str(export_dxf(slots, f"{base}.dxf"))
+    figure.set_layout_engine("constrained")
+    figure.savefig(f"{base}.png", dpi=120)
+    files[f"{key}_png"] = f"{base}.png"
+    return files
 
 
 def _overlap_message(slots_for, gap: float, group) -> str:
@@ -267,7 +284,7 @@ def _design_figures(model, out: Path, stem: str) -> dict[str, str]:
     import matplotlib.pyplot as plt
     import numpy as np
 
-    from cpva_mbs.design.slots import export_dxf, export_svg, plot_slots
+    from cpva_mbs.design.slots import plot_slots
     from cpva_mbs.design.trapezoidal import compare_order_vs_amplitude
 
     short = {"trapezoidal": "T", "roller_slot": "CS"}
@@ -280,10 +297,10 @@ def _design_figures(model, out: Path, stem: str) -> dict[str, str]:
         kind = short.get(group.morphology, group.morphology)
         kinds.append(kind)
         if group.morphology == "roller_slot":
-            label = (f"group {i + 1}: {config} CS slot path, rollers excluded (n = "
+            label = (f"group {i}: {config} CS slot path, rollers excluded (n = "
                      f"{design.extra['linear_order_without_rollers']:.4g}; with rollers {design.linear_order:.4g})")
         else:
-            label = f"group {i + 1}: {config} T (n = {design.linear_order:.4g})"
+            label = f"group {i}: {config} T (n = {design.linear_order:.4g})"
         geoms[label] = group.geometry
     if not geoms:
         return {}
@@ -302,15 +319,8 @@ def _design_figures(model, out: Path, stem: str) -> dict[str, str]:
         if not (hasattr(group, "slots") and hasattr(group, "geometry")):  # the four-bar's slots (CS)
             continue
         slots = group.slots()
-        base = out / f"{stem}_group{i}_slots"
-        for slot in slots:
-            slot.to_csv(f"{base}_{slot.name[-1]}.csv")
-        export_svg(slots, f"{base}.svg")
-        export_dxf(slots, f"{base}.dxf")
         ax = plot_slots(slots, geom=group.geometry, pendulum_pose_betas=list(group.swing_range()) + [0.0],
-                        title=f"{model.meta.title}\nCS group {i + 1}: slots, rollers and pendulum (rotor frame)")
-        ax.figure.set_layout_engine("constrained")
-        ax.figure.savefig(f"{base}.png", dpi=120)
+                        title=f"{model.meta.title}\nCS group {i}: slots, rollers and pendulum (rotor frame)")
+        files.update(_slot_files(slots, ax.figure, out / f"{stem}_group{i}_slots", f"group{i}_slots"))
         plt.close(ax.figure)
-        files[f"group{i}_slots"] = str(base) + ".{csv,svg,dxf,png}"
     return files

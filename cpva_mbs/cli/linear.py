@@ -7,7 +7,7 @@ import json
 import math
 from pathlib import Path
 
-from cpva_mbs.cli.common import NO_LIMITS_HELP, strict_json
+from cpva_mbs.cli.common import NO_LIMITS_HELP, default_out_dir, strict_json
 from cpva_mbs.cli.exit_codes import ExitCode
 from cpva_mbs.errors import ModelError
 
@@ -111,7 +111,7 @@ def run(args: argparse.Namespace) -> int:
         import matplotlib.pyplot as plt
 
         stem = Path(args.model).stem
-        folder = args.out if args.out is not None else Path("results") / f"{stem}_linear"
+        folder = args.out if args.out is not None else default_out_dir(args.model, "linear")
         folder.mkdir(parents=True, exist_ok=True)
         chain = isinstance(model.rotor.linear_model(), LinearChain)
         if chain:

@@ -10,7 +10,7 @@ import json
 import math
 from pathlib import Path
 
-from cpva_mbs.cli.common import strict_json
+from cpva_mbs.cli.common import default_out_dir, strict_json
 from cpva_mbs.cli.exit_codes import ExitCode
 
 NAME = "startup"
@@ -79,7 +79,7 @@ def run(args: argparse.Namespace) -> int:
     phases = _phases(args.phases, end_time)
     from cpva_mbs.guards import writable_dir
 
-    out = writable_dir(args.out or Path("results") / f"{Path(args.model).stem}_startup", "--out")  # before the run
+    out = writable_dir(args.out or default_out_dir(args.model, "startup"), "--out")  # before the run
     result, report = simulate_startup(model, end_time=args.end_time, step=args.step, phases=phases,
                                       progress=False if args.quiet or args.json else None)
     result.save(out / "result.npz")

@@ -610,7 +610,7 @@ def linear_matrices(
     M[:r, :r], C[:r, :r], K[:r, :r] = block.M, block.C, block.K
     idx_groups: list[np.ndarray] = []
     i = r
-    for g, p in enumerate(groups, start=1):
+    for g, p in enumerate(groups):  # groups counted from 0, as in the model file
         m_cc, m_cs, m_ss, kappa = p.linear_terms()
         idx = []
         for j in range(1, int(p.count) + 1):

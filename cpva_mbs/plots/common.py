@@ -76,7 +76,7 @@ class Envelope:
     ----------
     left, right : ndarray, shape (k,)
         Start and end of each period bin that holds samples, s (the last bin ends at the last
-        sample, and is up to 1.5 periods long).
+        sample: it holds the incomplete last period as well, and is 1 to 2 periods long).
     lower, upper : ndarray, shape (k,)
         Smallest and largest sample in each bin, signal units.
     period : float
@@ -92,8 +92,12 @@ class Envelope:
 
 def envelope(time: np.ndarray, signal: np.ndarray, period: float) -> Envelope:
     """Minimum and maximum of ``signal`` in consecutive bins of width ``period`` (s) from
-    ``time[0]`` (a last bin shorter than half a period joins the one before it); every
-    sample lies inside the bounds of its bin.
+    ``time[0]``; every sample lies inside the bounds of its bin.
+
+    The run's incomplete last period (from the last whole period's end to the last sample)
+    joins the bin before it: a bin shorter than a period need not hold a whole cycle, and its
+    bounds would fall short of a constant amplitude at the run's end. Every bin therefore
+    spans at least one period (the record's only bin when it is shorter than one period).
 
     Parameters
     ----------
@@ -111,8 +115,8 @@ def envelope(time: np.ndarray, signal: np.ndarray, period: float) -> Envelope:
         raise ValueError(f"envelope: period must be a positive number of seconds, got {period!r}")
     index = np.floor((time - time[0]) / period + 1e-9).astype(np.int64)
     last = int(index[-1])
-    if last > 0 and time[-1] - (time[0] + last * period) < 0.5 * period:
-        index[index == last] = last - 1  # a short last bin joins the one before it
+    if last > 0:
+        index[index == last] = last - 1  # the incomplete last period joins the one before it
     starts = np.flatnonzero(np.diff(index, prepend=-1) != 0)
     lower = np.minimum.reduceat(signal, starts)
     upper = np.maximum.reduceat(signal, starts)
@@ -193,7 +197,9 @@ class PendulumTrace:
     Attributes
     ----------
     label : str
-        E.g. ``"pendulum 1 (PM, order 1)"`` or ``"T group 1 representative (pendula 1–2, order 0.9987)"``.
+        E.g. ``"pendulum 1 (PM, order 1)"`` or ``"T group 1 representative (pendula 3–4, order 0.9987)"``:
+        groups counted from 0 (as in the model file's ``absorbers.<i>``, the result's
+        ``"<morphology>[<i>]"`` labels and the file names), pendula from 1 across all groups.
     columns : tuple of int
         Columns of ``Result.swing`` it stands for (identical motion); ``columns[0]`` is drawn.
     note : str
@@ -300,10 +306,10 @@ def pendulum_traces(labels: Sequence[str], swing: np.ndarray, absorbers: Sequenc
         first = sum(counts[:g]) if known else cols[0]  # pendula before this group
         order = group_order(info) if info else None
         order_text = f", order {order:.4g}" if order is not None else ""
-        where = f"{short} group {g + 1}" if several_groups else short
+        where = f"{short} group {g}" if several_groups else short
         if len(cols) == 1 and count > 1:
             traces.append(PendulumTrace(
-                f"{short} group {g + 1} representative (pendula {_numbers(range(first + 1, first + count + 1))}"
+                f"{short} group {g} representative (pendula {_numbers(range(first + 1, first + count + 1))}"
                 f"{order_text})", tuple(cols),
                 f"{count} identical pendula simulated as one, drawn once", g))
             continue

@@ -3,8 +3,8 @@ from __future__ import annotations
 
 from typing import Any
 
-from cpva_mbs.plots.common import (ZOOM_PERIODS, base_period, mark_window, model_title, new_figure, pendulum_traces,
-                                   plot_envelope, plot_zoom, zoom_start)
+from cpva_mbs.plots.common import (MORPHOLOGY_SHORT, ZOOM_PERIODS, base_period, mark_window, model_title, new_figure,
+                                   pendulum_traces, plot_envelope, plot_zoom, zoom_start)
 from cpva_mbs.results import Result
 
 
@@ -24,7 +24,12 @@ def plot_swing(result: Result, *, zoom_periods: int = ZOOM_PERIODS, window: tupl
     base period) over the whole run, and the actual curves over its last ``zoom_periods``
     periods. Pendula with identical motion (same group) are drawn once, a group simulated as
     one representative is named so (:func:`~cpva_mbs.plots.common.pendulum_traces`).
-    ``window`` (s) shades the analysed steady window. Returns the figure.
+    ``window`` (s) shades the analysed steady window. Each group's own swing limit
+    (``Result.meta["swing_limits"]``: a slot end, a four-bar's usable range) is drawn on the
+    envelope panel as dashed lines at +-limit in the colour of the group's first curve, as the
+    run-up's swing figure does (gid ``"limit:<group label>"``; none for a point mass, which
+    has no stop; none for a roller-path group, whose swing is an arc length). Returns the
+    figure.
     """
     fig = new_figure((8.5, 6.4), layout="constrained")
     ax_e, ax_z = fig.subplots(2, 1, gridspec_kw={"height_ratios": [1.25, 1.0]})
@@ -46,6 +51,7 @@ def plot_swing(result: Result, *, zoom_periods: int = ZOOM_PERIODS, window: tupl
         plot_envelope(ax_e, time, swing[:, trace.columns[0]], period, color=colors[trace.label], label=trace.legend)
     for trace in traces:
         plot_zoom(ax_z, time, swing[:, trace.columns[0]], start, color=colors[trace.label], lw=1.0, label=trace.label)
+    _draw_limits(ax_e, result, traces, colors)
     if window is not None:
         mark_window(ax_e, window)
     ax_e.set_title(f"per-period max/min over the whole run ({what})", fontsize=9)
@@ -64,3 +70,20 @@ def plot_swing(result: Result, *, zoom_periods: int = ZOOM_PERIODS, window: tupl
     fig.suptitle(f"{title}: pendulum swing", fontsize=11)
     return fig
 
+
+
+def _draw_limits(ax: Any, result: Result, traces: list, colors: dict[str, str]) -> None:
+    """Dashed lines at +-each group's swing limit (rad) on ``ax``, labelled once per group."""
+    limits = result.meta.get("swing_limits") or {}
+    for label, limit in limits.items():
+        morphology, _, index = str(label).partition("[")
+        if limit is None or morphology == "roller_path" or not index.rstrip("]").isdigit():
+            continue
+        g = int(index.rstrip("]"))
+        color = next((colors[t.label] for t in traces if t.group == g), "k")
+        what = "slot end" if morphology == "roller_slot" else "swing limit"
+        name = f"{MORPHOLOGY_SHORT.get(morphology, morphology)} group {g}"
+        for sign in (1.0, -1.0):
+            line = ax.axhline(sign * float(limit), ls="--", lw=1.0, color=color,
+                              label=f"{name}: {what} ±{float(limit):.4g} rad" if sign > 0 else None)
+            line.set_gid(f"limit:{label}")

@@ -157,7 +157,7 @@ def test_pendula_on_the_secondary_add_their_modes():
     ours = model_modes(model).frequencies_hz
     _compare(ours, _hz(M2, K2))
     assert system.dof_names[-2:] == ["pendulum 1 swing", "pendulum 2 swing"]
-    assert "point_mass group 1, pendulum 2 of 2" in system.dof_descriptions[-1]
+    assert "point_mass group 0, pendulum 2 of 2" in system.dof_descriptions[-1]
     # two identical pendula: their antisymmetric mode leaves the chain at rest and swings at
     # exactly the tuned order times the speed, 2 x 850 rpm = 28.33 Hz
     assert np.min(np.abs(ours - 2.0 * 850.0 / 60.0)) < 1e-9 * 28.3

@@ -19,7 +19,10 @@ if TYPE_CHECKING:  # the Slot class imports this module (its to_svg/to_dxf)
     from cpva_mbs.design.slots.synthesis import Slot
     from cpva_mbs.design.trapezoidal import TrapezoidGeometry
 
-__all__ = ["export_dxf", "export_svg", "plot_slots"]
+__all__ = ["DXF_INSUNITS_MM", "export_dxf", "export_svg", "plot_slots"]
+
+DXF_INSUNITS_MM = 4
+"""The DXF header's ``$INSUNITS`` code of the drawings :func:`export_dxf` writes: 4 = millimetres."""
 
 _FloatArray = NDArray[np.float64]
 
@@ -141,10 +144,14 @@ def export_dxf(slots: Iterable[Slot], path: str | os.PathLike[str], *,
 
     Each slot outline is a closed ``POLYLINE`` (flag 70 = 1) of ``VERTEX`` entities followed by
     ``SEQEND`` on layer ``SLOTS`` — R12 has no ``LWPOLYLINE`` (R14+), and every DXF reader
-    takes this form. The rotor is a ``CIRCLE`` on layer ``ROTOR``. Written atomically. DXF R12
-    carries no unit: the numbers are mm. ``copies`` as :func:`export_svg`.
+    takes this form. The rotor is a ``CIRCLE`` on layer ``ROTOR``. Written atomically. The
+    numbers are mm, and the header says so: ``$INSUNITS`` = :data:`DXF_INSUNITS_MM` (4,
+    millimetres; the drawing-units variable of AutoCAD 2000 and later, which R12 readers skip
+    and later readers, e.g. ezdxf and LibreCAD, apply) and ``$MEASUREMENT`` = 1 (metric).
+    ``copies`` as :func:`export_svg`.
     """
     rows: list[str] = ["0", "SECTION", "2", "HEADER", "9", "$ACADVER", "1", "AC1009",
+                       "9", "$INSUNITS", "70", str(DXF_INSUNITS_MM), "9", "$MEASUREMENT", "70", "1",
                        "0", "ENDSEC", "0", "SECTION", "2", "ENTITIES"]
     for _, outline, _ in _copies(list(slots), copies):
         rows += ["0", "POLYLINE", "8", "SLOTS", "66", "1", "70", "1",

@@ -133,7 +133,7 @@ def test_damping_matrix_layout():
     assert rigid.dmf_pair is None and "rigid rotor" in rigid.dof_descriptions[0]
     four = linear_matrices(rotor, [seed_pendulum(2.0), LinearPendulum(0.5, 0.1, 0.025, count=3)], 100.0)
     assert four.dof_names[2:] == [f"pendulum {k} swing" for k in range(1, 5)]  # numbered over all groups
-    assert "1 of 1 in group 1" in four.dof_descriptions[2] and "3 of 3 in group 2" in four.dof_descriptions[5]
+    assert "1 of 1 in group 0" in four.dof_descriptions[2] and "3 of 3 in group 1" in four.dof_descriptions[5]
 
 
 def test_damped_eigenvalues_of_the_dmf_are_the_roots_of_its_characteristic_polynomial():

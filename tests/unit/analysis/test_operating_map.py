@@ -163,7 +163,7 @@ def test_csv_and_row_round_trip(tmp_path):
     assert len(read) == 2 * len(LOADS) * len(SPEEDS), "one row per (group, load, speed)"
     assert list(read[0]) == ["group", "speed_rpm", "load", "status", "saturated", "percent", "order_1_percent",
                              "order_2_percent", "max_swing_rad", "swing_limit_rad", "swing_ratio",
-                             "max_friction_use", "min_normal_force_n"]
+                             "max_friction_use", "min_normal_force_n", "percent_reason"]
     by_key = {(r["group"], float(r["speed_rpm"]), float(r["load"])): r for r in read}
     for g, group in enumerate(m.groups):
         for i, load in enumerate(LOADS):

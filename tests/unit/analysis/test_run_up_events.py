@@ -241,3 +241,46 @@ def test_order_map_of_a_chirp_recovers_the_orders_put_in():
     np.testing.assert_allclose(finer.orders, np.arange(1, 33) / 16.0)
     with pytest.raises(KeyError):
         out.order(0.3)
+
+
+# -- swings beyond 90 deg and over the pivot ---------------------------------------------------
+def test_a_pendulum_that_whirls_is_reported_past_90_deg_and_turning_over():
+    """The point mass of the chirp swings as 0.5 t rad (a whirl): beyond pi/2 at t = pi s, over
+    its pivot (pi) at t = 2 pi s, and up to 0.5 x 20 = 10 rad, i.e. (10 + pi) // (2 pi) = 2 turns;
+    the rollers (0.1 rad) give no such event."""
+    from cpva_mbs.analysis.run_up import QUARTER_TURN_RAD
+
+    chirp = Chirp()
+    chirp.swing[:, 2] = 0.5 * chirp.time
+    orders = run_up_orders(chirp)
+    events = run_up_events(orders, chirp)
+    swings = [e for e in events if e.kind in ("past_90_deg", "turn_over")]
+    assert [e.kind for e in swings] == ["past_90_deg", "turn_over"], events
+    past, turn = swings
+    dt = chirp.time[1] - chirp.time[0]
+    assert past.time == pytest.approx(2.0 * QUARTER_TURN_RAD, abs=dt) and turn.time == pytest.approx(2.0 * math.pi, abs=dt)
+    assert past.group == turn.group == "point_mass[1]" and turn.pendulum == "point_mass[1].0"
+    peak = 0.5 * chirp.time[-1]
+    assert turn.value == 2.0 and past.value == pytest.approx(peak)
+    # the mean speed of the linear sweep there (the revolution about the time; the sweep's w(t))
+    assert turn.speed_rpm == pytest.approx((chirp.w0 + chirp.a * 2.0 * math.pi) * RAD_S_TO_RPM, rel=1e-4)
+    assert "turns over its pivot" in turn.message and "2 time(s)" in turn.message
+    assert {e.kind for e in run_up_events(orders, Chirp())}.isdisjoint({"past_90_deg", "turn_over"})
+
+
+def test_swing_events_judge_every_angle_group_and_skip_arc_lengths():
+    """A swing of 3.5 rad reaches past pi once (one turn); a roller-path group's swing is an arc
+    length in m and is not judged; a swing at exactly pi/2 is not beyond it."""
+    from cpva_mbs.analysis.run_up import QUARTER_TURN_RAD, swing_events
+
+    t = np.linspace(0.0, 1.0, 1001)
+    ramp = 3.5 * t
+    swing = np.column_stack([ramp, -ramp, np.full_like(t, QUARTER_TURN_RAD), 5.0 * t])
+    groups = {"trapezoidal[0]": [0], "roller_slot[1]": [1], "point_mass[2]": [2], "roller_path[3]": [3]}
+    names = ["trapezoidal[0].0", "roller_slot[1].0", "point_mass[2].0", "roller_path[3].0"]
+    events = swing_events(t, swing, groups, names, speed_time=t, speed_rpm=600.0 + 100.0 * t)
+    got = {(e.group, e.kind): e for e in events}
+    assert set(got) == {(g, k) for g in ("trapezoidal[0]", "roller_slot[1]") for k in ("past_90_deg", "turn_over")}
+    first = np.flatnonzero(ramp > math.pi)[0]
+    assert got["roller_slot[1]", "turn_over"].time == t[first] and got["roller_slot[1]", "turn_over"].value == 1.0
+    assert got["trapezoidal[0]", "past_90_deg"].speed_rpm == pytest.approx(600.0 + 100.0 * t[np.flatnonzero(ramp > QUARTER_TURN_RAD)[0]])
