@@ -1,10 +1,11 @@
 """Figure of a Monte-Carlo tolerance study (:class:`cpva_mbs.analysis.tolerance.ToleranceStudy`):
 the histogram of %Att with the target and the nominal value as vertical lines, the histogram of
 the largest swing, and the fields' importance for %Att (root of the summed squared standardised
-regression coefficients) as bars, largest first. Draws the study's own numbers.
+regression coefficients) as bars, largest first, with their bootstrap intervals; the title says
+whether the ranking is significant (grey bars when it is not). Draws the study's own numbers.
 
 Artists carry gids: ``"percent-histogram"``, ``"target"``, ``"nominal"``, ``"swing-histogram"``,
-``"sensitivity"``.
+``"sensitivity"``, ``"sensitivity-interval"``.
 """
 from __future__ import annotations
 
@@ -12,6 +13,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from cpva_mbs.analysis.tolerance import CONFIDENCE, format_p
 from cpva_mbs.plots.common import new_figure
 
 if TYPE_CHECKING:
@@ -58,10 +60,23 @@ def plot_tolerance(study: "ToleranceStudy", target_percent: float | None = None)
     except ValueError:  # too few samples for a regression
         sens = None
     if sens is not None and sens.ranking:
-        names = [f for f, _ in sens.ranking]
-        ax_r.barh(names[::-1], [v for _, v in sens.ranking][::-1], color="tab:orange", gid="sensitivity")
-        ax_r.set_title(f"R^2 of the linear fit {sens.r_squared:.2f}", fontsize=9)
-    ax_r.set_xlabel("importance for %Att: sqrt(sum SRC^2)")
+        fields = sens.fields[::-1]
+        names = [f.field for f in fields]
+        values = np.array([f.importance for f in fields])
+        colour = "tab:orange" if sens.significant else "0.6"
+        ax_r.barh(names, values, color=colour, gid="sensitivity")
+        if sens.resamples:
+            low = np.array([f.interval[0] for f in fields])
+            high = np.array([f.interval[1] for f in fields])
+            bars = ax_r.errorbar(values, names, xerr=np.vstack([np.clip(values - low, 0.0, None),
+                                                               np.clip(high - values, 0.0, None)]),
+                                 fmt="none", ecolor="k", capsize=3, lw=1)
+            for artist in bars.get_children():
+                artist.set_gid("sensitivity-interval")
+        verdict = "significant" if sens.significant else "NOT significant"
+        ax_r.set_title(f"{verdict}: R^2 {sens.r_squared:.2f}, adjusted {sens.adjusted_r_squared:.2f}, "
+                       f"F-test p {format_p(sens.p_value)}", fontsize=9)
+    ax_r.set_xlabel(f"importance for %Att: sqrt(sum SRC^2) ({100 * CONFIDENCE:g} % interval)", fontsize=9)
     if study.title:
         fig.suptitle(study.title)
     return fig

@@ -77,20 +77,24 @@ def test_zero_tolerances_reproduce_the_nominal_run(tmp_path):
         assert abs(s["attenuation_percent"] - nominal) <= 1e-9, name
 
 
+# +-2 % on the pendulum length, +-0.2 % on its mass (relative, uniform)
+DETUNING_FIELDS = """
+[monte_carlo.fields.length]
+distribution = "uniform"
+limits = [-0.02, 0.02]
+relative = true
+[monte_carlo.fields.mass]
+distribution = "uniform"
+limits = [-0.002, 0.002]
+relative = true
+"""
+
+
 def test_the_report_ranks_the_detuning_tolerance_first_and_gives_the_yield(tmp_path):
     # point-mass pendula tuned above the order (rho = 34.5 mm against r' = 36.21 mm: order 1.024),
     # so a length change moves the tuning, and %Att, to first order; +-2 % on the length shifts the
     # order by +-1 %, while +-0.2 % on the mass changes the absorber's inertia by as little
-    fields = """
-    [monte_carlo.fields.length]
-    distribution = "uniform"
-    limits = [-0.02, 0.02]
-    relative = true
-    [monte_carlo.fields.mass]
-    distribution = "uniform"
-    limits = [-0.002, 0.002]
-    relative = true
-    """
+    fields = DETUNING_FIELDS
     path = _file(tmp_path, PAPER / "pm_order1.toml", fields, samples=16, target=79.5,
                  overrides='"absorbers.0.length" = 0.0345')
     study = load_study(path)
@@ -104,8 +108,14 @@ def test_the_report_ranks_the_detuning_tolerance_first_and_gives_the_yield(tmp_p
     match = re.search(r"Yield: ([0-9.]+) % of the samples \((\d+) of 16\)", text)
     assert match, text
     assert float(match.group(1)) == pytest.approx(100 * share, abs=0.05) and int(match.group(2)) == round(16 * share)
-    ranking = re.findall(r"\| %Att \| (\d) \| (\w+) \|", text)
+    per_pendulum, field_level = text.split("### Sensitivity ranking", 1)[1].split("### Field-level ranking", 1)
+    ranking = re.findall(r"\| %Att \| (\d) \| (\w+) \|", per_pendulum)
     assert ranking == [("1", "length"), ("2", "mass")], ranking
+    assert re.findall(r"\| %Att \| (\d) \| (\w+) \|", field_level)[0] == ("1", "length")
+    # a dominant tolerance: the ranking is significant and says so, with its interval
+    assert "%Att ranking significant" in text and "length" in text.split("%Att ranking significant")[1].split("\n")[0]
+    assert re.search(r"\| %Att \| 1 \| length \| [0-9.]+ \| \[[0-9.]+, [0-9.]+\] \|", text), text
+    assert "Field-level ranking" in text and "%Att, field-level fit: significant" in text, text
     # the CSV: one row per sample and the nominal, the values each ran with
     with open(files["monte_carlo_csv"], newline="") as fh:
         rows = list(csv.DictReader(fh))
@@ -117,3 +127,50 @@ def test_the_report_ranks_the_detuning_tolerance_first_and_gives_the_yield(tmp_p
     q50 = float(np.median([s["attenuation_percent"] for s in samples]))
     assert "| %Att [%] |" in text and f"{q50:.3f}" in text, "the median in the quantile table"
     assert files["monte_carlo"].exists()
+
+
+def test_baseline_first_cases_reported_as_they_finish_kept_on_interrupt_and_summarised(tmp_path, capsys):
+    """One worker, a shared baseline and 9 cases (the nominal and 8 samples): the baseline runs
+    first, so the first case is reported while most simulations are still to run (with the
+    baseline last, no case could finish before every simulation had). An interrupt then keeps
+    that case, a rerun reuses it, and the command prints the yield, the quantiles and the
+    ranking instead of a line per sample."""
+    import json
+
+    from cpva_mbs.cli import main
+    from cpva_mbs.cli.exit_codes import ExitCode
+
+    fields = DETUNING_FIELDS
+    path = _file(tmp_path, PAPER / "pm_order1.toml", fields, samples=8, target=79.5,
+                 overrides='"absorbers.0.length" = 0.0345')
+    out = tmp_path / "out"
+    cache = out / "results"
+    lines: list[tuple[str, int]] = []
+
+    def stop_at_first_case(line: str) -> None:
+        lines.append((line, len(list(cache.glob("*.npz")))))
+        if re.match(r"mc__\w+: %Att", line):
+            raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        run_study(load_study(path), out, workers=1, progress=False, log=stop_at_first_case)
+    first, stored = lines[-1]
+    assert stored < 10, f"{stored} of the 10 simulations stored when the first case was reported"
+    name = first.split(":")[0]
+    kept = json.loads((out / "cases" / f"{name}.json").read_text())
+    assert kept["status"] == "complete"
+
+    again: list[str] = []
+    run = run_study(load_study(path), out, workers=1, progress=False, log=again.append)
+    assert run.summaries[name].get("reused") is True and not any(l.startswith(f"{name}:") for l in again)
+    assert len(again) == 8, again  # the other 8 cases, one line each
+
+    capsys.readouterr()
+    assert main(["study", str(path), "--out", str(out), "--workers", "1", "--no-plots", "--quiet"]) == ExitCode.OK
+    printed = capsys.readouterr().out
+    samples = [s["attenuation_percent"] for s in run.summaries.values() if s["values"][SAMPLE_FIELD] >= 0]
+    share = sum(1 for v in samples if v >= 79.5) / 8
+    assert f"yield: {100 * share:.1f} % ({round(8 * share)} of 8)" in printed, printed
+    assert f"50 % {np.quantile(samples, 0.5):.3f}" in printed and f"min {min(samples):.3f}" in printed
+    assert re.search(r"%Att\s+1\s+length", printed) and "%Att ranking" in printed, printed
+    assert "mc__sample_0003" not in printed, "no line per sample"

@@ -120,3 +120,65 @@ def test_cli_yield_options_are_checked(tmp_path, capsys):
         assert main(base + extra) == ExitCode.BAD_INPUT, extra
         err = capsys.readouterr().err
         assert field in err and "Traceback" not in err, (extra, err)
+
+
+def test_a_gain_below_the_measured_noise_is_flagged(tmp_path, capsys):
+    """Bounds 0.5 um wide on the point masses' length give a gain of a few 1e-3 points; a 1-s
+    window right after the ramp moves the objective by ~1e-2 when halved. The command flags
+    the gain as within noise in its text and JSON, and the noise equals the objective's changes
+    recomputed here from runs of the best design with the window and the step halved."""
+    import json
+
+    from cpva_mbs.cli import main
+    from cpva_mbs.stepping import default_step
+
+    model_file = Path(__file__).resolve().parents[2] / "models" / "cirelli_morphologies" / "pm_order1.toml"
+    args = ["optimize", str(model_file), "--vary", "absorbers.0.length=0.0345:0.0345005", "--speeds", "875:875:1",
+            "--end-time", "2", "--set", "excitation.ramp_time=0.5", "--set", "absorbers.0.length=0.0345",
+            "--budget", "4", "--out", str(tmp_path)]
+    main(args)
+    out = capsys.readouterr().out
+    written = json.loads((tmp_path / "optimization.json").read_text())
+    assert written["within_noise"] is True and "WITHIN NOISE" in out, out
+    gain = written["best"]["objective"] - written["start"]["objective"]
+    assert written["gain"] == pytest.approx(gain, abs=1e-12) and 0.0 <= gain < written["noise"]["noise"]
+    best = replace_paths(cm.load_model(model_file), {"excitation.ramp_time": 0.5, "simulation.end_time": 2.0,
+                                                     "analysis.steady_from": 1.0, **written["best"]["values"]})
+    step = default_step(best)
+    assert written["noise"]["step_s"] == step and written["noise"]["window_s"] == [1.0, 2.0]
+
+    def objective(changes):
+        return design_objective([opt._evaluate_point(replace_paths(best, changes), 875.0, 1.0, False)])[0]
+
+    reference = objective({})
+    assert written["noise"]["objective"] == pytest.approx(reference, abs=1e-9)
+    changes = {"half_window": objective({"analysis.steady_from": 1.5}) - reference,
+               "half_step": objective({"simulation.step": step / 2}) - reference}
+    assert written["noise"]["changes"] == pytest.approx(changes, abs=1e-9)
+    assert written["noise"]["noise"] == pytest.approx(max(abs(v) for v in changes.values()), abs=1e-9)
+
+
+@pytest.mark.slow
+def test_the_readme_optimize_command_gives_the_readme_numbers(tmp_path, capsys):
+    """The optimiser line of the README's command tour, run as written, finds the README's
+    path (lambda = 0.32) and worst %Att (68.00 %), and a gain above its noise (~11 s)."""
+    import json
+    import re
+    import shlex
+
+    from cpva_mbs.cli import main
+
+    root = Path(__file__).resolve().parents[2]
+    readme = (root / "README.md").read_text()
+    (line,) = [ln.split("#", 1)[0] for ln in readme.splitlines() if ln.startswith("cpva-mbs optimize ")]
+    words = shlex.split(line)
+    words[2] = str(root / words[2])
+    main(words[1:] + ["--out", str(tmp_path)])
+    capsys.readouterr()
+    written = json.loads((tmp_path / "optimization.json").read_text())
+    summary = readme.split("*Path shape.*", 1)[1].split("\n  - ", 1)[0]
+    lam = re.search(r"λ = (\d\.\d+)", summary).group(1)
+    percent = re.search(r"gives (\d+\.\d+) %", summary).group(1)
+    assert f"{written['best']['values']['absorbers.0.lambda']:.{len(lam) - 2}f}" == lam
+    assert f"{written['best']['worst_percent']:.2f}" == percent
+    assert written["within_noise"] is False and written["gain"] > 100 * written["noise"]["noise"]

@@ -87,7 +87,9 @@ def test_search_respects_bounds_and_budget_and_improves(monkeypatch, method):
     res = optimize_design(model, bounds, [700.0, 1400.0], [1.0], method=method, max_evaluations=25, seed=1)
     # the budget is a hard cap on distinct designs (a method that overruns it fails here)
     assert 1 <= len(res.history) <= 25, f"{len(res.history)} designs evaluated with a budget of 25"
-    assert len(calls) == 2 * len(res.history), "each distinct design runs each grid point once"
+    # each distinct design runs each grid point once; the best design runs them twice more
+    # (window halved, step halved) for the objective's noise
+    assert len(calls) == 2 * len(res.history) + 2 * 2, "each distinct design runs each grid point once"
     for e in res.history:
         for path, (lo, hi) in bounds.items():
             assert lo <= e.values[path] <= hi, (path, e.values[path])
@@ -143,3 +145,56 @@ def test_the_path_shape_is_a_search_variable():
     assert _read_path(circle, "absorbers.0.lambda") == 0.0
     moved = cm.replace_path(circle, "absorbers.0.lambda", 0.35)
     assert _read_path(moved, "absorbers.0.lambda") == 0.35 and moved.absorbers[0].shape is None
+
+
+def _noisy_stand_in(monkeypatch):
+    """%Att = 90 - 4000 (n - 1.04)^2 + 0.01 (steady_from - 5 s) / s + 50 (step - 2 ms) / s: an
+    objective that moves with the window and the step by known amounts."""
+    def fake(design, speed_rpm, load, cache):
+        n = design.absorbers[0].tuning_order
+        percent = (90.0 - 4000.0 * (n - 1.04) ** 2 + 0.01 * (design.steady_from() - 5.0)
+                   + 50.0 * (design.simulation.step - 0.002))
+        return PointEvaluation(speed_rpm, load, percent, 0.0, 0.03)
+    monkeypatch.setattr(opt, "_evaluate_point", fake)
+
+
+def test_the_objective_noise_and_a_gain_within_it(monkeypatch):
+    _noisy_stand_in(monkeypatch)
+    kwargs = dict(end_time=10.0, steady_from=5.0, overrides={"simulation.step": 0.002}, max_evaluations=12)
+    # window 5-10 s halved: from 7.5 s, +0.025; step 2 ms halved: 50 x -0.001 = -0.05
+    wide = optimize_design(cm.load_model(MODEL), {"absorbers.0.tuning_order": (0.95, 1.1)}, [875.0], **kwargs)
+    noise = wide.noise
+    assert noise.step_s == 0.002 and noise.window_s == (5.0, 10.0)
+    assert noise.objective == pytest.approx(wide.best.objective, abs=1e-12)
+    assert noise.changes == pytest.approx({"half_window": 0.025, "half_step": -0.05}, abs=1e-9)
+    assert noise.noise == pytest.approx(0.05, abs=1e-9)
+    # start n = 1 (%Att 83.6) to near 1.04 (90): a gain far above the noise
+    assert wide.gain > 1.0 and wide.within_noise is False, wide.summary()
+    assert "WITHIN NOISE" not in wide.summary() and "x the noise" in wide.summary()
+    # bounds 1e-4 wide around the peak: the gain is at most 4000 x 1e-4^2 = 4e-5, below 0.05
+    narrow = optimize_design(cm.load_model(MODEL), {"absorbers.0.tuning_order": (1.0399, 1.0401)}, [875.0], **kwargs)
+    assert 0.0 <= narrow.gain <= 4e-5 and narrow.within_noise is True, narrow.summary()
+    assert "WITHIN NOISE" in narrow.summary()
+    assert "WITHIN NOISE" in narrow.plot().axes[0].get_title() and "WITHIN" not in wide.plot().axes[0].get_title()
+    assert narrow.noise.to_dict()["noise"] == pytest.approx(0.05, abs=1e-9)
+    # not measured on request: no flag
+    off = optimize_design(cm.load_model(MODEL), {"absorbers.0.tuning_order": (1.0399, 1.0401)}, [875.0],
+                          measure_noise=False, **kwargs)
+    assert off.noise is None and off.within_noise is None and "noise" not in off.summary()
+
+
+def test_a_noise_variant_that_cannot_run_is_named(monkeypatch):
+    _noisy_stand_in(monkeypatch)
+    # a 1-s window at 875 rpm holds 14 periods; halving it still runs, so refuse the halved step
+    # through the stand-in: a point that fails is left out and named
+    real = opt._evaluate_point
+
+    def failing_half_step(design, speed_rpm, load, cache):
+        if design.simulation.step < 0.002:
+            return PointEvaluation(speed_rpm, load, math.nan, math.nan, 0.03, "failed", "diverged")
+        return real(design, speed_rpm, load, cache)
+    monkeypatch.setattr(opt, "_evaluate_point", failing_half_step)
+    res = optimize_design(cm.load_model(MODEL), {"absorbers.0.tuning_order": (0.95, 1.1)}, [875.0], end_time=10.0,
+                          steady_from=5.0, overrides={"simulation.step": 0.002}, max_evaluations=3)
+    assert res.noise.half_step is None and res.noise.changes == pytest.approx({"half_window": 0.025}, abs=1e-9)
+    assert any("half step" in note and "diverged" in note for note in res.noise.notes), res.noise.notes
