@@ -19,5 +19,6 @@ class ExitCode(IntEnum):
     """A simulation failed (its partial result is saved); for ``study``: at least one case
     failed (see the report)."""
     INTERRUPTED = 130
-    """Interrupted (Ctrl-C, or SIGTERM for a study); the partial result is saved and named, a
-    study keeps its finished cases."""
+    """Interrupted (Ctrl-C, or SIGTERM for a study or a design search); the partial result is
+    saved and named, a study keeps its finished cases, a design search writes the designs
+    evaluated so far."""

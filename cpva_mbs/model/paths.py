@@ -65,17 +65,118 @@ roller_path's named ``shape`` or its ``lambda``)."""
 def split_path(path: str) -> list[str | int]:
     """``"absorbers.0.mass"`` or ``"absorbers[0].mass"`` -> ``["absorbers", 0, "mass"]``.
 
+    A path is names and entry numbers joined by dots; an entry number may instead follow its
+    list in brackets (``absorbers[0]``, ``rotor.inertias[6]``, ``a[0][1]``).
+
     Raises
     ------
     ModelError
-        For an empty path or component.
+        For an empty path or component, a ``[`` without its entry number and ``]``, a ``]``
+        without its ``[``, or a bracket that is not followed by a dot, a bracket or the end.
     """
+    text = str(path)
     parts: list[str | int] = []
-    for token in str(path).replace("[", ".").replace("]", "").split("."):
-        if token == "":
-            raise ModelError(f"empty component in field path {path!r}", field=str(path) or None)
-        parts.append(int(token) if token.isdigit() else token)
+
+    def bad(reason: str) -> ModelError:
+        return ModelError(f"bad field path {text!r}: {reason} (expected names and entry numbers joined by dots, "
+                          "e.g. absorbers.0.mass or absorbers[0].mass)", field=text or None)
+
+    i, n = 0, len(text)
+    if n == 0:
+        raise ModelError(f"empty component in field path {text!r}", field=None)
+    while i < n:
+        if text[i] == "[":
+            close = text.find("]", i)
+            inner = text[i + 1:close] if close >= 0 else ""
+            if not parts:
+                raise bad("'[' before any name")
+            if close < 0 or not (inner.isascii() and inner.isdigit()):
+                raise bad(f"'[' at character {i + 1} needs an entry number and a closing ']'")
+            parts.append(int(inner))
+            i = close + 1
+        elif text[i] == "]":
+            raise bad(f"']' at character {i + 1} without its '['")
+        else:
+            end = i
+            while end < n and text[end] not in ".[]":
+                end += 1
+            token = text[i:end]
+            if token == "":
+                raise ModelError(f"empty component in field path {text!r}", field=text)
+            parts.append(int(token) if token.isascii() and token.isdigit() else token)
+            i = end
+        if i < n and text[i] == ".":
+            i += 1
+            if i == n or text[i] in ".[":
+                raise ModelError(f"empty component in field path {text!r}", field=text)
+        elif i < n and text[i] == "]":
+            raise bad(f"']' at character {i + 1} without its '['")
+        elif i < n and text[i] != "[":  # pragma: no cover - a name runs to the next separator
+            raise bad(f"unexpected {text[i]!r} at character {i + 1}")
     return parts
+
+
+TABLES = ("absorbers", "analysis", "drive", "excitation", "meta", "rotor", "run_up", "simulation")
+"""The model's tables, the first component of every field path."""
+
+
+def read_path(model: Model, path: str) -> Any:
+    """The value ``model`` holds at the field path ``path`` (the object's attribute, e.g. the
+    ``tuning_order`` a point-mass group's ``length`` gives, or a roller path's ``lambda``
+    derived from its named ``shape``).
+
+    A model without ``[drive]`` reads the defaults of one (:class:`~cpva_mbs.model.drive.Drive`),
+    as :func:`replace_path` sets a field of a missing ``[drive]`` on them.
+
+    Raises
+    ------
+    ModelError
+        For a path of bad syntax (:func:`split_path`), an entry number beyond its list or a
+        name the table does not have, naming what the model has there; ``field`` is ``path``.
+    """
+    parts = split_path(path)
+    obj: Any = model
+    where = ""
+    for depth, token in enumerate(parts):
+        if depth == 0 and token not in TABLES:
+            raise ModelError(f"no such table in the model (it has: {', '.join(TABLES)})", field=str(path))
+        if isinstance(token, int):
+            if not isinstance(obj, (tuple, list)):
+                raise ModelError(f"{where} is not a list: expected a field name after it, got entry number {token}",
+                                 field=str(path))
+            if token >= len(obj):
+                have = (f"{len(obj)} entries (0 to {len(obj) - 1})" if len(obj) > 1
+                        else ("1 entry (entry 0)" if obj else "no entries"))
+                raise ModelError(f"no entry {token}: {where} has {have}", field=str(path))
+            obj = obj[token]
+        else:
+            if depth == 0 and token == "drive" and model.drive is None:
+                obj = Drive()  # the defaults replace_path starts from
+            elif depth == 0 and token == "run_up" and model.run_up is None:
+                raise ModelError("the model has no [run_up]", field=str(path))
+            else:
+                derived = f"{token}_value"  # a file field the object holds derived (a roller path's lambda_value)
+                if getattr(obj, token, None) is None and hasattr(obj, derived):
+                    obj = getattr(obj, derived)
+                elif token.startswith("_") or not hasattr(obj, token) or callable(getattr(obj, token)):
+                    raise ModelError(f"no field {token!r} in {where or 'the model'} (it has: {_field_names(obj)})",
+                                     field=str(path))
+                else:
+                    obj = getattr(obj, token)
+        where = _join(where, [token])
+    return obj
+
+
+def _field_names(obj: Any) -> str:
+    """The field names of a model object, as its file table spells them where it has one."""
+    names: set[str] = set()
+    try:
+        names.update(obj.to_dict())
+    except Exception:  # an object without a file table
+        pass
+    if dataclasses.is_dataclass(obj):
+        names.update(f.name for f in dataclasses.fields(obj) if f.init and not f.name.startswith("_"))
+    return ", ".join(sorted(names)) or "no fields"
 
 
 def _replaced(model: Model, path: str, value: Any) -> Model:

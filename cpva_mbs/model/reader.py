@@ -204,6 +204,11 @@ class Section:
                 raise self.error(key, f"unknown field{tip} (known fields here: {known})")
 
 
+TOO_DEEP = ("arrays or inline tables nested too deeply to read (beyond the parser's recursion limit; "
+            "a model or study file needs at most a few levels)")
+"""Why a TOML text whose nesting exhausts the parser's recursion is refused."""
+
+
 def read_toml(path, what: str = "model file") -> dict:
     """The parsed content of the TOML file ``path`` (a model or study file).
 
@@ -232,3 +237,5 @@ def read_toml(path, what: str = "model file") -> dict:
         raise ModelError(f"not UTF-8 text ({exc})", source=source) from None
     except tomllib.TOMLDecodeError as exc:
         raise ModelError(f"TOML syntax error: {exc}", source=source) from None
+    except RecursionError:  # tomllib parses nested arrays and inline tables recursively
+        raise ModelError(TOO_DEEP, source=source) from None

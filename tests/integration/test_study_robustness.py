@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import json
 import os
-import select
 import signal
 import subprocess
 import sys
@@ -23,6 +22,7 @@ from cpva_mbs.errors import ModelError
 from cpva_mbs.fileio import atomic_open
 from cpva_mbs.studies import ResultCache, load_study, run_study, write_report
 from cpva_mbs.studies.spec import Study, slug
+from tests.worker_processes import REPORTING_WORKERS, Process, wait_gone
 
 pytestmark = pytest.mark.exudyn  # simulates with Exudyn
 
@@ -64,80 +64,27 @@ def _cli(*args: str, cwd: Path | None = None) -> subprocess.CompletedProcess:
                           timeout=120)
 
 
-# The study command in a process whose pool reports its workers' pids (LocalPool.pids, the
-# runner's own record) to a file, one line per new worker: the test finds the workers without
-# /proc or ps, and kills the study's process from outside as a user would.
-_STUDY_REPORTING_WORKERS = """
-import sys, threading, time
-from cpva_mbs.studies import runner
-report = open(sys.argv.pop(1), "a", buffering=1)
-init = runner.LocalPool.__init__
-
-def watched(pool, *args, **kwargs):
-    init(pool, *args, **kwargs)
-    def watch():
-        seen = set()
-        while True:
-            for pid in pool.pids:
-                if pid not in seen:
-                    seen.add(pid)
-                    report.write(f"{pid}\\n")
-            time.sleep(0.01)
-    threading.Thread(target=watch, daemon=True).start()
-
-runner.LocalPool.__init__ = watched
-from cpva_mbs.cli import main
-sys.exit(main(sys.argv[1:]))
-"""
-
-
 class _Study:
     """The study command running in the background; ``workers`` are its pool's pids."""
 
     def __init__(self, tmp_path: Path, *args: str):
         self.report = tmp_path / "worker_pids.txt"
         self.report.write_text("")
-        self.proc = subprocess.Popen([sys.executable, "-c", _STUDY_REPORTING_WORKERS, str(self.report), *args],
+        self.proc = subprocess.Popen([sys.executable, "-c", REPORTING_WORKERS, str(self.report), *args],
                                      stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
 
-    def first_worker(self, timeout: float = 30.0) -> "_Process":
+    def first_worker(self, timeout: float = 30.0) -> "Process":
         """The first worker process the study's pool starts (watched from then on)."""
         end = time.monotonic() + timeout
         while time.monotonic() < end:
             assert self.proc.poll() is None, f"the study ended early: {self.proc.stderr.read()}"
             pids = self.report.read_text().split()
             if pids:
-                return _Process(int(pids[0]))
+                return Process(int(pids[0]))
             time.sleep(0.02)
         raise AssertionError("no worker process appeared")
 
 
-class _Process:
-    """A process the test did not start, watched through a pidfd (Linux >= 5.3): it turns
-    readable when the process exits, whoever reaps it, so a zombie counts as gone and a reused
-    pid cannot be mistaken for it."""
-
-    def __init__(self, pid: int):
-        self.pid = pid
-        self._fd = os.pidfd_open(pid)  # the worker runs a 300 s case: it is alive now
-
-    def alive(self) -> bool:
-        return not select.select([self._fd], [], [], 0)[0]
-
-    def __del__(self):
-        if hasattr(self, "_fd"):
-            os.close(self._fd)
-
-
-def _wait_gone(processes: list[_Process], timeout: float) -> list[int]:
-    """pids of ``processes`` still running after ``timeout`` s."""
-    end = time.monotonic() + timeout
-    while time.monotonic() < end and any(p.alive() for p in processes):
-        time.sleep(0.05)
-    return [p.pid for p in processes if p.alive()]
-
-
-# -- item 1: workers ---------------------------------------------------------------------------
 def test_worker_count_is_bounded_and_capped(tmp_path):
     """``--workers 100000`` used to fork ~2,500 processes: now one line and exit 2 before
     anything starts; the API refuses it too; a large request is cut to the CPUs and tasks."""
@@ -174,7 +121,7 @@ def test_a_killed_worker_fails_only_its_case(tmp_path):
     assert fast["status"] == "complete" and 0.0 < fast["attenuation_percent"] <= 100.0
     report = (out / "report.md").read_text()
     assert "Failed cases" in report and "worker died" in report
-    assert not _wait_gone([worker], 1.0)
+    assert not wait_gone([worker], 1.0)
     assert len(study.report.read_text().split()) == 2  # a fresh worker ran "fast"
 
 
@@ -186,7 +133,7 @@ def test_workers_exit_when_the_study_process_is_killed(tmp_path):
     time.sleep(0.3)
     os.kill(proc.pid, signal.SIGKILL)
     proc.wait(timeout=10)
-    assert not _wait_gone([worker], 5.0), "the worker outlived the study's process"
+    assert not wait_gone([worker], 5.0), "the worker outlived the study's process"
 
 
 def test_sigterm_stops_like_ctrl_c_and_keeps_the_cache(tmp_path):
@@ -207,7 +154,7 @@ def test_sigterm_stops_like_ctrl_c_and_keeps_the_cache(tmp_path):
     assert proc.returncode == 130, err
     assert time.monotonic() - started < 10.0  # not after the 300 s case had finished
     assert "Traceback" not in err and "interrupted" in err and str(out / "results") in err
-    assert not _wait_gone([worker], 3.0), "a worker outlived the interrupt"
+    assert not wait_gone([worker], 3.0), "a worker outlived the interrupt"
     store = ResultCache(out / "results")
     for key in (done["case_key"], done["baseline_key"]):
         assert store.check(key) == ("ok", None)
