@@ -2,9 +2,17 @@
 
 Below :mod:`cpva_mbs.simulate` (which caches baselines here) and :mod:`cpva_mbs.studies`
 (which caches every case here), so that neither imports the other for it.
+
+The default folder (:func:`default_cache_dir`) is one per user, shared by every checkout and
+install of the package. The key hashes the model's content, the solver settings, the package
+version and :data:`CACHE_SCHEMA`, so a file found there is the same physics from the same
+version; each file records who wrote it (:meth:`ResultCache.put`: the package folder, the
+version, the time), and :func:`origin_note` says so when a result this checkout reuses was
+written by another one.
 """
 from __future__ import annotations
 
+import datetime as _dt
 import hashlib
 import json
 import os
@@ -16,6 +24,31 @@ from cpva_mbs.results import Result
 
 CACHE_SCHEMA = 1
 """Bump when a code change alters results for the same model content."""
+PACKAGE_DIR = str(Path(__file__).resolve().parent)
+"""The folder this package runs from: which checkout or install wrote a cached file."""
+
+
+def _shown(path: Path) -> str:
+    """``path`` with the home folder written ``~``."""
+    home = os.path.expanduser("~")
+    text = str(path)
+    return "~" + text[len(home):] if home and (text == home or text.startswith(home + os.sep)) else text
+
+
+def origin_note(meta: dict, directory: str | Path) -> str | None:
+    """Where a result reused from the cache folder ``directory`` came from, when this
+    checkout did not write it: ``"cached in ~/.cache/cpva_mbs by cpva_mbs 0.1.0 at
+    2026-12-24T07:00:00+00:00 (from /other/checkout/cpva_mbs)"``; None for a file this
+    checkout wrote (``meta``: the loaded result's, with :meth:`ResultCache.put`'s
+    ``"cache_origin"``; a file without it is named by the version and time it was simulated)."""
+    origin = meta.get("cache_origin") or {}
+    if origin.get("package_dir") == PACKAGE_DIR:
+        return None
+    version = origin.get("version") or meta.get("cpva_mbs_version") or "an unknown version"
+    when = origin.get("written") or meta.get("created") or "an unknown time"
+    source = origin.get("package_dir")
+    return (f"cached in {_shown(Path(directory))} by cpva_mbs {version} at {when}"
+            + (f" (from {source})" if source else " (by a checkout that did not record itself)"))
 
 
 def default_cache_dir() -> Path:
@@ -90,4 +123,9 @@ class ResultCache:
             pass
 
     def put(self, key: str, result: Result) -> Path:
+        """Store ``result`` under ``key`` (atomically), stamped ``meta["cache_origin"]``: this
+        package's folder (:data:`PACKAGE_DIR`), version and the time (UTC), which
+        :func:`origin_note` reads back."""
+        result.meta["cache_origin"] = {"package_dir": PACKAGE_DIR, "version": __version__,
+                                       "written": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds")}
         return result.save(self.path(key))

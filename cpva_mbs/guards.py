@@ -20,7 +20,17 @@ processes):
                           (time, q, q_t, q_tt, diagnostics)
 :data:`MIN_STEPS_PER_PERIOD` fixed steps per period of the highest order of motion
 :data:`MAX_SPEEDS`        speeds of a Campbell sweep (``linear --speeds``)
+:data:`MAX_CASES`         cases of a study (``[[cases]]``, ``[sweep]``, ``[map]``, the
+                          samples of ``[monte_carlo]``), and units of an optimisation's
+                          yield constraint (``optimize --yield-samples``)
+:data:`MAX_GRID_POINTS`   speeds x loads of an optimisation's grid (``optimize --speeds``,
+                          ``--loads``): every design runs each point
+:data:`MAX_DRAWS`         samples x pendula of one Monte-Carlo draw (each field's array)
+:data:`MAX_TEXT_CHARS`    characters of a text field (names, titles, sources, notes)
 ========================  ==============================================================
+
+A run-up is checked at the highest speed it reaches (``run_up.end_rpm`` above the start):
+the steps per period and the default step follow that speed.
 
 Not liftable, because no result could come out: a sample interval above the Nyquist limit of
 the analysis band's top order, and a steady window shorter than one base period. A steady
@@ -39,8 +49,11 @@ from typing import Any
 
 from cpva_mbs.errors import LimitError, ModelError
 from cpva_mbs.fileio import json_safe  # noqa: F401 (public here too)
+from cpva_mbs.model.checks import check_text  # noqa: F401 (public here too)
+from cpva_mbs.options import MAX_TEXT_CHARS, NO_LIMITS_ENV, limits_enabled  # noqa: F401 (public here too)
 from cpva_mbs.signals import base_order
 from cpva_mbs.stepping import default_band_max_order, default_step, model_solver
+from cpva_mbs.units import rpm_to_rad_s
 
 MAX_STEPS = 20_000_000
 """Integration steps of one run. The shipped models take at most 3.3e4 (a 5 s start-up), 3.2e6
@@ -63,19 +76,19 @@ MIN_STEPS_PER_PERIOD = 10.0
 explicit Runge-Kutta is inaccurate or diverges (the default step takes 24)."""
 MAX_SPEEDS = 100_000
 """Speeds of a Campbell sweep (~0.2 ms each for the paper's models)."""
-NO_LIMITS_ENV = "CPVA_MBS_NO_LIMITS"
-"""Environment variable that lifts the limits (``1``, ``true`` or ``yes``); inherited by a study's
-worker processes."""
+MAX_CASES = 10_000
+"""Cases of a study, and units per design of an optimisation's yield constraint. Preparing a
+case (its model varied and validated) takes 0.1-5 ms (5 ms: a Monte-Carlo sample of 8 pendula)
+and running one seconds; the shipped studies have at most 240 (``study_map_order1``)."""
+MAX_GRID_POINTS = 1_000
+"""Speeds x loads of an optimisation's grid: every evaluated design runs each point (the
+shipped example takes 3 x 1)."""
+MAX_DRAWS = 1_000_000
+"""Samples x pendula of a Monte-Carlo draw: one array of this many deviations per field
+(8 MB), drawn before any case is built."""
 RECOVERY_CHANNELS = 12
 """Diagnostic channels assumed per recovery function of a tree (a rolling roller slot's
 contact forces) in the memory estimate."""
-
-
-def limits_enabled(limits: bool | None = None) -> bool:
-    """``limits`` if given, else False when ``$CPVA_MBS_NO_LIMITS`` is ``1``/``true``/``yes``."""
-    if limits is not None:
-        return bool(limits)
-    return os.environ.get(NO_LIMITS_ENV, "").strip().lower() not in ("1", "true", "yes")
 
 
 # -- size of a run ---------------------------------------------------------------------------
@@ -108,7 +121,8 @@ class RunEstimate:
     highest_order : float
         Highest order of motion the step must resolve.
     steps_per_period : float
-        Steps per period of ``highest_order`` at the nominal speed.
+        Steps per period of ``highest_order`` at the highest speed of the run
+        (:func:`top_speed`: a run-up's end speed).
     """
 
     steps: int
@@ -197,7 +211,7 @@ def estimate_run(model, *, step: float | None = None, end_time: float | None = N
         dt = output if output is not None and output >= h else h
         samples = int(end / dt) + 1
         highest = current.highest_order()
-        period = 2.0 * math.pi / (current.speed * highest)
+        period = 2.0 * math.pi / (top_speed(current)[0] * highest)
         estimate = RunEstimate(
             steps=steps, step=h, step_source=source, end_time=end, solver=how, coordinates=coords,
             diagnostics=diags, output_samples=samples, result_bytes=8.0 * samples * (1 + 3 * coords + diags),
@@ -227,6 +241,49 @@ def _order_cause(model) -> str:
 
 
 _OVERRIDE = f"--no-limits (or {NO_LIMITS_ENV}=1) runs it anyway"
+
+
+def top_speed(model) -> tuple[float, float, str]:
+    """The highest mean speed a run of ``model`` reaches: ``(rad/s, rpm, field)``, where
+    ``field`` names what sets it (``"run_up.end_rpm"`` for a run-up that rises above its start,
+    ``"run_up.start_rpm"`` for one that falls, else ``"rotor.speed_rpm"``)."""
+    run_up = getattr(model, "run_up", None)
+    if run_up is not None and max(run_up.start_rpm, run_up.end_rpm) > model.rotor.speed_rpm:
+        rpm, field = ((run_up.end_rpm, "run_up.end_rpm") if run_up.end_rpm >= run_up.start_rpm
+                      else (run_up.start_rpm, "run_up.start_rpm"))
+        return rpm_to_rad_s(rpm), float(rpm), field
+    return float(model.speed), float(model.rotor.speed_rpm), "rotor.speed_rpm"
+
+
+def check_count(count: float, limit: float, *, what: str, field: str | None, source: str | None = None,
+                limits: bool | None = None) -> None:
+    """Refuse ``count`` (of ``what``: "Monte-Carlo samples", "map cases", ...) above ``limit``,
+    before anything is built; lifted like every limit here.
+
+    Raises
+    ------
+    LimitError
+        Naming ``source`` and ``field``, the count and the limit.
+    """
+    if limits_enabled(limits) and count > limit:
+        raise LimitError(f"{count:,.0f} {what} exceed the limit of {limit:,.0f}; {_OVERRIDE}",
+                         source=source, field=field)
+
+
+def check_monte_carlo(samples: int, pendula: int, *, field: str, source: str | None = None,
+                      limits: bool | None = None) -> None:
+    """Refuse a Monte-Carlo draw of ``samples`` units of ``pendula`` pendula each beyond
+    :data:`MAX_CASES` units or :data:`MAX_DRAWS` deviations per field, before any is drawn.
+
+    Raises
+    ------
+    LimitError
+        Naming ``source`` and ``field`` (``monte_carlo.samples``, ``--yield-samples``).
+    """
+    check_count(samples, MAX_CASES, what="Monte-Carlo samples (each a run)", field=field, source=source,
+                limits=limits)
+    check_count(samples * max(pendula, 1), MAX_DRAWS, field=field, source=source, limits=limits,
+                what=f"deviations per field ({samples:,} samples x {pendula:,} pendula)")
 
 
 def check_run(model, *, step: float | None = None, end_time: float | None = None, solver: str | None = None,
@@ -265,11 +322,13 @@ def check_run(model, *, step: float | None = None, end_time: float | None = None
     if not limits_enabled(limits):
         return est
     where = {"source": model.path}
-    rpm = model.rotor.speed_rpm
+    top, rpm, speed_field = top_speed(model)
+    at = f"{rpm:.4g} rpm" + (f" ({speed_field})" if speed_field != "rotor.speed_rpm" else "")
     if est.step_source == "default":
-        cause = (f"the default step {est.step:.3g} s resolves {_order_cause(model)} at {rpm:.4g} rpm "
+        cause = (f"the default step {est.step:.3g} s resolves {_order_cause(model)} at {at} "
                  f"({est.steps_per_period:.3g} steps per period)")
-        field = None  # the step follows from the orders and the speed: the text names them
+        # the step follows from the orders and the speed: the text names them, a run-up's end speed as the field
+        field = speed_field if speed_field != "rotor.speed_rpm" else None
     else:
         cause = f"step {est.step:.3g} s"
         field = _step_field(est.step_source, step_flag)
@@ -290,9 +349,9 @@ def check_run(model, *, step: float | None = None, end_time: float | None = None
                          f"{MAX_RESULT_BYTES / 1e9:.3g} GB; set simulation.output_step or shorten the run; {_OVERRIDE}",
                          field=field, **where)
     if est.steps_per_period < MIN_STEPS_PER_PERIOD:
-        period = 2.0 * math.pi / (model.speed * est.highest_order)
+        period = 2.0 * math.pi / (top * est.highest_order)
         raise LimitError(f"step {est.step:.3g} s gives only {est.steps_per_period:.3g} steps per period of "
-                         f"{_order_cause(model)} at {rpm:.4g} rpm (at least {MIN_STEPS_PER_PERIOD:g} needed, default 24): "
+                         f"{_order_cause(model)} at {at} (at least {MIN_STEPS_PER_PERIOD:g} needed, default 24): "
                          f"the run would be inaccurate or diverge; use a step <= {period / MIN_STEPS_PER_PERIOD:.3g} s; "
                          f"{_OVERRIDE}", field=field, **where)
     return est

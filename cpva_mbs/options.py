@@ -2,6 +2,7 @@
 of its values (for readers, CLI choices and error messages)."""
 from __future__ import annotations
 
+import os
 from typing import Literal, get_args
 
 Solver = Literal["rk67", "rk44", "dopri5", "generalized_alpha"]
@@ -31,3 +32,18 @@ ExcitationReference = Literal["time", "angle"]
 paper's excitation, the default), or the excited rotor's own angle, ``sin(n theta)``, as a
 crankshaft delivers it (the frequency follows the actual speed: run-ups)."""
 EXCITATION_REFERENCES: tuple[str, ...] = get_args(ExcitationReference)
+
+
+MAX_TEXT_CHARS = 2_000
+"""Characters of a text field of a model or study file (names, labels, titles, sources,
+notes); the longest shipped one has 799. Titles are drawn on every figure."""
+NO_LIMITS_ENV = "CPVA_MBS_NO_LIMITS"
+"""Environment variable that lifts the limits (``1``, ``true`` or ``yes``); inherited by a study's
+worker processes."""
+
+
+def limits_enabled(limits: bool | None = None) -> bool:
+    """``limits`` if given, else False when ``$CPVA_MBS_NO_LIMITS`` is ``1``/``true``/``yes``."""
+    if limits is not None:
+        return bool(limits)
+    return os.environ.get(NO_LIMITS_ENV, "").strip().lower() not in ("1", "true", "yes")

@@ -8,6 +8,7 @@ import os
 import sys
 import warnings
 from collections.abc import Iterator
+from pathlib import Path
 from types import ModuleType
 
 from cpva_mbs.cli import contact, design, linear, optimize, run_up, simulate, startup, study
@@ -19,7 +20,19 @@ COMMANDS: dict[str, ModuleType] = {module.NAME: module for module in (simulate, 
 order ``--help`` lists them."""
 
 
+def _path(text: str) -> Path:
+    """An option's path (``--out``, ``--cache``, ...): an empty or blank one is refused, since
+    it would mean the current folder (files named by hashes written where the command runs)."""
+    if not text.strip():
+        raise argparse.ArgumentTypeError(f"expected a path, got {text!r} (for the current folder give '.')")
+    return Path(text)
+
+
 class _Parser(argparse.ArgumentParser):
+    def __init__(self, *args, **kwargs):
+        super().__init__(*args, **kwargs)
+        self.register("type", Path, _path)  # every type=Path option of every subcommand
+
     def error(self, message: str):  # argparse exits 2 with usage; keep it to one line + usage
         self.print_usage(sys.stderr)
         self.exit(ExitCode.BAD_INPUT, f"cpva-mbs: error: {message}\n")

@@ -15,7 +15,8 @@ from typing import Any, Sequence
 
 import numpy as np
 
-from cpva_mbs.errors import ModelError
+from cpva_mbs.errors import LimitError, ModelError
+from cpva_mbs.options import MAX_TEXT_CHARS, NO_LIMITS_ENV, limits_enabled
 
 
 def is_number(value: Any) -> bool:
@@ -92,9 +93,12 @@ def numbers(
 
 
 def string(value: Any, field: str | None, *, choices: Sequence[str] | None = None) -> str:
-    """A string, optionally one of ``choices`` (a close match is suggested)."""
+    """A string, optionally one of ``choices`` (a close match is suggested), at most
+    :data:`cpva_mbs.options.MAX_TEXT_CHARS` characters long while the limits apply."""
     if not isinstance(value, str):
         raise ModelError(f"expected a string, got {value!r} ({type(value).__name__})", field=field)
+    if len(value) > MAX_TEXT_CHARS:
+        check_text(value, field)
     if choices is not None and value not in choices:
         hint = difflib.get_close_matches(value, choices, n=1)
         tip = f" (did you mean {hint[0]!r}?)" if hint else ""
@@ -158,3 +162,19 @@ def to_degrees(angle: float) -> float:
     if not exact:
         return first
     return min(exact, key=lambda d: (len(repr(d)), abs(d - first)))
+
+
+def check_text(value: str, field: str | None, *, source: str | None = None, limits: bool | None = None) -> str:
+    """``value`` unless it is longer than :data:`~cpva_mbs.options.MAX_TEXT_CHARS` (a text
+    field: a name, a title, a note), when limits apply; returns it.
+
+    Raises
+    ------
+    LimitError
+        Naming ``field``, the length and the limit.
+    """
+    if len(value) > MAX_TEXT_CHARS and limits_enabled(limits):
+        raise LimitError(f"a text of {len(value):,} characters exceeds the limit of {MAX_TEXT_CHARS:,} for a "
+                         f"text field (names, titles, notes); --no-limits (or {NO_LIMITS_ENV}=1) runs it anyway",
+                         source=source, field=field)
+    return value

@@ -363,7 +363,10 @@ class Model:
             with an amplitude table (``excitation.table``), a rotor speed, run-up end speed or
             load outside its axes (``"rotor.speed_rpm"``, ``"run_up.end_rpm"``,
             ``"excitation.load"``); a ``[drive]`` on a rotor other than rigid or DMF
-            (``"drive"``); a transient torque on a driveline (``"excitation.transient"``).
+            (``"drive"``); a transient torque on a driveline (``"excitation.transient"``); a
+            group whose path the solver's series fits cannot resolve
+            (``"absorbers[i].max_travel"``: a group's ``simulation_problem()``, e.g.
+            :meth:`cpva_mbs.morphologies.roller_path.RollerPathGroup.simulation_problem`).
         """
         step, output_step = self.simulation.step, self.simulation.output_step
         if output_step is not None and step is not None:
@@ -402,6 +405,11 @@ class Model:
         found = transient_problem(self.excitation.transient, self.rotor)
         if found is not None:
             raise ModelError(found[1], field=found[0])
+        for i, group in enumerate(self.absorbers):  # what the solver's fits of a group cannot resolve
+            problem = getattr(group, "simulation_problem", None)
+            found = problem() if problem is not None else None
+            if found is not None:
+                raise ModelError(found[1], field=f"absorbers[{i}].{found[0]}")
         return self
 
     def _table_problem(self) -> tuple[str, str] | None:

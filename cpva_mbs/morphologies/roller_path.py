@@ -121,6 +121,16 @@ __all__ = ["RollerPathGroup"]
 
 MAX_TUNING_ORDER = 20.0
 """Largest ``tuning_order`` a roller-path group accepts."""
+FIT_SAFE_REACH = 0.7
+"""Share of the distance to the path's cusp (``lambda x reach / rho0``, reach = the travel plus
+:attr:`RollerPathGroup.ROLLING_MARGIN`) up to which the solver's series fits of the inertia
+functions (:meth:`cpva_mbs.mechanics.InertiaPolynomials.eliminated`: 1e-10 by degree 60)
+resolve every measured path (cycloid, lambda 0.3-1, rho0 0.02-0.08 m: they fail from 0.75-0.76).
+Beyond it the fits are tried when the model is validated
+(:meth:`RollerPathGroup.simulation_problem`) and a path they cannot resolve is refused."""
+MIN_SWING_SHARE = 1e-6
+"""Least share of the inertia A(0) by which the swing over the travel changes A: the inertia fit
+holds A to a relative 1e-10, so the order (from A's curvature) keeps about 4 digits."""
 
 
 @dataclass(frozen=True)
@@ -276,6 +286,7 @@ class RollerPathGroup(RollingThenPenalty, AbsorberGroup):
         if not self.roller_radius < rho_min:
             raise ModelError(f"roller_radius: expected < the path's smallest radius of curvature over the travel, "
                              f"{rho_min:.6g} m, got {self.roller_radius}", field="roller_radius")
+        self._check_swing_share(reach)
         if abs(self.initial_swing) >= self.max_travel:
             raise ModelError(f"initial_swing: expected |s0| < max_travel = {self.max_travel} m, got "
                              f"{self.initial_swing}", field="initial_swing")
@@ -286,6 +297,47 @@ class RollerPathGroup(RollingThenPenalty, AbsorberGroup):
                     raise ModelError(f"{key}: expected > 0 with contact_model = {self.contact_model!r} (the rollers "
                                      f"are bodies of the penalty model), got {getattr(self, key)}", field=key)
             self.polar_edge()  # the penalty model's slot edge must be single-valued in polar form
+
+    def _check_swing_share(self, reach: float) -> None:
+        """Refuse a swing that changes the inertia A by less than :data:`MIN_SWING_SHARE` of its
+        value over the travel (a huge ``rho0``): no fit of A could hold the order."""
+        f = self.inertia_functions()
+        a0, a1 = (float(v) for v in f(np.array([0.0, reach]))[0])
+        share = (a0 - a1) / abs(a0) if a0 != 0.0 else 0.0
+        if not share >= MIN_SWING_SHARE:
+            scale = math.sqrt(share / MIN_SWING_SHARE) if share > 0.0 else 0.0
+            hint = f"about rho0 <= {self.rho0 * scale:.3g} m at this tuning" if scale > 0.0 else "a smaller rho0"
+            raise ModelError(f"rho0 = {self.rho0:g} m: over the travel (+-{self.max_travel:g} m) the swing changes the "
+                             f"inertia A by {share:.2g} of its value, below the {MIN_SWING_SHARE:g} the inertia fit "
+                             f"resolves (to 1e-10), so the order would be lost in rounding: use {hint} (or a longer "
+                             "max_travel)", field="rho0")
+
+    def simulation_problem(self) -> tuple[str, str] | None:
+        """``(field, message)`` when the simulated model's series fits of this path cannot be
+        made, else None (:meth:`cpva_mbs.model.Model.validate` refuses the model with it).
+
+        Up to :data:`FIT_SAFE_REACH` of the way to the cusp they always resolve; beyond it they
+        are tried here (and kept for the run): the solver's fit
+        (:meth:`~cpva_mbs.mechanics.InertiaPolynomials.eliminated`, 1e-10 by degree 60) fails
+        on a cycloid or a lambda near 1 with a long travel. The message gives the travel (and
+        for a given ``lambda`` the lambda) up to which the fit holds."""
+        lam = self.lambda_value
+        reach = self.fit_range()[1]
+        if lam * reach <= FIT_SAFE_REACH * self.rho0:
+            return None
+        try:
+            self.rolling_inertia().eliminated()
+        except ValueError:
+            self._cache.pop("rolling", None)
+            travel = FIT_SAFE_REACH * self.rho0 / (lam * (1.0 + self.ROLLING_MARGIN))
+            named = f"shape = {self.shape!r} (lambda = {lam:.4g})" if self.shape is not None else f"lambda = {lam:g}"
+            return "max_travel", (
+                f"{named} with max_travel = {self.max_travel:g} m reaches {lam * reach / self.rho0:.3g} of the way to "
+                f"the path's cusp at s = rho0/lambda = {self.rho0 / lam:.4g} m (the travel plus "
+                f"{self.ROLLING_MARGIN:g} margin), beyond the range the solver's series fit resolves to 1e-10 by "
+                f"degree 60; the fit holds up to {FIT_SAFE_REACH:g} of the way: need max_travel <= {travel:.4g} m"
+                + (f", or lambda <= {FIT_SAFE_REACH * self.rho0 / reach:.4g}" if self.shape is None else ""))
+        return None
 
     # -- model file ----------------------------------------------------------------------
     @classmethod
