@@ -9,6 +9,9 @@ import numpy as np
 from cpva_mbs.analysis.spectrum import Spectrum, order_key, spectrum
 from cpva_mbs.results import Result
 from cpva_mbs.options import BINS
+from cpva_mbs.signals import (LEAKAGE_TOLERANCE, SPEED_WARNING_FRACTION, angle_window_samples, follows_angle,
+                              leakage_bound, reference_channel)
+from cpva_mbs.units import RAD_S_TO_RPM
 
 SWING_LIMIT_RAD = math.pi / 2
 """Largest swing (rad) the attenuation analysis accepts without a warning: beyond +-90 deg a
@@ -16,6 +19,9 @@ pendulum is past the peak of its centrifugal restoring torque (a point mass: m r
 sin(phi)) and close to turning over its pivot; a pendulum beyond +-180 deg has turned over
 (it whirls), and its %Att and swing describe no absorber. Real CPVAs stop far earlier on their
 end stops (trapezoidal and roller-slot runs fail when a pendulum leaves its swing range)."""
+ARC_LENGTH_SWING = frozenset({"roller_path"})
+"""Morphologies whose swing coordinate is an arc length (m), not an angle: their limit
+(``max_travel``) is not a ``swing_limit_rad``."""
 RAMP_MARK = "window inside the ramp"
 """How a %Att whose steady window starts inside the excitation ramp is marked."""
 
@@ -90,6 +96,29 @@ class Attenuation:
     swing_warning : str or None
         Set when a pendulum turned over or swung beyond :data:`SWING_LIMIT_RAD`: ``percent``
         then describes no working absorber.
+    reference : {"time", "angle"}
+        Where the lines were read: ``"time"``, at the nominal speed's frequencies; ``"angle"``,
+        in the rotor's own angle (order tracking), chosen when the excitation follows the
+        angle and the window's speed departs from the nominal by more than
+        ``leakage_bound``.
+    speed_nominal_rpm, mean_speed_rpm, speed_drift_rpm : float
+        The nominal speed, the analysed window's mean speed of the run with absorbers and
+        its change over the window, rpm.
+    baseline_mean_speed_rpm, baseline_speed_drift_rpm : float
+        The same for the baseline, rpm.
+    speed_departure : float
+        Largest relative departure of the speed from the nominal over the nominal-time
+        window of either run, ``|mean / nominal - 1| + |drift| / (2 nominal)``.
+    leakage_bound : float
+        The departure below which the nominal lines are within
+        :data:`~cpva_mbs.signals.LEAKAGE_TOLERANCE` (:func:`cpva_mbs.signals.leakage_bound`).
+    speed_warning : str or None
+        Set when either run's mean speed departs from the nominal by more than
+        :data:`~cpva_mbs.signals.SPEED_WARNING_FRACTION`.
+    swing_limits : dict of str to float or None
+        Each absorber group's own swing limit by its label (``"trapezoidal[0]"``:
+        ``Result.meta["swing_limits"]``, :meth:`AbsorberGroup.swing_limit`): rad, m of arc
+        length for roller-path groups; None where nothing stops the swing.
     """
 
     percent: float
@@ -113,6 +142,24 @@ class Attenuation:
     window_inside_ramp: bool | None = None
     turns_over_pivot: int = 0
     swing_warning: str | None = None
+    reference: str = "time"
+    speed_nominal_rpm: float = float("nan")
+    mean_speed_rpm: float = float("nan")
+    speed_drift_rpm: float = float("nan")
+    baseline_mean_speed_rpm: float = float("nan")
+    baseline_speed_drift_rpm: float = float("nan")
+    speed_departure: float = float("nan")
+    leakage_bound: float = float("nan")
+    speed_warning: str | None = None
+    swing_limits: dict = field(default_factory=dict)
+
+    @property
+    def swing_limit(self) -> float | None:
+        """The smallest of the groups' own swing limits whose swing is an angle, rad
+        (:attr:`swing_limits`); None when none has one (a point mass has no end stop)."""
+        found = [float(v) for k, v in self.swing_limits.items()
+                 if v is not None and str(k).partition("[")[0] not in ARC_LENGTH_SWING]
+        return min(found) if found else None
 
     def percent_text(self, digits: int = 2) -> str:
         """%Att as shown in tables and titles: ``"86.80 % (window inside the ramp)"``, or
@@ -149,22 +196,43 @@ class Attenuation:
             "max_swing_total_rad": self.max_swing_total_rad,
             "window_inside_ramp": self.window_inside_ramp,
             "ramp_time_s": self.ramp_time,
-            "swing_limit_rad": SWING_LIMIT_RAD,
+            "swing_limit_rad": self.swing_limit,
+            "swing_limits_rad": {k: v for k, v in self.swing_limits.items()
+                                 if str(k).partition("[")[0] not in ARC_LENGTH_SWING},
+            "swing_warning_level_rad": SWING_LIMIT_RAD,
             "turns_over_pivot": self.turns_over_pivot,
             "swing_warning": self.swing_warning,
+            "analysis_reference": self.reference,
+            "speed_nominal_rpm": self.speed_nominal_rpm,
+            "mean_speed_rpm": self.mean_speed_rpm,
+            "speed_drift_rpm": self.speed_drift_rpm,
+            "baseline_mean_speed_rpm": self.baseline_mean_speed_rpm,
+            "baseline_speed_drift_rpm": self.baseline_speed_drift_rpm,
+            "speed_departure": self.speed_departure,
+            "leakage_bound": self.leakage_bound,
+            "speed_warning": self.speed_warning,
         }
         if not defined:
             out["attenuation_percent_reason"] = self.percent_reason or "undefined"
+        if self.swing_limit is None:
+            out["swing_limit_reason"] = ("no absorber group has a swing limit (a point mass has no end stop); "
+                                         "a swing beyond swing_warning_level_rad is warned about")
+        arc = {k: v for k, v in self.swing_limits.items() if str(k).partition("[")[0] in ARC_LENGTH_SWING}
+        if arc:
+            out["swing_limits_m"] = arc  # roller-path groups: the swing is an arc length
         return out
 
     def table(self) -> str:
         """A readable text table: every harmonic of the base order in the band (the lines
         eq. 9 sums), the excitation orders with their order-wise attenuation."""
         t0, t1 = self.spectrum_with.window
+        where = "of the rotor's angle (order tracking)" if self.reference == "angle" else "at the nominal speed"
         lines = [
             f"{self.title}",
-            f"steady window {t0:.3f}-{t1:.3f} s ({self.spectrum_with.periods} base periods), "
-            f"band orders (0, {self.band[1]:g}], bins: {self.bins}",
+            f"steady window {t0:.3f}-{t1:.3f} s ({self.spectrum_with.periods} base periods {where}), "
+            f"band orders (0, {self.band[1]:g}], bins: {self.bins}, mean speed {self.mean_speed_rpm:.2f} rpm "
+            f"(nominal {self.speed_nominal_rpm:.2f}, drift {self.speed_drift_rpm:+.3g} rpm over the window; baseline "
+            f"{self.baseline_mean_speed_rpm:.2f} rpm, drift {self.baseline_speed_drift_rpm:+.3g} rpm)",
             f"{'order':>7} {'without [rad/s^2]':>18} {'with [rad/s^2]':>15} {'attenuation':>12}",
         ]
         rows = {round(float(o), 9): (float(o), float(wo), float(w), None)
@@ -175,7 +243,10 @@ class Attenuation:
             tail = ("   (harmonic)" if percent is None else
                     f"{percent:11.2f}%" if math.isfinite(percent) else "   undefined")
             lines.append(f"{order_key(order):>7} {without:18.4f} {with_:15.4f} {tail}")
-        lines.append(f"%Att (eq. 9) = {self.percent_text()}   max swing (steady) = {self.max_swing_rad:.4f} rad")
+        limit = self.swing_limit
+        margin = (f" (swing limit {limit:.4f} rad: {100.0 * self.max_swing_rad / limit:.0f} % of it)"
+                  if limit is not None and limit > 0 else "")
+        lines.append(f"%Att (eq. 9) = {self.percent_text()}   max swing (steady) = {self.max_swing_rad:.4f} rad{margin}")
         if self.percent_reason and not math.isfinite(self.percent):
             lines.append(f"%Att undefined: {self.percent_reason}")
         if self.window_inside_ramp:
@@ -183,6 +254,8 @@ class Attenuation:
                          "the response is still a transient and %Att is not comparable with a steady-state value")
         if self.swing_warning:
             lines.append(f"warning: {self.swing_warning}")
+        if self.speed_warning:
+            lines.append(f"warning: {self.speed_warning}")
         return "\n".join(lines)
 
     def plot(self, *, max_order: float | None = None, zoom_periods: int | None = None):
@@ -204,11 +277,28 @@ def attenuation(
     steady_from: float | None = None,
     band_max_order: float | None = None,
     bins: str | None = None,
+    reference: str | None = None,
 ) -> Attenuation:
     """Compare the rotor acceleration of a run with absorbers against its baseline.
 
     Both results must come from the same excitation; the window (``steady_from``, s), band
     and bins default to the with-absorbers model's analysis settings.
+
+    Where the lines are read (``reference``; None: chosen as follows). The spectrum is taken
+    over whole base periods at the nominal speed Omega0 (``"time"``) unless the excitation
+    follows the rotor's angle (``[excitation] reference = "angle"``, a driveline's engine)
+    and the speed over that window departs from Omega0 by more than the leakage bound: then
+    both runs are resampled onto the angle of the excited body and their lines read over
+    the same number of whole base periods of that angle (``"angle"``, order tracking). The
+    departure is ``|Omega_mean / Omega0 - 1| + |drift| / (2 Omega0)`` (the largest of a
+    linear trend), of either run; the bound is :func:`cpva_mbs.signals.leakage_bound` for
+    the band's top order and the window's revolutions: an order-n line is ``n eps N`` bins
+    off after N revolutions at the relative departure eps, and the rectangular window then
+    reads it with the gain ``sinc(n eps N) = 1 - (pi n eps N)^2 / 6``; the bound keeps this
+    within :data:`~cpva_mbs.signals.LEAKAGE_TOLERANCE` (1e-3): ``eps <= sqrt(6e-3) / (pi n
+    N)``; with ``bins = "all"`` the sum over all lines collects the side lobes too,
+    ``eps <= 1e-3 / (2 (ln lines + 1) n N)``. A time-referenced excitation stays at the
+    nominal frequencies whatever the speed does, so its lines are those of ``"time"``.
     """
     meta = with_absorbers.meta
     if [float(o) for o in meta.get("excitation_orders", [])] != [
@@ -227,6 +317,21 @@ def attenuation(
     s_without = spectrum(without_absorbers, steady_from=start, label="without absorbers")
     if s_with.periods != s_without.periods or not np.isclose(s_with.window[1], s_without.window[1]):
         raise ValueError("the two results have different end times; simulate both for the same time")
+    nominal = float(meta["speed"])
+    departure = max(abs(s.mean_speed / nominal - 1.0) + abs(s.speed_drift) / (2.0 * nominal)
+                    for s in (s_with, s_without))
+    lines = int(np.count_nonzero((s_with.order > 0) & (s_with.order <= band + 1e-9))) if bins == "all" else None
+    bound = leakage_bound(band, s_with.periods / s_with.base_order, lines=lines, tolerance=LEAKAGE_TOLERANCE)
+    if reference is None:
+        reference = "angle" if follows_angle(meta) and departure > bound else "time"
+    if reference == "angle":
+        periods = min(_angle_periods(r, start, s_with.base_order) for r in (with_absorbers, without_absorbers))
+        s_with = spectrum(with_absorbers, steady_from=start, label="with absorbers", reference="angle",
+                          periods=periods)
+        s_without = spectrum(without_absorbers, steady_from=start, label="without absorbers", reference="angle",
+                             periods=periods)
+    elif reference != "time":
+        raise ValueError(f"reference must be 'time' or 'angle', got {reference!r}")
     h_orders, h_with = s_with.harmonics(band)
     _, h_without = s_without.harmonics(band)
     if bins == "harmonics":
@@ -273,7 +378,58 @@ def attenuation(
         window_inside_ramp=None if ramp is None else bool(ramp > 0 and s_with.window[0] < ramp - 1e-9),
         turns_over_pivot=turns,
         swing_warning=warning,
+        reference=reference,
+        speed_nominal_rpm=nominal * RAD_S_TO_RPM,
+        mean_speed_rpm=s_with.mean_speed * RAD_S_TO_RPM,
+        speed_drift_rpm=s_with.speed_drift * RAD_S_TO_RPM,
+        baseline_mean_speed_rpm=s_without.mean_speed * RAD_S_TO_RPM,
+        baseline_speed_drift_rpm=s_without.speed_drift * RAD_S_TO_RPM,
+        speed_departure=float(departure),
+        leakage_bound=float(bound),
+        speed_warning=_speed_warning(meta, nominal, s_with, s_without, reference),
+        swing_limits=dict(meta.get("swing_limits") or {}),
     )
+
+
+def _angle_periods(result: Result, start: float, base: float) -> int:
+    """Whole base periods of the excited body's angle from ``start`` (s) to the run's end."""
+    _, _, count, _ = angle_window_samples(result.time, result.channel(reference_channel(result.channels), 0),
+                                          result.time, speed=float(result.meta["speed"]), base=base,
+                                          steady_from=start)
+    return count
+
+
+def _speed_warning(meta: dict, nominal: float, s_with: Spectrum, s_without: Spectrum, reference: str) -> str | None:
+    """A warning when either run's mean speed over its window departs from the nominal one by
+    more than :data:`~cpva_mbs.signals.SPEED_WARNING_FRACTION`, saying how the lines were read
+    and what would hold the speed; None otherwise."""
+    runs = [(name, s.mean_speed) for name, s in (("with absorbers", s_with), ("baseline", s_without))]
+    off = [(name, mean) for name, mean in runs if abs(mean / nominal - 1.0) > SPEED_WARNING_FRACTION]
+    if not off:
+        return None
+    rpm = RAD_S_TO_RPM
+    told = ", ".join(f"{mean * rpm:.2f} rpm {name} ({100.0 * (mean / nominal - 1.0):+.2f} %)" for name, mean in off)
+    head = (f"the mean speed over the window departs from the nominal {nominal * rpm:.2f} rpm by more than "
+            f"{100.0 * SPEED_WARNING_FRACTION:g} %: {told}")
+    model = meta.get("model") or {}
+    if reference == "angle":
+        how = ("the orders were read in the rotor's angle (order tracking), so they are the response at the mean "
+               "speed, not at the nominal one")
+    elif follows_angle(meta):
+        how = "the nominal lines are still within the leakage bound"
+    else:
+        how = ("the time-referenced excitation stays at the nominal frequencies, so the absorbers see the orders "
+               "shifted by the speed's departure (tuned in orders, they are detuned by it)")
+    if model.get("drive") or model.get("run_up"):
+        fix = ("the [drive] or [run_up] in this model sets the mean speed: choose its balance speed (mean_torque / "
+               "drag) or its held rpm at the nominal one to analyse that operating point")
+    else:
+        fix = ("a free rotor has no speed control (damping and an angle-referenced torque, which does no net work "
+               "over a revolution, move its mean speed): a [drive] whose mean torque balances the losses at the "
+               "nominal speed (mean_torque = drag x nominal speed when its drag is the only loss) holds the mean "
+               "speed there after its time constant J / drag, and a held speed ([run_up] with start_rpm = end_rpm) "
+               "holds it at once (docs/model-files.md)")
+    return f"{head}; {how}; {fix}"
 
 
 def _swing_check(result: Result, swing: np.ndarray) -> tuple[int, str | None]:

@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import math
 import tomllib
+from pathlib import Path
 from typing import Any
 
 from cpva_mbs.errors import ModelError
@@ -27,6 +28,14 @@ def check_positive_seconds(flag: str, value: float | None) -> None:
         raise ModelError(f"expected a positive number of seconds, got {value!r}", field=flag)
 
 
+def default_out_dir(model_path: str | Path, suffix: str) -> Path:
+    """The default output folder of a subcommand: ``results/<model stem>_<suffix>``, or
+    ``results/<model stem>`` when the stem already ends in ``_<suffix>`` (a model file
+    ``x_run_up.toml`` gives ``results/x_run_up``, not ``results/x_run_up_run_up``)."""
+    stem = Path(model_path).stem
+    return Path("results") / (stem if stem.endswith(f"_{suffix}") else f"{stem}_{suffix}")
+
+
 def strict_json(data: dict[str, Any]) -> dict[str, Any]:
     """``data`` for strict JSON: NaN/inf become null, listed under ``"undefined"`` with why."""
     from cpva_mbs.fileio import json_safe
@@ -49,5 +58,9 @@ def parse_set(items: list[str]) -> dict:
             value = tomllib.loads(f"v = {text}")["v"]
         except tomllib.TOMLDecodeError:
             value = text  # a bare word is a string
+        except RecursionError:
+            from cpva_mbs.model.reader import TOO_DEEP
+
+            raise ModelError(f"{key.strip()}: {TOO_DEEP}", field="--set") from None
         out[key.strip()] = value
     return out

@@ -1,12 +1,15 @@
 """``cpva-mbs run-up MODEL``: simulate a run-up (``[run_up]``) and its baseline, order-track
 the rotor acceleration against mean speed (:func:`cpva_mbs.analysis.run_up.run_up_orders`,
 the order map, the swing per group against its limit), find the events (slot end, swing
-limit, jumps, roller lift-off and sliding: :func:`cpva_mbs.analysis.run_up.run_up_events`),
+limit, a swing past 90 deg, a turn over the pivot, jumps, roller lift-off and sliding:
+:func:`cpva_mbs.analysis.run_up.run_up_events`),
 print a short table and write the CSV, the events and the figures.
 
 A run that stops (a rolling roller passing its slot end, a four-bar leaving its range, a
 roller lifting off or sliding) is analysed up to there; the stop is an event, the files are
-written and the command exits with :attr:`ExitCode.SIMULATION_FAILED`.
+written (with the partial result, ``run_up_partial.npz``) and the command exits with
+:attr:`ExitCode.SIMULATION_FAILED`. A stop before the first analysis window ends (inside the
+excitation ramp) still writes the events and the partial result, without the CSV and figures.
 """
 from __future__ import annotations
 
@@ -18,7 +21,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from cpva_mbs.cli.common import strict_json
+from cpva_mbs.cli.common import NO_LIMITS_HELP, default_out_dir, strict_json
 from cpva_mbs.cli.exit_codes import ExitCode
 from cpva_mbs.errors import ModelError, SimulationError
 from cpva_mbs.fileio import atomic_open, write_json, write_text
@@ -30,18 +33,24 @@ NAME = "run-up"
 TABLE_ROWS = 10
 """Speeds the printed table shows (spread evenly over the swept range)."""
 FILES = {"csv": "run_up_orders.csv", "events": "events.json", "orders_figure": "orders.png",
-         "order_map_figure": "order_map.png", "swing_figure": "swing.png"}
+         "order_map_figure": "order_map.png", "swing_figure": "swing.png", "partial": "run_up_partial.npz"}
+"""The files a run-up writes in its output folder, by name (``partial``: only when the run
+stopped; the CSV and figures only when a window could be analysed)."""
+MIN_WINDOW_SAMPLES = 4
+"""Fewest angle samples of one analysis window (:func:`cpva_mbs.analysis.orders.window_starts`)."""
 
 
 def add_parser(subparsers) -> argparse.ArgumentParser:
     """Add the ``run-up`` subcommand to an argparse subparser collection."""
     p = subparsers.add_parser(NAME, help="run-up of a model with [run_up]: order amplitudes, swing and events vs rpm")
     p.add_argument("model", help="model file (TOML) with a [run_up] section")
-    p.add_argument("--out", type=Path, default=None, help="output folder (default: results/<model name>_run_up)")
+    p.add_argument("--out", type=Path, default=None, help="output folder (default: results/<model name>_run_up; results/<model name> "
+                        "when the name already ends in _run_up)")
     p.add_argument("--no-baseline", action="store_true", help="skip the run without absorbers")
     p.add_argument("--revolutions", type=float, default=None,
                    help="window length in rotor revolutions (default 8: orders on a 1/8 grid)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.add_argument("--no-limits", action="store_true", help=NO_LIMITS_HELP)
     return p
 
 
@@ -58,6 +67,49 @@ def _model(args: argparse.Namespace):
     return model
 
 
+def check_windows(model, revolutions: float, *, flag_given: bool = False) -> None:
+    """Refuse, before the run, a window that no analysis could fill: fewer than
+    :data:`MIN_WINDOW_SAMPLES` angle samples in ``revolutions`` (rotor revolutions per
+    window), or a run that covers less than one window after the analysis start (the end of
+    the excitation ramp; 0 s on a driveline) at the reference speed of ``[run_up]``.
+
+    Raises
+    ------
+    ModelError
+        Naming the model file and ``--revolutions`` (``flag_given``) or
+        ``excitation.ramp_time``, with the revolutions the run covers.
+    """
+    from cpva_mbs.analysis.run_up import DEFAULT_REVOLUTIONS, _default_samples, _excitation_orders
+
+    data = model.to_dict()
+    try:
+        orders = _excitation_orders(data, "run-up")
+    except ValueError:
+        return  # no orders: the analysis says so itself
+    per_revolution = _default_samples(data, max(orders))
+    if int(round(revolutions * per_revolution)) < MIN_WINDOW_SAMPLES:
+        raise ModelError(f"a window of {revolutions:g} revolutions holds {revolutions * per_revolution:.3g} angle "
+                         f"samples ({per_revolution} per revolution), fewer than {MIN_WINDOW_SAMPLES}: use --revolutions "
+                         f">= {MIN_WINDOW_SAMPLES / per_revolution:.3g} (default {DEFAULT_REVOLUTIONS:g})",
+                         source=model.path, field="--revolutions")
+    driveline = model.rotor.type == "driveline"
+    start = 0.0 if driveline else float(model.excitation.ramp_time)
+    end = float(model.simulation.end_time)
+    ramp = model.run_up  # the reference speed is linear between these times: the trapezoid rule is exact
+    t = np.unique(np.clip([start, ramp.hold, ramp.end_time, end], start, max(end, start)))
+    w = np.asarray(ramp.speed(np, t), float)
+    covered = float(np.sum(0.5 * (w[1:] + w[:-1]) * np.diff(t))) / (2.0 * math.pi)
+    if covered < revolutions:
+        since = ("0 s (a driveline)" if driveline
+                 else f"the end of the excitation ramp (excitation.ramp_time = {start:g} s)")
+        raise ModelError(
+            f"the analysis from {since} to the end of the run ({end:g} s) covers {covered:.3g} rotor revolutions at "
+            f"the reference speed, less than one window of {revolutions:g} revolutions (--revolutions): lower "
+            f"--revolutions{'' if driveline else ' or excitation.ramp_time'}, or lengthen the run (run_up.hold, "
+            "run_up.duration, simulation.end_time)", source=model.path,
+            field="--revolutions" if flag_given or driveline else "excitation.ramp_time")
+
+
 def run(args: argparse.Namespace) -> int:
     """Run the subcommand; returns the exit code (errors propagate to :func:`cpva_mbs.cli.main`)."""
     import cpva_mbs as cm
@@ -66,7 +118,8 @@ def run(args: argparse.Namespace) -> int:
 
     model = _model(args)
     revolutions = args.revolutions if args.revolutions is not None else DEFAULT_REVOLUTIONS
-    out = writable_dir(args.out if args.out is not None else Path("results") / f"{Path(args.model).stem}_run_up",
+    check_windows(model, revolutions, flag_given=args.revolutions is not None)
+    out = writable_dir(args.out if args.out is not None else default_out_dir(args.model, "run_up"),
                        "--out")  # before the run: a refused folder costs no simulation
     progress = False if args.quiet else None
     stopped: SimulationError | None = None
@@ -88,11 +141,19 @@ def run(args: argparse.Namespace) -> int:
         order_map = run_up_order_map(result, revolutions=revolutions)
     except ValueError as exc:
         if stopped is None:
-            raise
-        raise SimulationError(f"{stopped} (too early to analyse: {exc})", partial=stopped.partial,
+            raise ModelError(f"the run-up cannot be analysed with windows of --revolutions {revolutions:g} from the "
+                             f"end of the excitation ramp (excitation.ramp_time): {exc}",
+                             source=str(args.model)) from None
+        _write_early_stop(out, args, model, result, stopped, str(exc))
+        raise SimulationError(f"{stopped} (too early to analyse: {exc}); the stop event and the partial result are "
+                              f"written to {out}/ ({FILES['events']}, {FILES['partial']})", partial=stopped.partial,
                               time=stopped.time) from None
     events = run_up_events(orders, result, stopped_at=None if stopped is None else stopped.time)
     files = _write(out, args, model, orders, order_map, events, stopped)
+    if stopped is not None:
+        files["partial"] = str(result.save(out / FILES["partial"]))
+    else:
+        (out / FILES["partial"]).unlink(missing_ok=True)  # a stop of an earlier run is outdated now
     print(model.meta.title)
     print(_table(orders))
     print(_events_text(events))
@@ -139,12 +200,14 @@ def _write(out: Path, args, model, orders, order_map, events, stopped) -> dict[s
         "model": str(args.model),
         "title": model.meta.title,
         "complete": stopped is None,
+        "analysed": True,
         "stopped": stop,
         "revolutions": orders.revolutions,
         "orders": list(orders.orders),
         "speed_range_rpm": [float(np.min(orders.speed_rpm)), float(np.max(orders.speed_rpm))],
         "swing_limits_rad": orders.swing_limits,
         "events": [e.to_dict() for e in events],
+        "partial_result": None if stopped is None else str(out / FILES["partial"]),
     }
     files["events"] = str(write_json(out / FILES["events"], strict_json(summary)))
     import matplotlib
@@ -160,6 +223,40 @@ def _write(out: Path, args, model, orders, order_map, events, stopped) -> dict[s
         plt.close(fig)
         files[name] = str(out / FILES[name])
     return files
+
+
+def _write_early_stop(out: Path, args, model, result, stopped: SimulationError, reason: str) -> None:
+    """For a run that stopped before one window could be analysed: ``events.json`` with the
+    stop as its event and the partial result (each atomically); the CSV and figures of an
+    earlier run in ``out`` are removed, as they do not belong to this one."""
+    from cpva_mbs.analysis.run_up import mean_speed_at, stop_event
+
+    time = np.asarray(result.time, float)
+    at = float(stopped.time) if stopped.time is not None else (float(time[-1]) if len(time) else math.nan)
+    if len(time) > 1:
+        speed = float(mean_speed_at(time, result.channel("rotor"), at))
+    else:
+        speed = float(model.run_up.start_rpm)
+    limits = dict(result.meta.get("swing_limits") or {})
+    event = stop_event(stopped.violation or result.meta.get("violation"), at, speed, limits)
+    for name in ("csv", "orders_figure", "order_map_figure", "swing_figure"):
+        (out / FILES[name]).unlink(missing_ok=True)
+    partial = result.save(out / FILES["partial"])
+    summary = {
+        "model": str(args.model),
+        "title": model.meta.title,
+        "complete": False,
+        "analysed": False,
+        "stopped": {"time_s": at, "speed_rpm": speed, "message": str(stopped)},
+        "not_analysed": f"too early to analyse: {reason}",
+        "revolutions": None,
+        "orders": [],
+        "speed_range_rpm": None,
+        "swing_limits_rad": limits,
+        "events": [] if event is None else [event.to_dict()],
+        "partial_result": str(partial),
+    }
+    write_json(out / FILES["events"], strict_json(summary))
 
 
 def table_rows(orders: RunUpOrders, count: int = TABLE_ROWS) -> list[int]:

@@ -129,6 +129,7 @@ def run(args: argparse.Namespace) -> int:
         "wall_time_s": result.wall_time,
         "baseline_wall_time_s": baseline.wall_time,
         "baseline_cached": bool(baseline.meta.get("cached")),
+        "baseline_cache_origin": _cache_origin(baseline, cache),
         "baseline_kind": model.analysis.baseline,
         "step_s": result.meta["step"],
         "solver": result.meta["solver"],
@@ -143,8 +144,10 @@ def run(args: argparse.Namespace) -> int:
         summary["unison"] = case.unison.to_dict()
     summary = strict_json(summary)  # strict JSON: no NaN; say why a value is null
     write_json(out / f"{stem}_summary.json", summary)
-    if att.swing_warning and args.json:  # the table prints it itself
-        print(f"cpva-mbs: warning: {att.swing_warning}", file=sys.stderr)
+    if args.json:  # the table prints them itself
+        for warning in (att.swing_warning, att.speed_warning):
+            if warning:
+                print(f"cpva-mbs: warning: {warning}", file=sys.stderr)
     if args.json:
         print(json.dumps(summary, indent=None, allow_nan=False))
         return ExitCode.OK
@@ -160,8 +163,20 @@ def run(args: argparse.Namespace) -> int:
         f"{', '.join(f'{d:.2g}' for d in summary['numerical_detuning'] or [])}); wall time {result.wall_time:.3f} s "
         f"(baseline {baseline.wall_time:.3f} s{', cached' if summary['baseline_cached'] else ''})"
     )
+    if summary["baseline_cache_origin"]:
+        print(f"baseline {summary['baseline_cache_origin']}")
     print(f"written to {out}/")
     return ExitCode.OK
+
+
+def _cache_origin(baseline: Result, cache) -> str | None:
+    """For a baseline reused from the cache that another checkout wrote, where it came from
+    (:func:`cpva_mbs.cache.origin_note`), else None."""
+    from cpva_mbs.cache import origin_note
+
+    if cache is False or not baseline.meta.get("cached"):
+        return None
+    return origin_note(baseline.meta, cache)
 
 
 def _contact_line(contact: dict) -> str:

@@ -104,7 +104,8 @@ def run(args: argparse.Namespace) -> int:
 
 def _map_table(run_) -> str:
     """%Att of an operating map: a line per design and load, a column per speed ('sat': the
-    swing reached the design's limit; '-': failed or missing)."""
+    swing reached the design's limit; 'undef': the run completed but its %Att is undefined,
+    its reason in a line below the table; '-': failed or missing)."""
     from cpva_mbs.analysis.operating_map import OperatingMap
     from cpva_mbs.studies.report import map_rows
 
@@ -112,18 +113,28 @@ def _map_table(run_) -> str:
     omap = OperatingMap.from_rows(map_rows(run_), groups=tuple(dict.fromkeys(c.group for c in run_.study.cases)),
                                   speed_rpm=grid.speed_rpm, load=grid.load)
     lines = ["%Att by speed [rpm]", f"{'design':<10} {'load':>5} " + " ".join(f"{v:>6.0f}" for v in omap.speed_rpm)]
+    undefined = omap.undefined()
     for g, group in enumerate(omap.groups):
         for j, load in enumerate(omap.load):
-            cells = ["   sat" if st == "saturated" else (f"{p:6.1f}" if st == "complete" else "     -")
-                     for p, st in zip(omap.percent[g, j], omap.status[g, j])]
+            cells = ["   sat" if st == "saturated" else " undef" if nan else (f"{p:6.1f}" if st == "complete" else "     -")
+                     for p, st, nan in zip(omap.percent[g, j], omap.status[g, j], undefined[g, j])]
             lines.append(f"{group:<10} {100 * load:4.0f}% " + " ".join(cells))
+    if undefined.any():
+        reasons = sorted({str(r) for r in omap.percent_reason[undefined] if str(r)}) or ["the value is not a number"]
+        lines.append(f"undef: %Att undefined at {int(undefined.sum())} point(s), counted as below any level: "
+                     + "; ".join(reasons))
     return "\n".join(lines)
 
 
 def _table(run_) -> str:
-    """The case table printed after a study: %Att and order-wise values, or the start-up metrics."""
+    """The case table printed after a study: %Att and order-wise values, the start-up metrics,
+    or a Monte-Carlo study's yield, quantiles and ranking."""
     if run_.study.operating_map is not None:
         return _map_table(run_)
+    if getattr(run_.study, "monte_carlo", None) is not None:  # the yield, quantiles and ranking, not every sample
+        from cpva_mbs.studies.report import monte_carlo_text
+
+        return monte_carlo_text(run_)
     if run_.study.analysis == "startup":
         keys = ("a_A1max", "a_A2max", "a_B1max_O2", "a_B2max_O2", "a_C1ave_O2", "a_C2ave_O2",
                 "max_dmf_angle_B_pi", "speed_pp_primary_C_rpm")
@@ -145,6 +156,8 @@ def _table(run_) -> str:
         mark = "  (window inside the ramp)" if s.get("window_inside_ramp") else ""
         if s.get("swing_warning"):
             mark += f"  (warning: {'pendulum turned over' if s.get('turns_over_pivot') else 'swing beyond 90 deg'})"
+        if s.get("speed_warning"):
+            mark += f"  (warning: mean speed {s.get('mean_speed_rpm', float('nan')):.2f} rpm off the nominal)"
         value = s.get("attenuation_percent")
         shown = f"{value:7.2f}" if isinstance(value, (int, float)) else f"{'undef.':>7}"
         lines.append(f"{name:<28} {shown} {paper if paper is not None else '':>6}  {ow}{mark}")

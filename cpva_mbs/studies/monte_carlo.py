@@ -242,10 +242,15 @@ def monte_carlo_cases(base: Model, spec: MonteCarloSpec, common: dict, source: s
     ``base`` is the model file's model with ``[study.replace]`` applied; ``common`` the
     study's overrides, applied before the pendula are split (so ``"absorbers.0.contact_model"``
     names the file's group). A case's ``values`` hold :data:`SAMPLE_FIELD` and, per pendulum
-    ``p`` and field ``f``, ``"absorbers.<p>.<f>"``: the value it runs with.
+    ``p`` and field ``f``, ``"absorbers.<p>.<f>"``: the value it runs with. More samples (or
+    samples x pendula) than the limits allow (:func:`cpva_mbs.guards.check_monte_carlo`) raise
+    a :class:`~cpva_mbs.errors.LimitError` before anything is drawn.
     """
+    from cpva_mbs.guards import check_monte_carlo
     from cpva_mbs.studies.spec import PaperValue, StudyCase, _case_model, vary
 
+    check_monte_carlo(spec.samples, sum(g.count for g in base.absorbers), field="monte_carlo.samples",
+                      source=source)
     nominal = vary(base, common, study_source=source, field_name="study.overrides", model_source=spec.model) \
         if common else base
     tables = split_groups(nominal)

@@ -26,21 +26,30 @@ The search runs in unit coordinates (each variable mapped linearly from ``[low, 
 start design (the model's own values, clipped into the bounds) is always evaluated first, so
 the best design found is never worse than the start.
 
+A gain is only worth what the objective can resolve. After the search, the best design's grid
+objective is evaluated twice more: with the steady window halved (its later half) and with the
+integration step halved. The larger change is the objective's *noise* (:class:`ObjectiveNoise`,
+%Att points); a best design whose gain over the start is not larger than it is flagged
+*within noise* (:attr:`OptimizationResult.within_noise`): the search has not shown that it
+beats the start.
+
 Layering: this module sits in :mod:`cpva_mbs.studies`, above :mod:`cpva_mbs.pipeline`.
 """
 from __future__ import annotations
 
 import concurrent.futures as cf
 import dataclasses
+import json
 import math
 import os
 from dataclasses import dataclass
-from typing import Any, Mapping, Sequence
+from pathlib import Path
+from typing import Any, Callable, Mapping, Sequence
 
 import numpy as np
 
 from cpva_mbs.errors import ModelError, SimulationError
-from cpva_mbs.model.paths import replace_paths
+from cpva_mbs.model.paths import read_path, replace_paths
 from cpva_mbs.model.spec import Model
 from cpva_mbs.pipeline import check_model, evaluate_case, preflight
 from cpva_mbs.simulate import simulate, simulate_baseline
@@ -50,11 +59,14 @@ __all__ = [
     "INFEASIBLE_SCORE",
     "METHODS",
     "DesignEvaluation",
+    "ObjectiveNoise",
+    "OptimizationInterrupted",
     "OptimizationResult",
     "PointEvaluation",
     "Variable",
     "design_objective",
     "evaluate_design",
+    "objective_noise",
     "optimize_design",
 ]
 
@@ -74,6 +86,25 @@ METHODS = ("Nelder-Mead", "Powell", "differential_evolution")
 
 class _BudgetExhausted(Exception):
     """Raised inside the objective once the evaluation budget is spent (stops scipy exactly)."""
+
+
+class OptimizationInterrupted(KeyboardInterrupt):
+    """SIGINT (Ctrl-C) or SIGTERM stopped :func:`optimize_design`.
+
+    A :class:`KeyboardInterrupt`, so code that lets interrupts through still stops. ``result``
+    is the :class:`OptimizationResult` of the designs evaluated before the interrupt (None when
+    the start design had not finished); every finished grid run is in the cache, so the same
+    search run again reuses them.
+    """
+
+    def __init__(self, message: str, *, result: "OptimizationResult | None" = None):
+        self.result = result
+        super().__init__(message)
+
+
+POINT_FILE_SUFFIX = ".point.json"
+"""A grid run's evaluation in the cache folder: ``<key>.point.json`` (key: the run's model
+with its analysis settings, and the code version)."""
 
 
 @dataclass(frozen=True)
@@ -128,6 +159,8 @@ class PointEvaluation:
         The smallest swing limit of the model's groups, same unit; None: unbounded.
     status : {"complete", "saturated", "failed", "invalid"}
     error : str or None
+    cached : bool
+        Read from the cache folder (a run of the same model before), not simulated.
     """
 
     speed_rpm: float
@@ -137,6 +170,7 @@ class PointEvaluation:
     swing_limit: float | None
     status: str = "complete"
     error: str | None = None
+    cached: bool = False
 
     @property
     def swing_ratio(self) -> float:
@@ -194,6 +228,58 @@ class DesignEvaluation:
 
 
 @dataclass(frozen=True)
+class ObjectiveNoise:
+    """How much a design's grid objective moves with the run's numerical settings.
+
+    Attributes
+    ----------
+    objective : float
+        The design's grid objective (penalised worst %Att over the grid, %) at the search's
+        settings: step ``step_s``, window ``window_s``.
+    half_window : float or None
+        The same with the steady window halved (its later half: from the middle of
+        ``window_s``); None when that window is refused or a run does not finish.
+    half_step : float or None
+        The same with the step halved, ``step_s / 2``; None when refused or unfinished.
+    step_s : float
+        Integration step of the search, s.
+    window_s : tuple of float
+        Steady window of the search, ``(start, end)``, s.
+    notes : tuple of str
+        Why a variant is missing.
+    """
+
+    objective: float
+    half_window: float | None
+    half_step: float | None
+    step_s: float
+    window_s: tuple[float, float]
+    notes: tuple[str, ...] = ()
+
+    @property
+    def changes(self) -> dict[str, float]:
+        """Variant -> its objective minus ``objective`` (%Att points), the variants that ran."""
+        out = {}
+        for name in ("half_window", "half_step"):
+            value = getattr(self, name)
+            if value is not None:
+                out[name] = float(value - self.objective)
+        return out
+
+    @property
+    def noise(self) -> float | None:
+        """The largest ``|change|``, %Att points (None when no variant ran)."""
+        changes = self.changes
+        return max(abs(v) for v in changes.values()) if changes else None
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain values (JSON): every attribute, ``changes`` and ``noise``."""
+        return {"objective": self.objective, "half_window": self.half_window, "half_step": self.half_step,
+                "step_s": self.step_s, "window_s": list(self.window_s), "changes": self.changes,
+                "noise": self.noise, "notes": list(self.notes)}
+
+
+@dataclass(frozen=True)
 class OptimizationResult:
     """What :func:`optimize_design` found.
 
@@ -214,6 +300,8 @@ class OptimizationResult:
         The yield constraint (fraction of units reaching ``target_percent``), if any.
     target_percent : float or None
         %Att a Monte-Carlo unit must reach to count in the yield.
+    noise : ObjectiveNoise or None
+        The objective's noise at the best design (None when not measured).
     """
 
     variables: tuple[Variable, ...]
@@ -225,6 +313,35 @@ class OptimizationResult:
     message: str = ""
     min_yield: float | None = None
     target_percent: float | None = None
+    noise: ObjectiveNoise | None = None
+
+    @property
+    def gain(self) -> float:
+        """The best design's objective minus the start's, %Att points (>= 0)."""
+        return float(self.best.objective - self.start.objective)
+
+    @property
+    def within_noise(self) -> bool | None:
+        """The gain is not larger than the objective's measured noise (None: not measured)."""
+        if self.noise is None or self.noise.noise is None:
+            return None
+        return bool(self.gain <= self.noise.noise)
+
+    def noise_text(self) -> str:
+        """One line on the gain against the objective's noise (empty when not measured)."""
+        if self.noise is None:
+            return ""
+        n = self.noise
+        if n.noise is None:
+            return "objective noise not measured: " + "; ".join(n.notes)
+        parts = ", ".join(f"{label} {n.objective + n.changes[key]:.4g} %" for key, label in
+                          (("half_window", "window halved"), ("half_step", "step halved")) if key in n.changes)
+        verdict = (f"WITHIN NOISE: the gain {self.gain:.3g} over the start is not larger than the noise, so the "
+                   "search has not shown a better design than the start" if self.within_noise else
+                   f"the gain {self.gain:.3g} over the start is {self.gain / n.noise:.3g} x the noise"
+                   if n.noise > 0 else f"the gain {self.gain:.3g} over the start is above the noise")
+        return (f"objective noise at the best design: {n.noise:.3g} %Att ({n.objective:.4g} % at step "
+                f"{n.step_s:g} s, window {n.window_s[0]:g}-{n.window_s[1]:g} s; {parts}); {verdict}")
 
     @property
     def best_values(self) -> dict[str, float]:
@@ -261,15 +378,21 @@ class OptimizationResult:
                          f"{fmt(self.start)} -> {fmt(self.best)}")
         if self.message:
             lines.append(f"  {self.message}")
+        if self.noise is not None:
+            lines.append(f"  {self.noise_text()}")
         return "\n".join(lines)
 
     def plot(self, ax: Any = None) -> Any:
         """Objective per evaluation and the best so far; see
-        :func:`cpva_mbs.plots.optimize.plot_optimization`. Returns the Figure."""
+        :func:`cpva_mbs.plots.optimize.plot_optimization`. The title says when the gain is
+        within the objective's noise. Returns the Figure."""
         from cpva_mbs.plots.optimize import plot_optimization  # lazy: matplotlib only when plotting
 
-        return plot_optimization(self.objectives(), [e.feasible for e in self.history],
-                                 title=f"design search ({self.method})", ax=ax)
+        title = f"design search ({self.method})"
+        if self.within_noise is not None:
+            title += (f": gain {self.gain:.3g} WITHIN NOISE ({self.noise.noise:.3g})" if self.within_noise
+                      else f": gain {self.gain:.3g}, noise {self.noise.noise:.3g}")
+        return plot_optimization(self.objectives(), [e.feasible for e in self.history], title=title, ax=ax)
 
 
 # -- evaluation ------------------------------------------------------------------------------
@@ -283,25 +406,103 @@ def _swing_limit(model: Model) -> float | None:
     return min(limits) if limits else None
 
 
-def _evaluate_point(design: Model, speed_rpm: float, load: float, cache: Any, at_point: bool = False) -> PointEvaluation:
+def _evaluate_point(design: Model, speed_rpm: float, load: float, cache: Any, at_point: bool = False,
+                    allow_ramp_window: bool = False) -> PointEvaluation:
     """Run ``design`` and its baseline at one grid point (never raises for a bad design);
-    ``at_point``: ``design`` is already set to that point (a Monte-Carlo unit)."""
+    ``at_point``: ``design`` is already set to that point (a Monte-Carlo unit). A run that
+    finished, saturated or failed is stored in the cache folder of ``cache`` (False: none) and
+    read from there when the same model runs again."""
     nan = float("nan")
     try:
         model = design if at_point else _grid_model(design, speed_rpm, load)
         check_model(model)
-        preflight(model)
+        preflight(model, allow_ramp_window=allow_ramp_window)
         limit = _swing_limit(model)
     except ModelError as exc:
         return PointEvaluation(speed_rpm, load, nan, nan, None, "invalid", str(exc))
+    stored = _point_file(model, cache)
+    found = _load_point(stored, speed_rpm, load) if stored is not None else None
+    if found is not None:
+        return found
     try:
         result = simulate(model, progress=False)
     except SimulationError as exc:
         saturated = (exc.violation or {}).get("condition") in SATURATING_CONDITIONS
-        return PointEvaluation(speed_rpm, load, nan, nan, limit, "saturated" if saturated else "failed", str(exc))
-    baseline = simulate_baseline(model, cache=cache, progress=False)
-    att = evaluate_case(model, result, baseline).attenuation
-    return PointEvaluation(speed_rpm, load, float(att.percent), float(att.max_swing_rad), limit)
+        point = PointEvaluation(speed_rpm, load, nan, nan, limit, "saturated" if saturated else "failed", str(exc))
+    else:
+        baseline = simulate_baseline(model, cache=cache, progress=False)
+        att = evaluate_case(model, result, baseline).attenuation
+        point = PointEvaluation(speed_rpm, load, float(att.percent), float(att.max_swing_rad), limit)
+    if stored is not None:
+        _store_point(stored, point)
+    return point
+
+
+def _point_file(model: Model, cache: Any) -> Path | None:
+    """Where the evaluation of the grid run ``model`` is cached (None: ``cache`` is False)."""
+    if cache is False:
+        return None
+    from cpva_mbs.cache import ResultCache, cache_key
+
+    store = cache if isinstance(cache, ResultCache) else ResultCache(cache)
+    key = cache_key(model, evaluation="optimize grid point", analysis=model.content_hash(include_analysis=True))
+    return store.directory / f"{key}{POINT_FILE_SUFFIX}"
+
+
+def _load_point(path: Path, speed_rpm: float, load: float) -> PointEvaluation | None:
+    """The cached evaluation at ``path``; None when there is none or it fails the checks a
+    fresh one passes (a known status; a finished run's %Att and swing finite)."""
+    try:
+        data = json.loads(path.read_text(encoding="utf-8"))
+        status = data["status"]
+        values = [math.nan if data[k] is None else float(data[k]) for k in ("percent", "swing")]
+        limit = None if data["swing_limit"] is None else float(data["swing_limit"])
+        error = data.get("error")
+    except (OSError, UnicodeDecodeError, ValueError, KeyError, TypeError):
+        return None
+    if status not in ("complete", "saturated", "failed") or not (error is None or isinstance(error, str)):
+        return None
+    if status == "complete" and not all(math.isfinite(v) for v in values):
+        return None
+    if limit is not None and not (math.isfinite(limit) and limit > 0):
+        return None
+    return PointEvaluation(float(speed_rpm), float(load), values[0], values[1], limit, status, error, True)
+
+
+def _store_point(path: Path, point: PointEvaluation) -> None:
+    """Write ``point`` to ``path`` atomically; a cache folder that cannot be written only costs
+    the reuse."""
+    from cpva_mbs.fileio import write_json
+
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        write_json(path, {"status": point.status, "percent": point.percent, "swing": point.swing,
+                          "swing_limit": point.swing_limit, "error": point.error,
+                          "speed_rpm": point.speed_rpm, "load": point.load})
+    except OSError:
+        pass
+
+
+def _map_points(pool: Any, calls: Sequence[tuple], options: Mapping[str, Any]) -> tuple[PointEvaluation, ...]:
+    """``_evaluate_point(*call, **options)`` for every call, on the executor ``pool``; a
+    worker that dies (killed, out of memory) fails its point, and a
+    :class:`~cpva_mbs.studies.runner.LocalPool` replaces it."""
+    futures = [pool.submit(_evaluate_point, *call, **options) for call in calls]
+    replenish = getattr(pool, "replenish", lambda: None)
+    waiting = set(futures)
+    while waiting:
+        _, waiting = cf.wait(waiting, timeout=1.0)
+        replenish()
+    out = []
+    for call, future in zip(calls, futures):
+        try:
+            out.append(future.result())
+        except Exception as exc:  # the worker died, or the task could not be sent
+            from cpva_mbs.studies.runner import WorkerDied
+
+            why = str(exc) if isinstance(exc, WorkerDied) else f"worker: {type(exc).__name__}: {exc}"
+            out.append(PointEvaluation(float(call[1]), float(call[2]), math.nan, math.nan, None, "failed", why))
+    return tuple(out)
 
 
 def _design_model(model: Model, values: Mapping[str, float], fixed: Mapping[str, Any]) -> Model:
@@ -312,16 +513,18 @@ def evaluate_design(design: Model, grid: Sequence[tuple[float, float]], *, swing
                     swing_penalty: float = DEFAULT_SWING_PENALTY, tolerances: Any = None,
                     min_yield: float | None = None, yield_penalty: float = DEFAULT_YIELD_PENALTY,
                     yield_point: tuple[float, float] | None = None, pool: Any = None,
-                    cache: Any = None) -> DesignEvaluation:
+                    cache: Any = None, allow_ramp_window: bool = False) -> DesignEvaluation:
     """One design at every ``(speed_rpm, load)`` of ``grid`` and, with ``tolerances`` and
     ``min_yield``, its yield (module doc): the objective :func:`optimize_design` maximises, for
     a design given as a model (e.g. a paper's, to set beside the optimum). ``yield_point``:
     ``(speed_rpm, load)`` of the units' runs (default: the design's worst grid point);
-    ``pool``: an executor running the runs in parallel. ``values`` of the result is empty."""
+    ``pool``: an executor running the runs in parallel; ``allow_ramp_window``: accept a steady
+    window inside the excitation ramp. ``values`` of the result is empty."""
+    options = {"allow_ramp_window": True} if allow_ramp_window else {}
     if pool is None:
-        points = tuple(_evaluate_point(design, s, l, cache) for s, l in grid)
+        points = tuple(_evaluate_point(design, s, l, cache, **options) for s, l in grid)
     else:
-        points = tuple(pool.map(_evaluate_point, *zip(*[(design, s, l, cache) for s, l in grid])))
+        points = _map_points(pool, [(design, s, l, cache) for s, l in grid], options)
     objective, feasible = design_objective(points, swing_margin=swing_margin, swing_penalty=swing_penalty)
     if tolerances is None or min_yield is None:
         return DesignEvaluation({}, points, objective, feasible)
@@ -334,16 +537,59 @@ def evaluate_design(design: Model, grid: Sequence[tuple[float, float]], *, swing
     speed, load = float(yield_point[0]), float(yield_point[1])
     units = _units(_grid_model(design, speed, load), tolerances)
     if pool is None:
-        samples = tuple(_evaluate_point(m, speed, load, cache, True) for m in units)
+        samples = tuple(_evaluate_point(m, speed, load, cache, True, **options) for m in units)
     else:
-        n = len(units)
-        samples = tuple(pool.map(_evaluate_point, units, [speed] * n, [load] * n, [cache] * n, [True] * n))
+        samples = _map_points(pool, [(m, speed, load, cache, True) for m in units], options)
     good = sum(1 for p in samples if p.status == "complete" and p.percent >= tolerances.target_percent)
     fraction = good / len(samples)
     if fraction < min_yield:
         objective = max(objective - yield_penalty * (min_yield - fraction), INFEASIBLE_SCORE)
         feasible = False
     return DesignEvaluation({}, points, objective, feasible, fraction, (speed, load), samples)
+
+
+def objective_noise(design: Model, grid: Sequence[tuple[float, float]], *, swing_margin: float = 0.9,
+                    swing_penalty: float = DEFAULT_SWING_PENALTY, pool: Any = None, cache: Any = None,
+                    points: Sequence[PointEvaluation] | None = None,
+                    allow_ramp_window: bool = False) -> ObjectiveNoise:
+    """The grid objective of ``design`` (:func:`design_objective`, no yield) at its own
+    settings, with the steady window halved (from the middle of the window) and with the step
+    halved (``simulation.step``, or the default step, / 2): the objective's numerical noise.
+
+    ``points``: the design's grid points at its own settings, already run (not run again);
+    ``allow_ramp_window``: as for :func:`evaluate_design`. A variant that is refused or whose runs do not all finish (a halved window that is too
+    short, a halved step beyond the size limits) is left out and named in ``notes``."""
+    from cpva_mbs.stepping import default_step
+
+    step = float(design.simulation.step) if design.simulation.step is not None else default_step(design)
+    start, end = float(design.steady_from()), float(design.simulation.end_time)
+
+    def grid_objective(model: Model | None, ran: Sequence[PointEvaluation] | None = None
+                       ) -> tuple[float | None, str | None]:
+        if ran is None:
+            ran = evaluate_design(model, grid, swing_margin=swing_margin, swing_penalty=swing_penalty, pool=pool,
+                                  cache=cache, allow_ramp_window=allow_ramp_window).points
+        bad = [p for p in ran if p.status != "complete"]
+        if bad:
+            return None, f"{bad[0].status} at {bad[0].speed_rpm:g} rpm, load {bad[0].load:g}: {bad[0].error}"
+        return float(design_objective(ran, swing_margin=swing_margin, swing_penalty=swing_penalty)[0]), None
+
+    objective, why = grid_objective(design, points)
+    if objective is None:
+        return ObjectiveNoise(float("nan"), None, None, step, (start, end), (f"the design itself: {why}",))
+    values: dict[str, float | None] = {}
+    notes = []
+    for name, changes in (("half_window", {"analysis.steady_from": 0.5 * (start + end)}),
+                          ("half_step", {"simulation.step": 0.5 * step})):
+        try:
+            variant = replace_paths(design, changes)
+        except ModelError as exc:
+            values[name], why = None, str(exc)
+        else:
+            values[name], why = grid_objective(variant)
+        if values[name] is None:
+            notes.append(f"{name.replace('_', ' ')}: {why}")
+    return ObjectiveNoise(objective, values["half_window"], values["half_step"], step, (start, end), tuple(notes))
 
 
 def optimize_design(
@@ -361,12 +607,15 @@ def optimize_design(
     method: str = "Nelder-Mead",
     max_evaluations: int = 30,
     seed: int | None = 0,
-    workers: int = 1,
+    workers: int | None = 1,
     cache: Any = None,
     tolerances: Any = None,
     min_yield: float | None = None,
     yield_penalty: float = DEFAULT_YIELD_PENALTY,
     yield_point: tuple[float, float] | None = None,
+    measure_noise: bool = True,
+    allow_ramp_window: bool = False,
+    log: Callable[[str], None] | None = None,
 ) -> OptimizationResult:
     """Search ``variables`` for the design with the best worst-case %Att over ``speeds_rpm`` x ``loads``.
 
@@ -394,11 +643,16 @@ def optimize_design(
     max_evaluations : int
         Hard budget of distinct design evaluations (the start design included), >= 1.
     seed : int, optional
-        For differential evolution.
-    workers : int
-        Processes running one design's grid points in parallel (1: in this process).
+        For differential evolution: 0 to 2**32 - 1, or None (fresh entropy).
+    workers : int, optional
+        Processes running one design's grid points in parallel (1: in this process; None: one
+        per CPU), 1 to :data:`~cpva_mbs.studies.runner.MAX_WORKERS`; at most one per CPU and per
+        run of a design is started (:func:`~cpva_mbs.studies.runner.effective_workers`, as a
+        study does). They die with the calling process (:class:`~cpva_mbs.studies.runner.LocalPool`).
     cache : ResultCache, path, False or None
-        Baseline cache (:func:`cpva_mbs.simulate_baseline`).
+        Cache folder of the baselines (:func:`cpva_mbs.simulate_baseline`) and of every grid
+        run's evaluation (``<key>.point.json``), which the same search run again reuses;
+        ``None``: :func:`cpva_mbs.cache.default_cache_dir`; ``False``: none.
     tolerances : MonteCarloSpec, optional
         The production deviations of the yield constraint (its ``samples``, ``seed``,
         ``target_percent`` and per-field distributions; its ``model`` is not used: the units
@@ -411,6 +665,14 @@ def optimize_design(
     yield_point : (float, float), optional
         ``(speed_rpm, load)`` where the units run (e.g. an end-of-line test point); default:
         each design's worst grid point.
+    measure_noise : bool
+        After the search, measure the objective's noise at the best design
+        (:func:`objective_noise`: the grid run again with the window and with the step halved)
+        and flag a gain within it (:attr:`OptimizationResult.within_noise`).
+    allow_ramp_window : bool
+        Accept a steady window that starts inside the excitation ramp (a quick search).
+    log : callable, optional
+        Receives a line when fewer workers start than asked for, and per worker that died.
 
     Returns
     -------
@@ -419,7 +681,13 @@ def optimize_design(
     Raises
     ------
     ModelError
-        For bad bounds, method, margin or budget, or a start model refused before anything runs.
+        For bad bounds, method, margin, budget, seed or workers, a field path the model does
+        not have (naming the model file, ``field``: the path), or a start design refused at a
+        grid point before anything runs (its steady window, the size limits), naming the model
+        file and the field.
+    OptimizationInterrupted
+        On SIGINT, or SIGTERM in the main thread: the workers are stopped at once and the
+        designs evaluated so far are in its ``result``.
     """
     if method not in METHODS:
         raise ModelError(f"expected a method among {list(METHODS)}, got {method!r}", field="method")
@@ -430,8 +698,12 @@ def optimize_design(
                          field="max_evaluations")
     if not variables:
         raise ModelError("expected at least one variable to vary", field="variables")
-    if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
-        raise ModelError(f"expected an integer workers >= 1, got {workers!r}", field="workers")
+    from cpva_mbs.studies.runner import check_workers
+
+    check_workers(workers)
+    if seed is not None and (isinstance(seed, bool) or not isinstance(seed, (int, np.integer))
+                             or not 0 <= seed < 2 ** 32):
+        raise ModelError(f"expected a seed from 0 to 2**32 - 1 (4294967295), got {seed!r}", field="seed")
     if yield_point is not None:
         pair = tuple(yield_point) if isinstance(yield_point, (tuple, list)) else ()
         if len(pair) != 2 or not all(isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
@@ -458,16 +730,36 @@ def optimize_design(
         changes["analysis.steady_from"] = float(steady_from) if steady_from is not None else 0.5 * float(end_time)
     elif steady_from is not None:
         changes["analysis.steady_from"] = float(steady_from)
-    base = replace_paths(model, changes) if changes else model
-    start_values = {}
-    for v in vars_:
-        current = _read_path(_design_model(base, {}, fixed), v.path)
-        start_values[v.path] = v.from_unit(v.to_unit(float(current)))
-    check_model(_design_model(base, start_values, fixed))
+    try:
+        base = replace_paths(model, changes) if changes else model
+        start_values = {}
+        for v in vars_:
+            current = _read_path(_design_model(base, {}, fixed), v.path)
+            start_values[v.path] = v.from_unit(v.to_unit(float(current)))
+        start = _design_model(base, start_values, fixed)
+        check_model(start)
+        for s, l in grid:  # the run settings (window, size limits) once, before anything runs
+            try:
+                preflight(_grid_model(start, s, l), allow_ramp_window=allow_ramp_window)
+            except ModelError as exc:
+                raise type(exc)(f"the start design at {s:g} rpm, load {l:g}: {exc.reason}", source=exc.source,
+                                field=exc.field) from None
+    except ModelError as exc:  # name the model file
+        raise type(exc)(exc.reason, source=exc.source or model.path, field=exc.field) from None
 
+    from cpva_mbs.studies.runner import LocalPool, capped_workers_note, effective_workers, sigterm_as_interrupt
+
+    say = log or (lambda line: None)
+    runs = max(len(grid), int(tolerances.samples) if tolerances is not None and min_yield is not None else 0)
+    n_workers = effective_workers(workers, runs)
+    note = capped_workers_note(workers, n_workers)
+    if note:
+        say(note)
     history: list[DesignEvaluation] = []
     seen: dict[tuple[float, ...], DesignEvaluation] = {}
-    pool = cf.ProcessPoolExecutor(max_workers=min(workers, len(grid))) if workers > 1 else None
+    pool = LocalPool(n_workers) if n_workers > 1 else None
+
+    told = [0]  # workers' deaths already logged
 
     def evaluate(values: dict[str, float]) -> DesignEvaluation:
         try:
@@ -478,7 +770,10 @@ def optimize_design(
             return DesignEvaluation(dict(values), points, objective, feasible)
         found = evaluate_design(design, grid, swing_margin=swing_margin, swing_penalty=swing_penalty,
                                 tolerances=tolerances, min_yield=min_yield, yield_penalty=yield_penalty,
-                                yield_point=yield_point, pool=pool, cache=cache)
+                                yield_point=yield_point, pool=pool, cache=cache, allow_ramp_window=allow_ramp_window)
+        for how in getattr(pool, "deaths", [])[told[0]:]:
+            say(f"{how}: its grid run fails, a fresh worker goes on")
+        told[0] = len(getattr(pool, "deaths", []))
         return dataclasses.replace(found, values=dict(values))
 
     def loss(u: np.ndarray) -> float:
@@ -493,19 +788,41 @@ def optimize_design(
 
     u0 = np.array([v.to_unit(start_values[v.path]) for v in vars_])
     message = ""
+    noise = None
+
+    def result(message: str, noise: ObjectiveNoise | None = None) -> OptimizationResult:
+        best = max(history, key=lambda e: e.objective)  # max() keeps the first of equals: the start on a tie
+        return OptimizationResult(vars_, best, history[0], tuple(history), method, float(swing_margin), message,
+                                  None if min_yield is None else float(min_yield),
+                                  None if tolerances is None else float(tolerances.target_percent), noise)
+
+    aborted = True
     try:
-        os.environ.setdefault("MPLBACKEND", "Agg")
-        loss(u0)
-        message = _run_optimiser(loss, u0, method, max_evaluations, seed)
-    except _BudgetExhausted:
-        message = f"evaluation budget ({max_evaluations}) spent"
+        with sigterm_as_interrupt():  # SIGTERM stops like Ctrl-C: workers stopped, evaluations kept
+            os.environ.setdefault("MPLBACKEND", "Agg")
+            loss(u0)
+            try:
+                message = _run_optimiser(loss, u0, method, max_evaluations, seed)
+            except _BudgetExhausted:
+                message = f"evaluation budget ({max_evaluations}) spent"
+            best = max(history, key=lambda e: e.objective)
+            if measure_noise:
+                noise = objective_noise(_design_model(base, best.values, fixed), grid, swing_margin=swing_margin,
+                                        swing_penalty=swing_penalty, pool=pool, cache=cache, points=best.points,
+                                        allow_ramp_window=allow_ramp_window)
+            aborted = False
+    except KeyboardInterrupt:
+        pass
     finally:
         if pool is not None:
-            pool.shutdown()
-    best = max(history, key=lambda e: e.objective)  # max() keeps the first of equals: the start on a tie
-    return OptimizationResult(vars_, best, history[0], tuple(history), method, float(swing_margin), message,
-                              None if min_yield is None else float(min_yield),
-                              None if tolerances is None else float(tolerances.target_percent))
+            if aborted:
+                pool.terminate()
+            else:
+                pool.shutdown()
+    if aborted:
+        done = f"interrupted after {len(history)} design evaluation(s)"
+        raise OptimizationInterrupted(done, result=result(done) if history else None)
+    return result(message, noise)
 
 
 def _units(model: Model, tolerances: Any) -> list[Model]:
@@ -546,21 +863,11 @@ def _run_optimiser(loss, u0: np.ndarray, method: str, budget: int, seed: int | N
 
 
 def _read_path(model: Model, path: str) -> Any:
-    """The value at dotted ``path`` of ``model`` (``absorbers.0.mass`` or ``absorbers[0].mass``)."""
-    obj: Any = model
-    for token in path.replace("[", ".").replace("]", "").split("."):
-        if token.isdigit():
-            obj = obj[int(token)]
-        else:
-            # a file field that the object holds derived when the file gives its alternative
-            # (a roller_path's lambda for a named shape: ``lambda_value``)
-            derived = f"{token}_value"
-            if getattr(obj, token, None) is None and hasattr(obj, derived):
-                obj = getattr(obj, derived)
-                continue
-            if not hasattr(obj, token):
-                raise ModelError(f"the model has no field {path!r}", field=path)
-            obj = getattr(obj, token)
+    """The number at field path ``path`` of ``model`` (:func:`cpva_mbs.model.paths.read_path`:
+    ``absorbers.0.mass`` or ``absorbers[0].mass``), the start value of a search variable."""
+    obj = read_path(model, path)
     if obj is None or isinstance(obj, bool) or not isinstance(obj, (int, float)):
-        raise ModelError(f"expected a number at {path!r} to start the search from, got {obj!r}", field=path)
+        shown = f"a {type(obj).__name__}" if dataclasses.is_dataclass(obj) or isinstance(obj, (dict, tuple, list)) \
+            else repr(obj)
+        raise ModelError(f"expected a number at {path!r} to start the search from, got {shown}", field=path)
     return obj

@@ -68,6 +68,7 @@ class StudyTable:
                 "paper_percent": s.get("paper_percent"),
                 "window_inside_ramp": bool(s.get("window_inside_ramp")),
                 "swing_warning": s.get("swing_warning"),
+                "speed_warning": s.get("speed_warning"),
                 "orderwise": ow,
                 "max_swing_deg": math.degrees(swing) if isinstance(swing, (int, float)) else None,
                 "wall_time_s": s.get("case_wall_time_s") if s.get("case_wall_time_s") is not None else s.get("wall_time_s"),
@@ -223,25 +224,37 @@ def _attenuation_blocks(run, table: "StudyTable", out: Path, fig_dir: Path, file
 
     blocks.append(("h2", "Attenuation"))
     header = ["case", "model", "%Att", "paper %Att", "difference", *[f"order {o}" for o in table.orders],
-              "max swing [deg]", "wall [s]"]
+              "max swing [deg]", "swing limit [deg]", "wall [s]"]
     rows = []
+    limits = {}  # each case's own limit, from its model (a summary written by older code may hold another)
+    for case in run.study.cases:
+        found = [g.swing_limit() for g in case.spec.absorbers if g.morphology != "roller_path"]
+        found = [x for x in found if x is not None]
+        limits[case.name] = math.degrees(min(found)) if found else None
     for r in table.rows:
         if r["status"] != "complete":
-            rows.append([r["name"], r["label"], r["status"], _f(r["paper_percent"], 0), "", *[""] * len(table.orders), "", ""])
+            rows.append([r["name"], r["label"], r["status"], _f(r["paper_percent"], 0), "", *[""] * len(table.orders),
+                         "", "", ""])
             continue
         diff = r["percent"] - r["paper_percent"] if None not in (r["paper_percent"], r["percent"]) else None
         rows.append([r["name"], r["label"], marked_percent(r["percent"], r["window_inside_ramp"], unit=""),
                      _f(r["paper_percent"], 0), _f(diff, 1, sign=True),
                      *[_f(r["orderwise"].get(o), 2) for o in table.orders], _f(r["max_swing_deg"], 2),
+                     _f(limits[r["name"]], 2) if limits.get(r["name"]) is not None else "none",
                      "cached" if r["cached"] else _f(r["wall_time_s"], 1)])
     blocks.append(("table", header, rows))
     blocks.append(("p", "Order columns: order-wise attenuation 100 (1 - A_with / A_without) of the rotor "
                         "acceleration at each excitation order, %. Max swing: the largest pendulum swing "
-                        "over the steady window. Wall: the case's solver time (its baseline not included)."))
+                        "over the steady window. Swing limit: the smallest of the case's absorber groups' own "
+                        "limits (a four-bar's usable range, a slot end; 'none': nothing stops a point mass). Wall: the case's solver time (its baseline not included)."))
     warned = [(r["name"], r["swing_warning"]) for r in table.rows if r.get("swing_warning")]
     if warned:  # a whirling pendulum's %Att describes no absorber: never a silent number
         blocks.append(("h3", "Swing warnings"))
         blocks.append(("list", [f"{n}: {t}." for n, t in warned]))
+    speeds = [(r["name"], r["speed_warning"]) for r in table.rows if r.get("speed_warning")]
+    if speeds:  # a run off its nominal speed is not at the operating point its model names
+        blocks.append(("h3", "Speed warnings"))
+        blocks.append(("list", [f"{n}: {t}." for n, t in speeds]))
     notes = [(r["name"], r["note"]) for r in table.rows if r["note"]]
     if notes:
         blocks.append(("h3", "Where ours and the paper's differ"))
@@ -321,8 +334,22 @@ def map_rows(run) -> list[dict]:
             "max_friction_use": contact.get("max_friction_use"),
             "min_normal_force_n": contact.get("min_normal_force_n"),
             "saturated_at_s": (s.get("violation") or {}).get("time") if status == "saturated" else None,
+            "percent_reason": s.get("attenuation_percent_reason") if status == "complete" else None,
         })
     return rows
+
+
+def _lowest_text(info: dict, mark: str = "") -> str:
+    """The 'lowest %Att' cell of a map row (:meth:`OperatingMap.lowest`): the value and what
+    it leaves out (``mark``: the note that gives the reason of undefined points)."""
+    value = info["value"]
+    text = _f(value, 1) if math.isfinite(value) else ("undefined" if info["undefined"] else "none")
+    left = []
+    if info["saturated"]:
+        left.append(f"{info['saturated']} saturated point(s) not included: no %Att")
+    if info["undefined"]:
+        left.append(f"{info['undefined']} undefined point(s) {mark}".rstrip())
+    return text + (f" ({'; '.join(left)})" if left else "")
 
 
 def _speed(value: float) -> str:
@@ -353,23 +380,41 @@ def _map_blocks(run, out: Path, fig_dir: Path, files: dict, figures: bool, plt) 
         + "Every point's numbers are in map.csv.")))
     header = ["design", "load", "%Att < 80 % below [rpm]", *[f"order {o} < 80 % below [rpm]" for o in
                                                             sorted(omap.orderwise, key=float)],
-              "saturated up to [rpm]", "lowest %Att", "largest swing / limit"]  # the last two: complete runs
+              "saturated up to [rpm]", "lowest %Att (complete runs)", "largest swing / limit (complete runs)"]
     rows = []
+    notes: list[str] = []  # the reasons of undefined values, referred to as [k] in the cells
+
+    def note(reasons: list[str]) -> str:
+        text = "; ".join(reasons) or "the value is not a number"
+        if text not in notes:
+            notes.append(text)
+        return f"[{notes.index(text) + 1}]"
+
+    quantities = ["percent", *[f"order:{o}" for o in sorted(omap.orderwise, key=float)]]
     for g, group in enumerate(omap.groups):
-        drops = {q: omap.drop_below(group, 80.0, q) for q in ["percent", *[f"order:{o}" for o in
-                                                                          sorted(omap.orderwise, key=float)]]}
+        drops = {q: omap.drop_below(group, 80.0, q) for q in quantities}
+        undefined = {q: omap.row_undefined(group, q) for q in quantities}
         saturation = omap.saturation_speed(group)
+        lowest = omap.lowest(group)
         for j, load in enumerate(omap.load):
-            done = omap.status[g, j] == "complete"
-            percent, ratio = omap.percent[g, j][done], omap.swing_ratio[g, j][done]
-            rows.append([group, f"{100 * load:g} %", *[_speed(d[j]) for d in drops.values()], _speed(saturation[j]),
-                         _f(np.nanmin(percent), 1) if np.isfinite(percent).any() else "",
+            ratio = omap.swing_ratio[g, j][omap.status[g, j] == "complete"]  # saturated runs reached 1
+            cells = [f"undefined {note(lowest[j]['reasons'])}" if undefined[q][j] else _speed(drops[q][j])
+                     for q in quantities]
+            rows.append([group, f"{100 * load:g} %", *cells, _speed(saturation[j]),
+                         _lowest_text(lowest[j], note(lowest[j]["reasons"]) if lowest[j]["undefined"] else ""),
                          _f(np.nanmax(ratio), 2) if np.isfinite(ratio).any() else ""])
     blocks.append(("table", header, rows))
+    if notes:
+        blocks.append(("p", "Undefined values: " + " ".join(f"[{k}] {text}." for k, text in enumerate(notes, 1))))
     blocks.append(("p", "'< 80 % below': the speed under which the attenuation is below 80 % on that load "
                         "(interpolated between grid speeds; 'never': 80 % or more at every speed, 'top speed': "
-                        "below even at the highest grid speed; a saturated point counts as below). 'Saturated up to': the highest "
-                        "grid speed at which the swing reached the design's limit."))
+                        "below even at the highest grid speed; a saturated point counts as below, and so does an "
+                        "undefined one: a %Att that is not a number, e.g. over zero excitation (0/0), is shown "
+                        "as undefined with its reason and never counts as passing). 'Saturated up to': the highest "
+                        "grid speed at which the swing reached the design's limit. 'Lowest %Att' is over the "
+                        "complete runs with a value; it says how many saturated points (stopped at the limit, no "
+                        "%Att) and undefined points it leaves out. A saturated run's swing (up to its stop) is in "
+                        "map.csv."))
     if figures:
         orders = sorted(omap.orderwise, key=float)
         for quantity, name, caption in [("percent", "map_percent", "%Att (eq. 9) over speed and load"),
@@ -384,14 +429,21 @@ def _map_blocks(run, out: Path, fig_dir: Path, files: dict, figures: bool, plt) 
     return blocks
 
 
-def _monte_carlo_blocks(run, table: "StudyTable", out: Path, fig_dir: Path, files: dict, figures: bool, plt) -> list:
-    """Report sections of a Monte-Carlo tolerance study: the nominal run, the distribution of
-    %Att and of the largest swing (quantiles), the yield against the target, the tolerances
-    ranked by their standardised regression coefficients, ``monte_carlo.csv`` and the figure."""
+def monte_carlo_study(run, table: "StudyTable | None" = None):
+    """The :class:`~cpva_mbs.analysis.tolerance.ToleranceStudy` of a Monte-Carlo study's run
+    (its samples in sample order, the nominal run apart), and the nominal row and the sample
+    rows it was built from; ``(None, nominal, [])`` when no sample has a summary.
+
+    Returns
+    -------
+    (ToleranceStudy or None, dict, list of dict)
+        Rows hold ``sample``, ``name``, ``inputs``, ``status``, ``percent`` (%) and
+        ``max_swing_deg`` (deg); the nominal row is ``{}`` unless it completed.
+    """
     from cpva_mbs.analysis.tolerance import ToleranceStudy
     from cpva_mbs.studies.monte_carlo import SAMPLE_FIELD
 
-    spec = run.study.monte_carlo
+    table = table if table is not None else StudyTable.from_summaries(run.summaries, run.study.swept_fields)
     rows, nominal = [], {}
     for r in table.rows:
         k = r["values"].get(SAMPLE_FIELD)
@@ -405,10 +457,84 @@ def _monte_carlo_blocks(run, table: "StudyTable", out: Path, fig_dir: Path, file
         else:
             rows.append(row)
     rows.sort(key=lambda row: row["sample"])
-    blocks: list[tuple] = [("h2", "Tolerances by Monte-Carlo")]
     if not rows:
+        return None, nominal, rows
+    return ToleranceStudy.from_rows(rows, nominal=nominal, title=run.study.title), nominal, rows
+
+
+SENSITIVITY_OUTPUTS = (("percent", "%Att"), ("max_swing_deg", "largest swing"))
+
+
+def sensitivity_rows(mc) -> tuple[list[list[str]], list[str]]:
+    """The ranking table's rows (output, rank, tolerance, importance, its bootstrap interval,
+    partial F-test p-value, share of resamples ranking it first) and one verdict per output
+    (:meth:`~cpva_mbs.analysis.tolerance.Sensitivity.verdict`) of a tolerance study ``mc``."""
+    from cpva_mbs.analysis.tolerance import format_p
+
+    rows, verdicts = [], []
+    for name, label in SENSITIVITY_OUTPUTS:
+        try:
+            sens = mc.sensitivity(name)
+        except ValueError as exc:
+            verdicts.append(f"No sensitivity of {label}: {exc}.")
+            continue
+        verdicts.append(f"{label} ranking {sens.verdict()}.")
+        for rank, f in enumerate(sens.fields, 1):
+            interval = f"[{_f(f.interval[0], 3)}, {_f(f.interval[1], 3)}]" if sens.resamples else ""
+            rows.append([label, rank, f.field, _f(f.importance, 3), interval, format_p(f.p_value),
+                         f"{100 * f.first_share:.0f} %" if sens.resamples else ""])
+    return rows, verdicts
+
+
+def moments_rows(mc) -> tuple[list[list[str]], list[str]]:
+    """The field-level ranking of a tolerance study ``mc``: the fit on each field's mean and
+    spread over the pendula (:meth:`~cpva_mbs.analysis.tolerance.ToleranceStudy.moments`).
+    Rows as :func:`sensitivity_rows` plus the SRC of the field's mean and of its spread, each
+    with its bootstrap interval; one verdict per output."""
+    from cpva_mbs.analysis.tolerance import format_p
+
+    rows, verdicts = [], []
+    for name, label in SENSITIVITY_OUTPUTS:
+        try:
+            sens = mc.moments().sensitivity(name)
+        except ValueError as exc:
+            verdicts.append(f"No field-level fit of {label}: {exc}.")
+            continue
+        verdicts.append(f"{label}, field-level fit: {sens.verdict()}.")
+        src = {n: (b, c) for n, b, c in zip(sens.inputs, sens.coefficients, sens.coefficient_intervals)}
+
+        def cell(key: str) -> str:
+            if key not in src:
+                return ""
+            b, (lo, hi) = src[key]
+            return f"{_f(float(b), 3, sign=True)} [{_f(float(lo), 3, sign=True)}, {_f(float(hi), 3, sign=True)}]" \
+                if sens.resamples else _f(float(b), 3, sign=True)
+
+        for rank, f in enumerate(sens.fields, 1):
+            interval = f"[{_f(f.interval[0], 3)}, {_f(f.interval[1], 3)}]" if sens.resamples else ""
+            rows.append([label, rank, f.field, _f(f.importance, 3), interval, format_p(f.p_value),
+                         f"{100 * f.first_share:.0f} %" if sens.resamples else "",
+                         cell(f"mean.{f.field}"), cell(f"spread.{f.field}")])
+    return rows, verdicts
+
+
+SENSITIVITY_HEADER = ["output", "rank", "tolerance", "importance sqrt(sum SRC^2)", "95 % interval",
+                      "partial F-test p", "ranked first in"]
+"""Columns of the ranking table (the interval at :data:`cpva_mbs.analysis.tolerance.CONFIDENCE`)."""
+
+
+def _monte_carlo_blocks(run, table: "StudyTable", out: Path, fig_dir: Path, files: dict, figures: bool, plt) -> list:
+    """Report sections of a Monte-Carlo tolerance study: the nominal run, the distribution of
+    %Att and of the largest swing (quantiles), the yield against the target, the tolerances
+    ranked by their standardised regression coefficients with their intervals and tests,
+    ``monte_carlo.csv`` and the figure."""
+    from cpva_mbs.analysis.tolerance import RESAMPLES
+
+    spec = run.study.monte_carlo
+    blocks: list[tuple] = [("h2", "Tolerances by Monte-Carlo")]
+    mc, nominal, rows = monte_carlo_study(run, table)
+    if mc is None:
         return blocks + [("p", "No sample was run.")]
-    mc = ToleranceStudy.from_rows(rows, nominal=nominal, title=run.study.title)
     buf = io.StringIO()
     writer = csv.writer(buf)
     writer.writerow(["sample", "name", "status", "attenuation_percent", "max_swing_deg", *mc.inputs])
@@ -443,27 +569,89 @@ def _monte_carlo_blocks(run, table: "StudyTable", out: Path, fig_dir: Path, file
         passed = int(round(y * mc.samples))
         blocks.append(("p", f"Yield: {100 * y:.1f} % of the samples ({passed} of {mc.samples}) reach "
                             f"%Att >= {spec.target_percent:g} % (a sample that did not complete fails)."))
-    srows = []
-    for name, label in (("percent", "%Att"), ("max_swing_deg", "largest swing")):
-        try:
-            sens = mc.sensitivity(name)
-        except ValueError as exc:
-            blocks.append(("p", f"No sensitivity of {label}: {exc}."))
-            continue
-        for rank, (fname, importance) in enumerate(sens.ranking, 1):
-            srows.append([label, rank, fname, _f(importance, 3), _f(sens.r_squared, 3)])
-    if srows:
-        blocks.append(("h3", "Sensitivity ranking"))
-        blocks.append(("table", ["output", "rank", "tolerance", "importance sqrt(sum SRC^2)", "R^2 of the fit"], srows))
-        blocks.append(("p", "A linear regression of the output on the standardised inputs (every pendulum's value "
-                            "of every field): a standardised regression coefficient (SRC) is the output's change, in "
-                            "standard deviations, per standard deviation of one input. A field's importance is the "
-                            "root of the sum of its pendula's squared SRCs; R^2 near 1 says the linear fit explains "
-                            "the spread, a low R^2 that the response is not linear over the tolerances."))
+    srows, verdicts = sensitivity_rows(mc)
+    blocks += _ranking_blocks("Sensitivity ranking", SENSITIVITY_HEADER, srows, verdicts,
+                              "A linear regression of the output on the standardised inputs (every pendulum's value "
+                              "of every field): a standardised regression coefficient (SRC) is the output's change, in "
+                              "standard deviations, per standard deviation of one input. A field's importance is the "
+                              "root of the sum of its pendula's squared SRCs. Its interval is a basic bootstrap "
+                              f"interval over {RESAMPLES} resamples of the samples (seed 0); 'partial F-test p' tests whether the field's inputs "
+                              "add anything to the fit of all the others; 'ranked first in' is the share of the "
+                              "resamples in which it comes first. The ranking is significant when the regression's "
+                              "F-test gives p <= 0.05 and the adjusted R^2 is above 0; otherwise the fit explains no "
+                              "more than noise would (with p inputs and n samples, noise alone averages "
+                              "R^2 = p / (n - 1)) and the order of the tolerances says nothing.")
+    mrows, mverdicts = moments_rows(mc)
+    blocks += _ranking_blocks("Field-level ranking: each field's mean and spread over the pendula",
+                              SENSITIVITY_HEADER + ["SRC of the mean", "SRC of the spread"], mrows, mverdicts,
+                              "The same regression on two inputs per field: the mean over the pendula of their "
+                              "deviations (each pendulum's value minus its mean over the samples) and their standard "
+                              "deviation over the pendula (the spread). The spread carries an effect of how much the "
+                              "pendula differ from each other, whatever the sign of each deviation (a mistuning "
+                              "spread), which a linear fit on every pendulum's own value cannot see; and 2 inputs per "
+                              "field instead of one per pendulum leave the fit far more samples per input. Intervals "
+                              "and tests as above.")
     if figures and n_ok:
         files["monte_carlo"] = _save(mc.plot(spec.target_percent), fig_dir / "monte_carlo.png", plt)
         blocks.append(("img", files["monte_carlo"], "%Att and largest swing over the samples; tolerances ranked"))
     return blocks
+
+
+def _ranking_blocks(title: str, header: list, rows: list, verdicts: list, note: str) -> list:
+    """A ranking's report blocks: its heading, table, verdicts and the note on its method (none
+    without rows or verdicts)."""
+    blocks: list = []
+    if rows or verdicts:
+        blocks.append(("h3", title))
+    if rows:
+        blocks.append(("table", header, rows))
+    blocks += [("p", v) for v in verdicts]
+    if rows:
+        blocks.append(("p", note))
+    return blocks
+
+
+def monte_carlo_text(run) -> str:
+    """What ``cpva-mbs study`` prints for a Monte-Carlo study: the samples, the nominal run, the
+    yield, the quantiles of %Att and of the largest swing, and each output's rankings (by every
+    pendulum's value, and by each field's mean and spread over the pendula) with their
+    intervals and verdicts (the report has every sample; ``monte_carlo.csv`` their values)."""
+    spec = run.study.monte_carlo
+    mc, nominal, rows = monte_carlo_study(run)
+    if mc is None:
+        return "no Monte-Carlo sample was run"
+    n_ok = int(mc.complete.sum())
+    lines = [f"{mc.samples} samples (seed {spec.seed}), {n_ok} complete, {mc.samples - n_ok} not; nominal %Att "
+             + (f"{nominal['percent']:.2f} %" if nominal and nominal.get("percent") is not None else "not complete")]
+    if spec.target_percent is not None:
+        y = mc.yield_fraction(spec.target_percent)
+        lines.append(f"yield: {100 * y:.1f} % ({int(round(y * mc.samples))} of {mc.samples}) reach %Att >= "
+                     f"{spec.target_percent:g} % (a sample that did not complete fails)")
+    q = (0.05, 0.5, 0.95)
+    for name, label in (("percent", "%Att [%]"), ("max_swing_deg", "largest swing [deg]")):
+        v = mc.values(name)
+        if not v.size:
+            lines.append(f"{label}: no complete sample")
+            continue
+        quant = mc.quantiles(q, name)
+        lines.append(f"{label}: min {v.min():.3f}, " + ", ".join(f"{100 * p:g} % {quant[p]:.3f}" for p in q)
+                     + f", max {v.max():.3f}")
+    srows, verdicts = sensitivity_rows(mc)
+    head = (f"{'output':<14} {'rank':>4}  {'tolerance':<18} {'importance':>10}  {'95 % interval':<17} "
+            f"{'p':>8} {'first':>6}")
+    if srows:
+        lines.append("ranking by every pendulum's value:")
+        lines.append(head)
+        lines += [f"{r[0]:<14} {r[1]:>4}  {r[2]:<18} {r[3]:>10}  {r[4]:<17} {r[5]:>8} {r[6]:>6}" for r in srows]
+    lines += verdicts
+    mrows, mverdicts = moments_rows(mc)
+    if mrows:
+        lines.append("ranking by each field's mean and spread over the pendula (SRC [95 % interval]):")
+        lines.append(head + f"  {'mean':<24} spread")
+        lines += [f"{r[0]:<14} {r[1]:>4}  {r[2]:<18} {r[3]:>10}  {r[4]:<17} {r[5]:>8} {r[6]:>6}  {r[7]:<24} {r[8]}"
+                  for r in mrows]
+    lines += mverdicts
+    return "\n".join(lines)
 
 
 STARTUP_METRICS = ("a_A1max", "a_A2max", "gamma_A", "a_B1max_O2", "a_B2max_O2", "gamma_B", "a_C1ave_O2",

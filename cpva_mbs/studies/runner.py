@@ -14,9 +14,12 @@ path serves :class:`concurrent.futures.ProcessPoolExecutor` and Dask's
 3. the report (:mod:`cpva_mbs.studies.report`), in the calling process from those files.
 
 A failed case (solver divergence, roller out of its slot, invalid parameters, a worker
-process that dies) is recorded with its error and does not stop the others. Simulations are
-submitted longest first (estimated from steps x coordinates x solver), so two long cases do
-not end up last on the same worker.
+process that dies) is recorded with its error and does not stop the others. Baselines are
+submitted first (:func:`run_order`): a baseline shared by many cases (a Monte-Carlo study's
+one, a map's one per speed and load) then holds back no case, and each case is analysed and
+reported as soon as its own simulation ends, so an interrupt keeps every case finished so far.
+After the baselines, simulations go longest first (estimated from steps x coordinates x
+solver), so two long cases do not end up last on the same worker.
 
 Local workers (:class:`LocalPool`) each run one task at a time, so when one dies (killed,
 out of memory, a crash in the solver) the pool knows which case it ran: that case is failed
@@ -29,10 +32,15 @@ file, so a rerun resumes.
 Every reused file is checked whole before it is trusted: cached results by
 :meth:`ResultCache.check` (a full load, which verifies the zip's CRC-32 of every array) and
 the case's curves file by reading every array; a damaged file is simulated (or analysed)
-again and the case's summary names it under ``"repairs"``. A run removes the temporary files
-that writers killed mid-write left in its cases and cache folders (never one a live process
-still writes), and when a case finishes, its outdated files (the curves of a case that now
-fails, the partial ``_failed.npz`` of one that now completes).
+again and the case's summary names it under ``"repairs"``; a case file (``cases/<name>.json``)
+is trusted only when it passes the checks every written one passes (strict JSON without NaN,
+the case's name, status and key, numbers under the keys with a unit). A result written into
+the cache by another checkout or install is named once with where it came from
+(:func:`cpva_mbs.cache.origin_note`), and under the case summary's ``"case_cache_origin"``.
+A run removes the temporary files that writers killed mid-write left in its cases and cache
+folders (never one a live process still writes), and when a case finishes, its outdated
+files (the curves of a case that now fails, the partial ``_failed.npz`` of one that now
+completes).
 
 With Dask, the output and cache folders must be on a file system the workers share.
 """
@@ -74,15 +82,17 @@ def _simulate_task(kind: str, model: Model, cache_dir: str, key: str, analysis: 
     from cpva_mbs.errors import SimulationError
     from cpva_mbs.simulate import simulate_baseline
     from cpva_mbs.studies.analyses import ANALYSES
-    from cpva_mbs.cache import ResultCache
+    from cpva_mbs.cache import ResultCache, origin_note
 
     store = ResultCache(cache_dir)
     started = time.perf_counter()
     repairs: list[str] = []
     try:
-        state, reason = store.check(key)  # a full load: a damaged file is simulated again
+        hit, reason = store.load(key)  # a full load: a damaged file is simulated again
+        state = "ok" if hit is not None else ("damaged" if reason is not None else "missing")
         if state == "ok":
-            return {"key": key, "status": "complete", "cached": True, "wall_time_s": 0.0, "sim_wall_time_s": None}
+            return {"key": key, "status": "complete", "cached": True, "wall_time_s": 0.0, "sim_wall_time_s": None,
+                    "origin": origin_note(hit.meta, cache_dir)}
         if state == "damaged":
             store.discard(key)
             repairs.append(f"{'baseline ' if kind == 'baseline' else ''}re-simulated: cache file damaged "
@@ -95,8 +105,14 @@ def _simulate_task(kind: str, model: Model, cache_dir: str, key: str, analysis: 
         return {"key": key, "status": "complete", "cached": False, "wall_time_s": time.perf_counter() - started,
                 "sim_wall_time_s": result.wall_time, "repairs": repairs}
     except SimulationError as exc:
-        return {"key": key, "status": "failed", "error": str(exc), "failed_at_s": exc.time, "violation": exc.violation,
-                "wall_time_s": time.perf_counter() - started, "repairs": repairs}
+        out = {"key": key, "status": "failed", "error": str(exc), "failed_at_s": exc.time, "violation": exc.violation,
+               "wall_time_s": time.perf_counter() - started, "repairs": repairs}
+        swing = getattr(exc.partial, "swing", None)
+        if swing is not None and getattr(swing, "size", 0):
+            import numpy as np
+
+            out["max_swing_rad"] = float(np.abs(swing).max())  # up to the stop (a saturated map point's swing)
+        return out
     except ModelError as exc:
         return {"key": key, "status": "invalid", "error": str(exc), "wall_time_s": time.perf_counter() - started,
                 "repairs": repairs}
@@ -190,6 +206,12 @@ def plan_study(study: Study, cache_dir: Path, full_history: bool = False) -> tup
             sims[plan.baseline_key] = _Sim(plan.baseline_key, "baseline", model, base_cost)
         sims[plan.baseline_key].dependents.append(case.name)
     return plans, sims
+
+
+def run_order(sims) -> list[_Sim]:
+    """The order simulations are submitted in: baselines first (the cases wait for them), then
+    cases; longest first (``cost``) within each, the planning order on a tie."""
+    return sorted(sims, key=lambda s: (s.kind != "baseline", -s.cost))
 
 
 def check_study(study: Study, *, out: str | Path | None = None, cache: str | Path | None = None,
@@ -580,6 +602,14 @@ def effective_workers(workers: int | None, tasks: int) -> int:
     return max(1, min(workers or default_workers(), default_workers(), max(1, tasks)))
 
 
+def capped_workers_note(workers: int | None, used: int) -> str | None:
+    """The line a local run prints when it starts fewer workers than ``--workers`` asked for
+    because of the CPUs (``used``: :func:`effective_workers`), else None."""
+    if workers is not None and workers > used and workers > default_workers():
+        return f"--workers {workers}: using {used} (at most one per CPU and per simulation to run)"
+    return None
+
+
 DASK_CONNECT_TIMEOUT_S = 20.0
 """How long to wait for a Dask scheduler before giving up, s."""
 
@@ -776,7 +806,7 @@ def _run_study(study: Study, out: Path, workers: int | None, executor: str, sche
             say(f"{name}: invalid: {plan.error}")
             continue
         summary_path = cases_dir / f"{slug(name)}.json"
-        previous, damaged = _read_summary(summary_path)
+        previous, damaged = _read_summary(summary_path, name)
         previous_keys[name] = previous.get("case_key") if previous else None
         if damaged:
             repairs.setdefault(name, []).append(f"re-analysed: case file damaged ({summary_path}: {damaged})")
@@ -805,14 +835,16 @@ def _run_study(study: Study, out: Path, workers: int | None, executor: str, sche
         for line in repairs.get(name, []):
             say(f"{name}: {line}")
     needed = {p.key for p in pending.values()} | {p.baseline_key for p in pending.values() if p.baseline_key}
-    todo = sorted((s for k, s in sims.items() if k in needed), key=lambda s: -s.cost)
+    todo = run_order(s for k, s in sims.items() if k in needed)
     n_workers = workers or default_workers()
     if executor == "local" or scheduler is None:  # processes on this machine: at most one per CPU and per task
         n_workers = effective_workers(workers, len(todo) or len(pending))
-        if workers is not None and workers > n_workers and workers > default_workers():
-            say(f"--workers {workers}: using {n_workers} (at most one per CPU and per simulation to run)")
+        note = capped_workers_note(workers, n_workers)
+        if note:
+            say(note)
     simulated, cpu_time = 0, 0.0
     sim_status: dict[str, dict] = {}
+    origins: set[str] = set()  # cache origins told (one line each)
 
     bar = None
     show = progress if progress is not None else sys.stderr.isatty()
@@ -878,6 +910,10 @@ def _run_study(study: Study, out: Path, workers: int | None, executor: str, sche
                     if what == "sim":
                         status = _outcome(fut, item.key)
                         sim_status[item.key] = status
+                        if status.get("origin") and status["origin"] not in origins:  # another checkout wrote it
+                            origins.add(status["origin"])
+                            say(f"reused {item.kind} {item.key} (and the results after it from the same place): "
+                                f"{status['origin']}")
                         if not status.get("cached") and status.get("status") == "complete":
                             simulated += 1
                             cpu_time += status.get("wall_time_s", 0.0)
@@ -909,7 +945,8 @@ def _run_study(study: Study, out: Path, workers: int | None, executor: str, sche
                                 analysed.add(name)
                                 extra = {**_case_info(plan), "options": study.options,
                                          "case_wall_time_s": sim_status[plan.key].get("sim_wall_time_s"),
-                                         "case_cached": bool(sim_status[plan.key].get("cached"))}
+                                         "case_cached": bool(sim_status[plan.key].get("cached")),
+                                         "case_cache_origin": sim_status[plan.key].get("origin")}
                                 if repairs.get(name):
                                     extra["repairs"] = list(repairs[name])
                                 afut = pool.submit(_analyse_task, name, plan.case.model(), str(cache),
@@ -1015,15 +1052,28 @@ def _failure(plan: _Plan, status: str, error: str, details: dict | None = None) 
     out = {"name": plan.case.name, "status": status, "error": error, "case_key": plan.key,
            "baseline_key": plan.baseline_key, **_case_info(plan)}
     if details:
-        for k in ("failed_at_s", "violation", "traceback"):
+        for k in ("failed_at_s", "violation", "traceback", "max_swing_rad"):
             if k in details:
                 out[k] = details[k]
     return out
 
 
-def _read_summary(path: Path) -> tuple[dict | None, str | None]:
+CASE_STATUSES = ("complete", "saturated", "failed", "invalid", "error")
+"""The statuses a case summary is written with."""
+_UNIT_SUFFIXES = ("_s", "_rad", "_percent", "_rpm", "_m", "_n", "_hz")
+"""Endings of the case summary's keys that hold a number (or null) in a written file."""
+
+
+def _reject_constant(name: str):
+    raise ValueError(f"{name} (a written case file holds strict JSON: an undefined value is null)")
+
+
+def _read_summary(path: Path, name: str | None = None) -> tuple[dict | None, str | None]:
     """``(summary, None)``, ``(None, None)`` without a file, ``(None, reason)`` for a file that
-    does not read as a JSON object (truncated, corrupt)."""
+    fails the checks every written summary passes: strict JSON (no NaN or infinity, which
+    :func:`~cpva_mbs.fileio.write_json` writes as null), an object naming the case ``name``
+    with a ``status`` of :data:`CASE_STATUSES` and a ``case_key``, and a number or null under
+    every key that ends in a unit (``_s``, ``_rad``, ``_percent``, ...)."""
     try:
         text = path.read_text(encoding="utf-8")
     except FileNotFoundError:
@@ -1031,9 +1081,17 @@ def _read_summary(path: Path) -> tuple[dict | None, str | None]:
     except (OSError, UnicodeDecodeError) as exc:
         return None, f"{type(exc).__name__}: {exc}"
     try:
-        data = json.loads(text)
+        data = json.loads(text, parse_constant=_reject_constant)
     except ValueError as exc:
-        return None, f"not JSON: {exc}"
+        return None, f"not JSON: {exc}" if isinstance(exc, json.JSONDecodeError) else f"not strict JSON: {exc}"
     if not isinstance(data, dict):
         return None, "not a JSON object"
+    if name is not None and data.get("name") != name:
+        return None, f"names the case {data.get('name')!r}, not {name!r}"
+    if data.get("status") not in CASE_STATUSES or not isinstance(data.get("case_key"), str):
+        return None, f"no case status and key (status {data.get('status')!r})"
+    for key, value in data.items():
+        if key.endswith(_UNIT_SUFFIXES) and not (value is None or (isinstance(value, (int, float, list, dict))
+                                                                    and not isinstance(value, bool))):
+            return None, f"{key}: expected a number or null, got {value!r}"
     return data, None

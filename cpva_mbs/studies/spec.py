@@ -12,28 +12,40 @@ from __future__ import annotations
 
 import copy
 import dataclasses
+import hashlib
 import itertools
 import math
 import re
 import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, Sequence
 
 from cpva_mbs.errors import ModelError
+from cpva_mbs.guards import MAX_CASES, check_count
 from cpva_mbs.model.loader import model_from_dict
 from cpva_mbs.model.paths import replace_paths, split_path
-from cpva_mbs.model.reader import Section, read_toml
+from cpva_mbs.model.reader import TOO_DEEP, Section, read_toml
 from cpva_mbs.model.spec import Model
 
 _SLUG = re.compile(r"[^A-Za-z0-9_.-]+")
+MAX_STEM_CHARS = 100
+"""Longest file stem :func:`slug` gives: with the longest suffix a case writes
+(``_curves.npz``) and a temporary file's name around it, it stays far below the 255 bytes a
+file name may have."""
 
 
 def slug(text: str) -> str:
     """A file-name-safe form of ``text``: every run of characters other than letters, digits,
     ``_``, ``.`` and ``-`` becomes ``_``, and leading or trailing ``_`` and ``.`` are dropped,
-    so the result is one plain path component (never ``.``, ``..`` or a hidden file)."""
-    return _SLUG.sub("_", text).strip("_.") or "case"
+    so the result is one plain path component (never ``.``, ``..`` or a hidden file). A result
+    longer than :data:`MAX_STEM_CHARS` keeps its first characters and ends in ``-`` and 16 hex
+    digits of the SHA-256 of ``text``, so distinct long names keep distinct files."""
+    stem = _SLUG.sub("_", text).strip("_.") or "case"
+    if len(stem) <= MAX_STEM_CHARS:
+        return stem
+    digest = hashlib.sha256(text.encode("utf-8", "surrogatepass")).hexdigest()[:16]
+    return f"{stem[:MAX_STEM_CHARS - 17].rstrip('_.')}-{digest}"
 
 
 def check_name(name: str, *, source: str | None = None, field: str | None = None, what: str = "name") -> str:
@@ -243,14 +255,39 @@ class OperatingMapSpec:
 
 
 def _read_map(sec: Section) -> OperatingMapSpec:
-    speeds = sec.numbers("speed_rpm", positive=True, unit="rpm")
-    loads = sec.numbers("load", positive=True)
-    for key, values in (("speed_rpm", speeds), ("load", loads)):
-        if len(set(values)) != len(values):
-            raise sec.error(key, f"expected distinct values, got {list(values)}")
+    speeds = check_grid_axis(sec.numbers("speed_rpm", positive=True, unit="rpm"), field=sec.field("speed_rpm"),
+                             source=sec.source, unit="rpm")
+    loads = check_grid_axis(sec.numbers("load", positive=True), field=sec.field("load"), source=sec.source)
     at_limit = sec.string("at_limit", "stop", choices=MAP_AT_LIMIT)
     sec.done()
-    return OperatingMapSpec(tuple(sorted(speeds)), tuple(sorted(loads)), at_limit)
+    return OperatingMapSpec(speeds, loads, at_limit)
+
+
+def check_grid_axis(values: Sequence[float], *, field: str, source: str | None = None,
+                    unit: str = "") -> tuple[float, ...]:
+    """One axis of an operating grid (a map's ``speed_rpm`` or ``load``, ``optimize``'s
+    ``--speeds`` or ``--loads``): at least one value, each finite and > 0 (in ``unit``: rpm,
+    or a fraction of full load), none twice. Returns the values sorted.
+
+    Raises
+    ------
+    ModelError
+        Naming ``source`` and ``field``, and the repeated value.
+    """
+    out = [float(v) for v in values]
+    if not out:
+        raise ModelError("expected at least one value", source=source, field=field)
+    bad = [v for v in out if not (math.isfinite(v) and v > 0)]
+    if bad:
+        raise ModelError(f"expected values > 0{' ' + unit if unit else ''}, got {bad[0]!r}", source=source,
+                         field=field)
+    ordered = sorted(out)
+    twice = next((a for a, b in zip(ordered, ordered[1:]) if a == b), None)
+    if twice is not None:
+        among = f"[{', '.join(_fmt(v) for v in out)}]" if len(out) <= 12 else f"{len(out):,} values"
+        raise ModelError(f"expected distinct values, got {_fmt(twice)}{' ' + unit if unit else ''} more than once "
+                         f"in {among}", source=source, field=field)
+    return tuple(ordered)
 
 
 def _map_cases(cases: list[StudyCase], grid: OperatingMapSpec, source: str) -> list[StudyCase]:
@@ -277,16 +314,6 @@ def _map_cases(cases: list[StudyCase], grid: OperatingMapSpec, source: str) -> l
 
 
 # -- field paths -----------------------------------------------------------------------------
-def _split_path(path: str) -> list[str | int]:
-    """``"absorbers.0.mass"`` or ``"absorbers[0].mass"`` -> ``["absorbers", 0, "mass"]``."""
-    parts: list[str | int] = []
-    for token in path.replace("[", ".").replace("]", "").split("."):
-        if token == "":
-            raise ValueError(f"empty component in field path {path!r}")
-        parts.append(int(token) if token.isdigit() else token)
-    return parts
-
-
 def set_field(data: dict, path: str, value: Any) -> None:
     """Set the field at dotted ``path`` of a parsed model file in place.
 
@@ -301,7 +328,7 @@ def set_field(data: dict, path: str, value: Any) -> None:
     KeyError
         With a message naming the missing component.
     """
-    parts = _split_path(path)
+    parts = split_path(path)
     node: Any = data
     for depth, key in enumerate(parts[:-1]):
         where = ".".join(str(p) for p in parts[: depth + 1])
@@ -401,6 +428,8 @@ def _read_model_file(path: Path, study_source: str, field_name: str) -> Model:
         data = tomllib.loads(text.decode("utf-8"))
     except (UnicodeDecodeError, tomllib.TOMLDecodeError) as exc:
         raise ModelError(f"TOML syntax error: {exc}", source=str(path)) from None
+    except RecursionError:
+        raise ModelError(TOO_DEEP, source=str(path)) from None
     return model_from_dict(data, source=str(path))
 
 
@@ -465,6 +494,10 @@ def load_study(path: str | Path, *, overrides: dict | None = None) -> Study:
     ModelError
         Naming the study file (or the model file) and the field, for any invalid entry or an
         invalid case model.
+    LimitError
+        Before the cases are built, for more of them than :data:`cpva_mbs.guards.MAX_CASES`
+        (``cases``, ``sweep.fields``, ``map.speed_rpm``, ``monte_carlo.samples``), unless the
+        limits are lifted (``CPVA_MBS_NO_LIMITS=1``, which ``--no-limits`` sets).
     """
     path = Path(path)
     source = str(path)
@@ -507,7 +540,9 @@ def load_study(path: str | Path, *, overrides: dict | None = None) -> Study:
         raise ModelError("a [monte_carlo] study has no [[cases]], [sweep] or [map] and uses the attenuation "
                          "analysis: its cases are the samples of its one model", source=source, field="monte_carlo")
     cases: list[StudyCase] = []
-    for sec in root.sections("cases"):
+    case_sections = root.sections("cases")
+    check_count(len(case_sections), MAX_CASES, what="[[cases]]", field="cases", source=source)
+    for sec in case_sections:
         model_rel = sec.string("model")
         model_path = (path.parent / model_rel).resolve()
         base = models.get(model_path, sec.field("model"))
@@ -542,6 +577,9 @@ def load_study(path: str | Path, *, overrides: dict | None = None) -> Study:
         if not cases:
             raise map_sec.error(None, "expected [[cases]]: the designs to run at every grid point")
         grid = _read_map(map_sec)
+        check_count(len(cases) * len(grid.speed_rpm) * len(grid.load), MAX_CASES, source=source,
+                    field="map.speed_rpm", what=f"map cases ({len(cases)} designs x {len(grid.speed_rpm):,} speeds x "
+                    f"{len(grid.load):,} loads)")
         check_case_names(cases, source=source)
         cases = _map_cases(cases, grid, source)
         swept = (MAP_SPEED_FIELD, MAP_LOAD_FIELD)
@@ -599,8 +637,11 @@ def _sweep_cases(sec: Section, path: Path, source: str, common: dict,
         if len(lengths) != 1:
             raise ModelError(f"mode 'zip' needs lists of equal length, got lengths {sorted(lengths)}", source=source,
                              field="sweep.fields")
+        check_count(lengths.pop(), MAX_CASES, what="sweep cases", field="sweep.fields", source=source)
         combos = list(zip(*values.values()))
     else:
+        check_count(math.prod(len(v) for v in values.values()), MAX_CASES, source=source, field="sweep.fields",
+                    what="sweep cases (" + " x ".join(f"{len(v):,}" for v in values.values()) + " values)")
         combos = list(itertools.product(*values.values()))
     sec.done()
     cases = []

@@ -30,7 +30,7 @@ def _result(acc, t, *, swing=None, labels=(), absorbers=(), orders=(1.0,), title
     """A Result whose rotor acceleration is ``acc`` (rad/s^2) and whose swing columns are ``swing``."""
     n = len(t)
     swing = np.zeros((n, 0)) if swing is None else np.asarray(swing, float)
-    q = np.column_stack([np.zeros(n), swing])
+    q = np.column_stack([SPEED * t, swing])  # the rotor turns at the nominal speed
     q_tt = np.column_stack([acc, np.zeros_like(swing)])
     names = ["rotor", *labels]
     channels = {name: {"terms": [[k, 1.0]], "unit": "rad"} for k, name in enumerate(names)}
@@ -183,8 +183,8 @@ def test_swing_plot_names_the_pendula_and_draws_identical_ones_once():
     fig = plot_swing(run, window=(3.0, 6.0))
     assert fig._suptitle.get_text() == "two groups: pendulum swing"
     ax_e, ax_z = fig.axes
-    expected = ["pendulum 1 (PM group 1, order 2)",
-                f"T group 2 representative (pendula 3–5, order {linear_order(geom):.4g})"]
+    expected = ["pendulum 1 (PM group 0, order 2)",
+                f"T group 1 representative (pendula 3–5, order {linear_order(geom):.4g})"]
     assert [line.get_label() for line in ax_z.lines] == expected  # two curves for three columns
     keep = t >= t[-1] - 4 * PERIOD - 1e-12
     for line, column in zip(ax_z.lines, (pm, tz)):
@@ -200,8 +200,8 @@ def test_swing_plot_names_the_pendula_and_draws_identical_ones_once():
     # pendula of one group that move differently are drawn each, under their own numbers
     run = _result(np.zeros_like(t), t, swing=np.column_stack([pm, -pm, tz]), labels=labels, absorbers=absorbers)
     fig = plot_swing(run)
-    assert [line.get_label() for line in fig.axes[1].lines][:2] == ["pendulum 1 (PM group 1, order 2)",
-                                                                      "pendulum 2 (PM group 1, order 2)"]
+    assert [line.get_label() for line in fig.axes[1].lines][:2] == ["pendulum 1 (PM group 0, order 2)",
+                                                                      "pendulum 2 (PM group 0, order 2)"]
 
 
 def test_startup_figures_are_titled_and_label_the_phases():
@@ -325,7 +325,7 @@ def test_design_figures_are_titled_for_their_morphology(models_dir, tmp_path, mo
                        f"{design.linear_order:.4g}" in text for text in legend)
             assert saved["m_group0_slots.png"][0].startswith(model.meta.title)
         else:
-            assert f"group {i + 1}: {design.extra['configuration']} T (n = {design.linear_order:.4g})" in legend
+            assert f"group {i}: {design.extra['configuration']} T (n = {design.linear_order:.4g})" in legend
     xlabel, ylabel, curves = lines["m_order_vs_amplitude.png"]
     assert (xlabel, ylabel) == ("equivalent swing amplitude Φ (rad)", "n(Φ)/n(0)")
     amplitude, circular = curves["circular (PM)"]
@@ -334,7 +334,7 @@ def test_design_figures_are_titled_for_their_morphology(models_dir, tmp_path, mo
     assert np.allclose(circular, math.pi / (2 * ellipk(np.sin(amplitude / 2) ** 2)), rtol=1e-9, atol=0)
     # each group's curve is its design's order-amplitude curve, normalised by its linear order
     for i, group in enumerate(model.absorbers):
-        (label,) = [k for k in curves if k.startswith(f"group {i + 1}: ")]
+        (label,) = [k for k in curves if k.startswith(f"group {i}: ")]
         curve = order_amplitude_curve(group.geometry, amplitude)
         x, y = curves[label]
         assert np.array_equal(x, curve.amplitude) and np.allclose(y, curve.order / curve.linear_order, rtol=1e-12)
