@@ -3,7 +3,9 @@
 An operating-map study runs one steady case per grid point (mean rotor speed in rpm x load
 fraction of full load) for each design. :class:`OperatingMap` gathers what those runs reported
 (%Att and its order-wise parts, docs/theory.md §9; the largest swing; whether the run stopped
-at the swing limit, docs/theory.md §10; the rollers' friction use and normal force) into
+at the swing limit, docs/theory.md §10; the rollers' friction use and normal force; the
+window's mean speed, its departure from the nominal speed and whether the orders were read
+in time or in the rotor's angle, docs/theory.md "Orders in the rotor's angle") into
 arrays on the grid, and answers the questions of the map: below which speed a design's
 attenuation drops under a level, up to which speed it saturates. Nothing is simulated or
 recomputed here: the arrays are the runs' own numbers; the derived quantities are ratios,
@@ -34,6 +36,11 @@ count as not saturated."""
 _ARRAYS = ("percent", "max_swing", "max_friction_use", "min_normal_force")
 _ROW_KEY = {"percent": "percent", "max_swing": "max_swing", "max_friction_use": "max_friction_use",
             "min_normal_force": "min_normal_force_n"}
+_SPEED_ARRAYS = ("mean_speed_rpm", "speed_departure")
+"""Optional per-point arrays read from the rows' keys of the same name (NaN when absent)."""
+ORDERS_IN = ("time", "angle")
+"""Where a point's orders were read (:attr:`OperatingMap.orders_in`): at the nominal speed's
+frequencies, or in the rotor's angle (the case's ``analysis_reference``)."""
 _ORDER_COLUMN = re.compile(r"^order_(?P<label>.+)_percent$")
 
 
@@ -98,6 +105,15 @@ class OperatingMap:
         Why a complete run's %Att is undefined (NaN), e.g. zero excitation (the case's
         ``attenuation_percent_reason``); ``""`` where it is defined or not known. Such a point
         is *undefined* (:meth:`undefined`): never counted as passing.
+    mean_speed_rpm : ndarray or None
+        Mean rotor speed over the analysis window of the run with absorbers, rpm; NaN where
+        not known (a run that did not complete).
+    speed_departure : ndarray or None
+        Largest relative departure of the speed from the nominal (grid) speed over the window
+        of either run (the case's ``speed_departure``) [-]; NaN where not known.
+    orders_in : ndarray of str or None
+        ``"time"`` or ``"angle"`` (:data:`ORDERS_IN`): where the point's orders were read
+        (the case's ``analysis_reference``); ``""`` where not known.
     """
 
     speed_rpm: np.ndarray
@@ -112,6 +128,9 @@ class OperatingMap:
     min_normal_force: np.ndarray
     title: str = ""
     percent_reason: np.ndarray | None = None
+    mean_speed_rpm: np.ndarray | None = None
+    speed_departure: np.ndarray | None = None
+    orders_in: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         self.speed_rpm = np.asarray(self.speed_rpm, float)
@@ -146,6 +165,18 @@ class OperatingMap:
         self.percent_reason = np.asarray(self.percent_reason, str)
         if self.percent_reason.shape != shape:
             raise ValueError(f"OperatingMap.percent_reason: expected shape {shape}, got {self.percent_reason.shape}")
+        for name in _SPEED_ARRAYS:
+            value = np.full(shape, np.nan) if getattr(self, name) is None else np.asarray(getattr(self, name), float)
+            if value.shape != shape:
+                raise ValueError(f"OperatingMap.{name}: expected shape {shape}, got {value.shape}")
+            setattr(self, name, value)
+        self.orders_in = (np.full(shape, "", dtype=object) if self.orders_in is None
+                          else np.asarray(self.orders_in, dtype=object)).astype(str)
+        if self.orders_in.shape != shape:
+            raise ValueError(f"OperatingMap.orders_in: expected shape {shape}, got {self.orders_in.shape}")
+        unknown = sorted(set(self.orders_in.ravel().tolist()) - {"", *ORDERS_IN})
+        if unknown:
+            raise ValueError(f"OperatingMap.orders_in: expected 'time', 'angle' or '' (not known), got {unknown}")
 
     # -- construction --------------------------------------------------------------------
     @classmethod
@@ -161,7 +192,9 @@ class OperatingMap:
             ``"percent"`` (%), ``"orderwise_percent"`` (dict order label -> %), ``"max_swing"``
             (rad), ``"swing_limit"`` (rad, None without a limit), ``"status"`` (default
             ``"complete"``), ``"max_friction_use"`` [-], ``"min_normal_force_n"`` (N),
-            ``"percent_reason"`` (why the %Att is undefined). A missing key or None is NaN.
+            ``"percent_reason"`` (why the %Att is undefined), ``"mean_speed_rpm"`` (rpm),
+            ``"speed_departure"`` [-], ``"orders_in"`` (``"time"`` or ``"angle"``). A missing
+            key or None is NaN (``""`` for the strings).
         title : str
         groups : sequence of str or None
             Design labels in their order (default: as they first appear in ``rows``); a design
@@ -201,6 +234,8 @@ class OperatingMap:
         arrays = {name: np.full(shape, np.nan) for name in _ARRAYS}
         status = np.full(shape, "missing", dtype=object)
         reasons = np.full(shape, "", dtype=object)
+        speeds_at = {name: np.full(shape, np.nan) for name in _SPEED_ARRAYS}
+        orders_in = np.full(shape, "", dtype=object)
         labels = list(dict.fromkeys(str(o) for _, row in parsed for o in (row.get("orderwise_percent") or {})))
         orderwise = {label: np.full(shape, np.nan) for label in labels}
         limits: list[list[float]] = [[] for _ in groups]
@@ -223,6 +258,12 @@ class OperatingMap:
                 orderwise[str(label)][at] = _number(value, f"row {k} orderwise_percent[{label!r}]")
             status[at] = str(row.get("status") or "complete")
             reasons[at] = str(row.get("percent_reason") or "")
+            for name in _SPEED_ARRAYS:
+                speeds_at[name][at] = _number(row.get(name), f"row {k} {name!r}")
+            where = str(row.get("orders_in") or "")
+            if where not in ("", *ORDERS_IN):
+                raise ValueError(f"operating map row {k} 'orders_in': expected 'time' or 'angle', got {where!r}")
+            orders_in[at] = where
             limit = _number(row.get("swing_limit"), f"row {k} 'swing_limit'")
             if math.isfinite(limit):
                 limits[at[0]].append(limit)
@@ -235,7 +276,8 @@ class OperatingMap:
                 swing_limit[i] = values[0]
         return cls(speeds, loads, groups, arrays["percent"], orderwise, arrays["max_swing"], swing_limit,
                    status.astype(str), arrays["max_friction_use"], arrays["min_normal_force"], title,
-                   reasons.astype(str))
+                   reasons.astype(str), speeds_at["mean_speed_rpm"], speeds_at["speed_departure"],
+                   orders_in.astype(str))
 
     @classmethod
     def from_csv(cls, path: str | Path, title: str = "") -> "OperatingMap":
@@ -247,6 +289,8 @@ class OperatingMap:
                      "percent": r["percent"], "max_swing": r["max_swing_rad"],
                      "swing_limit": r["swing_limit_rad"] or None, "max_friction_use": r["max_friction_use"],
                      "min_normal_force_n": r["min_normal_force_n"], "percent_reason": r.get("percent_reason"),
+                     "mean_speed_rpm": r.get("mean_speed_rpm"), "speed_departure": r.get("speed_departure"),
+                     "orders_in": r.get("orders_in"),
                      "orderwise_percent": {label: r[name] for label, name in orders}} for r in reader]
         return cls.from_rows(rows, title)
 
@@ -420,6 +464,9 @@ class OperatingMap:
                         "max_friction_use": float(self.max_friction_use[at]),
                         "min_normal_force_n": float(self.min_normal_force[at]),
                         "percent_reason": str(self.percent_reason[at]) or None,
+                        "mean_speed_rpm": float(self.mean_speed_rpm[at]),
+                        "speed_departure": float(self.speed_departure[at]),
+                        "orders_in": str(self.orders_in[at]) or None,
                     })
         return rows
 
@@ -427,7 +474,8 @@ class OperatingMap:
         """Columns of :meth:`to_csv`."""
         return ["group", "speed_rpm", "load", "status", "saturated", "percent",
                 *[f"order_{label}_percent" for label in self.orderwise], "max_swing_rad", "swing_limit_rad",
-                "swing_ratio", "max_friction_use", "min_normal_force_n", "percent_reason"]
+                "swing_ratio", "max_friction_use", "min_normal_force_n", "percent_reason", "mean_speed_rpm",
+                "speed_departure", "orders_in"]
 
     def to_csv(self, path: str | Path) -> Path:
         """Write one row per (group, load, speed) (columns :meth:`csv_header`), atomically.
@@ -436,7 +484,10 @@ class OperatingMap:
         computed, or no limit); ``saturated`` is ``true``/``false``; ``swing_ratio`` and
         ``saturated`` are derived (:attr:`swing_ratio`, :attr:`saturated`);
         ``percent_reason`` says why a complete run's %Att is undefined (empty otherwise). A
-        saturated point's ``max_swing_rad`` is the largest swing of its run up to the stop."""
+        saturated point's ``max_swing_rad`` is the largest swing of its run up to the stop.
+        ``mean_speed_rpm`` (rpm), ``speed_departure`` [-] and ``orders_in`` (``time`` or
+        ``angle``) are the run's own (:attr:`mean_speed_rpm`, :attr:`speed_departure`,
+        :attr:`orders_in`), empty where the run did not complete."""
         def cell(value: float) -> str:
             return repr(float(value)) if not math.isnan(value) else ""
 
@@ -454,7 +505,8 @@ class OperatingMap:
                             "true" if saturated[at] else "false", cell(self.percent[at]),
                             *[cell(v[at]) for v in self.orderwise.values()], cell(self.max_swing[at]),
                             cell(self.swing_limit[g]), cell(ratio[at]), cell(self.max_friction_use[at]),
-                            cell(self.min_normal_force[at]), str(self.percent_reason[at])])
+                            cell(self.min_normal_force[at]), str(self.percent_reason[at]),
+                            cell(self.mean_speed_rpm[at]), cell(self.speed_departure[at]), str(self.orders_in[at])])
         return path
 
     def summary_table(self, level: float = 80.0, quantity: str = "percent") -> str:

@@ -18,7 +18,7 @@ import math
 import sys
 from pathlib import Path
 
-from cpva_mbs.cli.common import NO_LIMITS_HELP, RAMP_WINDOW_HELP, check_positive_seconds, parse_set
+from cpva_mbs.cli.common import NO_LIMITS_HELP, RAMP_WINDOW_HELP, check_positive_seconds, default_out_dir, parse_set
 from cpva_mbs.cli.exit_codes import ExitCode
 from cpva_mbs.errors import ModelError
 from cpva_mbs.fileio import write_json
@@ -55,7 +55,9 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
                    help="units per design (default: the study's samples)")
     p.add_argument("--yield-at", default=None, metavar="RPM,LOAD",
                    help="operating point of the units' runs (default: each design's worst grid point)")
-    p.add_argument("--out", type=Path, default=None, help="output folder (default: results/<model>_optimize)")
+    p.add_argument("--out", type=Path, default=None,
+                   help="output folder (default: results/<model>_optimize, or results/<model> when the model "
+                        "file's name already ends in _optimize)")
     return p
 
 
@@ -141,8 +143,7 @@ def run(args: argparse.Namespace) -> int:
         check_monte_carlo(tolerances.samples, sum(g.count for g in model.absorbers),
                           field="--yield-samples" if args.yield_samples is not None else "monte_carlo.samples",
                           source=None if args.yield_samples is not None else str(args.tolerances))
-    out = writable_dir(args.out if args.out is not None else Path("results") / f"{Path(args.model).stem}_optimize",
-                       "--out")
+    out = writable_dir(args.out if args.out is not None else default_out_dir(args.model, "optimize"), "--out")
     cache = out / "results"
 
     def log(line: str) -> None:

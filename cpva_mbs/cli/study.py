@@ -105,9 +105,10 @@ def run(args: argparse.Namespace) -> int:
 def _map_table(run_) -> str:
     """%Att of an operating map: a line per design and load, a column per speed ('sat': the
     swing reached the design's limit; 'undef': the run completed but its %Att is undefined,
-    its reason in a line below the table; '-': failed or missing)."""
+    its reason in a line below the table; '-': failed or missing), and a line on the points
+    whose speed warning fired (:func:`~cpva_mbs.studies.report.speed_warning_text`)."""
     from cpva_mbs.analysis.operating_map import OperatingMap
-    from cpva_mbs.studies.report import map_rows
+    from cpva_mbs.studies.report import map_rows, speed_warning_text, speed_warnings
 
     grid = run_.study.operating_map
     omap = OperatingMap.from_rows(map_rows(run_), groups=tuple(dict.fromkeys(c.group for c in run_.study.cases)),
@@ -123,6 +124,8 @@ def _map_table(run_) -> str:
         reasons = sorted({str(r) for r in omap.percent_reason[undefined] if str(r)}) or ["the value is not a number"]
         lines.append(f"undef: %Att undefined at {int(undefined.sum())} point(s), counted as below any level: "
                      + "; ".join(reasons))
+    lines.append(speed_warning_text(speed_warnings([(c.name, run_.summaries.get(c.name)) for c in run_.study.cases]),
+                                    "points"))
     return "\n".join(lines)
 
 

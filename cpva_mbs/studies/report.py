@@ -335,8 +335,61 @@ def map_rows(run) -> list[dict]:
             "min_normal_force_n": contact.get("min_normal_force_n"),
             "saturated_at_s": (s.get("violation") or {}).get("time") if status == "saturated" else None,
             "percent_reason": s.get("attenuation_percent_reason") if status == "complete" else None,
+            "mean_speed_rpm": s.get("mean_speed_rpm") if status == "complete" else None,
+            "speed_departure": s.get("speed_departure") if status == "complete" else None,
+            "orders_in": s.get("analysis_reference") if status == "complete" else None,
         })
     return rows
+
+
+def speed_warnings(summaries: list[tuple[str, dict]]) -> dict:
+    """The speed warnings of a set of runs (:attr:`Attenuation.speed_warning`): how many of
+    the complete runs warned and the one whose speed departed most.
+
+    Parameters
+    ----------
+    summaries : list of (name, summary)
+        The runs' case summaries.
+
+    Returns
+    -------
+    dict
+        ``"complete"`` (runs with an attenuation analysis), ``"warned"`` (of them, those with a
+        speed warning), ``"worst"`` (the warned run with the largest ``speed_departure``:
+        ``(name, departure [-], mean speed rpm, nominal speed rpm)``, or None) and
+        ``"largest"`` (the largest departure of any complete run [-], NaN when none has one).
+    """
+    done = [(n, s) for n, s in summaries if s and s.get("status") == "complete"]
+    warned = [(n, s) for n, s in done if s.get("speed_warning")]
+
+    def departure(s: dict) -> float:
+        value = s.get("speed_departure")
+        return float(value) if isinstance(value, (int, float)) else math.nan
+
+    worst = None
+    if warned:
+        name, s = max(warned, key=lambda item: (np.nan_to_num(departure(item[1]), nan=-1.0)))
+        worst = (name, departure(s), s.get("mean_speed_rpm"), s.get("speed_nominal_rpm"))
+    known = [departure(s) for _, s in done if math.isfinite(departure(s))]
+    return {"complete": len(done), "warned": len(warned), "worst": worst,
+            "largest": max(known) if known else math.nan}
+
+
+def speed_warning_text(info: dict, what: str) -> str:
+    """One line on :func:`speed_warnings`' ``info``, the runs called ``what`` (``"points"``,
+    ``"samples"``): how many warned and the worst departure, or that none did."""
+    from cpva_mbs.signals import SPEED_WARNING_FRACTION
+
+    largest = info["largest"]
+    if not info["warned"]:
+        tail = f" (largest departure {100 * largest:.3g} %)" if math.isfinite(largest) else ""
+        return f"no speed warnings{tail}"
+    name, dep, mean, nominal = info["worst"]
+    at = (f": {mean:.2f} rpm with absorbers, nominal {nominal:.2f} rpm"
+          if isinstance(mean, (int, float)) and isinstance(nominal, (int, float)) else "")
+    return (f"speed warnings: {info['warned']} of {info['complete']} complete {what} ran with a mean speed more than "
+            f"{100 * SPEED_WARNING_FRACTION:g} % off the nominal; the worst departure {100 * dep:.3g} % of either "
+            f"run, with absorbers or baseline ({name}{at})")
 
 
 def _lowest_text(info: dict, mark: str = "") -> str:
@@ -363,7 +416,8 @@ def _speed(value: float) -> str:
 
 def _map_blocks(run, out: Path, fig_dir: Path, files: dict, figures: bool, plt) -> list:
     """Report sections of an operating map: per design the speed where the attenuation drops
-    below 80 % and where the absorber saturates, the contour maps side by side, ``map.csv``."""
+    below 80 % and where the absorber saturates, the points whose speed warning fired (how many,
+    the worst departure), the contour maps side by side, ``map.csv``."""
     from cpva_mbs.analysis.operating_map import OperatingMap
 
     grid = run.study.operating_map
@@ -406,6 +460,13 @@ def _map_blocks(run, out: Path, fig_dir: Path, files: dict, figures: bool, plt) 
     blocks.append(("table", header, rows))
     if notes:
         blocks.append(("p", "Undefined values: " + " ".join(f"[{k}] {text}." for k, text in enumerate(notes, 1))))
+    speeds = speed_warnings([(c.name, run.summaries.get(c.name)) for c in run.study.cases])
+    if speeds["warned"]:  # a point off its grid speed is not at the operating point it names
+        blocks.append(("h3", "Speed warnings"))
+    text = speed_warning_text(speeds, "points")
+    blocks.append(("p", text[:1].upper() + text[1:] + ". A point's mean speed over its window, its departure "
+                        "from the grid speed and whether its orders were read in time or in the rotor's angle "
+                        "are in map.csv (mean_speed_rpm, speed_departure, orders_in)."))
     blocks.append(("p", "'< 80 % below': the speed under which the attenuation is below 80 % on that load "
                         "(interpolated between grid speeds; 'never': 80 % or more at every speed, 'top speed': "
                         "below even at the highest grid speed; a saturated point counts as below, and so does an "
@@ -460,6 +521,16 @@ def monte_carlo_study(run, table: "StudyTable | None" = None):
     if not rows:
         return None, nominal, rows
     return ToleranceStudy.from_rows(rows, nominal=nominal, title=run.study.title), nominal, rows
+
+
+def monte_carlo_speed_text(run, nominal: dict, rows: list[dict]) -> str:
+    """The speed-warning line of a Monte-Carlo study (:func:`speed_warning_text` over its
+    samples, ``rows`` of :func:`monte_carlo_study`), and whether the nominal run warned."""
+    text = speed_warning_text(speed_warnings([(r["name"], run.summaries.get(r["name"])) for r in rows]), "samples")
+    if nominal and (run.summaries.get(nominal["name"]) or {}).get("speed_warning"):
+        s = run.summaries[nominal["name"]]
+        text += f"; the nominal run warned too (departure {100 * float(s.get('speed_departure') or math.nan):.3g} %)"
+    return text
 
 
 SENSITIVITY_OUTPUTS = (("percent", "%Att"), ("max_swing_deg", "largest swing"))
@@ -525,9 +596,9 @@ SENSITIVITY_HEADER = ["output", "rank", "tolerance", "importance sqrt(sum SRC^2)
 
 def _monte_carlo_blocks(run, table: "StudyTable", out: Path, fig_dir: Path, files: dict, figures: bool, plt) -> list:
     """Report sections of a Monte-Carlo tolerance study: the nominal run, the distribution of
-    %Att and of the largest swing (quantiles), the yield against the target, the tolerances
-    ranked by their standardised regression coefficients with their intervals and tests,
-    ``monte_carlo.csv`` and the figure."""
+    %Att and of the largest swing (quantiles), the yield against the target, the samples' speed
+    warnings (how many, the worst departure), the tolerances ranked by their standardised
+    regression coefficients with their intervals and tests, ``monte_carlo.csv`` and the figure."""
     from cpva_mbs.analysis.tolerance import RESAMPLES
 
     spec = run.study.monte_carlo
@@ -569,6 +640,8 @@ def _monte_carlo_blocks(run, table: "StudyTable", out: Path, fig_dir: Path, file
         passed = int(round(y * mc.samples))
         blocks.append(("p", f"Yield: {100 * y:.1f} % of the samples ({passed} of {mc.samples}) reach "
                             f"%Att >= {spec.target_percent:g} % (a sample that did not complete fails)."))
+    text = monte_carlo_speed_text(run, nominal, rows)
+    blocks.append(("p", text[:1].upper() + text[1:] + "."))
     srows, verdicts = sensitivity_rows(mc)
     blocks += _ranking_blocks("Sensitivity ranking", SENSITIVITY_HEADER, srows, verdicts,
                               "A linear regression of the output on the standardised inputs (every pendulum's value "
@@ -613,7 +686,7 @@ def _ranking_blocks(title: str, header: list, rows: list, verdicts: list, note: 
 
 def monte_carlo_text(run) -> str:
     """What ``cpva-mbs study`` prints for a Monte-Carlo study: the samples, the nominal run, the
-    yield, the quantiles of %Att and of the largest swing, and each output's rankings (by every
+    yield, the samples' speed warnings (:func:`speed_warning_text`), the quantiles of %Att and of the largest swing, and each output's rankings (by every
     pendulum's value, and by each field's mean and spread over the pendula) with their
     intervals and verdicts (the report has every sample; ``monte_carlo.csv`` their values)."""
     spec = run.study.monte_carlo
@@ -627,6 +700,7 @@ def monte_carlo_text(run) -> str:
         y = mc.yield_fraction(spec.target_percent)
         lines.append(f"yield: {100 * y:.1f} % ({int(round(y * mc.samples))} of {mc.samples}) reach %Att >= "
                      f"{spec.target_percent:g} % (a sample that did not complete fails)")
+    lines.append(monte_carlo_speed_text(run, nominal, rows))
     q = (0.05, 0.5, 0.95)
     for name, label in (("percent", "%Att [%]"), ("max_swing_deg", "largest swing [deg]")):
         v = mc.values(name)

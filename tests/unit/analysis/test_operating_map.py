@@ -156,6 +156,10 @@ def _cell(text):
 
 def test_csv_and_row_round_trip(tmp_path):
     base = [r for r in rows() if not (r["group"] == "CONV-CS" and r["speed_rpm"] == 700.0 and r["load"] == 0.5)]
+    for r in base:  # the speed a complete run kept, and where its orders were read
+        if r["status"] == "complete":
+            r.update(mean_speed_rpm=r["speed_rpm"] * (1.0 - 0.01 * r["load"]), speed_departure=0.01 * r["load"],
+                     orders_in="angle" if r["group"] == "PM" else "time")
     m = OperatingMap.from_rows(base)
     path = m.to_csv(tmp_path / "map.csv")
     with open(path, newline="", encoding="utf-8") as fh:
@@ -163,7 +167,8 @@ def test_csv_and_row_round_trip(tmp_path):
     assert len(read) == 2 * len(LOADS) * len(SPEEDS), "one row per (group, load, speed)"
     assert list(read[0]) == ["group", "speed_rpm", "load", "status", "saturated", "percent", "order_1_percent",
                              "order_2_percent", "max_swing_rad", "swing_limit_rad", "swing_ratio",
-                             "max_friction_use", "min_normal_force_n", "percent_reason"]
+                             "max_friction_use", "min_normal_force_n", "percent_reason", "mean_speed_rpm",
+                             "speed_departure", "orders_in"]
     by_key = {(r["group"], float(r["speed_rpm"]), float(r["load"])): r for r in read}
     for g, group in enumerate(m.groups):
         for i, load in enumerate(LOADS):
@@ -176,12 +181,17 @@ def test_csv_and_row_round_trip(tmp_path):
                 assert r["status"] == m.status[g, i, j]
                 assert (r["saturated"] == "true") == bool(m.saturated[g, i, j])
                 np.testing.assert_equal(_cell(r["swing_limit_rad"]), m.swing_limit[g])
+                given = [b for b in base if (b["group"], b["speed_rpm"], b["load"]) == (group, s, load)]
+                done = bool(given) and given[0]["status"] == "complete"
+                np.testing.assert_equal(_cell(r["mean_speed_rpm"]), s * (1.0 - 0.01 * load) if done else np.nan)
+                np.testing.assert_equal(_cell(r["speed_departure"]), 0.01 * load if done else np.nan)
+                assert r["orders_in"] == (("angle" if group == "PM" else "time") if done else "")
     missing = by_key[("CONV-CS", 700.0, 0.5)]
     assert missing["status"] == "missing" and missing["percent"] == "", "a missing point is an empty cell"
     for back in (OperatingMap.from_csv(path), OperatingMap.from_rows(m.to_rows())):
         assert back.groups == m.groups
         for name in ("speed_rpm", "load", "percent", "max_swing", "swing_limit", "max_friction_use",
-                     "min_normal_force", "status"):
+                     "min_normal_force", "status", "mean_speed_rpm", "speed_departure", "orders_in"):
             np.testing.assert_array_equal(getattr(back, name), getattr(m, name), err_msg=name)
         for label in m.orderwise:
             np.testing.assert_array_equal(back.orderwise[label], m.orderwise[label])
@@ -235,3 +245,9 @@ def test_summary_table_reports_each_design_and_load():
             assert cells[3] == ("none" if math.isnan(sat[i]) else f"{sat[i]:g}"), cells
             counts = [int(c) for c in cells[4].split("/")]
             assert sum(counts) == len(SPEEDS) and counts[1] == int((m.status[g, i] == "saturated").sum()), cells
+
+
+def test_an_unknown_orders_in_is_refused_naming_the_row():
+    bad = [dict(rows(shuffle=False)[0], orders_in="frequency")]
+    with pytest.raises(ValueError, match=r"row 0 'orders_in': expected 'time' or 'angle', got 'frequency'"):
+        OperatingMap.from_rows(bad)
