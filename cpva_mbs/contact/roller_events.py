@@ -183,42 +183,99 @@ def _inertia(u, du, w, p):
 
 
 @register_jitable
+def _cholesky(c, low):
+    """The lower Cholesky factor of the symmetric positive definite 5 x 5 ``c`` into ``low``."""
+    for i in range(5):
+        for j in range(i + 1):
+            acc = c[i, j]
+            for k in range(j):
+                acc -= low[i, k] * low[j, k]
+            if i == j:
+                low[i, i] = math.sqrt(acc)
+            else:
+                low[i, j] = acc / low[j, j]
+        for j in range(i + 1, 5):
+            low[i, j] = 0.0
+
+
+@register_jitable
+def _cholesky_solve(low, rhs, out):
+    """``out`` = C^-1 ``rhs`` (5) for C = low low^T (forward, then back substitution)."""
+    for i in range(5):
+        acc = rhs[i]
+        for k in range(i):
+            acc -= low[i, k] * out[k]
+        out[i] = acc / low[i, i]
+    for i in range(4, -1, -1):
+        acc = out[i]
+        for k in range(i + 1, 5):
+            acc -= low[k, i] * out[k]
+        out[i] = acc / low[i, i]
+
+
+@register_jitable
 def _solve(big_c, vec_b, f, a, f_w, rows, rhs_e, active, n_rows, slip_rows, out_u0, out_u1, aux):
-    """The KKT system of a pendulum with ``n_rows`` rolling rows (``rows``, right-hand sides
-    ``rhs_e``, their rollers ``active``): writes ``u0``, ``u1``, each rolling roller's
-    multipliers and both rollers' slip masses (from ``slip_rows``) into ``aux``; returns
-    ``(D, H)``."""
-    # the KKT system [C A^T; A 0] with two right-hand sides: (f, e) and (b, 0)
-    size = 5 + n_rows
-    kkt = np.zeros((size, size))
-    rhs = np.zeros((size, 2))
-    for r in range(5):
-        for s in range(5):
-            kkt[r, s] = big_c[r, s]
-        rhs[r, 0] = f[r]
-        rhs[r, 1] = vec_b[r]
+    """The KKT system [C A^T; A 0] [u; l] = [r; e] of a pendulum with ``n_rows`` rolling rows
+    (``rows``, right-hand sides ``rhs_e``, their rollers ``active``) for the two right-hand sides
+    (f, e) and (b, 0), through the Schur complement of the (positive definite) mass matrix C:
+    S l = A C^-1 r - e with S = A C^-1 A^T, u = C^-1 (r - A^T l). Writes ``u0``, ``u1``, each
+    rolling roller's multipliers and both rollers' slip masses 1 / (A_j C^-1 A_j^T) (from
+    ``slip_rows``) into ``aux``; returns ``(D, H)``."""
+    low = np.empty((5, 5))
+    _cholesky(big_c, low)
+    z_f = np.empty(5)
+    z_b = np.empty(5)
+    _cholesky_solve(low, f, z_f)
+    _cholesky_solve(low, vec_b, z_b)
+    y = np.empty((2, 5))  # C^-1 A^T, a row per rolling row
     for q in range(n_rows):
-        for s in range(5):
-            kkt[5 + q, s] = rows[q, s]
-            kkt[s, 5 + q] = rows[q, s]
-        rhs[5 + q, 0] = rhs_e[q]
-    sol = np.linalg.solve(kkt, rhs)
+        _cholesky_solve(low, rows[q], y[q])
+    # S (n_rows x n_rows, at most 2) and the multipliers of both right-hand sides
+    s00 = s01 = s11 = 0.0
+    g0f = g1f = g0b = g1b = 0.0
     for r in range(5):
-        out_u0[r] = sol[r, 0]
-        out_u1[r] = sol[r, 1]
+        if n_rows > 0:
+            s00 += rows[0, r] * y[0, r]
+            g0f += rows[0, r] * z_f[r]
+            g0b += rows[0, r] * z_b[r]
+        if n_rows > 1:
+            s01 += rows[0, r] * y[1, r]
+            s11 += rows[1, r] * y[1, r]
+            g1f += rows[1, r] * z_f[r]
+            g1b += rows[1, r] * z_b[r]
+    l0f = l1f = l0b = l1b = 0.0
+    if n_rows == 1:
+        l0f = (g0f - rhs_e[0]) / s00
+        l0b = g0b / s00
+    elif n_rows == 2:
+        det = s00 * s11 - s01 * s01
+        e0, e1 = g0f - rhs_e[0], g1f - rhs_e[1]
+        l0f, l1f = (s11 * e0 - s01 * e1) / det, (s00 * e1 - s01 * e0) / det
+        l0b, l1b = (s11 * g0b - s01 * g1b) / det, (s00 * g1b - s01 * g0b) / det
+    for r in range(5):
+        u0r, u1r = z_f[r], z_b[r]
+        if n_rows > 0:
+            u0r -= y[0, r] * l0f
+            u1r -= y[0, r] * l0b
+        if n_rows > 1:
+            u0r -= y[1, r] * l1f
+            u1r -= y[1, r] * l1b
+        out_u0[r] = u0r
+        out_u1[r] = u1r
     for q in range(n_rows):
-        j = active[q]
-        base = j * AUX
-        aux[base + 5] = sol[5 + q, 0]
-        aux[base + 6] = sol[5 + q, 1]
-        aux[base + 4] = -sol[5 + q, 0]  # the friction at w' = 0; the full one: -(l0 - l1 w')
-    # effective mass of each roller's slip, 1 / (A C^-1 A^T), the other roller free
+        base = active[q] * AUX
+        lam_f, lam_b = (l0f, l0b) if q == 0 else (l1f, l1b)
+        aux[base + 5] = lam_f
+        aux[base + 6] = lam_b
+        aux[base + 4] = -lam_f  # the friction at w' = 0; the full one: -(l0 - l1 w')
+    # effective mass of each roller's slip, the other roller free
+    cinv_a = np.empty(5)
     for j in range(2):
         row = slip_rows[j]
-        cinv_a = np.linalg.solve(big_c, row)
+        _cholesky_solve(low, row, cinv_a)
         acc = 0.0
-        for s in range(5):
-            acc += row[s] * cinv_a[s]
+        for r in range(5):
+            acc += row[r] * cinv_a[r]
         aux[j * AUX + 7] = 1.0 / acc
     d = a
     h = f_w

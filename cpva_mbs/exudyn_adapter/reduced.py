@@ -276,7 +276,7 @@ class CompiledAccelerations:
         self._kernels = tuple(tree.forces)
         self._exc = np.array(NO_SINE_TORQUE, float)
         self._no_forces = np.zeros(n)
-        self._memo = None
+        self._memo: list = [None]  # the last call of the engine's function: (t, q, q_t, result)
         self._no_forces.flags.writeable = False
         self._damping = np.array([link.damping for link in tree.links], float)
         axial = _axial(tree)
@@ -338,23 +338,34 @@ class CompiledAccelerations:
         self._kernel(q, v, external, *self._args, out)
         return out
 
-    def exudyn_function(self, mbs, t: float, item_number: int, q, q_t) -> np.ndarray:
-        """:meth:`__call__` with the arguments of Exudyn's ``forceUserFunction`` (which passes
-        lists of floats). With event pendula, a call at the last call's time and state
+    def exudyn_function(self):
+        """:meth:`__call__` as Exudyn's ``forceUserFunction(mbs, t, item, q, q_t)`` (which
+        passes lists of floats). With event pendula, a call at the last call's time and state
         returns its result: Exudyn's explicit solvers evaluate the end-of-step accelerations
         and then the next step's first stage at the same point (one call in five for RK44).
         The step hook calls :meth:`forget` when it changes a mode or a rate in between."""
-        memo = self._memo
-        if memo is not None and t == memo[0] and q == memo[1] and q_t == memo[2]:
-            return memo[3]
-        out = self(t, q, q_t)
-        if self.events:
-            self._memo = (t, q, q_t, out)
-        return out
+        if not self.events:
+            return lambda mbs, t, item_number, q, q_t: self(t, q, q_t)
+        # the hot path (every solver stage) with its names bound locally
+        kernel, args, n, memo = self._kernel, self._args, self._n, self._memo
+        asarray, empty, forces, no_forces = np.asarray, np.empty, self._forces, not self._kernels
+        zeros = self._no_forces
+
+        def accelerations(mbs, t, item_number, q, q_t):
+            last = memo[0]
+            if last is not None and t == last[0] and q == last[1] and q_t == last[2]:
+                return last[3]
+            qa, va = asarray(q, float), asarray(q_t, float)
+            out = empty(n)
+            kernel(t, qa, va, zeros if no_forces else forces(t, qa, va), *args, out)
+            memo[0] = (t, q, q_t, out)
+            return out
+
+        return accelerations
 
     def forget(self) -> None:
         """Drop the remembered last call (:meth:`exudyn_function`)."""
-        self._memo = None
+        self._memo[0] = None
 
     def _forces(self, t: float, q: np.ndarray, v: np.ndarray) -> np.ndarray:
         """The Python force kernels' generalised forces (a shared zero vector when none)."""

@@ -160,7 +160,7 @@ def _add_eliminated_ode(mbs, tree: TreeSystem, python: bool = False):
     )
     if python:
         rhs = CompiledAccelerations(tree)
-        mbs.SetObjectParameter(obj, "forceUserFunction", rhs.exudyn_function)
+        mbs.SetObjectParameter(obj, "forceUserFunction", rhs.exudyn_function())
         return node, obj, rhs
     recorded = record_vector_function(
         mbs, obj, "forceUserFunction", lambda t, q, q_t: accelerations(SYMBOLIC, tree, t, q, q_t), n

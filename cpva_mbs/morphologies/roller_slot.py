@@ -731,8 +731,15 @@ class _RollerContact:
         initial = float(self.sigma(tree.links[i_phi].q0, tree.links[i_psi].q0))
         self.anchor = tree.add_state(DiscreteState(f"{self.name}.stiction_anchor", initial, update))
         tree.add_force(self.forces)
+        last: list = [None]  # (q, q_t, quantities): every signal of one evaluation from one computation
+
+        def signal(xm, t, q, q_t, key):
+            if last[0] is None or last[0][0] is not q or last[0][1] is not q_t:
+                last[0] = (q, q_t, self.quantities(xm, q, q_t))
+            return last[0][2][key]
+
         for key in self.DIAGNOSTICS:
-            tree.diagnostics[f"{self.name}.{key}"] = lambda xm, t, q, q_t, key=key: self.quantities(xm, q, q_t)[key]
+            tree.diagnostics[f"{self.name}.{key}"] = lambda xm, t, q, q_t, key=key: signal(xm, t, q, q_t, key)
         tree.groups.setdefault("rollers", []).append(self.name)
         tree.handback.setdefault(self.name.rsplit(".", 1)[0], []).append(
             lambda xm, t, q, q_t: self.rolling_margin(xm, q, q_t))

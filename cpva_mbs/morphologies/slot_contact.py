@@ -186,9 +186,17 @@ class RollingThenPenalty:
             tree.checks.append((f"{name}.{tag}: penetration {{value:.3g}} m beyond max_penetration = {bound:g} m into "
                                 f"the outer edge at t = {{time:.6g}} s (roller leaving its slot, or contact too soft)",
                                 outer))
-        tree.handback[name] = [lambda xm, t, q, q_t, body=body: self.events_rolling_margin(body, q)]
+        frame = self._rolling_margin_frame()
+        tree.handback[name] = [lambda xm, t, q, q_t, body=body: self.events_rolling_margin(body, q, frame)]
 
-    def events_rolling_margin(self, body, q) -> float:
+    def _rolling_margin_frame(self) -> tuple:
+        """Link A's pivot (m), its angle at the central pose (rad) and the travel bounds (rad) of
+        :meth:`events_rolling_margin`, computed once per pendulum."""
+        a0, _, _, _, th_a, _ = self._chain_geometry()
+        lo, hi = self.event_travel_bounds()
+        return float(a0[0]), float(a0[1]), float(th_a), float(lo), float(hi)
+
+    def events_rolling_margin(self, body, q, frame: tuple | None = None) -> float:
         """> 0 when ideal rolling would hold again for the event pendulum ``body`` (its state
         at the start of the current step, ``body.aux``/``body.modes``): both rollers rolling on
         their outer edges (a normal force, clear of the caps and off the inner edges), friction
@@ -203,10 +211,9 @@ class RollingThenPenalty:
                 return -1.0
             if abs(aux[b + 4]) >= self.HANDBACK_FRICTION_USE * mu * aux[b + 2]:
                 return -1.0
-        a0, _, _, _, th_a, _ = self._chain_geometry()
+        ax, ay, th_a, lo, hi = frame if frame is not None else self._rolling_margin_frame()
         x, y = q[body.coordinates[0]], q[body.coordinates[1]]
-        phi = math.atan2(y - a0[1], x - a0[0]) - th_a
-        lo, hi = self.event_travel_bounds()
+        phi = math.atan2(y - ay, x - ax) - th_a
         travel = phi / hi if phi >= 0.0 else phi / lo
         return 1.0 if travel < self.HANDBACK_TRAVEL else -1.0
 
