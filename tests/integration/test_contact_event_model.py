@@ -97,7 +97,10 @@ def test_slip_is_handed_over_and_back_like_the_penalty_model(models_dir):
     hand over and back at the same instants (the same samples), reach the same largest slip
     speed within 3 % (measured 1.5 %; the penalty model's stiction is a compliant spring of
     Delta_max = 0.1 mm, the event model's a rigid constraint) and leave the pendulum with the
-    same swing within 0.2 % at the end (measured 0.05 %)."""
+    same swing within 0.2 % at the end (measured 0.05 %). Measured alike in both (the slip speed
+    above the friction law's transition velocity: the penalty model's stiction creeps before it
+    slides, the event model's mode switches at once), roller B slides over the same interval
+    within one step at each end (measured 50.2000 / 50.1875 ms to 50.750 ms in both)."""
     model = _scenario(models_dir, "slip", 0.08)
     runs = {em: cm.simulate(_groups(model, event_model=em), progress=False) for em in ("events", "penalty")}
     moves = {em: [(h["from"], h["to"], h["time_s"]) for h in r.meta["handovers"]] for em, r in runs.items()}
@@ -110,6 +113,14 @@ def test_slip_is_handed_over_and_back_like_the_penalty_model(models_dir):
     swing = {em: float(r.swing[-1, 0]) for em, r in runs.items()}
     assert swing["events"] == pytest.approx(swing["penalty"], rel=2e-3)
     assert runs["events"].time[-1] == pytest.approx(0.08)
+    v_t = model.absorbers[0].friction.transition_velocity
+    step = next(s["step_s"] for s in runs["events"].meta["segments"] if "events" in s["models"].values())
+    spans = {}
+    for em, r in runs.items():
+        sliding = np.flatnonzero(np.abs(r.extra[f"{NAME}.B.slip_velocity"]) > v_t)
+        assert sliding.size and np.all(np.diff(sliding) == 1), em  # one interval
+        spans[em] = (r.time[sliding[0]], r.time[sliding[-1]])
+    assert spans["events"] == pytest.approx(spans["penalty"], abs=1.01 * step)  # within one step
 
 
 def test_lift_off_time_matches_the_penalty_model(models_dir):
