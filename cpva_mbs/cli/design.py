@@ -1,5 +1,6 @@
 """``cpva-mbs design MODEL``: the design quantities of each absorber group, and with ``--out``
-its design figures (order vs swing amplitude; roller-slot outlines and drawings).
+its design figures (order vs swing amplitude; roller-slot outlines and drawings; for every model
+``<stem>_mechanism.png``, the mechanism at its central pose and both swing limits).
 
 For roller-path (bifilar, Denman path) groups it also prints the path (shape, lambda, vertex
 radius), the linear order and the free-swing order at 25/50/75/100 % of ``max_travel``, with the
@@ -33,7 +34,8 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     des.add_argument("model", help="model file (TOML)")
     des.add_argument("--json", action="store_true", help="print one JSON object on stdout")
     des.add_argument("--out", type=Path, default=None,
-                     help="write design figures here: order vs swing amplitude of trapezoidal and "
+                     help="write design figures here: the mechanism at its central pose and both swing "
+                          "limits (<stem>_mechanism.png); order vs swing amplitude of trapezoidal and "
                           "roller-slot groups and the CS slot outlines; for roller-path groups order vs "
                           "arc-length amplitude against circle and tautochrone, and the two slot "
                           "outlines (CSV, SVG, DXF, PNG)")
@@ -53,6 +55,7 @@ def run(args: argparse.Namespace) -> int:
     if args.out is not None:
         stem = Path(args.model).stem
         files = _design_figures(model, args.out, stem)
+        files.update(_mechanism_figure(model, args.out, stem))
         path_files, warnings = _roller_path_outputs(model, curves, args.out, stem)
         files.update(path_files)
     if args.json:
@@ -269,6 +272,40 @@ def _overlap_message(slots_for, gap: float, group) -> str:
             f"small for max_travel {group.max_travel * 1e3:.3f} mm): the cut-outs merge and each roller loses its "
             f"load-bearing edge where the other slot crosses it; they stay apart up to a travel of "
             f"{lo * 1e3:.3f} mm")
+
+
+FADED = 0.3
+"""Opacity of the swing-limit poses in the mechanism figure (the central pose: 1)."""
+
+
+def _mechanism_figure(model, out: Path, stem: str) -> dict[str, str]:
+    """``<stem>_mechanism.png``: the model drawn at true scale in the rotor frame (mm,
+    :mod:`cpva_mbs.plots.mechanism`), every pendulum at its central pose and, faded, at both
+    swing limits of its group (:meth:`~cpva_mbs.morphologies.AbsorberGroup.swing_limit`: a slot
+    end, a four-bar's usable range, a roller path's travel; a group without one, e.g. a point
+    mass without stops, at its central pose only)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from cpva_mbs.plots.common import new_axes
+    from cpva_mbs.plots.mechanism import mechanism_artists, setup_mechanism_axes
+
+    out.mkdir(parents=True, exist_ok=True)
+    limits = {i: group.swing_limit() for i, group in enumerate(model.absorbers)}
+    limits = {i: float(v) for i, v in limits.items() if v is not None}
+    ax = new_axes(None, (8.5, 6.5), layout="constrained")
+    what = "central pose and both swing limits (faded)" if limits else "central pose"
+    setup_mechanism_axes(ax, model, title=f"{model.meta.title}\nmechanism, rotor frame: {what}")
+    for sign in (-1.0, 1.0):
+        if limits:
+            mechanism_artists(ax, model, {i: [sign * v] for i, v in limits.items()}, alpha=FADED)
+    mechanism_artists(ax, model, None)
+    path = out / f"{stem}_mechanism.png"
+    ax.figure.savefig(path, dpi=120)
+    plt.close(ax.figure)
+    return {"mechanism_figure": str(path)}
 
 
 def _design_figures(model, out: Path, stem: str) -> dict[str, str]:

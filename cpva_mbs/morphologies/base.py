@@ -7,12 +7,14 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import operator
 from abc import ABC, abstractmethod
 from dataclasses import dataclass
 from typing import Any, ClassVar
 
 from cpva_mbs.mechanics import TreeSystem
 from cpva_mbs.model.reader import Section
+from cpva_mbs.shapes import Shape, circle, place, polyline
 
 
 @dataclass(frozen=True)
@@ -51,6 +53,12 @@ class DesignSummary:
         out = dataclasses.asdict(self)
         out.update(out.pop("extra"))
         return out
+
+
+BOB_RADIUS = 0.25
+"""Radius of a drawn point-mass bob, as a fraction of the pendulum's length (a drawing size)."""
+PIVOT_RADIUS = 0.06
+"""Radius of a drawn joint, as a fraction of the pendulum's length (a drawing size)."""
 
 
 class AbsorberGroup(ABC):
@@ -146,6 +154,50 @@ class AbsorberGroup(ABC):
         reports a violation of its model's validity (``violation["kind"] == "rolling"``, see
         :attr:`cpva_mbs.mechanics.TreeSystem.motion_checks`) is repeated with the next."""
         return (self,)
+
+    def check_pose(self, swing: float, pendulum: int) -> float:
+        """``swing`` as a float after checking the arguments of :meth:`mechanism_shapes`.
+
+        Raises
+        ------
+        ValueError
+            ``pendulum`` not an index ``0 .. count - 1`` of the group, or ``swing`` not a finite
+            number.
+        """
+        try:
+            index = operator.index(pendulum)
+        except TypeError:
+            index = None
+        if isinstance(pendulum, bool) or index is None or not 0 <= index < self.count:
+            raise ValueError(f"pendulum: expected an index 0 .. {self.count - 1} of the group's {self.count} "
+                             f"pendula, got {pendulum!r}")
+        try:
+            value = float(swing)
+        except (TypeError, ValueError):
+            raise ValueError(f"swing: expected a number (the group's swing coordinate), got {swing!r}") from None
+        if not math.isfinite(value):
+            raise ValueError(f"swing: expected a finite number (the group's swing coordinate), got {swing!r}")
+        return value
+
+    def mechanism_shapes(self, swing: float, pendulum: int, label: str) -> list[Shape]:
+        """What pendulum ``pendulum`` (0-based in the group) looks like at swing ``swing`` (the
+        group's swing coordinate, as its ``"swing"`` channel stores it), placed at its angular
+        position on the rotor: a list of :class:`cpva_mbs.shapes.Shape` (m, rotor frame).
+        ``label`` is the group's label (:meth:`cpva_mbs.model.Model.group_label`): rollers are
+        tagged ``f"{label}.{pendulum}.<roller>"``, the prefix of their signals.
+
+        This default draws the equivalent point-mass pendulum of :meth:`design` (pivot at
+        ``equivalent_pivot_radius``, a bob at ``equivalent_length``), ``swing`` taken as its
+        swing angle (rad); each morphology here draws its own mechanism instead.
+        """
+        phi = self.check_pose(swing, pendulum)
+        d = self.design()
+        pivot = (0.0, d.equivalent_pivot_radius)
+        length = d.equivalent_length
+        bob = (pivot[0] - length * math.sin(phi), pivot[1] + length * math.cos(phi))
+        shapes = [polyline([pivot, bob], "link"), circle(bob, BOB_RADIUS * length, "body"),
+                  circle(pivot, PIVOT_RADIUS * length, "pivot")]
+        return place(shapes, self.pendulum_angles()[int(pendulum)])
 
     def to_dict(self) -> dict[str, Any]:
         """The group's ``[[absorbers]]`` table, with its ``morphology``: what :meth:`from_section`

@@ -11,13 +11,16 @@ import math
 from dataclasses import dataclass
 from typing import ClassVar
 
+import numpy as np
+
 from cpva_mbs.design.tuning import point_mass_length_for_order
 from cpva_mbs.mechanics import Channel, Link, TreeSystem
 from cpva_mbs.model import checks
 from cpva_mbs.model.checks import assign
 from cpva_mbs.model.linear import LinearPendulum
 from cpva_mbs.model.reader import Section
-from cpva_mbs.morphologies.base import AbsorberGroup, DesignSummary
+from cpva_mbs.morphologies.base import BOB_RADIUS, PIVOT_RADIUS, AbsorberGroup, DesignSummary
+from cpva_mbs.shapes import Shape, circle, place, polyline
 
 
 @dataclass(frozen=True)
@@ -113,6 +116,19 @@ class PointMassGroup(AbsorberGroup):
                 )
             )
             tree.add_channel(f"{label}.{k}", Channel(((index, 1.0),)), role="swing")
+
+    def mechanism_shapes(self, swing: float, pendulum: int, label: str) -> list[Shape]:
+        """Pendulum ``pendulum`` at swing angle ``swing`` (rad, the rod's angle relative to the
+        rotor): its pivot at ``pivot_radius`` on its radial line, the rod and the bob at
+        ``length`` from the pivot (the point of :meth:`build`'s link), in the rotor frame (m).
+        The bob's drawn radius is :data:`~cpva_mbs.morphologies.base.BOB_RADIUS` of the length."""
+        phi = self.check_pose(swing, pendulum)
+        pivot = np.array([0.0, self.pivot_radius])
+        bob = pivot + self.length * np.array([-math.sin(phi), math.cos(phi)])
+        shapes = [polyline([pivot, bob], "link", f"{label}.{pendulum}"),
+                  circle(bob, BOB_RADIUS * self.length, "body", f"{label}.{pendulum}"),
+                  circle(pivot, PIVOT_RADIUS * self.length, "pivot")]
+        return place(shapes, self.pendulum_angles()[int(pendulum)])
 
     def linear_model(self):
         return LinearPendulum(self.mass, self.pivot_radius, self.length, 0.0, self.bearing_damping, self.count)

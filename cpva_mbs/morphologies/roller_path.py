@@ -115,6 +115,7 @@ from cpva_mbs.morphologies.slot_contact import (
     read_contact_friction,
 )
 from cpva_mbs.morphologies.roller_slot import _RollerContact
+from cpva_mbs.shapes import Shape
 from cpva_mbs.options import CONTACT_MODELS
 
 __all__ = ["RollerPathGroup"]
@@ -669,6 +670,48 @@ class RollerPathGroup(RollingThenPenalty, AbsorberGroup):
 
         return bifilar_slots(self.path(), self.half_spacing, self.roller_radius, self.slot_clearance,
                              -self.max_travel, self.max_travel)
+
+    # -- drawing -------------------------------------------------------------------------
+    def slot_shapes(self) -> list[Shape]:
+        """The fixed part of one pendulum's drawing in its own frame (radial line +y, m): the two
+        slots over ``+-max_travel`` (:func:`cpva_mbs.design.slots.bifilar.bifilar_slots`, drawn
+        even where they overlap; tags ``"slot A"``, ``"slot B"``), each roller centre's Denman
+        path and the slots' end caps as the stops of the travel (computed once per group)."""
+        if "slot_shapes" not in self._cache:
+            from cpva_mbs.design.slots.bifilar import bifilar_slots
+
+            slots = bifilar_slots(self.path(), self.half_spacing, self.roller_radius, self.slot_clearance,
+                                  -self.max_travel, self.max_travel, allow_overlap=True)
+            self._cache["slot_shapes"] = self.slot_outline_shapes(slots)
+        return self._cache["slot_shapes"]
+
+    def pose_points(self, swing: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Roller centres A = p + h e_t, B = p - h e_t and the body's centre of mass G = p - d e_r
+        (m, pendulum frame: e_r = +y, e_t = -x) at arc length ``swing`` (m), p the rollers'
+        mid-point on the Denman path (:meth:`path`): the body translates.
+
+        Raises
+        ------
+        ValueError
+            ``|swing|`` beyond the simulated range (:meth:`fit_range`: the travel plus
+            :attr:`ROLLING_MARGIN`).
+        """
+        reach = self.fit_range()[1]
+        if not abs(swing) <= reach:
+            raise ValueError(f"swing: expected an arc length within +-{reach:.6g} m (max_travel plus "
+                             f"{self.ROLLING_MARGIN:g} margin), got {swing!r}")
+        p = self.path().point(float(swing))
+        offset = np.array([self.half_spacing, 0.0])
+        return p - offset, p + offset, p - np.array([0.0, self.mass_offset])
+
+    def mechanism_shapes(self, swing: float, pendulum: int, label: str) -> list[Shape]:
+        """Pendulum ``pendulum`` at arc length ``swing`` (m) placed at its angular position (rotor
+        frame, m): the two slots with their end caps (stops) and Denman paths
+        (:meth:`slot_shapes`), the rollers (tags ``f"{label}.{pendulum}.A"``, ``".B"``) on the
+        paths (:meth:`pose_points`), the body (a plate on the roller centres with centroid G)."""
+        s = self.check_pose(swing, pendulum)
+        a, b, g = self.pose_points(s)
+        return self.roller_pendulum_shapes(a, b, g, f"{label}.{pendulum}", pendulum)
 
     # -- building ------------------------------------------------------------------------
     def build(self, tree: TreeSystem, mount: int, label: str) -> None:

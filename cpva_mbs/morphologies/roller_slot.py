@@ -56,6 +56,7 @@ from cpva_mbs.model.checks import assign
 from cpva_mbs.model.linear import LinearBody
 from cpva_mbs.model.reader import Section
 from cpva_mbs.morphologies.base import AbsorberGroup, DesignSummary
+from cpva_mbs.shapes import Shape
 from cpva_mbs.morphologies.slot_contact import (
     RollingThenPenalty,
     check_contact_friction,
@@ -625,6 +626,48 @@ class RollerSlotGroup(RollingThenPenalty, AbsorberGroup):
             path = CircularPath(centre, g.link_length, angle0, (lo - 0.1, hi + 0.1))
             out.append(synthesize_slot(path, self.roller_radius, self.slot_clearance, lo, hi, name=f"slot {tag}"))
         return tuple(out)
+
+    def slot_shapes(self) -> list[Shape]:
+        """The fixed part of one pendulum's drawing in its own frame (radial line +y, m): each
+        slot's outline (edges and end caps, :meth:`slots`, tag ``"slot A"``/``"slot B"``), its
+        roller-centre path (the joint circle about A0 or B0 between the end angles) and its end
+        caps as the stops of the travel (computed once per group)."""
+        if "slot_shapes" not in self._cache:
+            self._cache["slot_shapes"] = self.slot_outline_shapes(self.slots())
+        return self._cache["slot_shapes"]
+
+    def roller_centres(self, swing: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Roller centres A, B and the body's centre of mass G (m, pendulum frame) at swing
+        ``swing`` (rad, link A's rotation): the rolling model's kinematics
+        (:meth:`rolling_kinematics`) over its :meth:`rolling_range`, the exact four-bar pose
+        (:func:`cpva_mbs.design.trapezoidal.pose`) beyond it.
+
+        Raises
+        ------
+        ValueError
+            ``swing`` beyond the four-bar's range (its first toggles,
+            :func:`cpva_mbs.design.trapezoidal.swing_limits`).
+        """
+        lo, hi = self.rolling_range()
+        if lo <= swing <= hi:
+            kin = self.rolling_kinematics(float(swing))
+            return kin.A[0], kin.B[0], kin.G[0]
+        lo, hi = swing_limits(self.geometry)
+        if not lo <= swing <= hi:
+            raise ValueError(f"swing: expected a link rotation within the four-bar's range [{lo:.6g}, {hi:.6g}] rad "
+                             f"(its first toggles), got {swing!r}")
+        p = pose(self.geometry, float(swing))
+        return p.A, p.B, p.G
+
+    def mechanism_shapes(self, swing: float, pendulum: int, label: str) -> list[Shape]:
+        """Pendulum ``pendulum`` at swing ``swing`` (rad, link A's rotation) placed at its angular
+        position (rotor frame, m): the two kidney slots with their end caps (stops) and centre
+        paths (:meth:`slot_shapes`), the rollers (tags ``f"{label}.{pendulum}.A"``, ``".B"``,
+        the prefix of their signals) centred on the paths (:meth:`roller_centres`), the body (a
+        plate on the pins A, B with centroid G) and its pins."""
+        beta = self.check_pose(swing, pendulum)
+        a, b, g = self.roller_centres(beta)
+        return self.roller_pendulum_shapes(a, b, g, f"{label}.{pendulum}", pendulum)
 
     # -- interface -------------------------------------------------------------------------
     def t_group(self) -> TrapezoidalGroup:

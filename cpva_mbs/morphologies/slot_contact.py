@@ -14,6 +14,7 @@ from cpva_mbs.contact.friction import FrictionParameters
 from cpva_mbs.contact.normal import ContactParameters
 from cpva_mbs.model import checks
 from cpva_mbs.model.reader import Section
+from cpva_mbs.shapes import circle, place, plate, polygon, polyline
 
 
 def check_contact_friction(contact: ContactParameters, friction: FrictionParameters) -> None:
@@ -100,6 +101,34 @@ class RollingThenPenalty:
     HANDBACK_TRAVEL = 0.95
     """... and its travel below this fraction of the way to the slot ends, so that the rolling
     model does not meet its own limits (friction use 1, travel 1) straight away."""
+
+    @staticmethod
+    def slot_outline_shapes(slots) -> list:
+        """Each slot's outline (edges and end caps, tag: the slot's name), its roller-centre path
+        and its end caps as the stops of the travel (pendulum frame, m)."""
+        shapes = []
+        for slot in slots:
+            shapes.append(polygon(slot.outline(), "slot", slot.name))
+            shapes.append(polyline(slot.path.point(np.linspace(slot.s_min, slot.s_max, 121)), "path", slot.name))
+            shapes.append(polyline(slot.cap_min, "stop", slot.name))
+            shapes.append(polyline(slot.cap_max, "stop", slot.name))
+        return shapes
+
+    def roller_pendulum_shapes(self, a, b, g, name: str, pendulum: int) -> list:
+        """The drawing of one roller pendulum (rotor frame, m) from its roller centres ``a``,
+        ``b`` and centroid ``g`` (m) in the group's central frame: its slots
+        (``slot_shapes()``), the body (a plate on the roller centres), the rollers (tags
+        ``f"{name}.A"``, ``".B"``, the prefix of their signals) and their pins, placed at the
+        pendulum's angular position."""
+        pin = 0.25 * self.roller_radius
+        shapes = list(self.slot_shapes()) + [
+            plate(a, b, g, "body", name),
+            circle(a, self.roller_radius, "roller", f"{name}.A"),
+            circle(b, self.roller_radius, "roller", f"{name}.B"),
+            circle(a, pin, "pivot"),
+            circle(b, pin, "pivot"),
+        ]
+        return place(shapes, self.pendulum_angles()[int(pendulum)])
 
     CONTACT_STEPS_PER_PERIOD = 16
     """Steps per period of the pendulum's normal contact mode (the body on its two rollers'

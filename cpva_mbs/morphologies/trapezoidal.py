@@ -29,7 +29,8 @@ from cpva_mbs.model import checks
 from cpva_mbs.model.checks import assign
 from cpva_mbs.model.linear import LinearBody
 from cpva_mbs.model.reader import Section
-from cpva_mbs.morphologies.base import AbsorberGroup, DesignSummary
+from cpva_mbs.morphologies.base import PIVOT_RADIUS, AbsorberGroup, DesignSummary
+from cpva_mbs.shapes import Shape, circle, place, plate, polyline
 
 FIT_FRACTION = 0.6
 """Fraction of the swing range (towards each toggle) covered by the inertia fit. Near a toggle
@@ -224,6 +225,22 @@ class TrapezoidalGroup(AbsorberGroup):
             tree.add_body(PoseBody(f"{label}.{k}", carrier, index, polys, (lo, hi), limit))
             tree.add_channel(f"{label}.{k}", Channel(((index, 1.0),)), role="swing")
 
+    def mechanism_shapes(self, swing: float, pendulum: int, label: str) -> list[Shape]:
+        """Pendulum ``pendulum`` at swing ``swing`` (beta, rad: link A0A's rotation), placed at
+        its angular position (rotor frame, m): the fixed pivots A0, B0 = (-+a, r), the links
+        A0A and B0B and the body (a plate on the joints A, B whose centroid is G), from the
+        exact four-bar pose of :func:`cpva_mbs.design.trapezoidal.pose` (what :meth:`build`'s
+        inertia functions are fitted from).
+
+        Raises
+        ------
+        ValueError
+            ``swing`` beyond the four-bar's range (its first toggles,
+            :func:`cpva_mbs.design.trapezoidal.swing_limits`).
+        """
+        return place(trapezoid_shapes(self.geometry, self.check_pose(swing, pendulum), f"{label}.{pendulum}"),
+                     self.pendulum_angles()[int(pendulum)])
+
     def linear_order_from_inertia(self) -> float:
         """Small-swing order from the simulated inertia functions (links' mass included)."""
         return math.sqrt(self.inertia_polynomials().linear_order_squared())
@@ -267,6 +284,25 @@ class TrapezoidalGroup(AbsorberGroup):
                 "bearing_damping": self.bearing_damping, "link_mass": self.link_mass,
                 "angle_offset_deg": checks.to_degrees(self.angle_offset), "initial_swing": self.initial_swing,
                 "simulate_each": self.simulate_each}
+
+
+def trapezoid_shapes(geometry: TrapezoidGeometry, beta: float, tag: str = "") -> list[Shape]:
+    """The four-bar of a T pendulum at swing ``beta`` (rad) in its own frame (radial line +y,
+    m): fixed pivots A0, B0, links A0A and B0B, the body plate on A, B with centroid G
+    (:func:`cpva_mbs.shapes.plate`) and its joints A, B (:func:`cpva_mbs.design.trapezoidal.pose`).
+    ``tag`` names the body and the links."""
+    g = geometry
+    lo, hi = swing_limits(g)
+    if not lo <= beta <= hi:
+        raise ValueError(f"swing: expected beta within the four-bar's range [{lo:.6g}, {hi:.6g}] rad (its first "
+                         f"toggles), got {beta!r}")
+    p = pose(g, float(beta))
+    a0 = np.array([-g.half_chord, g.chord_distance])
+    b0 = np.array([g.half_chord, g.chord_distance])
+    joint = PIVOT_RADIUS * g.link_length
+    return [polyline([a0, p.A], "link", tag), polyline([b0, p.B], "link", tag), plate(p.A, p.B, p.G, "body", tag),
+            circle(a0, joint, "pivot"), circle(b0, joint, "pivot"), circle(p.A, joint, "pivot"),
+            circle(p.B, joint, "pivot")]
 
 
 MAX_CHORD_ANGLE_DEG = 179.0

@@ -11,13 +11,15 @@ import math
 from dataclasses import dataclass, field, replace
 from typing import ClassVar
 
+import numpy as np
+
 from cpva_mbs.errors import ModelError
 from cpva_mbs.mechanics import Channel, DiscreteState, Link, TreeSystem
 from cpva_mbs.model import checks
 from cpva_mbs.model.checks import assign
 from cpva_mbs.model.linear import LinearRotor
 from cpva_mbs.model.reader import Section
-from cpva_mbs.rotors.base import Rotor, RotorMount
+from cpva_mbs.rotors.base import Rotor, RotorMount, rotor_outline
 from cpva_mbs.rotors.dmf_elements import (
     end_stop_torque,
     hysteresis_torque,
@@ -25,6 +27,34 @@ from cpva_mbs.rotors.dmf_elements import (
     stage_level,
     stage_torque,
 )
+from cpva_mbs.shapes import Shape, circle, polyline
+
+PRIMARY_RING = (1.06, 1.2)
+"""Inner and outer radius of the drawn primary ring, as fractions of the secondary's outline
+radius (a drawing size)."""
+ARC_SPRING_SPAN = 0.6 * math.pi
+"""Angle each drawn arc spring spans, rad (a drawing size)."""
+
+def dmf_shapes(outer_radius: float | None) -> list[Shape]:
+    """A dual-mass flywheel drawn in the rotor frame (m): the secondary, the absorbers'
+    carrier, as the rotor outline of ``outer_radius`` with its reference mark (tag
+    ``"secondary"``); the primary as a ring around it (:data:`PRIMARY_RING` of
+    ``outer_radius``, role ``"dmf"``, tag ``"primary"``) holding two arc springs (zigzags along
+    the ring, tag ``"arc spring"``). None: the axis alone."""
+    shapes = rotor_outline(outer_radius, "secondary")
+    if outer_radius is None:
+        return shapes
+    inner, outer = (f * float(outer_radius) for f in PRIMARY_RING)
+    shapes += [circle((0.0, 0.0), inner, "dmf", "primary"), circle((0.0, 0.0), outer, "dmf", "primary")]
+    mid, amp = 0.5 * (inner + outer), 0.3 * (outer - inner)
+    u = np.linspace(0.0, 1.0, 49)
+    for centre in (0.0, math.pi):  # two springs, centred on the +-x axis
+        angle = centre + (u - 0.5) * ARC_SPRING_SPAN
+        radius = mid + amp * np.where(np.arange(len(u)) % 2 == 0, 1.0, -1.0)
+        radius[0] = radius[-1] = mid
+        shapes.append(polyline(np.stack([radius * np.cos(angle), radius * np.sin(angle)], -1), "dmf", "arc spring"))
+    return shapes
+
 
 HYSTERESIS_BLEND = 1e-3
 """Half-width (rad) over which a per-stage hysteresis level blends into the next."""
@@ -196,6 +226,10 @@ class DMFRotor(Rotor):
 
         tree.add_force(forces)
         return RotorMount(excited=primary, mount=secondary)
+
+    def mechanism_shapes(self, outer_radius: float | None = None) -> list[Shape]:
+        """The two halves (rotor frame, m; :func:`dmf_shapes`)."""
+        return dmf_shapes(outer_radius)
 
     def linear_model(self):
         """First-stage stiffness and viscous damping; hysteresis and end stop are not linear."""

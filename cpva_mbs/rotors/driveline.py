@@ -62,8 +62,9 @@ from cpva_mbs.powertrain.engine_torque import (
 from cpva_mbs.powertrain.governor import IdleGovernor
 from cpva_mbs.powertrain.starter import Starter
 from cpva_mbs.rotors.base import Rotor, RotorMount
-from cpva_mbs.rotors.dmf import ArcSpring, read_arc_spring
+from cpva_mbs.rotors.dmf import ArcSpring, dmf_shapes, read_arc_spring
 from cpva_mbs.rotors.dmf_elements import play_update
+from cpva_mbs.shapes import Shape
 from cpva_mbs.units import RPM_TO_RAD_S, rad_s_to_rpm, rpm_to_rad_s
 from cpva_mbs.xmath import NUMPY
 
@@ -734,6 +735,11 @@ class DrivelineRotor(Rotor):
         stage at zero twist.
         """
         return self.dmf_static_state(self.speed * sum(self.ground_damping[self.dmf_pair:]))
+
+    def mechanism_shapes(self, outer_radius: float | None = None) -> list[Shape]:
+        """The DMF of the driveline, whose secondary carries the absorbers (rotor frame, m;
+        :func:`cpva_mbs.rotors.dmf.dmf_shapes`); the other inertias are not drawn."""
+        return dmf_shapes(outer_radius)
 
     def linear_model(self):
         """The whole lumped chain (:meth:`chain_matrices`, one coordinate per body) as a

@@ -9,7 +9,8 @@ from cpva_mbs.model import checks
 from cpva_mbs.model.checks import assign
 from cpva_mbs.model.linear import LinearRotor
 from cpva_mbs.model.reader import Section
-from cpva_mbs.rotors.base import Rotor, RotorMount
+from cpva_mbs.rotors.base import Rotor, RotorMount, rotor_outline
+from cpva_mbs.shapes import Shape
 
 
 @dataclass(frozen=True)
@@ -57,6 +58,11 @@ class RigidRotor(Rotor):
         )
         tree.add_channel("rotor", Channel(((index, 1.0),)))
         return RotorMount(excited=index, mount=index)
+
+    def mechanism_shapes(self, outer_radius: float | None = None) -> list[Shape]:
+        """The flywheel's outline of ``outer_radius`` (m) with its reference mark and the axis
+        (rotor frame; :func:`cpva_mbs.rotors.base.rotor_outline`)."""
+        return rotor_outline(outer_radius, "rotor")
 
     def linear_model(self):
         return LinearRotor.rigid(self.inertia, self.damping)

@@ -255,10 +255,44 @@ def check_optimize_cs_order1(stdout: str, figures: dict) -> None:
     assert re.search(r"(\d+) designs evaluated", stdout), stdout
 
 
+def check_draw_mechanism(stdout: str, figures: dict) -> None:
+    """The README's still: the CS order-1 model's eight pendula at a swing of 0.2 rad. The printed
+    roller centres of pendulum 0 are the four-bar's joints at that swing (docs/theory.md §3:
+    A0, B0 = (-+a, r), a = r tan(Psi/2), link A along pi/2 - alpha + beta; B on its circle about
+    B0), and each drawn roller-centre path (the dashed lines, mm) is an arc of radius l' about
+    one of the 16 slot centres, every slot centre holding one."""
+    table = tomllib.loads((ROOT / "models" / "cirelli_morphologies" / "cs_conv_order1.toml").read_text())
+    pend = table["absorbers"][0]
+    r, lk, count = pend["chord_distance"], pend["link_length"], pend["count"]
+    a = r * math.tan(0.5 * math.radians(pend["chord_angle_deg"]))
+    beta = 0.2
+    phi = 0.5 * math.pi - math.radians(pend["link_angle_deg"]) + beta
+    joint_a = 1e3 * (np.array([-a, r]) + lk * np.array([math.cos(phi), math.sin(phi)]))
+    centres = {tag: np.array([float(x), float(y)]) for tag, x, y in
+               re.findall(rf"roller roller_slot\[0\]\.0\.([AB]): centre \({NUMBER}, {NUMBER}\) mm", stdout)}
+    assert sorted(centres) == ["A", "B"], stdout
+    assert np.allclose(centres["A"], joint_a, atol=6e-5)  # printed to 1e-4 mm
+    assert abs(np.hypot(*(centres["B"] - 1e3 * np.array([a, r]))) - 1e3 * lk) < 1e-4
+    (figure,) = figures.values()
+    assert "0.2 rad" in figure["title"] and (figure["xlabel"], figure["ylabel"]) == ("x (mm)", "y (mm)")
+    slot_centres = []
+    for k in range(count):
+        c, s = math.cos(2 * math.pi * k / count), math.sin(2 * math.pi * k / count)
+        slot_centres += [1e3 * np.array([c * x - s * r, s * x + c * r]) for x in (-a, a)]
+    paths = [line for line in figure["lines"] if line["style"] == "--"]
+    assert len(paths) == len(slot_centres) == 2 * count
+    used = []
+    for line in paths:
+        xy = np.column_stack([line["x"], line["y"]])
+        (j,) = [j for j, c in enumerate(slot_centres) if np.allclose(np.hypot(*(xy - c).T), 1e3 * lk, atol=1e-9)]
+        used.append(j)
+    assert sorted(used) == list(range(2 * count))
+
+
 from tests.integration.test_unison import check_unison_threshold  # noqa: E402 (its physics lives there)
 
 CHECKS = {"seed_dmf_linear_studies": check_seed_dmf_linear_studies, "unison_threshold": check_unison_threshold,
-          "optimize_cs_order1": check_optimize_cs_order1}
+          "optimize_cs_order1": check_optimize_cs_order1, "draw_mechanism": check_draw_mechanism}
 
 
 @pytest.mark.parametrize("script", EXAMPLES, ids=[p.stem for p in EXAMPLES])
