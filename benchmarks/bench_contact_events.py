@@ -21,11 +21,10 @@ the ratios). Numba compiles the event kernels once per process: a warm-up run co
 """
 from __future__ import annotations
 
-import os
 import time
 from dataclasses import replace
 
-from _common import MODELS, parser, pin_one_core
+from _common import MODELS, load_avg, parser, pin_one_core
 
 import cpva_mbs as cm
 from cpva_mbs.analysis.contact_events import contact_events
@@ -33,12 +32,6 @@ from cpva_mbs.errors import SimulationError
 
 SCENARIOS = ("saturation", "slip", "lift_off")
 
-
-def load_avg() -> str:
-    try:
-        return " ".join(f"{x:.2f}" for x in os.getloadavg())
-    except OSError:
-        return "n/a"
 
 
 def with_groups(model, **fields):

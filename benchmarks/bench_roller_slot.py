@@ -20,11 +20,10 @@ start and end (``os.getloadavg``).
 from __future__ import annotations
 
 import json
-import os
 import time
 from dataclasses import replace
 
-from _common import MODELS, parser, pin_one_core
+from _common import MODELS, load_avg, parser, pin_one_core
 
 import cpva_mbs as cm
 from cpva_mbs.errors import SimulationError
@@ -33,12 +32,6 @@ from cpva_mbs.morphologies.roller_slot import RollerSlotGroup
 CASES = ["cs_conv_order1", "cs_conv_order2", "cs_dive_order1", "cs_dive_order2", "cs_conv_orders12", "cs_dive_orders12"]
 REQUIREMENT = 0.2  # points: |P(h) - P_ext|
 
-
-def load_avg() -> str:
-    try:
-        return " ".join(f"{x:.2f}" for x in os.getloadavg())
-    except OSError:
-        return "n/a"
 
 
 def with_contact_model(model, name):

@@ -13,22 +13,15 @@ and events of the run (and the baseline the command line adds) are timed once.
 """
 from __future__ import annotations
 
-import os
 from dataclasses import replace
 
-from _common import MODELS, parser, pin_one_core, timed
+from _common import MODELS, load_avg, parser, pin_one_core, timed
 
 import cpva_mbs as cm
 from cpva_mbs.analysis.run_up import run_up_events, run_up_order_map, run_up_orders
 
 TARGET = 10.0  # s wall for the 30 s run-up
 
-
-def load_avg() -> str:
-    try:
-        return " ".join(f"{x:.2f}" for x in os.getloadavg())
-    except OSError:
-        return "n/a"
 
 
 def main() -> int:

@@ -27,7 +27,17 @@ names):
   of blocks of one excitation base period (cut at the ramp's end and at the window start),
   in time order, on their own axis ``extra_time`` (the first and last raw sample time of
   each block): every largest and smallest value over the whole run, after the ramp or in
-  the window is the full result's.
+  the window is the full result's;
+- every roller's contact state (``<roller>.contact_state``) also exactly, as its changes
+  (``meta["history"]["contact_state_changes"]``: ``{roller: [[time s, ...], [code, ...]]}``,
+  each code holding until the next change; in the file, arrays beside the others), what an
+  animation colours the rollers by, while all rollers together change state at most once per
+  stored sample and channel (and in any case :data:`STATE_CHANGES_MIN_BUDGET` times); beyond
+  that only the per-block extremes remain and ``contact_state_changes_dropped`` says so;
+- before the window, where its samples are coarser, every channel's value also at
+  :data:`TRACK_SAMPLES_PER_BASE_PERIOD` evenly spaced samples per base period
+  (``meta["history"]["track"]``; stored in single precision), the pose an animation
+  interpolates (not for a result without pendula, such as a baseline).
 
 Channels not stored (a swing's rate and acceleration) raise a clear error when asked for.
 """
@@ -62,6 +72,16 @@ median step the spectrum reads)."""
 
 EXTRA_BLOCKS_PER_PERIOD = 1
 """Min/max blocks per excitation base period for the diagnostics of a compact result."""
+
+TRACK_SAMPLES_PER_BASE_PERIOD = 16
+"""Samples per excitation base period of the track a compact result keeps of every channel's
+value before its steady window (``meta["history"]["track"]``), where its own samples are
+coarser: what an animation interpolates the pose in."""
+
+STATE_CHANGES_MIN_BUDGET = 65_536
+"""Contact-state changes (all rollers together) a compact result keeps in any case (9 bytes
+each in its file: 0.6 MB); beyond it and beyond one per stored sample and channel they are
+dropped (``meta["history"]["contact_state_changes"]``)."""
 
 SPECTRUM_TOLERANCE = 1e-12
 """Largest difference between a compact result's spectral lines and the full result's,
@@ -182,7 +202,8 @@ class Result:
         """How the histories were sampled: ``{"kind": "full"}`` or, for a compact result,
         ``kind = "compact"`` with ``raw_samples``, ``samples``, ``window_s``,
         ``window_sampling`` (``"band-limited"`` or ``"raw"``), ``samples_per_base_period``,
-        ``transient_decimation``, ``extra_block_s``, ``spectrum_difference`` (largest
+        ``transient_decimation``, ``extra_block_s``, ``contact_state_changes`` (every roller's
+        contact-state changes, see the module docstring), ``spectrum_difference`` (largest
         difference of its spectral lines from the full result's, relative to the largest
         line) and ``coordinates`` (the tree's coordinate names)."""
         return dict(self.meta.get("history") or {"kind": "full"})
@@ -221,12 +242,13 @@ class Result:
             for key, d in (("q_t", 1), ("q_tt", 2)):
                 stored[key] = [int(spec["terms"][0][0]) for spec in self.channels.values()
                                if d in spec.get("derivatives", (0, 1, 2))]
+        meta, state_arrays = _history_arrays_out(self.meta)
         header = {
             "format_version": FORMAT_VERSION,
             "coordinate_names": self.coordinate_names,
             "channels": self.channels,
             "roles": self.roles,
-            "meta": self.meta,
+            "meta": meta,
             "extra": sorted(self.extra),
             "stored_columns": stored,
             "extra_time": self.extra_time is not None,
@@ -235,6 +257,7 @@ class Result:
         if self.extra_time is not None:
             arrays["extra_time"] = self.extra_time
         arrays.update({f"extra__{k}": v for k, v in self.extra.items()})
+        arrays.update(state_arrays)
         return atomic_savez(path, header=np.array(json.dumps(header, default=json_default)), **arrays)
 
     @classmethod
@@ -263,10 +286,48 @@ class Result:
                 coordinate_names=list(header["coordinate_names"]),
                 channels=header["channels"],
                 roles=header["roles"],
-                meta=header["meta"],
+                meta=_history_arrays_in(header["meta"], data),
                 extra=extra,
                 extra_time=np.array(data["extra_time"]) if header.get("extra_time") else None,
             )
+
+
+def _history_arrays_out(meta: dict) -> tuple[dict, dict]:
+    """``meta`` for the file's JSON header and the arrays stored beside it for a compact
+    result's history: its contact-state changes (replaced in the header by their roller names;
+    ``states__<i>__time``, s, and ``states__<i>__code``, int8, for the i-th name) and its track's
+    values (``track__values``, float32: a pose needs no more; the header keeps the rest)."""
+    history = dict(meta.get("history") or {})
+    arrays = {}
+    changes = history.get("contact_state_changes")
+    if isinstance(changes, dict):
+        names = sorted(changes)
+        for i, name in enumerate(names):
+            times, codes = changes[name]
+            arrays[f"states__{i}__time"] = np.asarray(times, float)
+            arrays[f"states__{i}__code"] = np.asarray(codes, np.int8)
+        history["contact_state_changes"] = names
+    track = history.get("track")
+    if isinstance(track, dict) and "values" in track:
+        arrays["track__values"] = np.asarray(track["values"], np.float32)  # poses: 7 digits are plenty
+        history["track"] = {k: v for k, v in track.items() if k != "values"}
+    if not arrays:
+        return meta, {}
+    return {**meta, "history": history}, arrays
+
+
+def _history_arrays_in(meta: dict, data) -> dict:
+    """The inverse of :func:`_history_arrays_out` for a file being read."""
+    history = meta.get("history") or {}
+    names = history.get("contact_state_changes")
+    if isinstance(names, list):
+        history["contact_state_changes"] = {
+            name: [data[f"states__{i}__time"].tolist(), data[f"states__{i}__code"].astype(int).tolist()]
+            for i, name in enumerate(names)}
+    track = history.get("track")
+    if isinstance(track, dict) and "track__values" in data:
+        history["track"] = {**track, "values": data["track__values"].astype(float).tolist()}
+    return meta
 
 
 def load_result(path: str | Path) -> Result:
@@ -413,6 +474,15 @@ def _assemble(result: Result, t: np.ndarray, times: np.ndarray, split: int, firs
         "extra_samples": int(len(extra_time)) if extra_time is not None else 0,
         "coordinates": list(result.coordinate_names),
     }
+    changes, dropped = _state_changes(t, result.extra,
+                                      budget=max(len(times) * len(names), STATE_CHANGES_MIN_BUDGET))
+    if changes:
+        history["contact_state_changes"] = changes
+    elif dropped:
+        history["contact_state_changes_dropped"] = dropped
+    track = _track(result, t, first, period, times[:split], names)
+    if track is not None:
+        history["track"] = track
     return Result(
         time=times,
         q=np.column_stack(columns[0]),
@@ -481,6 +551,49 @@ def _resample(t: np.ndarray, x: np.ndarray, times: np.ndarray) -> np.ndarray:
     values[c_hi], values[c_lo] = x[r_hi], x[r_lo]
     out[cells] = values
     return out
+
+
+def _state_changes(t: np.ndarray, extra: dict, *, budget: int) -> tuple[dict, str | None]:
+    """Every roller's contact state (``<roller>.contact_state``) as its changes:
+    ``{roller: [[time s, ...], [code, ...]]}``, the first entry at the first sample, each code
+    holding until the next entry (zero-order hold), so the state at any time is the full
+    result's. Empty, with the reason, when the changes of all rollers together exceed
+    ``budget`` (then only the per-block extremes of the diagnostics remain)."""
+    out: dict[str, list[list]] = {}
+    total = 0
+    for name in sorted(extra):
+        if not name.endswith(".contact_state"):
+            continue
+        x = np.asarray(extra[name], float)
+        if x.shape != t.shape or not len(x):
+            continue
+        at = np.concatenate([[0], np.flatnonzero(np.diff(x) != 0) + 1])
+        total += len(at)
+        if total > budget:
+            return {}, (f"{total}+ contact-state changes exceed the budget of {budget} (one per stored "
+                        "sample and channel): states kept as per-block extremes only")
+        out[name[: -len(".contact_state")]] = [t[at].tolist(), x[at].astype(int).tolist()]
+    return out, None
+
+
+def _track(result: Result, t: np.ndarray, first: int, period: float, transient: np.ndarray,
+           names: list[str]) -> dict | None:
+    """Every channel's value before the window (raw samples ``[:first]``) at
+    :data:`TRACK_SAMPLES_PER_BASE_PERIOD` evenly spaced samples per base period (interpolated
+    linearly in the raw samples): ``{"start": s, "step": s, "channels": names, "values": [k rows
+    of m]}`` (sample ``i`` at ``start + i * step``); None for a result without pendula (a
+    baseline) or when the compact samples there are as fine already."""
+    if first < 2 or not result.roles.get("swing"):
+        return None
+    step = period / TRACK_SAMPLES_PER_BASE_PERIOD
+    spacing = float(np.max(np.diff(np.append(transient, t[first])))) if len(transient) else np.inf
+    if spacing <= 1.5 * step:
+        return None
+    end = float(t[first - 1])
+    times = float(t[0]) + np.arange(int(math.floor((end - float(t[0])) / step)) + 1) * step
+    values = np.column_stack([np.interp(times, t[:first], result.channel(name, 0)[:first]) for name in names])
+    values = values.astype(np.float32).astype(float)  # as stored (single precision): a reload gives the same
+    return {"start": float(t[0]), "step": step, "channels": list(names), "values": values.tolist()}
 
 
 def _ramp_time(meta: dict) -> float | None:

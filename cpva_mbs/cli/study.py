@@ -6,6 +6,7 @@ import json
 import sys
 from pathlib import Path
 
+from cpva_mbs.cli.animate import add_animation_options
 from cpva_mbs.cli.common import FULL_HISTORY_HELP, NO_LIMITS_HELP, RAMP_WINDOW_HELP, check_positive_seconds, parse_set
 from cpva_mbs.cli.exit_codes import ExitCode
 from cpva_mbs.errors import ModelError
@@ -38,6 +39,10 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     p.add_argument("--allow-ramp-window", action="store_true", help=RAMP_WINDOW_HELP)
     p.add_argument("--quiet", action="store_true", help="no progress bar, no per-case lines")
     p.add_argument("--full-history", action="store_true", help=FULL_HISTORY_HELP)
+    p.add_argument("--animate", metavar="CASE", default=None,
+                   help="render an animation of one case from the study's cache (run the study first); "
+                        "the options below shape it")
+    add_animation_options(p, out_flag="--animation-out")
     return p
 
 
@@ -61,6 +66,16 @@ def run(args: argparse.Namespace) -> int:
     study = load_study(args.study, overrides=overrides)
     out = args.out if args.out is not None else Path("results") / slug(study.name)
     quiet = args.quiet or args.json
+    if args.animate is not None:
+        return _animate_case(args, study, out)
+    given = [flag for flag, value, default in (("--start", args.start, None), ("--end", args.end, None),
+                                               ("--speed", args.speed, 1.0), ("--fps", args.fps, 25.0),
+                                               ("--frame", args.frame, "rotor"), ("--dpi", args.dpi, 80.0),
+                                               ("--animation-out", args.animation_out, None)) if value != default]
+    if given:
+        what = "is an animation option" if len(given) == 1 else "are animation options"
+        raise ModelError(f"{', '.join(given)} {what}: give --animate CASE too (the end of the simulated time is "
+                         "--end-time)")
     # every case's size, window and step, and the folders, before anything runs
     check_study(study, out=out, cache=args.cache, limits=not args.no_limits, allow_ramp_window=args.allow_ramp_window)
 
@@ -99,6 +114,36 @@ def run(args: argparse.Namespace) -> int:
     if run_.failed:
         print(f"cpva-mbs: {len(run_.failed)} case(s) failed: {', '.join(run_.failed)} (see the report)", file=sys.stderr)
         return ExitCode.SIMULATION_FAILED
+    return ExitCode.OK
+
+
+def _animate_case(args: argparse.Namespace, study, out: Path) -> int:
+    """``--animate CASE``: the case's stored (compact) result from the study's cache, animated
+    to ``--animation-out`` (default ``OUT/cases/<case>.gif``); nothing is simulated."""
+    from cpva_mbs.cache import ResultCache, cache_key
+    from cpva_mbs.cli.animate import check_output, render
+    from cpva_mbs.studies.analyses import ANALYSES
+    from cpva_mbs.studies.spec import slug
+
+    cases = {case.name: case for case in study.cases}
+    if args.animate not in cases:
+        shown = ", ".join(list(cases)[:10]) + (f", ... ({len(cases)} cases)" if len(cases) > 10 else "")
+        raise ModelError(f"no case {args.animate!r} in the study; its cases: {shown}", field="--animate",
+                         source=str(args.study))
+    model = cases[args.animate].model()
+    analysis = ANALYSES[study.analysis]
+    key = cache_key(model, analysis=study.analysis if study.analysis != "attenuation" else None,
+                    history=analysis.history_key(model, args.full_history))
+    store = ResultCache(args.cache if args.cache is not None else out / "results")
+    result, damaged = store.load(key)
+    if result is None:
+        state = f"damaged ({damaged})" if damaged else "not in the cache"
+        raise ModelError(f"case {args.animate!r}: its result {store.path(key)} is {state}; run the study first "
+                         f"(cpva-mbs study {args.study}, with the same options)", field="--animate")
+    path = args.animation_out if args.animation_out is not None else out / "cases" / f"{slug(args.animate)}.gif"
+    check_output(path, "--animation-out")
+    render(args, result, model, path)
+    print(f"written {path}")
     return ExitCode.OK
 
 

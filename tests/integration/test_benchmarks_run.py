@@ -30,6 +30,8 @@ def _roller_sizing(out: str) -> list[float]:
 # Per script: a function of its stdout giving the ratios printed in --quick mode, and how many
 # there are (a row that silently disappears fails too).
 RATIOS = {
+    # wall at 25 frames/s / wall at 12.5 frames/s, same excerpt
+    "bench_animate": (lambda out: re.findall(rf"wall ratio \(full / half frame rate\): {NUM}", out), 1),
     # reference (penalty hand-over) wall / auto wall, and auto / rolling per simulated second:
     # three scenarios and the paper's CS case
     "bench_contact_events": (lambda out: re.findall(rf"ratio reference / auto {NUM}   auto / rolling per simulated s {NUM}",
