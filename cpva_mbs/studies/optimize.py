@@ -684,7 +684,8 @@ def optimize_design(
         For bad bounds, method, margin, budget, seed or workers, a field path the model does
         not have (naming the model file, ``field``: the path), or a start design refused at a
         grid point before anything runs (its steady window, the size limits), naming the model
-        file and the field.
+        file and the field; a :class:`~cpva_mbs.errors.LimitError` for a grid of more than
+        :data:`~cpva_mbs.guards.MAX_GRID_POINTS` speeds x loads while the limits apply.
     OptimizationInterrupted
         On SIGINT, or SIGTERM in the main thread: the workers are stopped at once and the
         designs evaluated so far are in its ``result``.
@@ -698,7 +699,11 @@ def optimize_design(
                          field="max_evaluations")
     if not variables:
         raise ModelError("expected at least one variable to vary", field="variables")
+    from cpva_mbs.guards import MAX_GRID_POINTS, check_count
     from cpva_mbs.studies.runner import check_workers
+
+    check_count(len(speeds_rpm) * len(loads), MAX_GRID_POINTS, what="grid points (speeds x loads; every design "
+                "runs each)", field="speeds_rpm x loads")
 
     check_workers(workers)
     if seed is not None and (isinstance(seed, bool) or not isinstance(seed, (int, np.integer))

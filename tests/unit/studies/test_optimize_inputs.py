@@ -270,3 +270,21 @@ def test_no_feasible_design_says_why_naming_the_model(tmp_path, capsys, monkeypa
     assert code == ExitCode.SIMULATION_FAILED
     assert err[-1] == (f"cpva-mbs: {RP}: no feasible design among the 2 evaluated; the best one: saturated at "
                        "700 rpm, load 1: absorbers[0]: the roller reached its slot end at 1.25 s")
+
+
+def test_optimize_design_refuses_an_oversized_grid_before_anything_runs(monkeypatch):
+    """From Python as from the command line: a grid of more than MAX_GRID_POINTS speeds x loads
+    is refused naming the arguments and the limit; lifting the limits lets it through to the
+    next check (here the worker count, checked after the grid), so the refusal is the limit's."""
+    from cpva_mbs import guards
+    from cpva_mbs.errors import LimitError
+
+    model = cm.load_model(MODELS / "cirelli_morphologies" / "pm_order1.toml")
+    speeds = [700.0 + i for i in range(guards.MAX_GRID_POINTS // 2 + 1)]
+    with pytest.raises(LimitError) as err:
+        optimize_design(model, {"absorbers.0.length": (0.03, 0.04)}, speeds, loads=(0.5, 1.0))
+    assert err.value.field == "speeds_rpm x loads" and f"{guards.MAX_GRID_POINTS:,}" in str(err.value)
+    monkeypatch.setenv(guards.NO_LIMITS_ENV, "1")
+    with pytest.raises(ModelError, match="workers") as err:
+        optimize_design(model, {"absorbers.0.length": (0.03, 0.04)}, speeds, loads=(0.5, 1.0), workers=100000)
+    assert not isinstance(err.value, LimitError)
