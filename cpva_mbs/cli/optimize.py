@@ -8,7 +8,8 @@ point. Exits 3 when no feasible design was found (every evaluation saturated, fa
 beyond the margin or missed the yield).
 
 Every grid run's evaluation is cached in ``OUT/results``, so the same command run again reuses
-it. SIGINT (Ctrl-C) and SIGTERM stop the workers at once, write the designs evaluated so far
+it. ``optimization.json`` is rewritten (``"partial": true``) after each design while the search
+runs. SIGINT (Ctrl-C) and SIGTERM stop the workers at once, write the designs evaluated so far
 (``optimization.json`` with ``"partial": true``) and exit 130; the workers also die with this
 process when it is killed."""
 from __future__ import annotations
@@ -157,7 +158,8 @@ def run(args: argparse.Namespace) -> int:
                                     workers=args.workers, cache=cache, tolerances=tolerances,
                                     min_yield=args.min_yield if tolerances is not None else None,
                                     yield_point=_yield_point(args.yield_at), allow_ramp_window=args.allow_ramp_window,
-                                    log=log)
+                                    log=log, progress=lambda so_far: _write(out, args, so_far, speeds, loads, variables,
+                                                                            partial=True, figure=False))
     except OptimizationInterrupted as exc:
         if exc.result is None:
             print(f"cpva-mbs: interrupted before the start design finished; its finished runs are cached in "
@@ -215,9 +217,10 @@ def _named(exc: ModelError, args: argparse.Namespace, variables: dict) -> ModelE
 
 
 def _write(out: Path, args: argparse.Namespace, found, speeds: list[float], loads: list[float], variables: dict,
-           *, partial: bool) -> None:
-    """``optimization.json`` (every evaluated design; ``"partial"``: the search was interrupted)
-    and ``optimization.png``, atomically."""
+           *, partial: bool, figure: bool = True) -> None:
+    """``optimization.json`` (every evaluated design; ``"partial"``: the search is not finished:
+    written after each design while it runs, and when it is interrupted) and, with ``figure``,
+    ``optimization.png``, atomically."""
     history = [{"values": dict(e.values), "objective": e.objective, "feasible": e.feasible,
                 "worst_percent": e.worst_percent, "yield": e.yield_fraction,
                 "yield_point": None if e.yield_point is None else {"speed_rpm": e.yield_point[0],
@@ -234,6 +237,8 @@ def _write(out: Path, args: argparse.Namespace, found, speeds: list[float], load
                                            "tolerances": None if args.tolerances is None else str(args.tolerances),
                                            "gain": found.gain, "within_noise": found.within_noise,
                                            "noise": None if found.noise is None else found.noise.to_dict()})
+    if not figure:
+        return
     import matplotlib
 
     matplotlib.use("Agg")

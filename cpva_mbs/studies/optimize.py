@@ -616,6 +616,7 @@ def optimize_design(
     measure_noise: bool = True,
     allow_ramp_window: bool = False,
     log: Callable[[str], None] | None = None,
+    progress: Callable[["OptimizationResult"], None] | None = None,
 ) -> OptimizationResult:
     """Search ``variables`` for the design with the best worst-case %Att over ``speeds_rpm`` x ``loads``.
 
@@ -673,6 +674,10 @@ def optimize_design(
         Accept a steady window that starts inside the excitation ramp (a quick search).
     log : callable, optional
         Receives a line when fewer workers start than asked for, and per worker that died.
+    progress : callable, optional
+        Receives the search so far (an :class:`OptimizationResult` of the designs evaluated,
+        its ``message`` saying how many) after each new design's evaluation, e.g. to write it
+        out as it grows, so that a killed search keeps every finished design.
 
     Returns
     -------
@@ -789,6 +794,8 @@ def optimize_design(
                 raise _BudgetExhausted
             seen[key] = evaluate(values)
             history.append(seen[key])
+            if progress is not None:
+                progress(result(f"{len(history)} design evaluation(s) so far"))
         return -seen[key].objective
 
     u0 = np.array([v.to_unit(start_values[v.path]) for v in vars_])

@@ -65,9 +65,9 @@ def _wait_for_points(proc: subprocess.Popen, cache: Path, count: int, timeout: f
 
 @pytest.mark.parametrize("signum", [signal.SIGTERM, signal.SIGINT], ids=["SIGTERM", "SIGINT"])
 def test_an_interrupt_writes_the_partial_history_stops_the_workers_and_a_rerun_reuses_it(tmp_path, signum):
-    """SIGTERM ended the optimiser with -15 and SIGINT wrote nothing: both now exit 130 with one
-    line naming the partial file, the workers are gone, and the same search run again finds
-    every grid run of the designs already evaluated in the cache (none is simulated again)."""
+    """SIGTERM and SIGINT both exit 130 with one line naming the partial file, the workers are
+    gone, and the same search run again finds every grid run of the designs already evaluated
+    in the cache (none is simulated again)."""
     out = tmp_path / "out"
     proc, report = _start(tmp_path, out)
     workers = _workers(proc, report)
@@ -95,12 +95,20 @@ def test_an_interrupt_writes_the_partial_history_stops_the_workers_and_a_rerun_r
     assert [e.objective for e in again.history] == pytest.approx([e["objective"] for e in history], abs=1e-9)
 
 
-def test_the_workers_die_with_a_killed_optimiser(tmp_path):
-    """SIGKILL of the optimiser's process left both pool workers running (reparented to PID 1,
-    holding the caller's pipes open): they now exit with it."""
-    proc, report = _start(tmp_path, tmp_path / "out")
+def test_the_workers_die_with_a_killed_optimiser_and_its_finished_designs_stay_written(tmp_path):
+    """SIGKILL of the optimiser's process: both pool workers exit with it (else, reparented to
+    PID 1, they would hold the caller's pipes open), and optimization.json, rewritten after each
+    design, holds the designs finished before the kill."""
+    out = tmp_path / "out"
+    proc, report = _start(tmp_path, out)
     workers = _workers(proc, report)
-    time.sleep(0.3)
+    _wait_for_points(proc, out / "results", len(SPEEDS) + 1)  # the start design is finished
+    end = time.monotonic() + 10.0
+    while not (out / "optimization.json").exists() and time.monotonic() < end:
+        time.sleep(0.02)
     os.kill(proc.pid, signal.SIGKILL)
     proc.wait(timeout=10)
     assert not wait_gone(workers, 5.0), "a worker outlived the killed optimiser"
+    written = json.loads((out / "optimization.json").read_text())
+    assert written["partial"] is True and len(written["history"]) >= 1
+    assert written["start"] == written["history"][0] and written["start"]["runs"] == len(SPEEDS)

@@ -1,4 +1,4 @@
-"""A study survives its workers, and its names and files are safe (issue 12, items 1 and 2).
+"""A study survives its workers, and its names and files are safe.
 
 Every run here is a point-mass (or one short roller-slot) case of a few simulated seconds;
 the runs that must be caught in flight use one 300 s point-mass case (about 2 s of work),
@@ -86,8 +86,8 @@ class _Study:
 
 
 def test_worker_count_is_bounded_and_capped(tmp_path):
-    """``--workers 100000`` used to fork ~2,500 processes: now one line and exit 2 before
-    anything starts; the API refuses it too; a large request is cut to the CPUs and tasks."""
+    """``--workers 100000``: one line and exit 2 before anything starts (no process forked); the
+    API refuses it too; a large request is cut to the CPUs and tasks."""
     path = _quick_study(tmp_path, ("pm1", "pm_order1.toml"))
     proc = _cli("study", str(path), "--out", str(tmp_path / "never"), "--workers", "100000")
     assert proc.returncode == 2 and "Traceback" not in proc.stderr
@@ -104,8 +104,7 @@ def test_worker_count_is_bounded_and_capped(tmp_path):
 
 def test_a_killed_worker_fails_only_its_case(tmp_path):
     """kill -9 of the worker running a case: that case fails with "worker died", a fresh
-    worker runs the rest, the report is written, exit 3 (it used to be an uncaught
-    BrokenProcessPool traceback, exit 1, no report)."""
+    worker runs the rest, the report is written, exit 3 (no BrokenProcessPool traceback)."""
     out = tmp_path / "out"
     study = _Study(tmp_path, "study", str(_slow_study(tmp_path)), "--out", str(out), "--workers", "1", "--quiet")
     proc, worker = study.proc, study.first_worker()  # one worker, longest task first: it runs "slow"
@@ -126,7 +125,8 @@ def test_a_killed_worker_fails_only_its_case(tmp_path):
 
 
 def test_workers_exit_when_the_study_process_is_killed(tmp_path):
-    """SIGKILL of the study's own process: its workers used to idle forever (~170 MB each)."""
+    """SIGKILL of the study's own process: its workers exit with it (else they would idle, ~170 MB
+    each)."""
     study = _Study(tmp_path, "study", str(_slow_study(tmp_path)), "--out", str(tmp_path / "out"), "--workers", "1",
                    "--quiet")
     proc, worker = study.proc, study.first_worker()
@@ -184,7 +184,7 @@ def test_case_names_that_share_a_file_are_refused_naming_both(tmp_path):
 
 
 def test_study_and_case_names_stay_inside_the_output_root(tmp_path):
-    """``name = "../../escape"`` used to write outside results/."""
+    """A study or case name such as ``"../../escape"`` cannot write outside results/."""
     for bad in ("../../escape", "/tmp/abs", "..", "a\\b"):
         text = f'[study]\nname = {json.dumps(bad)}\noverrides = {QUICK}\n[[cases]]\nmodel = "{MODELS / "pm_order1.toml"}"\n'
         path = _write(tmp_path / "bad.toml", text)
@@ -215,8 +215,8 @@ def _flip_byte(path: Path, where: float = 0.5) -> None:
 
 
 def test_a_damaged_cache_file_is_simulated_again_and_named(tmp_path):
-    """A cache file with a corrupt body used to pass the header-only check and fail every
-    rerun with "missing from the cache"."""
+    """A cache file with a corrupt body fails the content check (not only the header's): it is
+    simulated again and named, and the rerun does not fail with "missing from the cache"."""
     path = _quick_study(tmp_path, ("pm1", "pm_order1.toml"))
     out = tmp_path / "out"
     first = run_study(load_study(path), out, workers=1, progress=False)
@@ -245,8 +245,8 @@ def test_a_damaged_cache_file_is_simulated_again_and_named(tmp_path):
 
 
 def test_a_truncated_curves_file_is_regenerated(tmp_path):
-    """A truncated ``cases/<name>_curves.npz`` used to crash ``write_report`` (BadZipFile) on
-    every rerun."""
+    """A truncated ``cases/<name>_curves.npz`` is regenerated: ``write_report`` does not crash
+    (BadZipFile) on the rerun."""
     path = _quick_study(tmp_path, ("pm1", "pm_order1.toml"), ("pm2", "pm_order2.toml"))
     out = tmp_path / "out"
     run_study(load_study(path), out, workers=1, progress=False)

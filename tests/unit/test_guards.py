@@ -1,4 +1,4 @@
-"""Bounds checked before a run (cpva_mbs.guards) and the messages of issue 12's item 4:
+"""Bounds checked before a run (cpva_mbs.guards) and the messages that name the field:
 size estimates against hand counts and real results, limits refused before anything is
 built, the Nyquist and steady-window checks, unwritable folders, strict JSON, the typo
 message, the whirl flag and the reason a solver stopped."""
@@ -279,8 +279,8 @@ def test_swing_check(peak, turns, words):
 
 @pytest.mark.exudyn  # simulates with Exudyn
 def test_solver_stop_by_a_check_says_why():
-    """A check that stops the solver between two stored samples used to leave only 'the solver
-    stopped early'; the check's own message is kept."""
+    """A check that stops the solver between two stored samples: the check's own message is kept,
+    not only 'the solver stopped early'."""
     from cpva_mbs.exudyn_adapter.tree import solve
 
     tree = pm_model().build_tree()

@@ -168,8 +168,9 @@ def test_constructor_refuses_in_the_readers_words(tmp_path, model_file, path, va
     assert str(bad) in str(read.value) and built.value.source is None
 
 
-def test_the_issues_example_is_refused_in_code():
-    """``TrapezoidalGroup(count=0, bearing_damping=-1, initial_swing=5.0)`` used to be accepted."""
+def test_a_bad_group_built_in_code_is_refused():
+    """``TrapezoidalGroup(count=0, bearing_damping=-1, initial_swing=5.0)`` is refused in code as in a
+    file."""
     geom = cm.load_model(MODELS / T).absorbers[0].geometry
     assert isinstance(geom, TrapezoidGeometry)
     with pytest.raises(ModelError, match=r"^count: expected an integer >= 1, got 0$"):
@@ -178,7 +179,7 @@ def test_the_issues_example_is_refused_in_code():
         cm.TrapezoidalGroup(count=2, geometry=geom, bearing_damping=-1)
     with pytest.raises(ModelError, match=r"^initial_swing: expected a value inside the swing range \(.*\) rad$"):
         cm.TrapezoidalGroup(count=2, geometry=geom, initial_swing=5.0)
-    with pytest.raises(ValueError):  # a ModelError is a ValueError, as the old constructor errors were
+    with pytest.raises(ValueError):  # a ModelError is a ValueError
         cm.PointMassGroup(count=2, mass=-1.0, pivot_radius=0.04, length=0.01)
 
 

@@ -51,7 +51,8 @@ def test_field_paths_split_into_names_and_entry_numbers(path, parts):
     ("absorbers.0.", "empty component"),
 ])
 def test_bad_field_path_syntax_is_refused(path, reason):
-    """``absorbers[0.mass`` used to be read as ``absorbers.0.mass``."""
+    """A path with bad syntax (e.g. ``absorbers[0.mass``, not read as ``absorbers.0.mass``) is refused
+    naming the path and what is wrong."""
     with pytest.raises(ModelError) as info:
         split_path(path)
     assert reason in str(info.value) and repr(path) in str(info.value)
@@ -137,7 +138,8 @@ def test_cli_refuses_bad_input_in_one_line_before_anything_runs(tmp_path, capsys
 
 
 def test_a_deeply_nested_toml_is_refused_naming_the_file(tmp_path, capsys, monkeypatch):
-    """tomllib's RecursionError used to end the command with a traceback."""
+    """A TOML file nested too deeply for tomllib (its RecursionError) is refused in one line naming
+    the file, without a traceback."""
     deep = _deep_toml(tmp_path)
     with pytest.raises(ModelError, match="nested too deeply") as info:
         read_toml(deep)
@@ -210,7 +212,7 @@ def test_workers_are_checked_and_capped_as_a_study_does(monkeypatch):
 def test_an_interrupt_keeps_the_designs_evaluated_so_far(tmp_path, capsys, monkeypatch):
     """Ctrl-C during the second design (grid run 3 of a 2-speed grid): the API raises
     OptimizationInterrupted with the first design, the command writes it marked partial and
-    exits 130 (it used to write nothing)."""
+    exits 130."""
     model = cm.load_model(RP)
     bounds = {"absorbers.0.tuning_order": (0.95, 1.1)}
     calls: list = []
@@ -259,7 +261,8 @@ def test_a_cached_grid_run_is_reused_only_when_it_passes_a_fresh_runs_checks(tmp
 
 
 def test_no_feasible_design_says_why_naming_the_model(tmp_path, capsys, monkeypatch):
-    """Every run saturating used to end in "infeasible", "nan -> nan" and no reason."""
+    """When every run saturates, the command names the model file and the best design's reason
+    (not a bare "infeasible", "nan -> nan")."""
     def saturated(design, speed_rpm, load, cache, *args, **kwargs):
         return PointEvaluation(speed_rpm, load, math.nan, math.nan, 0.03, "saturated",
                                "absorbers[0]: the roller reached its slot end at 1.25 s")
