@@ -129,6 +129,18 @@ def run(args: argparse.Namespace) -> int:
         if exc.partial is None:
             raise
         stopped, result = exc, exc.partial
+    def too_early(exc: ValueError) -> SimulationError:
+        """The stopped run cannot be analysed: its stop event and partial result are written."""
+        _write_early_stop(out, args, model, result, stopped, str(exc))
+        return SimulationError(f"{stopped} (too early to analyse: {exc}); the stop event and the partial result are "
+                               f"written to {out}/ ({FILES['events']}, {FILES['partial']})", partial=stopped.partial,
+                               time=stopped.time)
+
+    if stopped is not None:  # a run stopped before its first window needs no baseline
+        try:
+            run_up_orders(result, revolutions=revolutions)
+        except ValueError as exc:
+            raise too_early(exc) from None
     baseline = None
     if not args.no_baseline and model.absorbers:
         try:
@@ -144,10 +156,7 @@ def run(args: argparse.Namespace) -> int:
             raise ModelError(f"the run-up cannot be analysed with windows of --revolutions {revolutions:g} from the "
                              f"end of the excitation ramp (excitation.ramp_time): {exc}",
                              source=str(args.model)) from None
-        _write_early_stop(out, args, model, result, stopped, str(exc))
-        raise SimulationError(f"{stopped} (too early to analyse: {exc}); the stop event and the partial result are "
-                              f"written to {out}/ ({FILES['events']}, {FILES['partial']})", partial=stopped.partial,
-                              time=stopped.time) from None
+        raise too_early(exc) from None
     events = run_up_events(orders, result, stopped_at=None if stopped is None else stopped.time)
     files = _write(out, args, model, orders, order_map, events, stopped)
     if stopped is not None:

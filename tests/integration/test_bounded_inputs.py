@@ -331,6 +331,20 @@ def test_a_run_up_stopped_inside_the_ramp_writes_its_events_and_partial_result(t
     assert not (out / "run_up_orders.csv").exists() and not (out / "orders.png").exists()
 
 
+@pytest.mark.exudyn
+def test_a_run_up_stopped_before_its_first_window_runs_no_baseline(tmp_path, monkeypatch):
+    """The same early stop without --no-baseline: nothing can be analysed, so the run without
+    absorbers is not simulated (its cost would be a whole run-up), and the stop is written."""
+    from cpva_mbs.cli import main
+
+    model = edited(CS_RUN_UP, tmp_path, [("amplitudes = [5.698]", "amplitudes = [22.792]")], "cs.toml")
+    calls = []
+    monkeypatch.setattr(cm, "simulate_baseline", lambda *a, **k: calls.append(a) or pytest.fail("baseline ran"))
+    out = tmp_path / "out"
+    assert main(["run-up", str(model), "--out", str(out), "--quiet"]) == 3
+    assert calls == [] and (out / "events.json").exists() and (out / "run_up_partial.npz").exists()
+
+
 # -- the study cache -------------------------------------------------------------------------
 def _quick_study(tmp_path) -> Path:
     text = (f'[study]\nname = "q"\n[study.overrides]\n"simulation.end_time" = 1.0\n"analysis.steady_from" = 0.5\n'
