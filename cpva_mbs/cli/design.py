@@ -52,11 +52,21 @@ def run(args: argparse.Namespace) -> int:
               if group.morphology == "roller_path"}
     files: dict[str, str] = {}
     warnings: list[str] = []
+    for i, group in enumerate(model.absorbers):  # slots of neighbouring pendula on one carrier
+        gap = group.neighbour_slot_gap() if hasattr(group, "neighbour_slot_gap") else None
+        if gap is not None:
+            rows[i]["neighbour_slot_gap_m"] = gap
+            if not gap > 0.0:
+                warnings.append(f"[{i}] {group.morphology}: the slots of neighbouring pendula overlap by "
+                                f"{-gap * 1e3:.3g} mm ({group.count} pendula 360/{group.count} deg apart): their "
+                                "cut-outs merge and the carrier loses the edges between them; fewer pendula, a "
+                                "shorter travel or narrower slots separate them")
     if args.out is not None:
         stem = Path(args.model).stem
         files = _design_figures(model, args.out, stem)
         files.update(_mechanism_figure(model, args.out, stem))
-        path_files, warnings = _roller_path_outputs(model, curves, args.out, stem)
+        path_files, path_warnings = _roller_path_outputs(model, curves, args.out, stem)
+        warnings += path_warnings
         files.update(path_files)
     if args.json:
         out = {"model": str(args.model), "speed_rpm": model.rotor.speed_rpm, "absorbers": rows}

@@ -662,14 +662,15 @@ class RollerPathGroup(RollingThenPenalty, AbsorberGroup):
             delta = (force / p.stiffness) ** (1.0 / p.exponent)
         return float(delta), float(force)
 
-    def slots(self):
+    def slots(self, *, allow_overlap: bool = False):
         """The two slot outlines (pendulum frame) as :class:`cpva_mbs.design.slots.Slot`
         ("slot A", "slot B") over the travel, with this group's clearance
-        (:func:`cpva_mbs.design.slots.bifilar.bifilar_slots`)."""
+        (:func:`cpva_mbs.design.slots.bifilar.bifilar_slots`; with ``allow_overlap`` also
+        where they overlap)."""
         from cpva_mbs.design.slots.bifilar import bifilar_slots
 
         return bifilar_slots(self.path(), self.half_spacing, self.roller_radius, self.slot_clearance,
-                             -self.max_travel, self.max_travel)
+                             -self.max_travel, self.max_travel, allow_overlap=allow_overlap)
 
     # -- drawing -------------------------------------------------------------------------
     def slot_shapes(self) -> list[Shape]:
@@ -678,12 +679,13 @@ class RollerPathGroup(RollingThenPenalty, AbsorberGroup):
         even where they overlap; tags ``"slot A"``, ``"slot B"``), each roller centre's Denman
         path and the slots' end caps as the stops of the travel (computed once per group)."""
         if "slot_shapes" not in self._cache:
-            from cpva_mbs.design.slots.bifilar import bifilar_slots
-
-            slots = bifilar_slots(self.path(), self.half_spacing, self.roller_radius, self.slot_clearance,
-                                  -self.max_travel, self.max_travel, allow_overlap=True)
-            self._cache["slot_shapes"] = self.slot_outline_shapes(slots)
+            self._cache["slot_shapes"] = self.slot_outline_shapes(self.cut_slots())
         return self._cache["slot_shapes"]
+
+    def cut_slots(self):
+        """The two slots cut into the carrier for the travel ``±max_travel`` (:meth:`slots`, also
+        where they overlap)."""
+        return self.slots(allow_overlap=True)
 
     def pose_points(self, swing: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Roller centres A = p + h e_t, B = p - h e_t and the body's centre of mass G = p - d e_r

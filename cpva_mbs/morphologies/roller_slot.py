@@ -612,6 +612,10 @@ class RollerSlotGroup(RollingThenPenalty, AbsorberGroup):
         ends_b = pose(self.geometry, np.array([lo, hi]), strict=False).link_b_rotation
         return (lo, hi), (float(np.nanmin(ends_b)), float(np.nanmax(ends_b)))
 
+    def cut_slots(self):
+        """The slots cut into the carrier (:meth:`slots`)."""
+        return self.slots()
+
     def slots(self):
         """The two slots (pendulum frame) as :class:`cpva_mbs.design.slots.Slot`, with exactly
         the end angles the simulation uses; for export (CSV/SVG/DXF) and plots."""

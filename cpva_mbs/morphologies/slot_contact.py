@@ -102,6 +102,16 @@ class RollingThenPenalty:
     """... and its travel below this fraction of the way to the slot ends, so that the rolling
     model does not meet its own limits (friction use 1, travel 1) straight away."""
 
+    def neighbour_slot_gap(self) -> float | None:
+        """Smallest distance (m) between this group's slots and those of the neighbouring
+        pendulum on the carrier (:func:`cpva_mbs.design.slots.neighbour_separation` at the
+        pendula's spacing 2 pi / count); <= 0 when they overlap; None for a single pendulum."""
+        from cpva_mbs.design.slots import neighbour_separation
+
+        if self.count < 2:
+            return None
+        return neighbour_separation(self.cut_slots(), 2.0 * math.pi / self.count)
+
     @staticmethod
     def slot_outline_shapes(slots) -> list:
         """Each slot's outline (edges and end caps, tag: the slot's name), its roller-centre path

@@ -44,3 +44,28 @@ def test_design_prints_every_file_it_writes_and_counts_groups_from_zero(model, t
     assert main(["design", str(MODELS / model), "--out", str(out), "--json"]) == 0
     files = json.loads(capsys.readouterr().out)["files"]
     assert sorted(files.values()) == on_disk
+
+
+@pytest.mark.parametrize("model, overlap", [("cirelli_morphologies/cs_conv_order1.toml", False),
+                                            ("cirelli_morphologies/cs_dive_order1.toml", True),
+                                            ("robust_design/rp_tautochrone_order1.toml", True)])
+def test_design_warns_when_the_slots_of_neighbouring_pendula_overlap(model, overlap, capsys):
+    """The gap between one pendulum's slots and its neighbour's (pendula 360/count deg apart)
+    is in the JSON; a warning names the overlap where it is negative. The value is the design
+    function's on the group's own slots turned by the spacing (that function is checked
+    against a closed form in tests/unit/design/test_bifilar_slots.py)."""
+    import math
+
+    import cpva_mbs as cm
+    from cpva_mbs.design.slots import neighbour_separation
+
+    group = cm.load_model(MODELS / model).absorbers[0]
+    expected = neighbour_separation(group.cut_slots(), 2.0 * math.pi / group.count)
+    assert main(["design", str(MODELS / model), "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["absorbers"][0]["neighbour_slot_gap_m"] == pytest.approx(expected, abs=1e-15)
+    assert (expected <= 0.0) == overlap
+    warned = [w for w in out.get("warnings", []) if "neighbouring pendula overlap" in w]
+    assert len(warned) == (1 if overlap else 0)
+    if overlap:
+        assert f"{-expected * 1e3:.3g} mm" in warned[0] and f"{group.count} pendula" in warned[0]

@@ -45,7 +45,8 @@ is ``dist(q, mid-line segment) − c/2`` (:meth:`Slot.contact`). For a circular 
 ``l'`` about A0 and ``ρ = |q − A0|`` this is ``δ_outer = (ρ + r) − (l' + r) = ρ − l'`` and
 ``δ_inner = (l' − r − c) − (ρ − r) = l' − c − ρ`` (:func:`circular_slot_gap`).
 """
-from cpva_mbs.design.slots.bifilar import TranslatedPath, bifilar_slots, slot_separation, translated_path
+from cpva_mbs.design.slots.bifilar import (TranslatedPath, bifilar_slots, neighbour_separation, slot_separation,
+                                           translated_path)
 from cpva_mbs.design.slots.contact import (
     CapGap,
     EdgeGap,
@@ -89,6 +90,7 @@ __all__ = [
     "path_gap",
     "slots_for_trapezoid",
     "bifilar_slots",
+    "neighbour_separation",
     "slot_separation",
     "translated_path",
     "export_svg",

@@ -177,6 +177,22 @@ def bifilar_slots(path: CentrePath, half_spacing: float, roller_radius: float, c
     return slots[0], slots[1]
 
 
+def neighbour_separation(slots: Sequence[Slot], angle: float, *, samples: int = 401) -> float:
+    """Smallest distance between the cut-outs of one pendulum's ``slots`` and those of its
+    neighbour (m), the same slots turned by ``angle`` (rad) about the rotor axis, the origin of
+    the pendulum frame; <= 0 when they overlap (the carrier would lose the load-bearing edges
+    between them). Tubes about the mid-lines as in :func:`slot_separation`."""
+    c, s = float(np.cos(angle)), float(np.sin(angle))
+    turn = np.array([[c, -s], [s, c]])
+    lines = [slot.mid_line(np.linspace(slot.s_min, slot.s_max, int(samples))) for slot in slots]
+    best = np.inf
+    for a, ma in zip(slots, lines):
+        for b, mb in zip(slots, lines):
+            dist = _norm(ma[:, None, :] - (mb @ turn.T)[None, :, :])
+            best = min(best, float(np.min(dist)) - (a.cap_radius + b.cap_radius))
+    return best
+
+
 def slot_separation(a: Slot, b: Slot, *, samples: int = 401) -> float:
     """Smallest distance between the cut-outs of two slots (m); <= 0 when they overlap.
 

@@ -106,3 +106,24 @@ def test_bad_input_names_the_argument(kwargs, word):
     with pytest.raises(ValueError, match=word):
         bifilar_slots(_denman(0.7), args["half_spacing"], args["roller_radius"], args["clearance"],
                       -TRAVEL, TRAVEL)
+
+
+@pytest.mark.parametrize("spacing_deg", [30.0, 45.0, 10.0])
+def test_neighbour_separation_of_arc_slots_on_the_rotor_circle(spacing_deg):
+    """A slot whose roller-centre path is an arc of the circle R about the rotor axis (the
+    pendulum frame's origin), 20 deg long, and its neighbour turned by the pendula's spacing.
+    The slot is the tube of radius r + c/2 about its mid-line, the path moved c/2 toward the
+    inner edge (radius R - c/2). Apart, the nearest points are the facing ends of the
+    mid-lines, a chord 2 (R - c/2) sin((spacing - 20 deg)/2) apart, less both tubes' radii;
+    overlapping (spacing below the arc), the mid-lines meet and the gap is minus both radii."""
+    from cpva_mbs.design.slots import neighbour_separation, synthesize_slot
+
+    radius, r, c = 0.09, 0.005, 2e-5
+    half = math.radians(10.0)
+    path = CircularPath((0.0, 0.0), radius, math.pi / 2, (-half - 0.1, half + 0.1))
+    slot = synthesize_slot(path, r, c, -half, half, name="arc")
+    spacing = math.radians(spacing_deg)
+    tubes = 2.0 * slot.cap_radius
+    expected = (2.0 * (radius - 0.5 * c) * math.sin((spacing - 2.0 * half) / 2.0) - tubes if spacing > 2.0 * half
+                else -tubes)
+    assert neighbour_separation([slot], spacing) == pytest.approx(expected, abs=1e-12)
