@@ -39,7 +39,7 @@ def pytest_runtest_setup(item):
             pytest.skip(f"optional dependency not installed: {', '.join(missing)} (pip install -e '.[test]')")
 
 
-_SKIPPED: list[str] = []  # node ids of the skipped tests and modules of this session
+_SKIPPED: list[str] = []  # node ids of the skipped tests and modules of this pytest run
 
 
 def pytest_runtest_logreport(report):

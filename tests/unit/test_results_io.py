@@ -215,8 +215,8 @@ def test_compact_round_trip_and_missing_derivatives(tmp_path):
     assert back.compact() is back
 
 
-def test_version_1_files_still_load(tmp_path):
-    """A file written before compaction existed (format 1: full arrays, no stored columns)."""
+def test_format_1_files_load(tmp_path):
+    """A format-1 file (full arrays, no stored columns) loads."""
     full = synthetic(COARSE)
     header = {"format_version": 1, "coordinate_names": full.coordinate_names, "channels": full.channels,
               "roles": full.roles, "meta": full.meta, "extra": sorted(full.extra)}

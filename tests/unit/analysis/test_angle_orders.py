@@ -31,7 +31,9 @@ def test_the_leakage_bound_is_the_sinc_gain_of_the_offset_line():
     """A sine of order n in the angle of a rotor at (1 + eps) Omega0, read at the nominal
     line over N revolutions: at eps = bound the line is low by the tolerance (1e-3; the
     sinc's next term makes it 1e-3 (1 - (pi delta)^2 / 20) = 0.99997e-3), at half the bound
-    by a quarter of it."""
+    by a quarter of it. The bound's promise is one-sided: the loss never exceeds it. The sinc
+    neglects the line's negative-frequency image and the sampled window, which take 3.0 % and
+    4.4 % off the loss here (measured), so the loss is demanded within 5 % below the sinc's."""
     speed, n, start = 100.0, 4.0, 1.0
     t, theta, _ = _drifting(0.0)
     *_, revolutions = line_spectrum(t, np.sin(n * theta), speed=speed, base=1.0, steady_from=start)
@@ -41,7 +43,8 @@ def test_the_leakage_bound_is_the_sinc_gain_of_the_offset_line():
         t, theta, _ = _drifting(fraction * bound)
         _, order, amp, _, periods = line_spectrum(t, np.sin(n * theta), speed=speed, base=1.0, steady_from=start)
         assert periods == revolutions
-        assert 1.0 - amp[int(round(n * periods))] == pytest.approx(loss, rel=0.05)
+        measured = 1.0 - amp[int(round(n * periods))]
+        assert 0.95 * loss <= measured <= loss, (fraction, measured, loss)
 
 
 def test_all_lines_bound_covers_the_side_lobes():
