@@ -286,6 +286,24 @@ def _solve(big_c, vec_b, f, a, f_w, rows, rhs_e, active, n_rows, slip_rows, out_
 
 
 @register_jitable
+def _store_roller(aux, j, delta, rate, fn, slip, ft, cap, fc):
+    """Roller ``j``'s block of ``aux`` (:data:`AUX` values) at the step's state: penetration,
+    its rate, normal force, slip, tangential force, the multipliers and slip mass (zero until
+    :func:`_solve` sets them), cap penetration and cap force."""
+    base = j * AUX
+    aux[base + 0] = delta
+    aux[base + 1] = rate
+    aux[base + 2] = fn
+    aux[base + 3] = slip
+    aux[base + 4] = ft
+    aux[base + 5] = 0.0
+    aux[base + 6] = 0.0
+    aux[base + 7] = 0.0
+    aux[base + 8] = cap
+    aux[base + 9] = fc
+
+
+@register_jitable
 def pendulum_terms(u, du, w, p, modes, out_u0, out_u1, aux):
     """One pendulum's share of the equations (module docstring): writes ``u0``, ``u1`` (5 each:
     ``u'' = u0 - u1 w'``) and ``aux`` (2 x :data:`AUX`, per roller A, B) and returns
@@ -355,17 +373,7 @@ def pendulum_terms(u, du, w, p, modes, out_u0, out_u1, aux):
             rhs_e[n_rows] = -(tdx * vx + tdy * vy + tx * kap[i, 0] + ty * kap[i, 1]) - p[P_BAUMGARTE] * slip
             active[n_rows] = j
             n_rows += 1
-        base = j * AUX
-        aux[base + 0] = delta
-        aux[base + 1] = vn
-        aux[base + 2] = fn
-        aux[base + 3] = slip
-        aux[base + 4] = ft
-        aux[base + 5] = 0.0
-        aux[base + 6] = 0.0
-        aux[base + 7] = 0.0
-        aux[base + 8] = cap
-        aux[base + 9] = fc
+        _store_roller(aux, j, delta, vn, fn, slip, ft, cap, fc)
     slip_rows = np.empty((2, 5))
     slip_rows[0], slip_rows[1] = slip_row(u, p, 0), slip_row(u, p, 1)
     return _solve(big_c, vec_b, f, a, f_w, rows, rhs_e, active, n_rows, slip_rows, out_u0, out_u1, aux)
@@ -633,17 +641,7 @@ def path_pendulum_terms(u, du, w, p, modes, out_u0, out_u1, aux):
                              - p[P_BAUMGARTE] * slip)
             active[n_rows] = j
             n_rows += 1
-        base = j * AUX
-        aux[base + 0] = delta
-        aux[base + 1] = rate
-        aux[base + 2] = fn
-        aux[base + 3] = slip
-        aux[base + 4] = ft
-        aux[base + 5] = 0.0
-        aux[base + 6] = 0.0
-        aux[base + 7] = 0.0
-        aux[base + 8] = cap
-        aux[base + 9] = fc
+        _store_roller(aux, j, delta, rate, fn, slip, ft, cap, fc)
     slip_rows = np.empty((2, 5))
     slip_rows[0], slip_rows[1] = path_slip_row(u, p, 0), path_slip_row(u, p, 1)
     return _solve(big_c, vec_b, f, a, f_w, rows, rhs_e, active, n_rows, slip_rows, out_u0, out_u1, aux)
@@ -671,6 +669,14 @@ def path_slip_row(u, p, j):
     return row
 
 
+@register_jitable
+def kind_terms(kind, u, du, w, p, modes, out_u0, out_u1, aux):
+    """:func:`path_pendulum_terms` for ``kind`` :data:`CURVED`, else :func:`pendulum_terms`."""
+    if kind == CURVED:
+        return path_pendulum_terms(u, du, w, p, modes, out_u0, out_u1, aux)
+    return pendulum_terms(u, du, w, p, modes, out_u0, out_u1, aux)
+
+
 def step_modes(q, v, a, carrier, coords, p, kind, step, modes, aux, u, du, u0, u1, new):  # pragma: no cover
     """The start-of-step update of one event pendulum (compiled by the adapter's step hook):
     its terms at the step's start state (the tree's coordinates ``q``, rates ``v`` and
@@ -690,10 +696,7 @@ def step_modes(q, v, a, carrier, coords, p, kind, step, modes, aux, u, du, u0, u
     for r in range(5):
         u[r] = q[coords[r]]
         du[r] = v[coords[r]]
-    if kind == CURVED:
-        path_pendulum_terms(u, du, w, p, modes, u0, u1, aux)
-    else:
-        pendulum_terms(u, du, w, p, modes, u0, u1, aux)
+    kind_terms(kind, u, du, w, p, modes, u0, u1, aux)
     flags = next_modes(modes, aux, w_t, step, p[P_MUS], p[P_MUD], new)
     for j in range(2):
         if new[j] != modes[j]:
@@ -713,10 +716,7 @@ def step_modes(q, v, a, carrier, coords, p, kind, step, modes, aux, u, du, u0, u
         cinv_at = np.linalg.solve(mass_matrix(u, p), np.ascontiguousarray(rows.T))
         lam = np.linalg.solve(rows @ cinv_at, rows @ du)
         du -= cinv_at @ lam
-        if kind == CURVED:
-            path_pendulum_terms(u, du, w, p, modes, u0, u1, aux)
-        else:
-            pendulum_terms(u, du, w, p, modes, u0, u1, aux)
+        kind_terms(kind, u, du, w, p, modes, u0, u1, aux)
     return flags
 
 
@@ -734,10 +734,7 @@ def sample_signals(q, q_t, w, w_t, modes, p, kind, out):  # pragma: no cover
         for r in range(5):
             u[r], du[r] = q[i, r], q_t[i, r]
         mode[0], mode[1] = modes[i, 0], modes[i, 1]
-        if kind == CURVED:
-            path_pendulum_terms(u, du, w[i], p, mode, u0, u1, aux)
-        else:
-            pendulum_terms(u, du, w[i], p, mode, u0, u1, aux)
+        kind_terms(kind, u, du, w[i], p, mode, u0, u1, aux)
         for j in range(2):
             b = j * AUX
             friction = -(aux[b + 5] - aux[b + 6] * w_t[i]) if mode[j] == ROLLING else aux[b + 4]
@@ -809,10 +806,7 @@ def carrier_accelerations(t, q, v, forces, damping, exc, coords, table, carrier,
         for r in range(5):
             ue[r] = q[ev_coords[e, r]]
             due[r] = v[ev_coords[e, r]]
-        if ev_kind[e] == CURVED:
-            d_e, h_e = path_pendulum_terms(ue, due, w, ev_params[e], ev_modes[e], ev_u0[e], ev_u1[e], ev_aux[e])
-        else:
-            d_e, h_e = pendulum_terms(ue, due, w, ev_params[e], ev_modes[e], ev_u0[e], ev_u1[e], ev_aux[e])
+        d_e, h_e = kind_terms(ev_kind[e], ue, due, w, ev_params[e], ev_modes[e], ev_u0[e], ev_u1[e], ev_aux[e])
         d_sum += ev_scale[e] * d_e
         h_sum += ev_scale[e] * h_e
     m = axial.shape[0]
