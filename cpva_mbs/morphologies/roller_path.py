@@ -97,7 +97,6 @@ from cpva_mbs.contact.curved_slot import (
 )
 from cpva_mbs.contact.friction import FrictionParameters, coulomb_force, friction_force
 from cpva_mbs.contact.normal import ContactParameters, normal_force
-from cpva_mbs.contact.states import ROLLING
 from cpva_mbs.design.slots.denman import DENMAN_SHAPES, DenmanPath, denman_lambda
 from cpva_mbs.errors import ModelError
 from cpva_mbs.mechanics import Channel, InertiaPolynomials, Link, PinJoint, PoseBody, TreeSystem
@@ -113,6 +112,7 @@ from cpva_mbs.morphologies.slot_contact import (
     carrier_speed,
     first_rolling_violation,
     read_contact_friction,
+    rolling_roller_signals,
 )
 from cpva_mbs.morphologies.roller_slot import _RollerContact
 from cpva_mbs.shapes import Shape
@@ -1148,18 +1148,8 @@ class _PathRollingContact:
         travel = np.abs(s) / g.max_travel
         out = {f"{self.name}.tangential_residual": f["tangential_residual"], f"{self.name}.slot_travel": travel}
         for roller in "AB":
-            normal, tangential = f[f"normal_{roller}"], f[f"tangential_{roller}"]
-            key = f"{self.name}.{roller}"
-            out[f"{key}.normal_force"] = normal
-            out[f"{key}.tangential_force"] = tangential
-            with np.errstate(divide="ignore", invalid="ignore"):
-                use = np.where(normal > 0.0, np.abs(tangential) / (mu * np.maximum(normal, 1e-300)), np.inf)
-            out[f"{key}.friction_use"] = use
-            out[f"{key}.slot_travel"] = travel
-            # the contact law's deflection under that force (the rolling model is rigid)
-            out[f"{key}.penetration"] = (np.maximum(normal, 0.0) / p.stiffness) ** (1.0 / p.exponent)
-            out[f"{key}.slip_velocity"] = np.zeros_like(normal)
-            out[f"{key}.contact_state"] = np.full_like(normal, float(ROLLING))  # the model's assumption
+            out.update(rolling_roller_signals(f"{self.name}.{roller}", f[f"normal_{roller}"],
+                                              f[f"tangential_{roller}"], travel, p, mu))
         return out
 
     def check(self, t, signals):

@@ -64,6 +64,7 @@ from cpva_mbs.morphologies.slot_contact import (
     carrier_speed,
     first_rolling_violation,
     read_contact_friction,
+    rolling_roller_signals,
 )
 from cpva_mbs.morphologies.trapezoidal import (
     FIT_FRACTION,
@@ -974,18 +975,8 @@ class _RollingContact:
         out = {f"{self.name}.moment_residual": f["moment_residual"]}
         travel = {"A": self._travel(beta, self.lo_a, self.hi_a), "B": self._travel(kin.link_b_rotation[0], self.lo_b, self.hi_b)}
         for roller in "AB":
-            normal, tangential = f[f"normal_{roller}"], f[f"tangential_{roller}"]
-            key = f"{self.name}.{roller}"
-            out[f"{key}.normal_force"] = normal
-            out[f"{key}.tangential_force"] = tangential
-            with np.errstate(divide="ignore", invalid="ignore"):
-                use = np.where(normal > 0.0, np.abs(tangential) / (mu * np.maximum(normal, 1e-300)), np.inf)
-            out[f"{key}.friction_use"] = use
-            out[f"{key}.slot_travel"] = travel[roller]
-            # the contact law's deflection under that force (the rolling model is rigid)
-            out[f"{key}.penetration"] = (np.maximum(normal, 0.0) / p.stiffness) ** (1.0 / p.exponent)
-            out[f"{key}.slip_velocity"] = np.zeros_like(normal)
-            out[f"{key}.contact_state"] = np.full_like(normal, float(ROLLING))  # the model's assumption
+            out.update(rolling_roller_signals(f"{self.name}.{roller}", f[f"normal_{roller}"],
+                                              f[f"tangential_{roller}"], travel[roller], p, mu))
         return out
 
     def check(self, t, signals):

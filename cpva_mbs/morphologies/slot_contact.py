@@ -15,6 +15,7 @@ from cpva_mbs.contact.normal import ContactParameters
 from cpva_mbs.model import checks
 from cpva_mbs.model.reader import Section
 from cpva_mbs.shapes import circle, place, plate, polygon, polyline
+from cpva_mbs.contact.states import ROLLING as CONTACT_ROLLING
 
 
 def check_contact_friction(contact: ContactParameters, friction: FrictionParameters) -> None:
@@ -357,6 +358,20 @@ class RollingThenPenalty:
         # generalized-alpha (spectral radius 0.9): period error 1.012 (omega h)^2/12, measured
         # by cpva_mbs.exudyn_adapter.period_error
         return math.sqrt(12.0 * budget / 1.012) / (self.highest_frequency_order() * speed)
+
+
+def rolling_roller_signals(key: str, normal, tangential, travel, contact, mu_s: float) -> dict:
+    """The signals of roller ``key`` recovered from the rolling model (arrays over the samples):
+    its normal and tangential force (N), friction use |F_t| / (mu_s F_n) (inf without load),
+    slot travel (1 = at its end), the contact law's deflection under that force (m; the rolling
+    model itself is rigid), zero slip and the rolling state (the model's assumption)."""
+    with np.errstate(divide="ignore", invalid="ignore"):
+        use = np.where(normal > 0.0, np.abs(tangential) / (mu_s * np.maximum(normal, 1e-300)), np.inf)
+    return {f"{key}.normal_force": normal, f"{key}.tangential_force": tangential, f"{key}.friction_use": use,
+            f"{key}.slot_travel": travel,
+            f"{key}.penetration": (np.maximum(normal, 0.0) / contact.stiffness) ** (1.0 / contact.exponent),
+            f"{key}.slip_velocity": np.zeros_like(normal),
+            f"{key}.contact_state": np.full_like(normal, float(CONTACT_ROLLING))}
 
 
 def first_rolling_violation(pendulum: str, t, signals, conditions):
