@@ -76,3 +76,22 @@ def convective(geo, q, qd):
 def _along(f, q, qd):
     """d f(q) / dt along q' (complex step)."""
     return np.imag(f(q + 1j * H_CS * qd)) / H_CS
+
+
+def rolling_accelerations(geo, q, qd, modes, contact_forces, slip, slip_rows, rolling_mode):
+    """Solve M q'' + c + A^T lambda = Q, A q'' = -(dA/dt) q' - beta slip for the rolling rows
+    (rollers whose mode is ``rolling_mode``), with the slot geometry's own ``contact_forces``
+    (generalised forces first), ``slip`` and ``slip_rows``: ``(q'', {roller: lambda}, M)``."""
+    m = mass(geo, q)
+    rhs = -convective(geo, q, qd) + contact_forces(geo, q, qd, modes)[0]
+    rolling = [j for j in range(2) if modes[j] == rolling_mode]
+    rows = [slip_rows(geo, q, j) for j in rolling]
+    e = [-_along(lambda z: slip(geo, z, qd, j), q, qd) - geo.beta * slip(geo, q, qd, j) for j in rolling]
+    k = len(rows)
+    kkt = np.zeros((6 + k, 6 + k))
+    kkt[:6, :6] = m
+    for i, row in enumerate(rows):
+        kkt[6 + i, :6] = kkt[:6, 6 + i] = row
+    sol = np.linalg.solve(kkt, np.concatenate([rhs, e]))
+    return sol[:6], dict(zip(rolling, sol[6:])), m
+

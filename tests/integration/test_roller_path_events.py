@@ -27,8 +27,8 @@ from cpva_mbs.contact import roller_events as ev
 from cpva_mbs.contact import roller_events as pe  # the curved-slot kernels' names
 from cpva_mbs.contact.normal import ContactParameters, normal_force
 from cpva_mbs.xmath import PYMATH
-from tests.event_pendulum import (_along, _perp, centre_jacobian, convective, kinetic_energy, mass, positions,
-                                  velocities)
+from tests.event_pendulum import (_along, _perp, centre_jacobian, kinetic_energy, mass, positions,
+                                  rolling_accelerations, velocities)
 
 ROOT = Path(__file__).resolve().parents[2]
 MODEL = ROOT / "models" / "robust_design" / "rp_tautochrone_order1.toml"
@@ -162,18 +162,9 @@ def contact_forces(geo, q, qd, modes):
 
 
 def reference_accelerations(geo, q, qd, modes):
-    m = mass(geo, q)
-    rhs = -convective(geo, q, qd) + contact_forces(geo, q, qd, modes)[0]
-    rolling = [j for j in range(2) if modes[j] == ROLL]
-    rows = [slip_rows(geo, q, j) for j in rolling]
-    e = [-_along(lambda z: slip(geo, z, qd, j), q, qd) - geo.beta * slip(geo, q, qd, j) for j in rolling]
-    k = len(rows)
-    kkt = np.zeros((6 + k, 6 + k))
-    kkt[:6, :6] = m
-    for i, row in enumerate(rows):
-        kkt[6 + i, :6] = kkt[:6, 6 + i] = row
-    sol = np.linalg.solve(kkt, np.concatenate([rhs, e]))
-    return sol[:6], dict(zip(rolling, sol[6:])), m
+    """The rolling rows' KKT solve (:func:`tests.event_pendulum.rolling_accelerations`) with this
+    slot geometry's contact forces and slip."""
+    return rolling_accelerations(geo, q, qd, modes, contact_forces, slip, slip_rows, ROLL)
 
 
 def kernel_accelerations(geo, q, qd, modes, terms=pe.path_pendulum_terms):
