@@ -59,17 +59,24 @@ def _first_caps(result):
             for roller, r in events.rollers.items()}
 
 
-def test_first_end_cap_strike_matches_the_penalty_model(models_dir):
+def test_first_end_cap_strikes_and_attenuation_match_the_penalty_model(models_dir):
     """Saturation (700 rpm, 4 x the paper's torque, the ramp cut to 0.05 s so that the slot ends
-    are reached at 0.08 s): the first strike of each roller on its end cap, from ``auto``
-    (rolling, then the event model) against the penalty model run on its own from t = 0 at the
-    half the event model's step. The
-    approach speed (the travel speed into the cap) within 2 % (measured 0.01 %), and the peak
-    cap force within 2 % (measured 0.44 % and 0.51 % for rollers A and B against the reference
-    at half the step; 0.95 % and 2.2 % at the same step, 0.32 % and 0.06 % at a quarter). The
-    strikes start within one output step of each other."""
-    model = _scenario(models_dir, "saturation", 0.09)
-    model = replace(model, excitation=replace(model.excitation, ramp_time=0.05))
+    are reached at 0.08 s), run to 0.1 s: the first strike of each roller on its end cap, from
+    ``auto`` (rolling, then the event model) against the penalty model run on its own from
+    t = 0 at half the event model's step. The approach speed (the travel speed into the cap)
+    within 2 % (measured 0.01 %), and the peak cap force within 2 % (measured 0.44 % and 0.51 %
+    for rollers A and B against the reference at half the step; 0.95 % and 2.2 % at the same
+    step, 0.32 % and 0.06 % at a quarter). The strikes start within one output step of each
+    other. %Att over the last period (0.014-0.1 s, through both strikes) within 0.3 points
+    (measured 2.884 against 2.849; the reference at a quarter of the step gives 2.887, the
+    event model at twice its steps per contact period 2.816). Past 0.1 s the chatter that
+    follows the strikes decides the swing and neither model is converged to 0.3 points: to
+    0.11 s the reference gives -24.70 at half and -28.19 at a quarter of the step."""
+    end = 0.1
+    model = cm.load_model(models_dir / "contact_events" / "saturation.toml").with_end_time(end)
+    period = 60.0 / model.rotor.speed_rpm  # the excitation's order 1
+    model = replace(model, excitation=replace(model.excitation, ramp_time=0.05),
+                    analysis=replace(model.analysis, steady_from=end - period - 1e-9))
     new = cm.simulate(model, progress=False)
     # the reference at half the step of the event model's stretch: its own default (the
     # period-error budget, 6.6e-5 s at 700 rpm) leaves the 0.15 ms strike to 2-3 steps, and
@@ -85,9 +92,8 @@ def test_first_end_cap_strike_matches_the_penalty_model(models_dir):
         assert a.velocity_m_s == pytest.approx(b.velocity_m_s, rel=0.02)
         assert a.peak_force_n == pytest.approx(b.peak_force_n, rel=0.02)
         assert a.peak_force_n > 5.0 * new.extra[f"{NAME}.{roller}.normal_force"][0]  # a real strike
-    # the event model ran 10x faster than the penalty model over the same stretch
-    events_wall = sum(s["wall_time_s"] for s in new.meta["segments"] if "events" in s["models"].values())
-    assert events_wall > 0
+    base = cm.simulate_baseline(model, cache=False)
+    assert cm.attenuation(new, base).percent == pytest.approx(cm.attenuation(reference, base).percent, abs=0.3)
 
 
 def test_slip_is_handed_over_and_back_like_the_penalty_model(models_dir):
