@@ -2,7 +2,7 @@
 pendula) at 25 frames/s (250 frames, GIF, rotor frame, the default 512 x 640 pixels),
 rendered from the compact result the command line stores.
 
-Target (animation issue): <= 30 s wall on one core. The reference in the same process is
+Target: <= 30 s wall on one core. The reference in the same process is
 the same excerpt at half the frame rate: the wall ratio (25 / 12.5 frames/s, ideal 2) shows
 that the cost is per frame, not a fixed overhead. The load average is printed at the start
 and the end (the other core's load moves the absolute walls). ``--quick``: a 1 s excerpt.

@@ -12,7 +12,7 @@ Ratios: the reference's wall / the new formulation's, and the new formulation's 
 simulated second / the rolling model's (the rolling model of the same file, run until it
 breaks down or ends).
 
-Targets (contact-events issue): each scenario <= 10 x the rolling model's cost; a saturated
+Targets: each scenario <= 10 x the rolling model's cost; a saturated
 point <= 2 s per simulated second; the 40 s roller-slot case <= 10 s. The load average is
 printed at the start and the end (the other core's load moves the absolute walls; compare
 the ratios). Numba compiles the event kernels once per process: a warm-up run comes first.

@@ -1,6 +1,6 @@
 """DMF speed: the nonlinear DMF + point-mass CPVA case over 40 s, and a 50-speed Campbell sweep.
 
-Targets (DMF issue): the 40 s nonlinear case in <= 2 s wall on one core; the Campbell sweep in
+Targets: the 40 s nonlinear case in <= 2 s wall on one core; the Campbell sweep in
 <= 2 s. Step convergence of %Att is shown as for the other morphologies.
 
     python benchmarks/bench_dmf.py [--quick]

@@ -2,7 +2,7 @@
 order-1 absorbers on 12 speeds x 4 loads = 240 steady cases, their 48 baselines shared, from
 an empty cache, on every core of this machine.
 
-Target (operating-range issue): <= 180 s wall on this 2-core machine. Prints the study's wall
+Target: <= 180 s wall on this 2-core machine. Prints the study's wall
 time, the serial reference (the sum of the simulation wall times, i.e. the same work on one
 worker), the speed-up and parallel efficiency = serial / (wall x workers), and the map's
 summary per design.

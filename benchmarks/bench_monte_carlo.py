@@ -3,7 +3,7 @@
 its own slot radius, roller wear, mass, inertia and angular position; rolling contact model,
 10 s runs. From an empty cache, on every core of this machine.
 
-Target (robust-design issue): <= 300 s wall on this 2-core machine for the 200 samples. Prints
+Target: <= 300 s wall on this 2-core machine for the 200 samples. Prints
 the study's wall time, the serial reference (the sum of the simulation wall times, i.e. the same
 work on one worker), the speed-up and parallel efficiency = serial / (wall x workers), and the
 report's distribution, yield and sensitivity ranking.

@@ -1,6 +1,6 @@
 """Point-mass CPVA speed and step convergence on the paper's cases.
 
-Targets (issue: package foundation): the order-1 PM case, 40 s simulated, in <= 1 s wall on
+Targets: the order-1 PM case, 40 s simulated, in <= 1 s wall on
 one core, >= 50x faster than SciPy solve_ivp (DOP853, rtol 1e-9) of the same equations timed
 in this script; halving the step changes %Att by < 0.3 points.
 

@@ -1,7 +1,7 @@
 """Run-up speed: the convergent CS order-1 absorber (rolling contact) driven 700 -> 1500 rpm,
 30 s simulated (models/operating_range/cs_conv_order1_run_up.toml).
 
-Target (operating-range issue): the 30 s CS run-up in <= 10 s wall on one core. The
+Target: the 30 s CS run-up in <= 10 s wall on one core. The
 reference run in the same process is the same model at constant speed (``run_up`` removed,
 the rotor free at the start speed) for the same time at the same step: their ratio is the
 cost of the speed-driving coupling and of a step count that is the same by construction.

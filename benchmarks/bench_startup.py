@@ -1,6 +1,6 @@
 """Start-up speed: the paper's 9-inertia DMF driveline, 5 s from rest to idle.
 
-Target (start-up issue): one 5 s start-up in <= 10 s wall on one core. The reference run in
+Target: one 5 s start-up in <= 10 s wall on one core. The reference run in
 the same process is the same model at half the step (the ratio shows the cost per step is
 what it should be, and the metrics' change shows the step is converged).
 

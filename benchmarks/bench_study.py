@@ -1,7 +1,7 @@
 """The paper's 15-case study (models/cirelli_morphologies/study_15_cases.toml), baselines
 included, from an empty cache, on every core of this machine.
 
-Target (roller-slot issue): <= 20 s wall on this 2-core machine (default contact_model "auto"). Prints each case's solver time, the
+Target: <= 20 s wall on this 2-core machine (default contact_model "auto"). Prints each case's solver time, the
 study's wall time, the serial reference (the sum of the simulation times, i.e. the same work
 on one worker) and the parallel efficiency = serial / (wall x workers).
 

@@ -1,6 +1,6 @@
 """Trapezoidal (T) CPVA speed and step convergence on the paper's cases.
 
-Targets (issue: trapezoidal morphology): a 40 s T paper case in <= 2 s wall on one core;
+Targets: a 40 s T paper case in <= 2 s wall on one core;
 halving the step changes %Att by < 0.3 points. For scale, the same convergent order-1 case is
 also run as the independent redundant constrained model of the test suite
 (tests/reference/t_constraint_model.py: open chain + distance constraint, generalized-alpha,
@@ -22,7 +22,7 @@ from tests.reference.t_constraint_model import TPendulum, simulate_constraint_mo
 
 CASES = ("t_conv_order1", "t_conv_order2", "t_dive_order1", "t_dive_order2", "t_conv_orders12", "t_dive_orders12")
 TARGET_WALL = 2.0  # s, for a 40 s T paper case
-TARGET_WALL_CASE = {"t_conv_order2": 1.0, "t_dive_order2": 1.0}  # s: the order-2 cases (roller-slot issue)
+TARGET_WALL_CASE = {"t_conv_order2": 1.0, "t_dive_order2": 1.0}  # s: the order-2 cases
 TARGET_DELTA = 0.3  # %Att points when the step is halved
 
 

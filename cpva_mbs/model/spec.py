@@ -185,7 +185,7 @@ class Excitation:
         if self.table is None:
             table["amplitudes"] = list(self.amplitudes)
         table.update({"phases": list(self.phases), "ramp_time": self.ramp_time})
-        # written only when not the default: older files and hashes stay as they were
+        # written only when not the default, so that a file without the field reads and hashes the same
         if self.reference != "time":
             table["reference"] = self.reference
         if self.load != 1.0:

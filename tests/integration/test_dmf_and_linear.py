@@ -75,7 +75,7 @@ def test_exudyn_linearisation_matches_analytic(models_dir, path):
 def test_small_amplitude_dmf_cpva_simulation_matches_linear_forced_response():
     """DMF + damped, detuned point-mass CPVA, small order-2 torque: the simulated steady
     secondary and primary acceleration amplitudes at order 2 equal the linear forced response
-    within 2 % (the issue's tolerance; the nonlinearity at 1e-3 rad swing is ~1e-6 and both
+    within 2 % (the nonlinearity at 1e-3 rad swing is ~1e-6 and both
     transients decay by exp(-6) before the window)."""
     omega = 300 * math.pi / 30
     n, zeta = 2.3, 0.05

@@ -35,7 +35,7 @@ def test_linear_regime_matches_closed_form():
     """Small torque, detuned and damped pendula: steady rotor acceleration at the excitation
     order equals docs/theory.md §2's closed form T/|J + J_a (n^2 + 2i z n v)/(n^2 - v^2 + 2i z n v)|.
 
-    1 % tolerance (the issue's): the residual nonlinearity at a 2e-3 rad swing is ~1e-6, the
+    1 % tolerance: the residual nonlinearity at a 2e-3 rad swing is ~1e-6, the
     free transient has decayed by exp(-zeta n Omega t) < 1e-20 by the window, and RK4's
     amplitude error at ~60 steps per period is < 1e-5.
     """

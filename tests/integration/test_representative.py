@@ -53,7 +53,7 @@ def test_representative_gives_the_attenuation_of_all_pendula(name):
     swing = run_each.swing
     assert np.ptp(swing[:, 0]) > 0.05 and np.abs(swing - swing[:, :1]).max() < 1e-9
     # same physics, different assembly: round-off and, for the CS tree, the tabulated mass
-    # matrix (< 1e-8 relative) are left; 1e-6 points (the bound)
+    # matrix (< 1e-8 relative) are left; 1e-6 points bounds both
     assert p_one == pytest.approx(p_each, abs=1e-6)
     assert 80.0 < p_one < 100.0  # a real attenuation, not 0 = 0
 

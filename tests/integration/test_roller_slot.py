@@ -63,7 +63,7 @@ def test_rolling_pendulum_order_is_the_predicted_roller_inertia_shift(cs_model):
     """Free small oscillation at constant speed (penalty contact): the measured order equals
     the independent prediction with rolling rollers (roller translation at A and B, spin
     (l'/r) x link rate, roller centrifugal potential; tests/reference/four_bar.py) within
-    0.5 % (the issue's criterion: the penalty model adds the contacts' compliance), and
+    0.5 % (the penalty model adds the contacts' compliance), and
     differs from the trapezoidal order without rollers by more than that (the effect is
     real)."""
     (group,) = cs_model.absorbers
@@ -180,7 +180,7 @@ def test_penetration_beyond_the_bound_fails_clearly_and_keeps_the_result(cs_mode
 
 
 def test_paper_convergent_order1_attenuates_order1(cs_model, record_property):
-    """The issue's criterion: order-1 rotor acceleration attenuated >= 85 %. The penalty model
+    """The design criterion: order-1 rotor acceleration attenuated >= 85 %. The penalty model
     at 5e-4 s (10x its converged default; the order-wise value moves < 0.2 points between the
     two, docs/dev/roller-slot-study.md §7): the step convergence itself is the validation
     test's (tests/validation/test_rolling_vs_penalty.py)."""

@@ -96,7 +96,8 @@ def test_free_vibration_order_matches_table2(name, record_property):
     released at beta = 2e-3 rad, 40 periods, step = half the default (48 per period).
 
     Tolerances:
-    * Table 2 (4 digits): 0.05 % (the issue's criterion).
+    * Table 2 (4 digits): 0.05 %, a unit of the table's last digit (0.01 % at 0.9987, 0.05 % at
+      1.998).
     * vs the exact order at this amplitude (the independent period integral of
       tests/reference/four_bar.py between beta0 and the turning point of equal energy, ~1e-11):
       3e-8. Measured residual 1e-9 to 8e-9: halving the step again moves the result by
@@ -174,7 +175,7 @@ def test_small_amplitude_forced_response_matches_linear_theory(record_property):
     row, m_G and I_G shared by the pair as in the model files), excited at order 1 with
     0.05 N m, damped to zeta = 0.05 on beta; 20 s, window 10-20 s.
 
-    Tolerance 1 % (the issue's): the swing is ~2e-4 rad, so the nonlinear terms are ~1e-7
+    Tolerance 1 %: the swing is ~2e-4 rad, so the nonlinear terms are ~1e-7
     relative; the free transient decays as exp(-zeta n Omega t) < 1e-19 by the window; RK67
     at 48 steps per excitation period is far below 1e-4 (measured agreement with the T's own
     linearisation: 1.3e-6).

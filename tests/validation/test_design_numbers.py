@@ -48,7 +48,7 @@ def _half_unit(printed: str) -> float:
 # --------------------------------------------------------------------------------------------
 # README: "0.99869 / 1.9980 (convergent), 0.99795 / 1.9977 (divergent) ... Without I_G:
 # 1.0000 / 2.0001". Without I_G the divergent order-2 row gives 1.9999, not 2.0001 (the
-# README's pair is the convergent rows'; reported in the issue).
+# README's pair is the convergent rows').
 T_ORDERS = {  # model file: (with I_G, without I_G), as printed
     "t_conv_order1": ("0.99869", "1.0000"),
     "t_conv_order2": ("1.9980", "2.0001"),

@@ -64,7 +64,7 @@ def _window(base_order=1.0, end=40.0, start=20.0):
 @pytest.mark.parametrize("name", CASES)
 def test_paper_pm_case_regression_and_criteria(pm_runs, name, record_property):
     """%Att and order-wise values of the README's PM rows (regression); every excited order
-    attenuated >= 95 % (the issue's criterion: only the amplitude detuning ~Phi^2/16 = 5e-4 at
+    attenuated >= 95 % (only the amplitude detuning ~Phi^2/16 = 5e-4 at
     0.09 rad leaves a residual); the bare rotor T_nu / J (rigid body, exact after the ramp;
     1e-4 relative for the spectrum's spline resampling, measured 4e-6)."""
     model, run, att = pm_runs[name]

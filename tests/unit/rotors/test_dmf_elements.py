@@ -55,7 +55,7 @@ def test_stage_level_blends_between_stage_values():
 def test_hysteresis_loop_dissipates_4_T_amplitude_per_cycle():
     """Slow sinusoidal relative rotation of amplitude X: the play element's loop encloses
     4 T_h (X - w) (parallelogram); with w = 1e-3 rad and X = 0.2 rad that is 4 T_h X within
-    0.5 %, inside the issue's 1 %. The loop integral is computed independently here."""
+    0.5 %, asserted to 1 %. The loop integral is computed independently here."""
     level, width, amplitude = 20.0, 1e-3, 0.2
     t = np.linspace(0.0, 3.0, 300001)  # three cycles, 1e5 samples per cycle
     x = amplitude * np.sin(2 * np.pi * t)
