@@ -11,7 +11,15 @@ Typical use::
     base = cm.simulate_baseline(model)
     att = cm.attenuation(run, base)
     print(att.percent); att.plot()
+
+The package logs to ``logging.getLogger("cpva_mbs")`` (its modules to its children), with a
+:class:`logging.NullHandler` only: an application shows the records by configuring logging
+(``logging.basicConfig(level=logging.INFO)``), the command line by ``-v``.
 """
+import logging as _logging
+
+_logging.getLogger(__name__).addHandler(_logging.NullHandler())
+
 from cpva_mbs.version import __version__  # noqa: E402,F401
 
 from cpva_mbs.errors import CpvaError, LimitError, ModelError, SimulationError, SimulationInterrupted  # noqa: E402
