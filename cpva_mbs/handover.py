@@ -25,12 +25,15 @@ step and wall time.
 from __future__ import annotations
 
 import dataclasses
+import logging
 import math
 import numpy as np
 
 from cpva_mbs.errors import ModelError
 from cpva_mbs.exudyn_adapter import RawSolution, evaluate_diagnostics, solve
 from cpva_mbs.stepping import default_step, model_solver
+
+logger = logging.getLogger(__name__)
 
 HANDBACK_DWELL = 0.005
 """s for which every roller of a group must satisfy its rolling conditions before the group
@@ -192,6 +195,8 @@ def run_hybrid(model, *, end_time: float, step: float | None, progress=None):
             handovers.append({"time_s": t_now, "group": labels[g], "pendulum": violation.get("pendulum"),
                               "roller": violation.get("roller"), "from": "rolling", "to": target,
                               "condition": violation.get("condition"), "reason": violation.get("message")})
+            logger.info("%s: hand-over at %.6g s from rolling to %s: %s", labels[g], t_now, target,
+                        violation.get("message") or violation.get("condition"))
             continue
         stop = raw.info.get("monitor_stop")
         if stop is not None:
@@ -214,6 +219,7 @@ def run_hybrid(model, *, end_time: float, step: float | None, progress=None):
                 handovers.append({"time_s": t_now, "group": labels[g], "pendulum": None, "roller": None,
                                   "from": source, "to": "rolling", "condition": "rolling_holds",
                                   "reason": stop["reason"]})
+                logger.info("%s: hand-back at %.6g s from %s to rolling: %s", labels[g], t_now, source, stop["reason"])
             chunk = FIRST_CHUNK
         else:
             chunk *= 2.0

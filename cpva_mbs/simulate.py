@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import datetime as _dt
 import json
+import logging
 import math
 import os
 import sys
@@ -21,6 +22,9 @@ from cpva_mbs.options import BASELINES
 from cpva_mbs.results import Result
 from cpva_mbs.stepping import (DEFAULT_SOLVER, STEPS_PER_PERIOD, default_band_max_order,  # noqa: F401 (public)
                                default_step, model_solver)
+
+logger = logging.getLogger(__name__)
+
 
 def history_key(model: Model, full_history: bool = False) -> str | None:
     """The part of a stored result's cache key that says how it was sampled: ``None`` for a
@@ -99,6 +103,7 @@ def simulate(
         result.meta["handovers"] = []
     if not full_history:
         result = result.compact()
+        logger.debug("%s: compact result, %d of %d samples", model.meta.title, len(result.time), len(raw.time))
     if not raw.ok:
         if failed_result_path is not None:
             result.save(failed_result_path)
@@ -132,6 +137,14 @@ def _simulate_once(model: Model, *, end_time, step, solver, progress, hybrid: bo
             RuntimeWarning,
             stacklevel=3,
         )
+    where = f" ({model.path})" if model.path else ""
+    if hybrid:
+        logger.info("%s%s: simulating to %g s, contact models handing over (step and solver per segment)",
+                    model.meta.title, where, end_time)
+    else:
+        logger.info("%s%s: simulating to %g s, step %g s, solver %s", model.meta.title, where, end_time, step, solver)
+        logger.debug("%s: %.1f steps per period of order %g, output step %s", model.meta.title, resolve,
+                     model.highest_order(), "every step" if output_step is None else f"{output_step:g} s")
     bar = None
     show = progress if progress is not None else sys.stderr.isatty()
     if show:
@@ -174,6 +187,9 @@ def _simulate_once(model: Model, *, end_time, step, solver, progress, hybrid: bo
     ]
     if log is not None:
         _hybrid_meta(result, model, ran, log)
+    logger.info("%s: %s at %g s after %.3f s wall time, %d output samples", model.meta.title,
+                "complete" if raw.ok else f"failed ({raw.message})", float(raw.time[-1]) if len(raw.time) else 0.0,
+                result.wall_time, len(raw.time))
     return result, raw
 
 
@@ -246,7 +262,9 @@ def simulate_baseline(
         if hit is not None:
             hit = hit if full_history else hit.compact()  # a stored full history (format version 1)
             hit.meta["cached"] = True
+            logger.info("%s: baseline (%s) from the cache %s", model.meta.title, kind, store.path(key))
             return hit
+        logger.debug("%s: baseline (%s) not in the cache %s", model.meta.title, kind, store.path(key))
     result = simulate(base, end_time=end_time, step=step, solver=solver, progress=progress, full_history=full_history)
     result.meta["baseline_kind"] = kind
     if store is not None:

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import logging
 import os
 import sys
 import warnings
@@ -41,7 +42,10 @@ class _Parser(argparse.ArgumentParser):
 def _parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="cpva-mbs", description="Simulate and design centrifugal pendulum vibration absorbers.")
     parser.add_argument("--version", action="version", version=_version())
-    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
+    parser.add_argument("-v", "--verbose", action="count", default=0,
+                        help="log what runs on stderr: -v the steps (model, step, solver, wall time, hand-overs, "
+                             "study start and end), -vv also the details")
+    sub = parser.add_subparsers(dest="command", parser_class=_Parser)
     for module in COMMANDS.values():
         module.add_parser(sub)
     return parser
@@ -77,10 +81,51 @@ def _show_warning(message, category, filename, lineno, file=None, line=None) -> 
     print(f"cpva-mbs: warning: {message}", file=sys.stderr)
 
 
+LOG_FORMAT = "cpva-mbs: %(levelname)s %(name)s: %(message)s"
+"""The stderr line of one log record under ``-v``."""
+
+
+def log_level(verbosity: int) -> int | None:
+    """The level of the package logger for ``verbosity`` ``-v`` flags: None for none (the
+    logger left as it is: nothing below a warning shows), :data:`logging.INFO` for one,
+    :data:`logging.DEBUG` for two or more."""
+    if verbosity <= 0:
+        return None
+    return logging.INFO if verbosity == 1 else logging.DEBUG
+
+
+@contextlib.contextmanager
+def _log_to_stderr(verbosity: int) -> Iterator[None]:
+    """``-v``/``-vv``: the package logger (``"cpva_mbs"``) writes to stderr at
+    :func:`log_level` for this command, then has its handler and level back."""
+    level = log_level(verbosity)
+    if level is None:
+        yield
+        return
+    logger = logging.getLogger("cpva_mbs")
+    handler = logging.StreamHandler(sys.stderr)
+    handler.setFormatter(logging.Formatter(LOG_FORMAT))
+    before = logger.level
+    logger.addHandler(handler)
+    logger.setLevel(level)
+    try:
+        yield
+    finally:
+        logger.removeHandler(handler)
+        logger.setLevel(before)
+
+
 def main(argv: list[str] | None = None) -> int:
-    """Run ``cpva-mbs`` with ``argv`` (default: the process's arguments); returns the exit code."""
-    args = _parser().parse_args(argv)
-    with _limits_env(bool(getattr(args, "no_limits", False))), warnings.catch_warnings():
+    """Run ``cpva-mbs`` with ``argv`` (default: the process's arguments); returns the exit code.
+
+    Without a subcommand it prints the help on stdout and returns 0."""
+    parser = _parser()
+    args = parser.parse_args(argv)
+    if args.command is None:
+        parser.print_help(sys.stdout)
+        return int(ExitCode.OK)
+    with (_log_to_stderr(args.verbose), _limits_env(bool(getattr(args, "no_limits", False))),
+          warnings.catch_warnings()):
         warnings.showwarning = _show_warning
         return int(_dispatch(args))
 

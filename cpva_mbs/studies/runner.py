@@ -49,6 +49,7 @@ from __future__ import annotations
 import collections
 import concurrent.futures as cf
 import json
+import logging
 import multiprocessing as mp
 import multiprocessing.connection as mp_connection
 import os
@@ -67,6 +68,8 @@ from cpva_mbs.errors import CpvaError, ModelError
 from cpva_mbs.fileio import sweep_stale_tmp, write_json
 from cpva_mbs.model.spec import Model
 from cpva_mbs.studies.spec import SATURATING_CONDITIONS, Study, StudyCase, check_case_names, slug
+
+logger = logging.getLogger(__name__)
 
 MAX_WORKERS = 256
 """Most worker processes a study may ask for (``--workers``); more is refused as bad input.
@@ -770,8 +773,14 @@ def run_study(
     """
     check_workers(workers)
     check_case_names(study.cases, source=study.path)
+    logger.info("study %s%s: %d cases to %s, %s executor", study.name, f" ({study.path})" if study.path else "",
+                len(study.cases), out, executor)
     with sigterm_as_interrupt():
-        return _run_study(study, Path(out), workers, executor, scheduler, cache_dir, progress, log, full_history)
+        run = _run_study(study, Path(out), workers, executor, scheduler, cache_dir, progress, log, full_history)
+    logger.info("study %s: %d cases, %d failed, %d saturated, %d simulations on %d workers in %.1f s wall time",
+                study.name, len(run.summaries), len(run.failed), len(run.saturated), run.simulated, run.workers,
+                run.wall_time_s)
+    return run
 
 
 def _run_study(study: Study, out: Path, workers: int | None, executor: str, scheduler: str | None,
