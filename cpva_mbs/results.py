@@ -47,11 +47,15 @@ import json
 import math
 from dataclasses import dataclass, field, replace
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from cpva_mbs.fileio import atomic_savez, json_default
 from cpva_mbs.signals import base_order, follows_angle, line_spectrum, steady_window
+
+if TYPE_CHECKING:
+    import pandas
 
 FORMAT_VERSION = 2
 """2: compact histories (``meta["history"]``), an optional ``extra_time``; version-1 files
@@ -216,6 +220,59 @@ class Result:
     def diagnostics_time(self) -> np.ndarray:
         """Sample times of :attr:`extra`, s (:attr:`extra_time`, else :attr:`time`)."""
         return self.time if self.extra_time is None else self.extra_time
+
+    # -- export ----------------------------------------------------------------------------
+    def to_pandas(self) -> pandas.DataFrame:
+        """The time histories as a :class:`pandas.DataFrame` indexed by time (``time_s``, s).
+
+        Columns, each named with its unit:
+
+        - ``rotor_angle_rad``, ``rotor_speed_rad_s``, ``rotor_acceleration_rad_s2``: the
+          absorbers' carrier (rad, rad/s, rad/s^2);
+        - per pendulum (:attr:`pendulum_labels`) ``<label>.swing_<unit>`` and
+          ``<label>.swing_rate_<unit>_s``, in the unit its swing channel declares
+          (``channels[label]["unit"]``, e.g. ``rad``); a compact result stores no swing rate, so
+          it has none;
+        - every diagnostic of :attr:`extra` sampled at :attr:`time` under its own name, in SI
+          units (a full result; a compact one keeps its diagnostics on their own axis,
+          :attr:`extra_time`, and has none).
+
+        The values are copies of the result's arrays. pandas is an optional dependency
+        (``pip install pandas``).
+
+        Raises
+        ------
+        ImportError
+            When pandas is not installed.
+        """
+        try:
+            import pandas as pd
+        except ImportError:
+            raise ImportError("Result.to_pandas() needs pandas, which is not installed: pip install pandas "
+                              "(or pip install 'cpva_mbs[pandas]')") from None
+        columns: dict[str, np.ndarray] = {}
+        if "rotor" in self.channels:
+            for name, derivative in (("rotor_angle_rad", 0), ("rotor_speed_rad_s", 1),
+                                     ("rotor_acceleration_rad_s2", 2)):
+                if self._stores("rotor", derivative):
+                    columns[name] = self.channel("rotor", derivative)
+        for label in self.pendulum_labels:
+            unit = self.channels[label].get("unit") or "rad"
+            columns[f"{label}.swing_{unit}"] = self.channel(label, 0)
+            if self._stores(label, 1):
+                columns[f"{label}.swing_rate_{unit}_s"] = self.channel(label, 1)
+        n = len(self.time)
+        if self.extra_time is None or np.array_equal(self.extra_time, self.time):
+            for name, values in self.extra.items():
+                values = np.asarray(values)
+                if values.ndim == 1 and len(values) == n and name not in columns:
+                    columns[name] = values
+        return pd.DataFrame(columns, index=pd.Index(np.array(self.time, dtype=float), name="time_s"), copy=True)
+
+    def _stores(self, name: str, derivative: int) -> bool:
+        """Whether channel ``name``'s ``derivative`` (0 value, 1 rate, 2 acceleration) is stored."""
+        stored = self.channels[name].get("derivatives")
+        return stored is None or derivative in stored
 
     # -- compaction ------------------------------------------------------------------------
     def compact(self, *, samples_per_top_order: int = SAMPLES_PER_TOP_ORDER) -> "Result":
