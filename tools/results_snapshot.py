@@ -3,8 +3,9 @@
     python tools/results_snapshot.py --out before.json             # all shipped models
     python tools/results_snapshot.py --compare before.json         # again, and compare
 
-Rigid-rotor and DMF models: %Att, the order-wise attenuation and the largest swing (the
-model's own defaults: end time, step, solver, baseline). Driveline models: the start-up's
+Rigid-rotor and DMF models: %Att, the order-wise attenuation and the largest and final swing
+(the model's own defaults: end time, step, solver, baseline); a run-up or a transient-only
+model (no periodic excitation): the swings and the final speed. Driveline start-ups: the
 phase metrics (max DMF angle, speed fluctuations, order accelerations, gamma). Study and
 sweep files are skipped (they vary these models). ``--compare`` exits 1 if any value differs
 by more than ``--tol`` (relative to max(1, |value|); default 1e-9).
@@ -45,7 +46,7 @@ def snapshot(path: Path, end_time: float | None = None) -> dict[str, float]:
         model = replace(model, analysis=replace(model.analysis, steady_from=0.75 * end_time))
     from cpva_mbs.rotors import DrivelineRotor
 
-    if isinstance(model.rotor, DrivelineRotor):
+    if isinstance(model.rotor, DrivelineRotor) and model.run_up is None:  # a start-up
         from cpva_mbs.startup import simulate_startup
 
         _, report = simulate_startup(model, progress=False)
@@ -56,8 +57,13 @@ def snapshot(path: Path, end_time: float | None = None) -> dict[str, float]:
             values[f"paper.{key}"] = float(value)
         return values
     run = cm.simulate(model, progress=False)
+    values = {"max_swing_rad": float(abs(run.swing).max()), "final_swing_rad": float(run.swing[-1].sum())}
+    if not run.meta.get("excitation_orders") or model.run_up is not None:
+        # a transient only (a tip-in, a reversal) has no %Att; a run-up's mean speed moves
+        values["final_speed_rad_s"] = float(run.rotor_speed[-1])
+        return values
     att = cm.attenuation(run, cm.simulate_baseline(model, progress=False))
-    values = {"attenuation_percent": float(att.percent), "max_swing_rad": float(abs(run.swing).max())}
+    values["attenuation_percent"] = float(att.percent)
     for o in att.orders:
         values[f"orderwise_{o.order:g}_percent"] = float(o.percent)
     return values
