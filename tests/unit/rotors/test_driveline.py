@@ -239,7 +239,8 @@ BAD = [  # (edited field, value, field the error names, words of the message)
 ]
 
 
-@pytest.mark.parametrize("edited, value, field, words", BAD, ids=[f"{b[0]}={b[1]!r}"[:60] for b in BAD])
+@pytest.mark.parametrize("edited, value, field, words", BAD,
+                         ids=[f"{b[0]}={'<deleted>' if b[1] is DELETE else repr(b[1])}"[:60] for b in BAD])
 def test_each_bad_field_is_refused_naming_it(edited, value, field, words):
     with pytest.raises(ModelError) as info:
         _rotor({edited: value})
