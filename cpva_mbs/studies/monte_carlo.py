@@ -92,6 +92,7 @@ class Tolerance:
         u = rng.uniform(0.0, 1.0, shape)
         if self.sd == 0.0:
             return np.full(shape, self.mean)
+        # not scipy's truncnorm.ppf: it agrees only to 2e-15 sd, so every seed's samples and cached runs would change
         dist = NormalDist()
         a, b = dist.cdf((low - self.mean) / self.sd), dist.cdf((high - self.mean) / self.sd)
         p = a + u * (b - a)

@@ -8,6 +8,7 @@ from __future__ import annotations
 import base64
 import csv
 import datetime as _dt
+import functools
 import html
 import io
 import math
@@ -15,6 +16,7 @@ import os
 from dataclasses import dataclass
 from pathlib import Path
 
+import jinja2
 import numpy as np
 
 from cpva_mbs.version import __version__
@@ -912,28 +914,17 @@ def _markdown(blocks: list[tuple], out: Path) -> str:
 
 
 def _html(blocks: list[tuple], title: str) -> str:
-    parts = [
-        "<!DOCTYPE html><html><head><meta charset='utf-8'>",
-        f"<title>{html.escape(title)}</title>",
-        "<style>body{font-family:sans-serif;max-width:1100px;margin:2em auto;line-height:1.4}"
-        "table{border-collapse:collapse;font-size:0.9em}td,th{border:1px solid #bbb;padding:3px 7px;text-align:right}"
-        "th{background:#eee}td:first-child,td:nth-child(2){text-align:left}img{max-width:100%}</style></head><body>",
-    ]
-    for b in blocks:
-        kind = b[0]
-        if kind in ("h1", "h2", "h3"):
-            parts.append(f"<{kind}>{html.escape(b[1])}</{kind}>")
-        elif kind == "p" and b[1]:
-            parts.append(f"<p>{html.escape(b[1])}</p>")
-        elif kind == "list":
-            parts.append("<ul>" + "".join(f"<li>{html.escape(i)}</li>" for i in b[1]) + "</ul>")
-        elif kind == "table":
-            head = "".join(f"<th>{html.escape(h)}</th>" for h in b[1])
-            body = "".join("<tr>" + "".join(f"<td>{html.escape(str(c))}</td>" for c in row) + "</tr>" for row in b[2])
-            parts.append(f"<table><tr>{head}</tr>{body}</table>")
-        elif kind == "img":
-            data = base64.b64encode(Path(b[1]).read_bytes()).decode("ascii")
-            parts.append(f"<figure><img src='data:image/png;base64,{data}' alt='{html.escape(b[2])}'>"
-                         f"<figcaption>{html.escape(b[2])}</figcaption></figure>")
-    parts.append("</body></html>")
-    return "\n".join(parts)
+    """The report's blocks as one HTML page (``templates/report.html.j2``), the figures
+    embedded as base64 PNG."""
+    embedded = [("img", base64.b64encode(Path(b[1]).read_bytes()).decode("ascii"), b[2]) if b[0] == "img" else b
+                for b in blocks]
+    return _templates().get_template("report.html.j2").render(blocks=embedded, title=title)
+
+
+@functools.cache
+def _templates() -> jinja2.Environment:
+    """The package's report templates; every value a template writes goes through
+    :func:`html.escape` (``finalize``), so a template holds no unescaped text."""
+    return jinja2.Environment(loader=jinja2.PackageLoader("cpva_mbs.studies", "templates"), autoescape=False,
+                              finalize=lambda value: html.escape(str(value)), trim_blocks=True, lstrip_blocks=True,
+                              undefined=jinja2.StrictUndefined)

@@ -1,5 +1,8 @@
 """How does a slot leave the program? Outlines as SVG and DXF R12 drawings (mm), written
 atomically, and a Matplotlib drawing handed off to :func:`cpva_mbs.plots.design.plot_slots`.
+
+Both are plain text written here, not by ezdxf: ezdxf leaves ``$INSUNITS`` out of an R12 file
+(its R2000 file is 3.4 times the size) and writes no SVG, and it reads these DXF files in mm.
 """
 from __future__ import annotations
 
