@@ -20,13 +20,13 @@ def test_import_contracts_are_kept():
 
 
 def test_a_violation_is_caught(tmp_path):
-    """The check can fail: a copy of the package whose results module imports the CLI breaks
+    """The check can fail: a copy of the package whose results package imports the CLI breaks
     the layers contract."""
     import shutil
 
     shutil.copytree(ROOT / "cpva_mbs", tmp_path / "cpva_mbs", ignore=shutil.ignore_patterns("__pycache__"))
     shutil.copy(ROOT / "pyproject.toml", tmp_path / "pyproject.toml")
-    results = tmp_path / "cpva_mbs" / "results.py"
+    results = tmp_path / "cpva_mbs" / "results" / "result.py"
     results.write_text(results.read_text() + "\n\ndef _bad():\n    from cpva_mbs.cli import main  # noqa\n")
     proc = subprocess.run([sys.executable, "-c", RUN], cwd=tmp_path, capture_output=True, text=True, timeout=300,
                           env={"PYTHONPATH": str(tmp_path), "PATH": "/usr/bin:/bin"})

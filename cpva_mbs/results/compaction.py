@@ -1,9 +1,5 @@
-"""Simulation results: arrays plus metadata, saved atomically to ``.npz`` and reloaded.
-
-A result is *full* (every solver output step of every coordinate, as :func:`cpva_mbs.simulate`
-returns it) or *compact* (:meth:`Result.compact`: what the attenuation analysis and the
-figures need, a few percent of the size). What the command line, the studies and the
-baseline cache store is compact unless a full history is asked for (``--full-history``).
+"""Compaction: the compact form of a full result (:meth:`cpva_mbs.results.Result.compact`),
+what the attenuation analysis and the figures need, a few percent of the size.
 
 A compact result holds one column per channel (``coordinate_names`` are then the channel
 names):
@@ -43,25 +39,16 @@ Channels not stored (a swing's rate and acceleration) raise a clear error when a
 """
 from __future__ import annotations
 
-import json
 import math
-from dataclasses import dataclass, field, replace
-from pathlib import Path
+from dataclasses import replace
 from typing import TYPE_CHECKING
 
 import numpy as np
 
-from cpva_mbs.fileio import atomic_savez, json_default
 from cpva_mbs.signals import base_order, follows_angle, line_spectrum, steady_window
 
 if TYPE_CHECKING:
-    import pandas
-
-FORMAT_VERSION = 2
-"""2: compact histories (``meta["history"]``), an optional ``extra_time``; version-1 files
-(full histories only) load too."""
-
-READABLE_VERSIONS = (1, 2)
+    from cpva_mbs.results.result import Result
 
 SAMPLES_PER_TOP_ORDER = 8
 """Samples per period of the analysis band's highest order inside the steady window of a
@@ -93,308 +80,21 @@ relative to the largest line, that :meth:`Result.compact` accepts (otherwise the
 is kept)."""
 
 
-@dataclass
-class Result:
-    """Time histories of one simulation (SI units).
+def compact_result(result: Result, *, samples_per_top_order: int = SAMPLES_PER_TOP_ORDER) -> Result:
+    """The compact form of ``result`` (see the module docstring); ``result`` itself if it is
+    compact already, too short, or if its spectrum could not be kept exact (then
+    ``meta["history"]["compact_refused"]`` says why).
 
-    Attributes
+    Parameters
     ----------
-    time : ndarray, shape (n,)
-        s.
-    q, q_t, q_tt : ndarray, shape (n, m)
-        Tree coordinates (rad or m), their rates and accelerations. In a compact result one
-        column per channel (NaN where a derivative is not stored).
-    coordinate_names : list of str
-        Name of each coordinate (the tree link it moves); in a compact result the channel
-        names (``meta["history"]["coordinates"]`` keeps the tree's).
-    channels : dict
-        Named outputs: ``{name: {"terms": [[index, coefficient], ...], "unit": str}}``; an
-        output is ``sum(coefficient * q[:, index])`` (and likewise for rates/accelerations).
-        A compact result lists the derivatives it stores (``"derivatives": [0, 1, 2]``).
-    roles : dict
-        Channel names per role, e.g. ``{"swing": ["point_mass[0].0", ...]}``.
-    extra : dict of ndarray
-        Morphology diagnostics (e.g. contact forces), by name, sampled at ``extra_time``.
-    meta : dict
-        ``status`` (``"complete"`` or ``"failed"``), ``message``, ``wall_time_s``, ``solver``,
-        ``step``, ``model`` (the model's fields), ``model_path``, ``title``, versions;
-        ``history`` (``{"kind": "full"}``, or for a compact result how it was sampled).
-    extra_time : ndarray or None
-        Sample times of ``extra`` (s) when they are not ``time``: in a compact result two per
-        block, the block's first and last raw sample time, holding the block's minimum and
-        maximum in the order they occurred.
+    result : Result
+        A full result (SI units).
+    samples_per_top_order : int
+        Samples per period of the band's highest order inside the steady window.
     """
-
-    time: np.ndarray
-    q: np.ndarray
-    q_t: np.ndarray
-    q_tt: np.ndarray
-    coordinate_names: list[str]
-    channels: dict
-    roles: dict
-    meta: dict
-    extra: dict = field(default_factory=dict)
-    extra_time: np.ndarray | None = None
-
-    # -- channels ------------------------------------------------------------------------
-    def channel(self, name: str, derivative: int = 0) -> np.ndarray:
-        """Output ``name``: its value (``derivative=0``), rate (1) or acceleration (2)."""
-        try:
-            spec = self.channels[name]
-        except KeyError:
-            raise KeyError(f"no channel {name!r}; available: {sorted(self.channels)}") from None
-        stored = spec.get("derivatives")
-        if stored is not None and derivative not in stored:
-            what = ("value", "rate", "acceleration")[derivative]
-            raise ValueError(f"channel {name!r}: its {what} is not stored in this compact result (stored: "
-                             f"{', '.join(('value', 'rate', 'acceleration')[d] for d in stored)}); "
-                             "simulate with full_history=True (--full-history) to keep it")
-        source = (self.q, self.q_t, self.q_tt)[derivative]
-        out = np.zeros(len(self.time))
-        for index, coefficient in spec["terms"]:
-            out = out + coefficient * source[:, int(index)]
-        return out
-
-    @property
-    def rotor_angle(self) -> np.ndarray:
-        """Absolute angle of the absorbers' carrier, rad."""
-        return self.channel("rotor", 0)
-
-    @property
-    def rotor_speed(self) -> np.ndarray:
-        """rad/s."""
-        return self.channel("rotor", 1)
-
-    @property
-    def rotor_acceleration(self) -> np.ndarray:
-        """rad/s^2."""
-        return self.channel("rotor", 2)
-
-    @property
-    def pendulum_labels(self) -> list[str]:
-        """``"<morphology>[<group>].<k>"`` for every pendulum, in model order."""
-        return list(self.roles.get("swing", []))
-
-    @property
-    def swing(self) -> np.ndarray:
-        """Swing angle of every pendulum, shape (n, pendula), rad (morphology's swing
-        coordinate: for a point mass the rod angle relative to the rotor)."""
-        return self._stack("swing", 0)
-
-    @property
-    def swing_rate(self) -> np.ndarray:
-        """rad/s, shape (n, pendula) (not stored in a compact result)."""
-        return self._stack("swing", 1)
-
-    def _stack(self, role: str, derivative: int) -> np.ndarray:
-        names = self.roles.get(role, [])
-        if not names:
-            return np.zeros((len(self.time), 0))
-        return np.column_stack([self.channel(n, derivative) for n in names])
-
-    @property
-    def ok(self) -> bool:
-        return self.meta.get("status") == "complete"
-
-    @property
-    def wall_time(self) -> float:
-        """Solver wall time, s."""
-        return float(self.meta.get("wall_time_s", float("nan")))
-
-    @property
-    def history(self) -> dict:
-        """How the histories were sampled: ``{"kind": "full"}`` or, for a compact result,
-        ``kind = "compact"`` with ``raw_samples``, ``samples``, ``window_s``,
-        ``window_sampling`` (``"band-limited"`` or ``"raw"``), ``samples_per_base_period``,
-        ``transient_decimation``, ``extra_block_s``, ``contact_state_changes`` (every roller's
-        contact-state changes, see the module docstring), ``spectrum_difference`` (largest
-        difference of its spectral lines from the full result's, relative to the largest
-        line) and ``coordinates`` (the tree's coordinate names)."""
-        return dict(self.meta.get("history") or {"kind": "full"})
-
-    @property
-    def is_compact(self) -> bool:
-        return self.history.get("kind") == "compact"
-
-    @property
-    def diagnostics_time(self) -> np.ndarray:
-        """Sample times of :attr:`extra`, s (:attr:`extra_time`, else :attr:`time`)."""
-        return self.time if self.extra_time is None else self.extra_time
-
-    # -- export ----------------------------------------------------------------------------
-    def to_pandas(self) -> pandas.DataFrame:
-        """The time histories as a :class:`pandas.DataFrame` indexed by time (``time_s``, s).
-
-        Columns, each named with its unit:
-
-        - ``rotor_angle_rad``, ``rotor_speed_rad_s``, ``rotor_acceleration_rad_s2``: the
-          absorbers' carrier (rad, rad/s, rad/s^2);
-        - per pendulum (:attr:`pendulum_labels`) ``<label>.swing_<unit>`` and
-          ``<label>.swing_rate_<unit>_s``, in the unit its swing channel declares
-          (``channels[label]["unit"]``, e.g. ``rad``); a compact result stores no swing rate, so
-          it has none;
-        - every diagnostic of :attr:`extra` sampled at :attr:`time` under its own name, in SI
-          units (a full result; a compact one keeps its diagnostics on their own axis,
-          :attr:`extra_time`, and has none).
-
-        The values are copies of the result's arrays. pandas is an optional dependency
-        (``pip install pandas``).
-
-        Raises
-        ------
-        ImportError
-            When pandas is not installed.
-        """
-        try:
-            import pandas as pd
-        except ImportError:
-            raise ImportError("Result.to_pandas() needs pandas, which is not installed: pip install pandas "
-                              "(or pip install 'cpva_mbs[pandas]')") from None
-        columns: dict[str, np.ndarray] = {}
-        if "rotor" in self.channels:
-            for name, derivative in (("rotor_angle_rad", 0), ("rotor_speed_rad_s", 1),
-                                     ("rotor_acceleration_rad_s2", 2)):
-                if self._stores("rotor", derivative):
-                    columns[name] = self.channel("rotor", derivative)
-        for label in self.pendulum_labels:
-            unit = self.channels[label].get("unit") or "rad"
-            columns[f"{label}.swing_{unit}"] = self.channel(label, 0)
-            if self._stores(label, 1):
-                columns[f"{label}.swing_rate_{unit}_s"] = self.channel(label, 1)
-        n = len(self.time)
-        if self.extra_time is None or np.array_equal(self.extra_time, self.time):
-            for name, values in self.extra.items():
-                values = np.asarray(values)
-                if values.ndim == 1 and len(values) == n and name not in columns:
-                    columns[name] = values
-        return pd.DataFrame(columns, index=pd.Index(np.array(self.time, dtype=float), name="time_s"), copy=True)
-
-    def _stores(self, name: str, derivative: int) -> bool:
-        """Whether channel ``name``'s ``derivative`` (0 value, 1 rate, 2 acceleration) is stored."""
-        stored = self.channels[name].get("derivatives")
-        return stored is None or derivative in stored
-
-    # -- compaction ------------------------------------------------------------------------
-    def compact(self, *, samples_per_top_order: int = SAMPLES_PER_TOP_ORDER) -> "Result":
-        """The compact form of this result (see the module docstring); ``self`` if it is
-        compact already, too short, or if its spectrum could not be kept exact (then
-        ``meta["history"]["compact_refused"]`` says why).
-
-        Parameters
-        ----------
-        samples_per_top_order : int
-            Samples per period of the band's highest order inside the steady window.
-        """
-        if self.is_compact or "compact_refused" in self.history:
-            return self
-        return _compact(self, int(samples_per_top_order))
-
-    # -- persistence -----------------------------------------------------------------------
-    def save(self, path: str | Path) -> Path:
-        """Write to ``path`` (``.npz``) atomically: a crash never leaves a half-written file."""
-        path = Path(path)
-        path.parent.mkdir(parents=True, exist_ok=True)
-        stored = {"q_t": list(range(self.q_t.shape[1])), "q_tt": list(range(self.q_tt.shape[1]))}
-        if self.is_compact:  # columns of derivatives a compact result does not store are NaN: not written
-            for key, d in (("q_t", 1), ("q_tt", 2)):
-                stored[key] = [int(spec["terms"][0][0]) for spec in self.channels.values()
-                               if d in spec.get("derivatives", (0, 1, 2))]
-        meta, state_arrays = _history_arrays_out(self.meta)
-        header = {
-            "format_version": FORMAT_VERSION,
-            "coordinate_names": self.coordinate_names,
-            "channels": self.channels,
-            "roles": self.roles,
-            "meta": meta,
-            "extra": sorted(self.extra),
-            "stored_columns": stored,
-            "extra_time": self.extra_time is not None,
-        }
-        arrays = {"time": self.time, "q": self.q, "q_t": self.q_t[:, stored["q_t"]], "q_tt": self.q_tt[:, stored["q_tt"]]}
-        if self.extra_time is not None:
-            arrays["extra_time"] = self.extra_time
-        arrays.update({f"extra__{k}": v for k, v in self.extra.items()})
-        arrays.update(state_arrays)
-        return atomic_savez(path, header=np.array(json.dumps(header, default=json_default)), **arrays)
-
-    @classmethod
-    def load(cls, path: str | Path) -> "Result":
-        """Read a result written by :meth:`save`."""
-        with np.load(Path(path), allow_pickle=False) as data:
-            header = json.loads(str(data["header"]))
-            if header.get("format_version") not in READABLE_VERSIONS:
-                raise ValueError(f"{path}: unsupported result format {header.get('format_version')!r}")
-            extra = {k: np.array(data[f"extra__{k}"]) for k in header["extra"]}
-            q = np.array(data["q"])
-            rates = {}
-            for key in ("q_t", "q_tt"):
-                stored = np.array(data[key])
-                columns = (header.get("stored_columns") or {}).get(key)
-                if columns is None or len(columns) == q.shape[1]:
-                    rates[key] = stored
-                else:
-                    rates[key] = np.full(q.shape, np.nan)
-                    rates[key][:, columns] = stored
-            return cls(
-                time=np.array(data["time"]),
-                q=q,
-                q_t=rates["q_t"],
-                q_tt=rates["q_tt"],
-                coordinate_names=list(header["coordinate_names"]),
-                channels=header["channels"],
-                roles=header["roles"],
-                meta=_history_arrays_in(header["meta"], data),
-                extra=extra,
-                extra_time=np.array(data["extra_time"]) if header.get("extra_time") else None,
-            )
-
-
-def _history_arrays_out(meta: dict) -> tuple[dict, dict]:
-    """``meta`` for the file's JSON header and the arrays stored beside it for a compact
-    result's history: its contact-state changes (replaced in the header by their roller names;
-    ``states__<i>__time``, s, and ``states__<i>__code``, int8, for the i-th name) and its track's
-    values (``track__values``, float32: a pose needs no more; the header keeps the rest)."""
-    history = dict(meta.get("history") or {})
-    arrays = {}
-    changes = history.get("contact_state_changes")
-    if isinstance(changes, dict):
-        names = sorted(changes)
-        for i, name in enumerate(names):
-            times, codes = changes[name]
-            arrays[f"states__{i}__time"] = np.asarray(times, float)
-            arrays[f"states__{i}__code"] = np.asarray(codes, np.int8)
-        history["contact_state_changes"] = names
-    track = history.get("track")
-    if isinstance(track, dict) and "values" in track:
-        arrays["track__values"] = np.asarray(track["values"], np.float32)  # poses: 7 digits are plenty
-        history["track"] = {k: v for k, v in track.items() if k != "values"}
-    if not arrays:
-        return meta, {}
-    return {**meta, "history": history}, arrays
-
-
-def _history_arrays_in(meta: dict, data) -> dict:
-    """The inverse of :func:`_history_arrays_out` for a file being read."""
-    history = meta.get("history") or {}
-    names = history.get("contact_state_changes")
-    if isinstance(names, list):
-        history["contact_state_changes"] = {
-            name: [data[f"states__{i}__time"].tolist(), data[f"states__{i}__code"].astype(int).tolist()]
-            for i, name in enumerate(names)}
-    track = history.get("track")
-    if isinstance(track, dict) and "track__values" in data:
-        history["track"] = {**track, "values": data["track__values"].astype(float).tolist()}
-    return meta
-
-
-def load_result(path: str | Path) -> Result:
-    """Read a result file (``.npz``) written by :meth:`Result.save`."""
-    return Result.load(path)
-
-
-# -- compaction ------------------------------------------------------------------------------
-def _compact(result: Result, samples_per_top_order: int) -> Result:
-    """See :meth:`Result.compact`."""
+    if result.is_compact or "compact_refused" in result.history:
+        return result
+    samples_per_top_order = int(samples_per_top_order)
     t = np.asarray(result.time, float)
     meta = result.meta
     speed = meta.get("speed")
@@ -540,7 +240,8 @@ def _assemble(result: Result, t: np.ndarray, times: np.ndarray, split: int, firs
     track = _track(result, t, first, period, times[:split], names)
     if track is not None:
         history["track"] = track
-    return Result(
+    return replace(  # every field given: a new Result, built without importing the class
+        result,
         time=times,
         q=np.column_stack(columns[0]),
         q_t=np.column_stack(columns[1]),
