@@ -48,10 +48,6 @@ MONITOR_STEPS = 5
 """Penalty steps between two evaluations of the rolling conditions."""
 
 
-EVENT_ROTORS = ("rigid", "dmf")
-"""Rotor types the contact-event model runs on (every link turning about the axis: the
-eliminated ODE)."""
-
 EVENT_SOLVER = "rk44"
 """The explicit solver of the event model's stretches (its step resolves the normal contact
 mode; RK44 is stable to about 2.8 / omega, above the 12 kHz rocking mode at that step)."""
@@ -77,7 +73,7 @@ def run_hybrid(model, *, end_time: float, step: float | None, progress=None):
     auto = [g for g in managed if model.absorbers[g].contact_model == "auto"]
     detailed = {g: (model.absorbers[g].event_model if g in auto else "events") for g in managed}
     for g in managed:
-        if detailed[g] == "events" and model.rotor.type not in EVENT_ROTORS:
+        if detailed[g] == "events" and not model.rotor.contact_events:
             which = "event_model" if g in auto else "contact_model"
             raise ModelError(f"the contact-event model runs with the rotor in one explicit ODE, on a rigid or DMF "
                              f"rotor only, not on a {model.rotor.type!r} rotor: give {which} = 'penalty'",

@@ -3,7 +3,10 @@ of its values (for readers, CLI choices and error messages)."""
 from __future__ import annotations
 
 import os
-from typing import Literal, get_args
+from typing import TYPE_CHECKING, Literal, get_args
+
+if TYPE_CHECKING:
+    from cpva_mbs.rotors.base import Rotor
 
 Solver = Literal["rk67", "rk44", "dopri5", "generalized_alpha"]
 """Time integrators: explicit Runge-Kutta 6(7), classical RK4, Dormand-Prince 5 (all fixed
@@ -32,6 +35,12 @@ ExcitationReference = Literal["time", "angle"]
 paper's excitation, the default), or the excited rotor's own angle, ``sin(n theta)``, as a
 crankshaft delivers it (the frequency follows the actual speed: run-ups)."""
 EXCITATION_REFERENCES: tuple[str, ...] = get_args(ExcitationReference)
+
+ROTOR_CLASSES: dict[str, type[Rotor]] = {}
+"""``[rotor] type`` name -> rotor class: the dict of the rotor registry
+(:data:`cpva_mbs.model.toml.ROTORS`, filled by :func:`cpva_mbs.model.toml.register_rotor`),
+kept in this bottom layer so that the layers below the registry (:mod:`cpva_mbs.signals`,
+:mod:`cpva_mbs.model.spec`) can ask a registered class what it declares."""
 
 
 MAX_TEXT_CHARS = 2_000

@@ -10,6 +10,8 @@ from fractions import Fraction
 import numpy as np
 from scipy.interpolate import CubicSpline
 
+from cpva_mbs.options import ROTOR_CLASSES
+
 
 def order_key(order: float) -> str:
     """An order as written in model files, without a trailing ".0": 1.0 -> "1", 1.5 -> "1.5"."""
@@ -210,12 +212,14 @@ def angle_line_spectrum(time: np.ndarray, angle: np.ndarray, signal: np.ndarray,
 
 def follows_angle(meta: dict) -> bool:
     """Whether a result's excitation follows the excited rotor's angle (an ``[excitation]
-    reference = "angle"`` or a driveline's own engine) rather than the time at the nominal
-    speed, from its ``meta["model"]``."""
+    reference = "angle"``, or the rotor's own engine: a registered rotor class with
+    ``own_engine``, a driveline) rather than the time at the nominal speed, from its
+    ``meta["model"]``."""
     model = meta.get("model") or {}
     if (model.get("excitation") or {}).get("reference") == "angle":
         return True
-    return (model.get("rotor") or {}).get("type") == "driveline"
+    rotor = ROTOR_CLASSES.get((model.get("rotor") or {}).get("type"))
+    return rotor is not None and rotor.own_engine
 
 
 def reference_channel(channels) -> str:

@@ -36,7 +36,7 @@ def history_key(model: Model, full_history: bool = False) -> str | None:
     from cpva_mbs.results import SAMPLES_PER_TOP_ORDER
 
     # an excitation that follows the rotor's angle keeps its window raw ("compact-2")
-    angle = model.excitation.reference == "angle" or model.rotor.type == "driveline"
+    angle = model.excitation.reference == "angle" or model.rotor.own_engine
     return (f"compact-{2 if angle else 1}:{model.steady_from()!r}:{default_band_max_order(model)!r}:"
             f"{SAMPLES_PER_TOP_ORDER}")
 

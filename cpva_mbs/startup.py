@@ -38,7 +38,7 @@ def startup_settings(model: Model) -> tuple[float, str]:
 
 
 def check_startup_model(model: Model, *, what: str = "a start-up") -> None:
-    """Refuse a model whose rotor is not a ``driveline``.
+    """Refuse a model whose rotor simulates no start-up (``Rotor.start_up``: a ``driveline``).
 
     Parameters
     ----------
@@ -50,10 +50,11 @@ def check_startup_model(model: Model, *, what: str = "a start-up") -> None:
     ModelError
         Naming the model file and ``rotor.type``.
     """
-    from cpva_mbs.rotors.driveline import DrivelineRotor
+    from cpva_mbs.model.toml import ROTORS
 
-    if not isinstance(model.rotor, DrivelineRotor):
-        raise ModelError(f'{what} needs [rotor] type = "driveline", got {model.rotor.type!r}',
+    if not model.rotor.start_up:
+        types = " or ".join(f'"{name}"' for name, cls in ROTORS.items() if cls.start_up)
+        raise ModelError(f"{what} needs [rotor] type = {types}, got {model.rotor.type!r}",
                          source=model.path, field="rotor.type")
 
 

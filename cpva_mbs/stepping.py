@@ -38,9 +38,9 @@ def default_step(model: Model) -> float:
     transient = model.excitation.transient
     if transient is not None and transient.max_step() is not None:  # resolve a torque step or pulse
         raw = min(raw, transient.max_step())
-    stable = getattr(model.rotor, "stable_step", None)  # stiff rotors (a driveline's crank shafts)
+    stable = model.rotor.stable_step(model_solver(model))  # stiff rotors (a driveline's crank shafts)
     if stable is not None:
-        raw = min(raw, stable(model_solver(model)))
+        raw = min(raw, stable)
     exponent = math.floor(math.log10(raw))
     best = 10.0**exponent
     for mantissa in _NICE:

@@ -3,10 +3,12 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
 from cpva_mbs.analysis.spectrum import Spectrum, order_key, spectrum
+from cpva_mbs.model.loader import morphology_class
 from cpva_mbs.results import Result
 from cpva_mbs.options import BINS
 from cpva_mbs.signals import (LEAKAGE_TOLERANCE, SPEED_WARNING_FRACTION, angle_window_samples, follows_angle,
@@ -19,11 +21,16 @@ pendulum is past the peak of its centrifugal restoring torque (a point mass: m r
 sin(phi)) and close to turning over its pivot; a pendulum beyond +-180 deg has turned over
 (it whirls), and its %Att and swing describe no absorber. Real CPVAs stop far earlier on their
 end stops (trapezoidal and roller-slot runs fail when a pendulum leaves its swing range)."""
-ARC_LENGTH_SWING = frozenset({"roller_path"})
-"""Morphologies whose swing coordinate is an arc length (m), not an angle: their limit
-(``max_travel``) is not a ``swing_limit_rad``."""
 RAMP_MARK = "window inside the ramp"
 """How a %Att whose steady window starts inside the excitation ramp is marked."""
+
+
+def _arc_length(group: Any) -> bool:
+    """Whether group label ``group``'s swing coordinate is an arc length (m), not an angle: its
+    class declares ``swing_unit = "m"`` (a roller path, whose limit ``max_travel`` is no
+    ``swing_limit_rad``)."""
+    cls = morphology_class(str(group))
+    return cls is not None and cls.swing_unit == "m"
 
 
 def marked_percent(value, window_inside_ramp=False, *, digits: int = 2, unit: str = " %") -> str:
@@ -158,7 +165,7 @@ class Attenuation:
         """The smallest of the groups' own swing limits whose swing is an angle, rad
         (:attr:`swing_limits`); None when none has one (a point mass has no end stop)."""
         found = [float(v) for k, v in self.swing_limits.items()
-                 if v is not None and str(k).partition("[")[0] not in ARC_LENGTH_SWING]
+                 if v is not None and not _arc_length(k)]
         return min(found) if found else None
 
     def percent_text(self, digits: int = 2) -> str:
@@ -197,8 +204,7 @@ class Attenuation:
             "window_inside_ramp": self.window_inside_ramp,
             "ramp_time_s": self.ramp_time,
             "swing_limit_rad": self.swing_limit,
-            "swing_limits_rad": {k: v for k, v in self.swing_limits.items()
-                                 if str(k).partition("[")[0] not in ARC_LENGTH_SWING},
+            "swing_limits_rad": {k: v for k, v in self.swing_limits.items() if not _arc_length(k)},
             "swing_warning_level_rad": SWING_LIMIT_RAD,
             "turns_over_pivot": self.turns_over_pivot,
             "swing_warning": self.swing_warning,
@@ -217,7 +223,7 @@ class Attenuation:
         if self.swing_limit is None:
             out["swing_limit_reason"] = ("no absorber group has a swing limit (a point mass has no end stop); "
                                          "a swing beyond swing_warning_level_rad is warned about")
-        arc = {k: v for k, v in self.swing_limits.items() if str(k).partition("[")[0] in ARC_LENGTH_SWING}
+        arc = {k: v for k, v in self.swing_limits.items() if _arc_length(k)}
         if arc:
             out["swing_limits_m"] = arc  # roller-path groups: the swing is an arc length
         return out

@@ -22,16 +22,7 @@ from cpva_mbs.analysis.linear.modes import Modes, natural_frequencies
 from cpva_mbs.analysis.linear.response import FrequencyResponse, forced_response
 from cpva_mbs.mechanics import TreeSystem
 from cpva_mbs.model.linear import LinearSystem, linear_matrices
-from cpva_mbs.units import RPM_TO_RAD_S
 from cpva_mbs.model.spec import Model
-
-
-SWING_COORDINATE = {
-    "point_mass": "rod angle",
-    "trapezoidal": "rotation of link A0A",
-    "roller_slot": "rotation of the rollers' centre path (link A0A)",
-}
-"""What a pendulum's swing coordinate is, per morphology (the tree's ``swing`` channels)."""
 
 
 def _parts(model: Model):
@@ -40,28 +31,29 @@ def _parts(model: Model):
 
 def linear_system(model: Model, speed: float | None = None) -> LinearSystem:
     """Analytic M, C, K of ``model`` about steady rotation at ``speed`` (rad/s; default the
-    model's speed), with the coordinates named and described per morphology."""
+    model's speed), with the coordinates named and described per morphology (its
+    ``linear_coordinate`` and ``swing_unit``: the tree's ``swing`` channels)."""
     rotor, pendula = _parts(model)
     system = linear_matrices(rotor, pendula, model.speed if speed is None else speed)
     carrier = system.dof_names[system.carrier_index]
     for g, (group, indices) in enumerate(zip(model.absorbers, system.pendulum_groups)):  # from 0, as absorbers.<g>
-        what = SWING_COORDINATE.get(group.morphology, "swing coordinate")
+        what, unit = group.linear_coordinate, group.swing_unit
         for j, i in enumerate(indices, start=1):
             system.dof_descriptions[i] = (
                 f"{system.dof_names[i]}: {group.morphology} group {g}, pendulum {j} of {len(indices)}: {what} "
-                f"relative to the carrier ({carrier}), rad (linear order {pendula[g].tuned_order:.4g})")
+                f"relative to the carrier ({carrier}), {unit} (linear order {pendula[g].tuned_order:.4g})")
     return system
 
 
 def default_orders(model: Model) -> tuple[float, ...]:
-    """Order lines of a Campbell diagram: the excitation's orders, else a driveline engine's
-    main orders (half the cylinder count and its double: 2 and 4 for four cylinders), else
-    1 and 2."""
+    """Order lines of a Campbell diagram: the excitation's orders, else the main orders of the
+    rotor's own engine (``Rotor.engine_orders``: a driveline's half cylinder count and its
+    double, 2 and 4 for four cylinders), else 1 and 2."""
     if model.excitation.orders:
         return tuple(model.excitation.orders)
-    engine = getattr(model.rotor, "engine", None)
-    if engine is not None:
-        return (engine.cylinders / 2.0, float(engine.cylinders))
+    orders = model.rotor.engine_orders()
+    if orders is not None:
+        return tuple(orders)
     return (1.0, 2.0)
 
 
@@ -100,10 +92,10 @@ class ExudynLinearization:
 
 def linearization_model(model: Model, speed: float | None = None) -> Model:
     """The model as it is linearised: at rotor speed ``speed`` (rad/s; default the model's,
-    and a driveline also starts from it) with every pendulum on its own coordinate, as the
-    analytic model has them."""
-    if speed is not None or hasattr(model.rotor, "initial_speed_rpm"):
-        model = _at_speed(model, model.speed if speed is None else speed)
+    and a rotor with an initial speed of its own, a driveline, also starts from it) with every
+    pendulum on its own coordinate, as the analytic model has them."""
+    if speed is not None or model.rotor.own_initial_speed:
+        model = replace(model, rotor=model.rotor.at_speed(model.speed if speed is None else speed))
     return replace(model, absorbers=tuple(g.with_every_pendulum() for g in model.absorbers))
 
 
@@ -143,10 +135,3 @@ def exudyn_linearization(model: Model, speed: float | None = None) -> ExudynLine
     inverse = np.linalg.inv(transform)
     mapped = [inverse.T @ a @ inverse for a in (m_tree, k_tree, d_tree)]
     return ExudynLinearization(m_tree, k_tree, d_tree, transform, *mapped, names)
-
-
-def _at_speed(model: Model, speed: float) -> Model:
-    rotor = replace(model.rotor, speed_rpm=speed / RPM_TO_RAD_S)
-    if hasattr(rotor, "initial_speed_rpm"):  # a driveline starts from its own initial speed
-        rotor = replace(rotor, initial_speed_rpm=speed / RPM_TO_RAD_S)
-    return replace(model, rotor=rotor)

@@ -28,6 +28,9 @@ from typing import Any, Mapping, Sequence
 import numpy as np
 
 from cpva_mbs.analysis.orders import order_track, resample_to_angle, window_starts
+from cpva_mbs.model.loader import morphology_class, rotor_class
+from cpva_mbs.morphologies.base import AbsorberGroup
+from cpva_mbs.rotors.base import Rotor
 from cpva_mbs.units import RAD_S_TO_RPM
 
 __all__ = ["EVENT_KINDS", "QUARTER_TURN_RAD", "RunUpEvent", "RunUpOrderMap", "RunUpOrders", "jump_events",
@@ -50,10 +53,6 @@ QUARTER_TURN_RAD = math.pi / 2
 (the attenuation analysis's warning level, :data:`cpva_mbs.analysis.attenuation.SWING_LIMIT_RAD`):
 a ``"past_90_deg"`` event. Past pi it has turned over its pivot: a ``"turn_over"`` event."""
 
-ARC_LENGTH_SWING = frozenset({"roller_path"})
-"""Morphologies whose swing coordinate is an arc length (m), not an angle: their groups stop at
-their own ``max_travel`` (a limit event) and are not judged against 90 deg or pi."""
-
 _GROUP = re.compile(r"^(?P<group>[A-Za-z_]+\[\d+\])(?:\.|$)")
 # the simulation's violation conditions (Result.meta["violation"]["condition"]) -> event kind
 _STOP_KINDS = {"slot_travel": "slot_end", "swing_limit": "swing_limit", "normal_force": "lift_off",
@@ -66,9 +65,9 @@ def _prepare(result: Any, start: float | None, what: str) -> tuple[dict, float, 
     if history.get("kind", "full") != "full":
         raise ValueError(f"{what} needs a full-history result (simulate(..., full_history=True))")
     model = result.meta.get("model") or {}
-    if start is None:  # a driveline's engine fires from t = 0: no excitation ramp to skip
-        driveline = model.get("rotor", {}).get("type") == "driveline"
-        start = 0.0 if driveline else float(model.get("excitation", {}).get("ramp_time", 0.0))
+    if start is None:  # a rotor's own engine (a driveline's) fires from t = 0: no excitation ramp to skip
+        own_engine = _rotor_class(model).own_engine
+        start = 0.0 if own_engine else float(model.get("excitation", {}).get("ramp_time", 0.0))
     time = np.asarray(result.time, float)
     keep = time >= start
     if keep.sum() < 2:
@@ -76,19 +75,27 @@ def _prepare(result: Any, start: float | None, what: str) -> tuple[dict, float, 
     return model, float(start), keep, time[keep]
 
 
-DRIVELINE_SAMPLES_PER_REVOLUTION = 256
-"""Angle resolution on a driveline: its crank-train modes ring far above the firing orders and
-alias into them at the default 64 samples per revolution (by up to 2 % in order 2, measured)."""
+def _rotor_class(model: Mapping[str, Any]) -> type[Rotor]:
+    """The registered class of the model's stored rotor table; the base :class:`Rotor`, whose
+    declared defaults then apply, when none is registered under its type."""
+    return rotor_class(model.get("rotor", {})) or Rotor
+
+
+def _group_class(group: str) -> type[AbsorberGroup]:
+    """The registered class of a group label's morphology (``"roller_slot[0]"``); the base
+    :class:`AbsorberGroup`, whose declared defaults then apply, for any other label."""
+    return morphology_class(group) or AbsorberGroup
 
 
 def _default_samples(model: Mapping[str, Any], highest: float) -> int:
-    """16 x the highest order, at least 64 (256 on a driveline)."""
-    floor = DRIVELINE_SAMPLES_PER_REVOLUTION if model.get("rotor", {}).get("type") == "driveline" else 64
+    """16 x the highest order, at least the rotor's ``run_up_samples_per_revolution`` (64; 256
+    on a driveline)."""
+    floor = _rotor_class(model).run_up_samples_per_revolution
     return max(floor, int(np.ceil(16 * highest)))
 
 
 def _excitation_orders(model: Mapping[str, Any], what: str) -> tuple[float, ...]:
-    engine = model.get("rotor", {}).get("engine") if model.get("rotor", {}).get("type") == "driveline" else None
+    engine = model.get("rotor", {}).get("engine") if _rotor_class(model).own_engine else None
     if engine:  # a four-stroke fires n_cyl / 2 times per revolution: that order and its double
         firing = len(engine.get("firing_order", ())) / 2.0
         return (firing, 2.0 * firing)
@@ -400,7 +407,8 @@ class RunUpEvent:
 
 
 def _limit_kind(group: str) -> str:
-    return "slot_end" if group.startswith("roller_slot") else "swing_limit"
+    """The event kind of group ``group`` reaching its limit (its class's ``limit_kind``)."""
+    return _group_class(group).limit_kind
 
 
 def limit_events(time: np.ndarray, speed_rpm: np.ndarray, group_swing_max: Mapping[str, np.ndarray],
@@ -412,14 +420,16 @@ def limit_events(time: np.ndarray, speed_rpm: np.ndarray, group_swing_max: Mappi
     time, speed_rpm : ndarray, shape (windows,)
         Window centre (s) and mean speed (rpm).
     group_swing_max : mapping of str to ndarray
-        Largest |swing| per window by group label, rad.
+        Largest |swing| per window by group label, in the group's swing unit (rad; m of arc for
+        a roller path: ``AbsorberGroup.swing_unit``).
     limits : mapping of str to float or None
-        Swing limit by group label, rad (None or missing: no limit, no event).
+        Swing limit by group label, same unit (None or missing: no limit, no event).
 
     Returns
     -------
     list of RunUpEvent
-        ``"slot_end"`` for roller-in-slot groups, ``"swing_limit"`` for the others.
+        Of the kind the group's class declares (``AbsorberGroup.limit_kind``): ``"slot_end"``
+        for roller-in-slot groups, ``"swing_limit"`` for the others.
     """
     events = []
     for group, peak in group_swing_max.items():
@@ -429,11 +439,11 @@ def limit_events(time: np.ndarray, speed_rpm: np.ndarray, group_swing_max: Mappi
         hit = np.flatnonzero(np.asarray(peak, float) >= limit)
         if hit.size:
             i = int(hit[0])
-            kind = _limit_kind(group)
-            what = "reaches its slot end" if kind == "slot_end" else "reaches its swing limit"
-            events.append(RunUpEvent(kind, float(time[i]), float(speed_rpm[i]), group, None, float(peak[i]),
-                                     f"{group} {what} (max |swing| {peak[i]:.4g} rad >= {limit:.4g} rad) at "
-                                     f"{speed_rpm[i]:.0f} rpm, t = {time[i]:.3f} s", "swing"))
+            cls = _group_class(group)
+            unit = cls.swing_unit
+            events.append(RunUpEvent(cls.limit_kind, float(time[i]), float(speed_rpm[i]), group, None, float(peak[i]),
+                                     f"{group} reaches its {cls.limit_name} (max |swing| {peak[i]:.4g} {unit} >= "
+                                     f"{limit:.4g} {unit}) at {speed_rpm[i]:.0f} rpm, t = {time[i]:.3f} s", "swing"))
     return events
 
 
@@ -452,7 +462,8 @@ def swing_events(time: np.ndarray, swing: np.ndarray, groups: Mapping[str, Seque
         counting).
     groups : mapping of str to sequence of int
         Columns of ``swing`` per group label (``"point_mass[0]"``, :func:`swing_groups`);
-        groups of :data:`ARC_LENGTH_SWING` morphologies are skipped.
+        groups whose swing is no angle (``AbsorberGroup.swing_unit`` not ``"rad"``: a roller
+        path's arc length, which stops at its own ``max_travel``) are skipped.
     names : sequence of str
         Name of each column (the swing channels, ``"point_mass[0].1"``).
     speed_time, speed_rpm : ndarray
@@ -472,7 +483,7 @@ def swing_events(time: np.ndarray, swing: np.ndarray, groups: Mapping[str, Seque
         return events
     for group, columns in groups.items():
         columns = list(columns)
-        if not columns or group.partition("[")[0] in ARC_LENGTH_SWING:
+        if not columns or _group_class(group).swing_unit != "rad":
             continue
         block = swing[:, columns]
         peaks = np.nanmax(block, axis=0)

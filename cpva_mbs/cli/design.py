@@ -48,12 +48,11 @@ def run(args: argparse.Namespace) -> int:
 
     model = cm.load_model(args.model)
     rows = [group.design_for(tuple(model.excitation.orders)).to_dict() for group in model.absorbers]
-    curves = {i: path_order_curves(group) for i, group in enumerate(model.absorbers)
-              if group.morphology == "roller_path"}
+    curves = {i: path_order_curves(group) for i, group in enumerate(model.absorbers) if group.path_design}
     files: dict[str, str] = {}
     warnings: list[str] = []
     for i, group in enumerate(model.absorbers):  # slots of neighbouring pendula on one carrier
-        gap = group.neighbour_slot_gap() if hasattr(group, "neighbour_slot_gap") else None
+        gap = group.neighbour_slot_gap()
         if gap is not None:
             rows[i]["neighbour_slot_gap_m"] = gap
             if not gap > 0.0:
@@ -227,7 +226,7 @@ def _roller_path_outputs(model, curves: dict[int, PathOrderCurves], out: Path,
         plt.close(ax.figure)
         files[f"group{i}_path_order_figure"] = str(path)
 
-        clearance = getattr(group, "slot_clearance", 2e-5)
+        clearance = group.slot_clearance
         centre = group.path()
 
         def slots_for(travel: float):
@@ -237,10 +236,10 @@ def _roller_path_outputs(model, curves: dict[int, PathOrderCurves], out: Path,
         try:
             slots = slots_for(group.max_travel)
         except ValueError as exc:
-            raise ValueError(f"absorbers[{i}] (roller_path): cannot cut its slots: {exc}") from None
+            raise ValueError(f"absorbers[{i}] ({group.morphology}): cannot cut its slots: {exc}") from None
         gap = slot_separation(*slots)
         if not gap > 0.0:
-            warnings.append(f"[{i}] roller_path: {_overlap_message(slots_for, gap, group)}")
+            warnings.append(f"[{i}] {group.morphology}: {_overlap_message(slots_for, gap, group)}")
         ax = plot_slots(slots, title=f"{model.meta.title}\ngroup {i}: slots A (+h e_t) and B (rotor frame)")
         files.update(_slot_files(slots, ax.figure, out / f"{stem}_group{i}_slots", f"group{i}_slots"))
         plt.close(ax.figure)
@@ -334,26 +333,27 @@ def _design_figures(model, out: Path, stem: str) -> dict[str, str]:
     from cpva_mbs.design.slots import plot_slots
     from cpva_mbs.design.trapezoidal import compare_order_vs_amplitude
 
-    short = {"trapezoidal": "T", "roller_slot": "CS"}
-    geoms, kinds = {}, []
+    geoms, kinds = {}, {}
     for i, group in enumerate(model.absorbers):
-        if not hasattr(group, "geometry"):  # e.g. roller_path groups: _roller_path_outputs
+        geometry = group.four_bar_geometry()
+        if geometry is None:  # no four-bar (a roller path: _roller_path_outputs)
             continue
         design = group.design()
         config = design.extra.get("configuration", "")
-        kind = short.get(group.morphology, group.morphology)
-        kinds.append(kind)
-        if group.morphology == "roller_slot":
-            label = (f"group {i}: {config} CS slot path, rollers excluded (n = "
+        kind = group.display_name()
+        slot_path = "linear_order_without_rollers" in design.extra  # rollers: the four-bar is their slot path
+        if slot_path:
+            label = (f"group {i}: {config} {kind} slot path, rollers excluded (n = "
                      f"{design.extra['linear_order_without_rollers']:.4g}; with rollers {design.linear_order:.4g})")
+            kinds.setdefault(f"{kind}-CPVA slot path (four-bar, rollers excluded)", slot_path)
         else:
-            label = f"group {i}: {config} T (n = {design.linear_order:.4g})"
-        geoms[label] = group.geometry
+            label = f"group {i}: {config} {kind} (n = {design.linear_order:.4g})"
+            kinds.setdefault(f"{kind}-CPVA", slot_path)
+        geoms[label] = geometry
     if not geoms:
         return {}
     out.mkdir(parents=True, exist_ok=True)
-    what = {"T": "T-CPVA", "CS": "CS-CPVA slot path (four-bar, rollers excluded)"}
-    paths = " and ".join(what[k] for k in ("T", "CS") if k in kinds)
+    paths = " and ".join(sorted(kinds, key=kinds.get))  # four-bar paths first, then slot paths
     comparison = compare_order_vs_amplitude(geoms, np.linspace(0.0, 0.4, 41))
     ax = comparison.plot(title=f"{model.meta.title}\norder vs amplitude: {paths} vs circular path")
     ax.legend(fontsize=7)
@@ -363,11 +363,13 @@ def _design_figures(model, out: Path, stem: str) -> dict[str, str]:
     plt.close(ax.figure)
     files = {"order_vs_amplitude_figure": str(path)}
     for i, group in enumerate(model.absorbers):
-        if not (hasattr(group, "slots") and hasattr(group, "geometry")):  # the four-bar's slots (CS)
+        geometry = group.four_bar_geometry()
+        slots = group.slots() if geometry is not None else None
+        if slots is None:  # the slots cut along a four-bar's path (CS)
             continue
-        slots = group.slots()
-        ax = plot_slots(slots, geom=group.geometry, pendulum_pose_betas=list(group.swing_range()) + [0.0],
-                        title=f"{model.meta.title}\nCS group {i}: slots, rollers and pendulum (rotor frame)")
+        ax = plot_slots(slots, geom=geometry, pendulum_pose_betas=list(group.swing_range()) + [0.0],
+                        title=f"{model.meta.title}\n{group.display_name()} group {i}: slots, rollers and pendulum "
+                              "(rotor frame)")
         files.update(_slot_files(slots, ax.figure, out / f"{stem}_group{i}_slots", f"group{i}_slots"))
         plt.close(ax.figure)
     return files

@@ -80,10 +80,10 @@ def run(args: argparse.Namespace) -> int:
         twists = [float(modes.shapes[secondary, i] - modes.shapes[primary, i]) for i in range(len(freqs))]
         # round-off (~1e-11 in the rigid-body mode, ~1e-19 in antisymmetric pendulum modes) is 0
         out["dmf_relative_angle"] = [0.0 if f == 0.0 or abs(t) < 1e-9 else t for f, t in zip(freqs, twists)]
-    if getattr(model.rotor, "omega0", None) is not None:
+    if model.rotor.omega0 is not None:
         out["dmf_omega0_hz"] = model.rotor.omega0 / (2 * math.pi)
-    if hasattr(model.rotor, "dmf_operating_point"):
-        point = model.rotor.dmf_operating_point()
+    point = model.rotor.dmf_operating_point()
+    if point is not None:
         out["dmf_operating_point"] = {"mean_torque_n_m": point.torque, "angle_rad": point.angle,
                                       "stage": point.label, "stiffness_n_m_per_rad": point.stiffness}
     camp = None

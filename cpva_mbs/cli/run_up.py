@@ -92,22 +92,22 @@ def check_windows(model, revolutions: float, *, flag_given: bool = False) -> Non
                          f"samples ({per_revolution} per revolution), fewer than {MIN_WINDOW_SAMPLES}: use --revolutions "
                          f">= {MIN_WINDOW_SAMPLES / per_revolution:.3g} (default {DEFAULT_REVOLUTIONS:g})",
                          source=model.path, field="--revolutions")
-    driveline = model.rotor.type == "driveline"
-    start = 0.0 if driveline else float(model.excitation.ramp_time)
+    own_engine = model.rotor.own_engine  # its engine (a driveline's) fires from t = 0: no ramp to skip
+    start = 0.0 if own_engine else float(model.excitation.ramp_time)
     end = float(model.simulation.end_time)
     ramp = model.run_up  # the reference speed is linear between these times: the trapezoid rule is exact
     t = np.unique(np.clip([start, ramp.hold, ramp.end_time, end], start, max(end, start)))
     w = np.asarray(ramp.speed(np, t), float)
     covered = float(np.sum(0.5 * (w[1:] + w[:-1]) * np.diff(t))) / (2.0 * math.pi)
     if covered < revolutions:
-        since = ("0 s (a driveline)" if driveline
+        since = (f"0 s (a {model.rotor.type})" if own_engine
                  else f"the end of the excitation ramp (excitation.ramp_time = {start:g} s)")
         raise ModelError(
             f"the analysis from {since} to the end of the run ({end:g} s) covers {covered:.3g} rotor revolutions at "
             f"the reference speed, less than one window of {revolutions:g} revolutions (--revolutions): lower "
-            f"--revolutions{'' if driveline else ' or excitation.ramp_time'}, or lengthen the run (run_up.hold, "
+            f"--revolutions{'' if own_engine else ' or excitation.ramp_time'}, or lengthen the run (run_up.hold, "
             "run_up.duration, simulation.end_time)", source=model.path,
-            field="--revolutions" if flag_given or driveline else "excitation.ramp_time")
+            field="--revolutions" if flag_given or own_engine else "excitation.ramp_time")
 
 
 def run(args: argparse.Namespace) -> int:

@@ -18,8 +18,11 @@ NAME = "startup"
 
 def add_parser(subparsers) -> argparse.ArgumentParser:
     """Add the ``startup`` subcommand to an argparse subparser collection."""
+    from cpva_mbs.model.toml import ROTORS
+
+    types = " or ".join(f'"{name}"' for name, cls in ROTORS.items() if cls.start_up)  # Rotor.start_up
     p = subparsers.add_parser(NAME, help="engine start-up of a driveline model: phases A/B/C and their metrics")
-    p.add_argument("model", help="model file (TOML) with [rotor] type = \"driveline\"")
+    p.add_argument("model", help=f"model file (TOML) with [rotor] type = {types}")
     p.add_argument("--out", type=Path, default=None, help="output folder (default: results/<model name>_startup)")
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout instead of the table")
     p.add_argument("--end-time", type=float, default=None, help="override simulation.end_time, s")

@@ -25,10 +25,8 @@ from dataclasses import dataclass
 from typing import Any
 
 from cpva_mbs.model import checks
+from cpva_mbs.options import ROTOR_CLASSES
 from cpva_mbs.xmath import cubic_step
-
-DRIVE_ROTORS = ("rigid", "dmf")
-"""Rotor types a ``[drive]`` acts on (a driveline has its own engine and drag to ground)."""
 
 
 def ramp_factor(xm, t, ramp_time: float):
@@ -95,13 +93,13 @@ class Drive:
 
 
 def drive_problem(drive: Drive, rotor: Any) -> tuple[str, str] | None:
-    """(field, message) when ``rotor`` cannot take a ``[drive]``, or None: only a rigid or
-    DMF rotor can (a driveline has its own engine, whose mean gas torque drives it, and its
-    own drag to ground)."""
-    if rotor.type in DRIVE_ROTORS:
+    """(field, message) when ``rotor`` cannot take a ``[drive]``, or None: a rotor type that
+    declares ``takes_drive`` can (rigid and DMF rotors; a driveline has its own engine, whose
+    mean gas torque drives it, and its own drag to ground)."""
+    if rotor.takes_drive:
         return None
-    if rotor.type == "driveline":
-        return ("drive", "a driveline rotor has its own engine and drag to ground ([rotor.engine], "
+    if rotor.own_engine:
+        return ("drive", f"a {rotor.type} rotor has its own engine and drag to ground ([rotor.engine], "
                          "ground_damping): remove [drive]")
-    return ("drive", f"a [drive] acts on a {' or '.join(repr(r) for r in DRIVE_ROTORS)} rotor, not a "
-                     f"{rotor.type!r} one")
+    types = " or ".join(repr(name) for name, cls in ROTOR_CLASSES.items() if cls.takes_drive)
+    return ("drive", f"a [drive] acts on a {types} rotor, not a {rotor.type!r} one")

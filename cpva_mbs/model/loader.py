@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import tomllib
 from pathlib import Path
+from typing import Any, Mapping
 
 from cpva_mbs.errors import ModelError
 from cpva_mbs.fileio import write_text
@@ -25,6 +26,7 @@ from cpva_mbs.model.spec import (
     Model,
     SimulationSpec,
     first_difference,
+    phases_problem,
 )
 from cpva_mbs.model.toml import MORPHOLOGIES, ROTORS, dumps
 from cpva_mbs.model.transient import TransientTorque, transient_problem
@@ -33,7 +35,25 @@ from cpva_mbs.options import BASELINES, BINS, EXCITATION_REFERENCES, SOLVERS
 from cpva_mbs.rotors.base import Rotor
 
 __all__ = ["SOLVERS", "load_model", "model_from_dict", "save_model", "read_rotor", "read_absorber", "read_meta",
-           "read_excitation", "read_transient", "read_simulation", "read_analysis", "read_drive", "model_to_toml"]
+           "read_excitation", "read_transient", "read_simulation", "read_analysis", "read_drive", "model_to_toml",
+           "DEFAULT_ROTOR_TYPE", "rotor_class", "morphology_class"]
+
+DEFAULT_ROTOR_TYPE = "rigid"
+"""``[rotor] type`` of a table that gives none."""
+
+
+def rotor_class(table: Mapping[str, Any] | None) -> type[Rotor] | None:
+    """The class registered for a stored ``[rotor]`` table's ``type`` (default
+    :data:`DEFAULT_ROTOR_TYPE`; e.g. ``Result.meta["model"]["rotor"]``), or None when no class
+    is registered under it."""
+    return ROTORS.get((table or {}).get("type", DEFAULT_ROTOR_TYPE))
+
+
+def morphology_class(name: str | None) -> type[AbsorberGroup] | None:
+    """The class registered for a morphology name, or for a group or pendulum label that
+    starts with one (``"roller_path[0]"``, ``"roller_path[0].1"``: the part before ``[``); None
+    when no class is registered under it."""
+    return MORPHOLOGIES.get(str(name).partition("[")[0]) if name is not None else None
 
 
 def load_model(path: str | Path) -> Model:
@@ -105,8 +125,9 @@ def read_meta(sec: Section) -> Meta:
 
 
 def read_rotor(sec: Section) -> Rotor:
-    """``[rotor]``: the class registered for its ``type`` (default ``"rigid"``) reads it."""
-    name = sec.string("type", "rigid", choices=sorted(ROTORS))
+    """``[rotor]``: the class registered for its ``type`` (default :data:`DEFAULT_ROTOR_TYPE`)
+    reads it."""
+    name = sec.string("type", DEFAULT_ROTOR_TYPE, choices=sorted(ROTORS))
     return _construct(sec, ROTORS[name].from_section)
 
 
@@ -215,9 +236,9 @@ def _startup_phases(sec: Section, rotor: Rotor, end_time: float) -> tuple[float,
     raw = sec.raw("phases", None)
     if raw is None:
         return None
-    if rotor.type != "driveline":
-        raise sec.error("phases", 'phase bounds belong to a start-up ([rotor] type = "driveline"), '
-                                  f"not a {rotor.type!r} rotor")
+    problem = phases_problem(rotor)
+    if problem is not None:
+        raise sec.error("phases", problem)
     if not isinstance(raw, list) or len(raw) != 2:
         raise sec.error("phases", "expected [A_END, C_START]: the two times (s) where phase A ends and phase C "
                                   f"starts, got {raw!r}")

@@ -20,20 +20,17 @@ already firing at ``start_rpm`` (:meth:`cpva_mbs.rotors.driveline.DrivelineRotor
 """
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from typing import Any
 
-from cpva_mbs.errors import ModelError
 from cpva_mbs.model import checks
+from cpva_mbs.options import ROTOR_CLASSES
 from cpva_mbs.units import rpm_to_rad_s
 
 COUPLING_FREQUENCY_RATIO = 0.1
 """Coupling natural frequency / lowest excitation frequency at the start speed."""
 COUPLING_DAMPING_RATIO = 1.0
 """Damping ratio of the coupling on the rotor's total inertia (critically damped: no overshoot)."""
-RUN_UP_ROTORS = ("rigid", "dmf", "driveline")
-"""Rotor types a run-up drives (a driveline through its own governor)."""
 
 
 @dataclass(frozen=True)
@@ -130,44 +127,30 @@ class RunUp:
         return {"start_rpm": self.start_rpm, "end_rpm": self.end_rpm, "duration": self.duration, "hold": self.hold}
 
 
-def rotor_total_inertia(rotor: Any) -> float:
-    """Sum of a rigid, DMF or driveline rotor's inertias, kg m^2 (without the absorbers)."""
-    if rotor.type == "rigid":
-        return float(rotor.inertia)
-    if rotor.type == "dmf":
-        return float(rotor.primary_inertia + rotor.secondary_inertia)
-    if rotor.type == "driveline":
-        return float(sum(rotor.inertias))
-    raise ModelError(f"a run-up drives a {' or '.join(repr(r) for r in RUN_UP_ROTORS)} rotor, not a "
-                     f"{rotor.type!r} one", field="run_up")
-
-
 def run_up_problem(run_up: RunUp, rotor: Any, reference: str, orders: tuple[float, ...],
                    end_time: float, carried_inertia: float = 0.0) -> tuple[str, str] | None:
     """(field, message) of the first relation a run-up model breaks, or None.
 
-    A driveline brings its own excitation (its engine): it needs no excitation orders (an
-    extra ``[excitation]`` on it must be angle-referenced) and checks its own relations
-    (``rotor.run_up_problem``: engine and governor present, firing at the start speed, fuel
-    enough for the range; ``carried_inertia``, kg m^2, the absorbers' locked inertia, adds to
-    the ramp's inertia torque there)."""
-    if rotor.type not in RUN_UP_ROTORS:
-        return ("run_up", f"a run-up drives a {' or '.join(repr(r) for r in RUN_UP_ROTORS)} rotor, not a "
-                          f"{rotor.type!r} one")
-    driveline = rotor.type == "driveline"
-    if reference != "angle" and (orders or not driveline):
+    Only a rotor type that declares ``takes_run_up`` takes one. A rotor with its own engine
+    (``own_engine``: a driveline) brings its own excitation: it needs no excitation orders (an
+    extra ``[excitation]`` on it must be angle-referenced). The rotor then checks its own
+    relations (``rotor.run_up_problem``: the start speed its initial speed; a driveline's
+    engine and governor present, firing at the start speed, fuel enough for the range, with
+    ``carried_inertia``, kg m^2, the absorbers' locked inertia, adding to the ramp's inertia
+    torque)."""
+    if not rotor.takes_run_up:
+        types = " or ".join(repr(name) for name, cls in ROTOR_CLASSES.items() if cls.takes_run_up)
+        return ("run_up", f"a run-up drives a {types} rotor, not a {rotor.type!r} one")
+    own_engine = rotor.own_engine
+    if reference != "angle" and (orders or not own_engine):
         return ("excitation.reference", 'a run-up needs the engine orders in the rotor angle: set '
                                         '[excitation] reference = "angle" (a time-referenced torque keeps '
                                         'its frequency while the speed changes)')
-    if not orders and not driveline:
+    if not orders and not own_engine:
         return ("excitation.orders", "a run-up needs at least one excitation order (they set the coupling's gains)")
-    if driveline:
-        found = rotor.run_up_problem(run_up, carried_inertia)
-        if found is not None:
-            return found
-    elif not math.isclose(rotor.speed_rpm, run_up.start_rpm, rel_tol=1e-12):
-        return ("run_up.start_rpm", f"expected the rotor's initial speed, rotor.speed_rpm = {rotor.speed_rpm:g} "
-                                    f"rpm, got {run_up.start_rpm:g}")
+    found = rotor.run_up_problem(run_up, carried_inertia)
+    if found is not None:
+        return found
     if end_time < run_up.end_time * (1.0 - 1e-12):
         return ("simulation.end_time", f"expected at least run_up.hold + run_up.duration = {run_up.end_time:g} s "
                                        f"(or leave it out), got {end_time:g}")

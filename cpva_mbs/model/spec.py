@@ -19,9 +19,9 @@ from cpva_mbs.mechanics import SineTorque, TreeSystem
 from cpva_mbs.model import checks
 from cpva_mbs.model.amplitudes import AmplitudeTable
 from cpva_mbs.model.drive import Drive, drive_problem
-from cpva_mbs.model.run_up import RunUp, rotor_total_inertia, run_up_problem
+from cpva_mbs.model.run_up import RunUp, run_up_problem
 from cpva_mbs.model.transient import TransientTorque, transient_problem
-from cpva_mbs.options import BASELINES, BINS, EXCITATION_REFERENCES, SOLVERS
+from cpva_mbs.options import BASELINES, BINS, EXCITATION_REFERENCES, ROTOR_CLASSES, SOLVERS
 from cpva_mbs.units import rad_s_to_rpm
 from cpva_mbs.xmath import cubic_step
 
@@ -381,9 +381,9 @@ class Model:
                              field="analysis.steady_from")
         phases = self.analysis.phases
         if phases is not None:
-            if self.rotor.type != "driveline":
-                raise ModelError('phase bounds belong to a start-up ([rotor] type = "driveline"), '
-                                 f"not a {self.rotor.type!r} rotor", field="analysis.phases")
+            problem = phases_problem(self.rotor)
+            if problem is not None:
+                raise ModelError(problem, field="analysis.phases")
             if not phases[0] < phases[1] < end_time:
                 raise ModelError(f"expected 0 < A_END < C_START < simulation.end_time = {end_time:g} s, "
                                  f"got {list(phases)}", field="analysis.phases")
@@ -406,8 +406,7 @@ class Model:
         if found is not None:
             raise ModelError(found[1], field=found[0])
         for i, group in enumerate(self.absorbers):  # what the solver's fits of a group cannot resolve
-            problem = getattr(group, "simulation_problem", None)
-            found = problem() if problem is not None else None
+            found = group.simulation_problem()
             if found is not None:
                 raise ModelError(found[1], field=f"absorbers[{i}].{found[0]}")
         return self
@@ -502,7 +501,7 @@ class Model:
     def build_tree(self) -> TreeSystem:
         """The solver-neutral tree of this model (rotor, excitation, absorbers)."""
         tree = TreeSystem()
-        if self.run_up is not None and self.rotor.type == "driveline":  # its own governor drives the run-up
+        if self.run_up is not None and self.rotor.governs_run_up:  # its own governor drives the run-up
             carried = sum(group.locked_inertia() for group in self.absorbers)
             mount = self.rotor.build(tree, run_up=self.run_up, carried_inertia=carried)
         else:
@@ -591,12 +590,12 @@ class Model:
                                self.simulation.end_time, carried)
         if found is not None and found[0] != "simulation.end_time":
             raise ModelError(found[1], field=found[0])
-        if self.rotor.type == "driveline":
+        if self.rotor.governs_run_up:
             if "speed_reference" not in tree.diagnostics:  # built without its run-up: it would idle
-                raise RuntimeError("a driveline run-up needs the rotor built with it: "
+                raise RuntimeError(f"a {self.rotor.type} run-up needs the rotor built with it: "
                                    "rotor.build(tree, run_up=..., carried_inertia=...)")
             return
-        inertia = rotor_total_inertia(self.rotor) + carried
+        inertia = self.rotor.total_inertia() + carried
         k, c = run_up.gains(inertia, min(self.excitation.orders))
         tree.add_force(lambda xm, t, q, q_t: [(excited, run_up.coupling_torque(xm, t, q[excited], q_t[excited], k, c))])
 
@@ -630,6 +629,15 @@ class Model:
             data.pop("analysis")
         text = json.dumps(data, sort_keys=True, separators=(",", ":"), default=repr)
         return hashlib.sha256(text.encode()).hexdigest()
+
+
+def phases_problem(rotor: Rotor) -> str | None:
+    """Why ``rotor`` takes no start-up phase bounds (``[analysis] phases``), or None: only a
+    rotor type that simulates a start-up (``Rotor.start_up``) does."""
+    if rotor.start_up:
+        return None
+    types = " or ".join(f'"{name}"' for name, cls in ROTOR_CLASSES.items() if cls.start_up)
+    return f"phase bounds belong to a start-up ([rotor] type = {types}), not a {rotor.type!r} rotor"
 
 
 ANGLE_FIELDS = frozenset({"angle_offset", "chord_angle", "link_angle"})

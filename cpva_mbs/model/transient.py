@@ -83,10 +83,10 @@ class TransientTorque:
 
 
 def transient_problem(transient: TransientTorque | None, rotor: Any) -> tuple[str, str] | None:
-    """(field, message) when ``rotor`` cannot take the transient torque, or None: a
-    ``driveline`` has its own engine (starter, cylinders, governor) and refuses it; every other
-    rotor takes it on the body the engine orders act on."""
-    if transient is None or rotor.type != "driveline":
+    """(field, message) when ``rotor`` cannot take the transient torque, or None: a rotor
+    with its own engine (``Rotor.own_engine``: a driveline's starter, cylinders and governor)
+    refuses it; every other rotor takes it on the body the engine orders act on."""
+    if transient is None or not rotor.own_engine:
         return None
-    return ("excitation.transient", "a driveline rotor has its own engine ([rotor.engine], starter, governor): "
+    return ("excitation.transient", f"a {rotor.type} rotor has its own engine ([rotor.engine], starter, governor): "
                                     "remove [excitation.transient]")

@@ -10,11 +10,14 @@ import math
 import operator
 from abc import ABC, abstractmethod
 from dataclasses import dataclass
-from typing import Any, ClassVar
+from typing import TYPE_CHECKING, Any, ClassVar, Mapping
 
 from cpva_mbs.mechanics import TreeSystem
 from cpva_mbs.model.reader import Section
 from cpva_mbs.shapes import Shape, circle, place, polyline
+
+if TYPE_CHECKING:
+    from cpva_mbs.design.trapezoidal import TrapezoidGeometry
 
 
 @dataclass(frozen=True)
@@ -70,9 +73,36 @@ class AbsorberGroup(ABC):
     :class:`~cpva_mbs.errors.ModelError` whose ``field`` is the file's name of the field), and
     :meth:`to_dict` writes the ``[[absorbers]]`` table that :meth:`from_section` reads back into
     an equal group.
+
+    What the rest of the package asks a morphology is declared here, with the defaults a new
+    morphology gets: the class attributes below (set by a subclass as ``ClassVar``) and every
+    method that is not abstract (docs/extending.md lists them). Nothing outside a morphology's
+    own module branches on its name.
     """
 
     morphology: ClassVar[str]
+    """The ``[[absorbers]] morphology`` name the registry files the class under; the groups'
+    labels start with it (``"<morphology>[<g>]"``)."""
+
+    short_name: ClassVar[str | None] = None
+    """Short name in figure legends (``"PM"``, ``"T"``, ``"CS"`` as in the paper); None: the
+    morphology name (:meth:`display_name`)."""
+    swing_unit: ClassVar[str] = "rad"
+    """Unit of the swing coordinate (``Result.swing``, the ``"swing"`` channels, the linear
+    model's coordinate, :meth:`swing_limit`): ``"rad"`` for an angle, ``"m"`` for an arc length."""
+    limit_kind: ClassVar[str] = "swing_limit"
+    """What reaching :meth:`swing_limit` is, as a run-up event's kind: ``"swing_limit"`` or
+    ``"slot_end"`` (:data:`cpva_mbs.analysis.run_up.EVENT_KINDS`)."""
+    limit_name: ClassVar[str] = "swing limit"
+    """The same in words, for labels and messages (``"swing limit"``, ``"slot end"``)."""
+    linear_coordinate: ClassVar[str] = "swing coordinate"
+    """What the swing coordinate is, in the linear model's coordinate descriptions (``"rod
+    angle"``)."""
+    path_design: ClassVar[bool] = False
+    """The design command compares its path's order vs arc-length amplitude with the circle
+    and the tautochrone of the same tuning and cuts its two bifilar slots (a group with
+    ``max_travel``, ``shape``, ``lambda_value``, ``path()``, ``half_spacing``, ``roller_radius``,
+    ``slot_clearance``, ``order_vs_amplitude``; :mod:`cpva_mbs.cli.design`)."""
 
     count: int
     angle_offset: float
@@ -198,6 +228,55 @@ class AbsorberGroup(ABC):
         shapes = [polyline([pivot, bob], "link"), circle(bob, BOB_RADIUS * length, "body"),
                   circle(pivot, PIVOT_RADIUS * length, "pivot")]
         return place(shapes, self.pendulum_angles()[int(pendulum)])
+
+    @classmethod
+    def display_name(cls) -> str:
+        """:attr:`short_name`, else the morphology name."""
+        return cls.short_name or cls.morphology
+
+    @classmethod
+    def legend_order(cls, table: Mapping[str, Any]) -> float | None:
+        """Small-swing tuning order that figure legends give for a group stored as ``table``
+        (its ``[[absorbers]]`` table in ``Result.meta["model"]``, or a morphology's older stored
+        form), or None when it cannot be computed (this default)."""
+        return None
+
+    @classmethod
+    def from_table(cls, table: Mapping[str, Any]) -> "AbsorberGroup":
+        """The group of a stored ``[[absorbers]]`` table of this morphology (:meth:`from_section`
+        on it, its ``morphology`` key allowed).
+
+        Raises
+        ------
+        ModelError
+            An invalid table, in the reader's words (field path ``absorber.<field>``).
+        """
+        sec = Section(dict(table), "absorber", None)
+        sec.string("morphology", cls.morphology, choices=(cls.morphology,))
+        return cls.from_section(sec)
+
+    def simulation_problem(self) -> tuple[str, str] | None:
+        """(field, message) of what the solver cannot resolve in this group (a field of its
+        table), or None (this default)."""
+        return None
+
+    def neighbour_slot_gap(self) -> float | None:
+        """Smallest distance (m) between this group's slots and those of the neighbouring
+        pendulum on the carrier, <= 0 when they overlap; None for a group without slots (this
+        default) or a single pendulum."""
+        return None
+
+    def four_bar_geometry(self) -> "TrapezoidGeometry | None":
+        """The four-bar (:class:`cpva_mbs.design.trapezoidal.TrapezoidGeometry`) the pendulum's
+        path comes from, for the design command's order vs amplitude comparison; None without
+        one (this default)."""
+        return None
+
+    def slots(self) -> Any:
+        """The slot outlines a pendulum of this group is cut with
+        (:class:`cpva_mbs.design.slots.Slot`, m, pendulum frame), or None without slots (this
+        default)."""
+        return None
 
     def to_dict(self) -> dict[str, Any]:
         """The group's ``[[absorbers]]`` table, with its ``morphology``: what :meth:`from_section`

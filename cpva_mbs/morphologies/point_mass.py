@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import ClassVar
+from typing import Any, ClassVar, Mapping
 
 import numpy as np
 
@@ -46,6 +46,8 @@ class PointMassGroup(AbsorberGroup):
     """
 
     morphology: ClassVar[str] = "point_mass"
+    short_name: ClassVar[str | None] = "PM"
+    linear_coordinate: ClassVar[str] = "rod angle"
 
     count: int
     mass: float
@@ -85,6 +87,11 @@ class PointMassGroup(AbsorberGroup):
         swing0 = sec.number("initial_swing", 0.0, minimum=-math.pi / 2, maximum=math.pi / 2, unit="rad")
         sec.done(extra_allowed=("morphology",))
         return sec.construct(cls, count, mass, pivot_radius, length, damping, math.radians(offset_deg), swing0)
+
+    @classmethod
+    def legend_order(cls, table: Mapping[str, Any]) -> float:
+        """``sqrt(pivot_radius / length)`` of the stored table."""
+        return math.sqrt(float(table["pivot_radius"]) / float(table["length"]))
 
     def to_dict(self) -> dict:
         """The group's ``[[absorbers]]`` table (``length``, not a ``tuning_order``)."""

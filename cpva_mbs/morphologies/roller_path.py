@@ -185,6 +185,8 @@ class RollerPathGroup(RollingThenPenalty, AbsorberGroup):
     """
 
     morphology: ClassVar[str] = "roller_path"
+    swing_unit: ClassVar[str] = "m"
+    path_design: ClassVar[bool] = True
 
     count: int
     mass: float

@@ -40,7 +40,7 @@ from __future__ import annotations
 import dataclasses
 import math
 from dataclasses import dataclass, field
-from typing import ClassVar
+from typing import Any, ClassVar, Mapping
 
 import numpy as np
 
@@ -71,6 +71,7 @@ from cpva_mbs.morphologies.trapezoidal import (
     FIT_LIMIT,
     TrapezoidalGroup,
     check_trapezoid_angles,
+    stored_geometry,
     trapezoid_fields,
 )
 from cpva_mbs.options import CONTACT_MODELS
@@ -120,6 +121,10 @@ class RollerSlotGroup(RollingThenPenalty, AbsorberGroup):
     """
 
     morphology: ClassVar[str] = "roller_slot"
+    short_name: ClassVar[str | None] = "CS"
+    limit_kind: ClassVar[str] = "slot_end"
+    limit_name: ClassVar[str] = "slot end"
+    linear_coordinate: ClassVar[str] = "rotation of the rollers' centre path (link A0A)"
 
     count: int
     geometry: TrapezoidGeometry
@@ -314,6 +319,24 @@ class RollerSlotGroup(RollingThenPenalty, AbsorberGroup):
         g = self.geometry
         return RollingKinematics(vec(0), vec(2), vec(4), vals[6], vals[7],
                                  np.array([-g.half_chord, g.chord_distance]), np.array([g.half_chord, g.chord_distance]))
+
+    @classmethod
+    def legend_order(cls, table: Mapping[str, Any]) -> float | None:
+        """:meth:`predicted_linear_order` (rollers included) of the stored table: the model
+        file's fields (``chord_angle_deg``, ...) or the older flat ``geometry.<field>`` keys with
+        ``roller_radius``, ``roller_mass`` and ``roller_inertia``."""
+        if "chord_angle_deg" in table:
+            return float(cls.from_table(table).predicted_linear_order())
+        geometry = stored_geometry(table)
+        if geometry is None:
+            return None
+        from cpva_mbs.design.roller_tuning import rolling_linear_order
+
+        return rolling_linear_order(geometry, float(table["roller_radius"]), float(table["roller_mass"]),
+                                    float(table["roller_inertia"]))
+
+    def four_bar_geometry(self) -> TrapezoidGeometry:
+        return self.geometry
 
     def predicted_linear_order(self) -> float:
         """Linear order with rolling rollers (kinetic energy of roller translation and spin,

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import ClassVar
+from typing import Any, ClassVar, Mapping
 
 import numpy as np
 
@@ -112,6 +112,8 @@ class TrapezoidalGroup(AbsorberGroup):
     """
 
     morphology: ClassVar[str] = "trapezoidal"
+    short_name: ClassVar[str | None] = "T"
+    linear_coordinate: ClassVar[str] = "rotation of link A0A"
 
     count: int
     geometry: TrapezoidGeometry
@@ -170,6 +172,23 @@ class TrapezoidalGroup(AbsorberGroup):
         each = sec.boolean("simulate_each", False)
         sec.done(extra_allowed=("morphology",))
         return sec.construct(cls, count, geometry, damping, link_mass, math.radians(offset_deg), swing0, each)
+
+    @classmethod
+    def legend_order(cls, table: Mapping[str, Any]) -> float | None:
+        """The four-bar's linear order of the stored table (None with link mass): the model
+        file's fields (``chord_angle_deg``, ...) or the older flat ``geometry.<field>`` keys."""
+        from cpva_mbs.design.trapezoidal import linear_order
+
+        if "chord_angle_deg" in table:
+            group = cls.from_table(table)
+            return linear_order(group.geometry) if not group.link_mass else None
+        geometry = stored_geometry(table)
+        if geometry is None:
+            return None
+        return linear_order(geometry) if not table.get("link_mass") else None
+
+    def four_bar_geometry(self) -> TrapezoidGeometry:
+        return self.geometry
 
     # -- physics ---------------------------------------------------------------------------
     def swing_range(self) -> tuple[float, float]:
@@ -284,6 +303,13 @@ class TrapezoidalGroup(AbsorberGroup):
                 "bearing_damping": self.bearing_damping, "link_mass": self.link_mass,
                 "angle_offset_deg": checks.to_degrees(self.angle_offset), "initial_swing": self.initial_swing,
                 "simulate_each": self.simulate_each}
+
+
+def stored_geometry(table: Mapping[str, Any]) -> TrapezoidGeometry | None:
+    """The four-bar of an older stored table's flat ``geometry.<field>`` keys (SI), or None
+    when it has none."""
+    geometry = {k.split(".", 1)[1]: v for k, v in table.items() if k.startswith("geometry.")}
+    return TrapezoidGeometry(**geometry) if geometry else None
 
 
 def trapezoid_shapes(geometry: TrapezoidGeometry, beta: float, tag: str = "") -> list[Shape]:

@@ -260,8 +260,9 @@ def roller_codes(model: Model, states: Mapping[str, np.ndarray], index: int) -> 
 
 
 def is_speed_sweep(model: Model) -> bool:
-    """Whether the run is a run-up or a start-up (its title shows the rotor speed in rpm)."""
-    return getattr(model, "run_up", None) is not None or getattr(model.rotor, "type", None) == "driveline"
+    """Whether the run is a run-up or a start-up (``Rotor.start_up``; its title shows the rotor
+    speed in rpm)."""
+    return model.run_up is not None or model.rotor.start_up
 
 
 def _envelope(t: np.ndarray, x: np.ndarray, points: int = STRIP_POINTS) -> tuple[np.ndarray, np.ndarray]:

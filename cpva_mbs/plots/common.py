@@ -17,13 +17,11 @@ from typing import Any, Mapping, Sequence
 
 import numpy as np
 
+from cpva_mbs.model.loader import morphology_class
 from cpva_mbs.units import RAD_S_TO_RPM
 
 ZOOM_PERIODS = 4
 """Excitation base periods shown in the zoom panel of a long history."""
-
-MORPHOLOGY_SHORT = {"point_mass": "PM", "trapezoidal": "T", "roller_slot": "CS"}
-"""Short names of the morphologies, as in the paper (PM-, T-, CS-CPVA)."""
 
 _SWING_NAME = re.compile(r"^(?P<morphology>[A-Za-z_]+)\[(?P<group>\d+)\]\.(?P<index>\d+)$")
 
@@ -190,6 +188,28 @@ def add_hz_axis(ax: Any, speed: float) -> Any:
 
 
 # -- pendulum names --------------------------------------------------------------------------
+def short_name(morphology: str) -> str:
+    """The name figures give a morphology (or a group label's, ``"roller_slot[0]"``): its
+    class's :meth:`~cpva_mbs.morphologies.AbsorberGroup.display_name` (``"PM"``, ``"T"``,
+    ``"CS"`` as in the paper), else ``morphology`` itself (no class registered under it)."""
+    cls = morphology_class(morphology)
+    return cls.display_name() if cls is not None else morphology
+
+
+def swing_unit(morphology: str) -> str:
+    """Unit of a morphology's (or a group label's) swing coordinate: its class's
+    ``swing_unit`` (``"m"`` for a roller path's arc length), else ``"rad"``."""
+    cls = morphology_class(morphology)
+    return cls.swing_unit if cls is not None else "rad"
+
+
+def limit_name(morphology: str) -> str:
+    """What a morphology's (or a group label's) swing limit is, in words: its class's
+    ``limit_name`` (``"slot end"``, ``"swing limit"``), else ``"swing limit"``."""
+    cls = morphology_class(morphology)
+    return cls.limit_name if cls is not None else "swing limit"
+
+
 @dataclass(frozen=True)
 class PendulumTrace:
     """One curve of a swing plot: the pendula it stands for and their human name.
@@ -220,44 +240,19 @@ class PendulumTrace:
 
 
 def group_order(absorber: Mapping[str, Any]) -> float | None:
-    """Small-swing tuning order of a group from its stored model fields (``Model.to_dict``):
-    PM sqrt(pivot_radius/length), T the four-bar's linear order (``None`` with link mass), CS
-    the rolling pendulum's (rollers included); ``None`` when it cannot be computed.
+    """Small-swing tuning order of a group from its stored model fields (``Model.to_dict``),
+    as its class computes it (:meth:`~cpva_mbs.morphologies.AbsorberGroup.legend_order`: PM
+    sqrt(pivot_radius/length), T the four-bar's linear order, ``None`` with link mass, CS the
+    rolling pendulum's, rollers included); ``None`` when it cannot be computed or no class is
+    registered under its morphology.
 
-    Reads both forms a result file may hold: the model file table (``chord_angle_deg``, ...;
-    results written since the model round-trips) and the older flat ``geometry.*`` keys."""
+    A morphology reads every form a result file may hold of its table (T and CS: the model
+    file table, ``chord_angle_deg``, ..., and the older flat ``geometry.*`` keys)."""
     try:
-        morphology = absorber.get("morphology")
-        if morphology == "point_mass":
-            return math.sqrt(float(absorber["pivot_radius"]) / float(absorber["length"]))
-        if "chord_angle_deg" in absorber and morphology in ("trapezoidal", "roller_slot"):
-            # Lazy imports: only this legend needs the model reader, to rebuild the group from
-            # its table (importing it on every figure would load every morphology).
-            from cpva_mbs.model.loader import read_absorber
-            from cpva_mbs.model.reader import Section
-
-            group = read_absorber(Section(dict(absorber), "absorber", None))
-            if morphology == "trapezoidal":
-                from cpva_mbs.design.trapezoidal import linear_order
-
-                return linear_order(group.geometry) if not group.link_mass else None
-            return float(group.predicted_linear_order())
-        geometry = {k.split(".", 1)[1]: v for k, v in absorber.items() if k.startswith("geometry.")}
-        if not geometry:
-            return None
-        from cpva_mbs.design.trapezoidal import TrapezoidGeometry, linear_order
-
-        geom = TrapezoidGeometry(**geometry)
-        if morphology == "trapezoidal":
-            return linear_order(geom) if not absorber.get("link_mass") else None
-        if morphology == "roller_slot":
-            from cpva_mbs.design.roller_tuning import rolling_linear_order
-
-            return rolling_linear_order(geom, float(absorber["roller_radius"]), float(absorber["roller_mass"]),
-                                        float(absorber["roller_inertia"]))
+        cls = morphology_class(absorber.get("morphology"))
+        return cls.legend_order(absorber) if cls is not None else None
     except (KeyError, TypeError, ValueError, ZeroDivisionError):
         return None
-    return None
 
 
 def _numbers(values: Sequence[int]) -> str:
@@ -300,7 +295,7 @@ def pendulum_traces(labels: Sequence[str], swing: np.ndarray, absorbers: Sequenc
         cols = groups[g]
         info = absorbers[g] if g < len(absorbers) else {}
         morphology = info.get("morphology") or parsed[cols[0]]["morphology"]
-        short = MORPHOLOGY_SHORT.get(morphology, morphology)
+        short = short_name(morphology)
         count = counts[g] if g < len(counts) and counts[g] else len(cols)
         known = g < len(counts) and all(counts[:g + 1])
         first = sum(counts[:g]) if known else cols[0]  # pendula before this group

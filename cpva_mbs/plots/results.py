@@ -3,8 +3,8 @@ from __future__ import annotations
 
 from typing import Any
 
-from cpva_mbs.plots.common import (MORPHOLOGY_SHORT, ZOOM_PERIODS, base_period, mark_window, model_title, new_figure,
-                                   pendulum_traces, plot_envelope, plot_zoom, zoom_start)
+from cpva_mbs.plots.common import (ZOOM_PERIODS, base_period, limit_name, mark_window, model_title, new_figure,
+                                   pendulum_traces, plot_envelope, plot_zoom, short_name, swing_unit, zoom_start)
 from cpva_mbs.results import Result
 
 
@@ -73,16 +73,17 @@ def plot_swing(result: Result, *, zoom_periods: int = ZOOM_PERIODS, window: tupl
 
 
 def _draw_limits(ax: Any, result: Result, traces: list, colors: dict[str, str]) -> None:
-    """Dashed lines at +-each group's swing limit (rad) on ``ax``, labelled once per group."""
+    """Dashed lines at +-each group's swing limit (rad) on ``ax``, labelled once per group
+    (a group whose swing is no angle, a roller path's arc length in m, has none on this axis)."""
     limits = result.meta.get("swing_limits") or {}
     for label, limit in limits.items():
         morphology, _, index = str(label).partition("[")
-        if limit is None or morphology == "roller_path" or not index.rstrip("]").isdigit():
+        if limit is None or swing_unit(morphology) != "rad" or not index.rstrip("]").isdigit():
             continue
         g = int(index.rstrip("]"))
         color = next((colors[t.label] for t in traces if t.group == g), "k")
-        what = "slot end" if morphology == "roller_slot" else "swing limit"
-        name = f"{MORPHOLOGY_SHORT.get(morphology, morphology)} group {g}"
+        what = limit_name(morphology)
+        name = f"{short_name(morphology)} group {g}"
         for sign in (1.0, -1.0):
             line = ax.axhline(sign * float(limit), ls="--", lw=1.0, color=color,
                               label=f"{name}: {what} ±{float(limit):.4g} rad" if sign > 0 else None)

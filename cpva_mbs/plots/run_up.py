@@ -10,7 +10,8 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from cpva_mbs.plots.common import MORPHOLOGY_SHORT, new_axes
+from cpva_mbs.model.loader import morphology_class
+from cpva_mbs.plots.common import limit_name, new_axes, swing_unit
 
 if TYPE_CHECKING:
     from cpva_mbs.analysis.run_up import RunUpOrderMap, RunUpOrders
@@ -114,7 +115,9 @@ def _edges(centres: np.ndarray) -> np.ndarray:
 
 def plot_run_up_swing(orders: RunUpOrders, ax: Any = None) -> Any:
     """Largest |swing| (rad) per absorber group and window vs mean speed (rpm), with each
-    group's swing limit (slot end, four-bar range) as a dashed horizontal line of its colour.
+    group's swing limit (slot end, four-bar range, a roller path's travel) as a dashed
+    horizontal line of its colour, labelled in the group's swing unit (rad; m of arc for a
+    roller path: ``AbsorberGroup.swing_unit``).
 
     Parameters
     ----------
@@ -131,13 +134,14 @@ def plot_run_up_swing(orders: RunUpOrders, ax: Any = None) -> Any:
     groups = orders.group_swing_max or ({"all pendula": orders.swing_max} if len(orders.swing_max) else {})
     for group, peak in groups.items():
         morphology, _, index = group.partition("[")
-        name = f"{MORPHOLOGY_SHORT[morphology]} group {index.rstrip(']')}" if morphology in MORPHOLOGY_SHORT else group
+        cls = morphology_class(morphology)
+        name = f"{cls.short_name} group {index.rstrip(']')}" if cls is not None and cls.short_name else group
         line, = ax.plot(orders.speed_rpm, peak, label=f"{name}: max |swing|")
         line.set_gid(f"swing:{group}")
         limit = orders.swing_limits.get(group)
         if limit is not None:
-            what = "slot end" if morphology == "roller_slot" else "swing limit"
-            ref = ax.axhline(limit, ls="--", color=line.get_color(), lw=1.0, label=f"{name}: {what} {limit:.3g} rad")
+            ref = ax.axhline(limit, ls="--", color=line.get_color(), lw=1.0,
+                             label=f"{name}: {limit_name(morphology)} {limit:.3g} {swing_unit(morphology)}")
             ref.set_gid(f"limit:{group}")
     ax.set_ylim(bottom=0.0)
     ax.set_xlabel(SPEED_LABEL)

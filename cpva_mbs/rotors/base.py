@@ -7,7 +7,8 @@ from abc import ABC, abstractmethod
 from dataclasses import dataclass
 from typing import Any, ClassVar
 
-from cpva_mbs.units import rpm_to_rad_s
+from cpva_mbs.errors import ModelError
+from cpva_mbs.units import RPM_TO_RAD_S, rpm_to_rad_s
 from cpva_mbs.mechanics import TreeSystem
 from cpva_mbs.model.reader import Section
 from cpva_mbs.shapes import Shape, circle, polyline
@@ -62,10 +63,42 @@ class Rotor(ABC):
 
     The built tree must define the channel ``"rotor"``: the absolute angle of the body whose
     acceleration the analysis judges (the absorbers' carrier).
+
+    What the rest of the package asks a rotor type is declared here, with the defaults a new
+    rotor type gets: the class attributes below (set by a subclass as ``ClassVar``) and every
+    method that is not abstract (docs/extending.md lists them). Nothing outside a rotor's own
+    module branches on its ``type``.
     """
 
     type: ClassVar[str]
+    """The ``[rotor] type`` name the registry files the class under."""
     speed_rpm: float
+
+    takes_drive: ClassVar[bool] = False
+    """A ``[drive]`` (mean torque on the excited body, load on the ``"rotor"`` channel's body)
+    acts on it."""
+    takes_run_up: ClassVar[bool] = False
+    """A ``[run_up]`` drives it: the coupling of :mod:`cpva_mbs.model.run_up` on its excited body
+    (gains from :meth:`total_inertia`), or its own governor (:attr:`governs_run_up`)."""
+    contact_events: ClassVar[bool] = False
+    """The roller groups' contact-event model runs on it: every link turns about the axis (the
+    eliminated ODE of :mod:`cpva_mbs.exudyn_adapter`)."""
+    own_engine: ClassVar[bool] = False
+    """It carries its own engine: that engine excites it in its own crank angle from t = 0 (a
+    result's excitation follows the angle; no excitation ramp to wait for), it needs no
+    ``[excitation]`` orders, and it refuses a ``[drive]`` and an ``[excitation.transient]``."""
+    governs_run_up: ClassVar[bool] = False
+    """Its own governor drives a run-up: :meth:`build` is called with ``run_up`` and
+    ``carried_inertia`` and no coupling is added; its :meth:`run_up_problem` checks the run-up."""
+    start_up: ClassVar[bool] = False
+    """It simulates an engine start (starter, firing, idle): start-up studies and the start-up
+    phase bounds ``[analysis] phases`` belong to it."""
+    own_initial_speed: ClassVar[bool] = False
+    """It starts from an initial speed of its own (not ``speed_rpm``), which :meth:`at_speed`
+    sets too."""
+    run_up_samples_per_revolution: ClassVar[int] = 64
+    """Least angle samples per revolution of a run-up's order tracking on it
+    (:mod:`cpva_mbs.analysis.run_up`)."""
 
     @property
     def speed(self) -> float:
@@ -89,6 +122,55 @@ class Rotor(ABC):
     def linear_model(self):
         """:class:`cpva_mbs.model.linear.LinearRotor` (stiffness linearised at zero
         relative angle)."""
+
+    def total_inertia(self) -> float:
+        """Sum of the rotor's inertias, kg m^2 (without the absorbers): a run-up coupling's
+        gains come from it. This default raises: a rotor type that takes a run-up declares it.
+
+        Raises
+        ------
+        ModelError
+            The rotor type declares no total inertia (field ``run_up``).
+        """
+        raise ModelError(f"a {self.type!r} rotor declares no total inertia (Rotor.total_inertia), which a "
+                         "run-up's coupling needs", field="run_up")
+
+    def run_up_problem(self, run_up: Any, carried_inertia: float = 0.0) -> tuple[str, str] | None:
+        """(field, message) of the first rule a run-up (:class:`cpva_mbs.model.RunUp`) of this
+        rotor breaks, or None. This default: ``start_rpm`` equal to ``speed_rpm``, the speed it
+        starts at. ``carried_inertia`` (kg m^2, the absorbers' locked inertia) is for a rotor
+        whose own governor drives the run-up (:attr:`governs_run_up`)."""
+        if not math.isclose(self.speed_rpm, run_up.start_rpm, rel_tol=1e-12):
+            return ("run_up.start_rpm", f"expected the rotor's initial speed, rotor.speed_rpm = {self.speed_rpm:g} "
+                                        f"rpm, got {run_up.start_rpm:g}")
+        return None
+
+    def at_speed(self, speed: float) -> "Rotor":
+        """The same rotor started at mean speed ``speed`` (rad/s): ``speed_rpm`` set, and the
+        initial speed of a rotor with :attr:`own_initial_speed` (which overrides this)."""
+        return dataclasses.replace(self, speed_rpm=speed / RPM_TO_RAD_S)  # type: ignore[type-var]
+
+    def stable_step(self, solver: str) -> float | None:
+        """Largest fixed step (s) ``solver`` stays stable at on this rotor's stiffest mode, or
+        None when only the excitation and the absorbers bound the step (this default)."""
+        return None
+
+    def engine_orders(self) -> tuple[float, ...] | None:
+        """The main orders of the rotor's own engine (a four-stroke's: half the cylinder count
+        and its double), or None without an engine of its own (this default)."""
+        return None
+
+    @property
+    def omega0(self) -> float | None:
+        """Natural frequency of the rotor's two flywheels on their spring, rad/s (a DMF's), or
+        None when it declares none (this default)."""
+        return None
+
+    def dmf_operating_point(self) -> Any:
+        """The static state of the rotor's DMF at steady rotation at ``speed_rpm`` (an object
+        with ``torque`` N m, ``angle`` rad, ``label``, ``stiffness`` N m/rad), or None when it
+        declares none (this default)."""
+        return None
 
     def linear_channels(self) -> tuple[str, ...]:
         """Channels giving the absolute angles of the rotor inertias, in the order of the

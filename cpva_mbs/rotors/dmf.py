@@ -161,6 +161,9 @@ class DMFRotor(Rotor):
     """
 
     type: ClassVar[str] = "dmf"
+    takes_drive: ClassVar[bool] = True
+    takes_run_up: ClassVar[bool] = True
+    contact_events: ClassVar[bool] = True
 
     primary_inertia: float
     secondary_inertia: float
@@ -194,6 +197,10 @@ class DMFRotor(Rotor):
         sqrt(k (J1 + J2)/(J1 J2))."""
         j1, j2 = self.primary_inertia, self.secondary_inertia
         return math.sqrt(self.arc_spring.stiffness[0] * (j1 + j2) / (j1 * j2))
+
+    def total_inertia(self) -> float:
+        """``primary_inertia + secondary_inertia``, kg m^2."""
+        return float(self.primary_inertia + self.secondary_inertia)
 
     def build(self, tree: TreeSystem) -> RotorMount:
         primary = tree.add_link(

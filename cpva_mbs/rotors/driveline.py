@@ -154,6 +154,15 @@ class DrivelineRotor(Rotor):
     """
 
     type: ClassVar[str] = "driveline"
+    takes_run_up: ClassVar[bool] = True
+    own_engine: ClassVar[bool] = True
+    governs_run_up: ClassVar[bool] = True
+    start_up: ClassVar[bool] = True
+    own_initial_speed: ClassVar[bool] = True
+    run_up_samples_per_revolution: ClassVar[int] = 256
+    """Angle resolution of a run-up's order tracking on a driveline: its crank-train modes ring
+    far above the firing orders and alias into them at the default 64 samples per revolution
+    (by up to 2 % in order 2, measured)."""
 
     inertias: tuple[float, ...]
     shaft_stiffness: tuple[float, ...]
@@ -789,6 +798,21 @@ class DrivelineRotor(Rotor):
     def linear_channels(self) -> tuple[str, ...]:
         """One channel per lumped body (its first inertia's), in body order."""
         return tuple(f"I{group[0] + 1}" for group in self.groups())
+
+    def total_inertia(self) -> float:
+        """Sum of ``inertias``, kg m^2."""
+        return float(sum(self.inertias))
+
+    def at_speed(self, speed: float) -> "DrivelineRotor":
+        """The driveline with ``speed_rpm`` and ``initial_speed_rpm`` both at ``speed`` (rad/s)."""
+        return replace(self, speed_rpm=speed / RPM_TO_RAD_S, initial_speed_rpm=speed / RPM_TO_RAD_S)
+
+    def engine_orders(self) -> tuple[float, ...] | None:
+        """The engine's main orders, half the cylinder count and its double (2 and 4 for four
+        cylinders: a four-stroke fires n / 2 times per revolution); None without an engine."""
+        if self.engine is None:
+            return None
+        return (self.engine.cylinders / 2.0, float(self.engine.cylinders))
 
     def with_added_inertia(self, inertia: float) -> "DrivelineRotor":
         values = list(self.inertias)

@@ -19,6 +19,9 @@ class RigidRotor(Rotor):
     and then running free (no speed control). ``damping`` (N m s/rad) is viscous, to ground."""
 
     type: ClassVar[str] = "rigid"
+    takes_drive: ClassVar[bool] = True
+    takes_run_up: ClassVar[bool] = True
+    contact_events: ClassVar[bool] = True
 
     inertia: float
     speed_rpm: float
@@ -66,6 +69,10 @@ class RigidRotor(Rotor):
 
     def linear_model(self):
         return LinearRotor.rigid(self.inertia, self.damping)
+
+    def total_inertia(self) -> float:
+        """``inertia``, kg m^2."""
+        return float(self.inertia)
 
     def with_added_inertia(self, inertia: float) -> "RigidRotor":
         return replace(self, inertia=self.inertia + inertia)

@@ -109,6 +109,19 @@ def test_the_swing_reaches_its_limit_at_the_closed_form_speed():
     assert limit_events(time, speed, {"roller_slot[0]": swing}, {"roller_slot[0]": 0.5}) == []  # never reached
 
 
+def test_a_roller_path_reaching_its_travel_is_reported_in_metres_of_arc():
+    """A roller path's swing is the arc length s (m) and its limit ``max_travel`` (m): the
+    travel 1 mm per window reaches 6 mm in window 6, reported in m; a slot end in rad."""
+    time, speed = np.linspace(1.0, 10.0, 10), np.linspace(600.0, 1500.0, 10)
+    travel = 1e-3 * np.arange(10)
+    (path, slot) = limit_events(time, speed, {"roller_path[0]": travel, "roller_slot[1]": 50.0 * travel},
+                                {"roller_path[0]": 0.006, "roller_slot[1]": 0.3})
+    assert (path.kind, path.group, path.time, path.value) == ("swing_limit", "roller_path[0]", time[6], travel[6])
+    assert path.message == ("roller_path[0] reaches its swing limit (max |swing| 0.006 m >= 0.006 m) at 1200 rpm, "
+                            "t = 7.000 s")
+    assert slot.kind == "slot_end" and "(max |swing| 0.3 rad >= 0.3 rad)" in slot.message
+
+
 # -- lift-off, slide ----------------------------------------------------------------------------
 def test_lift_off_and_slide_start_where_the_diagnostics_cross_their_thresholds():
     """Normal force 50 - 10 t N: <= 0 from t = 5 s; friction use 0.125 t: >= 1 from t = 8 s;

@@ -93,3 +93,18 @@ def test_swing_figure_without_groups_falls_back_to_the_overall_maximum():
     ax = plot_run_up_swing(orders)
     (line,) = ax.lines
     np.testing.assert_array_equal(line.get_ydata(), orders.swing_max)
+
+
+def test_a_roller_path_limit_is_labelled_in_metres_of_arc():
+    """A roller path's swing coordinate is the arc length s (m) and its limit is
+    ``max_travel`` in m (RollerPathGroup.swing_limit): its dashed line is labelled in m, an
+    angle group's beside it in rad."""
+    travel = 0.004 * (700.0 / SPEED) ** 2  # m of arc
+    swings = {"roller_path[0]": travel, "trapezoidal[1]": 0.3 * (700.0 / SPEED) ** 2}
+    orders = RunUpOrders(SPEED, TIME, (1.0,), np.ones((12, 1)), swings["trapezoidal[1]"], 8.0, "a run-up", None,
+                         swings, {"roller_path[0]": 0.012, "trapezoidal[1]": 0.25})
+    ax = plot_run_up_swing(orders)
+    labels = [t.get_text() for t in ax.get_legend().get_texts()]
+    assert "roller_path[0]: swing limit 0.012 m" in labels and "T group 1: swing limit 0.25 rad" in labels
+    limit = {line.get_gid(): line for line in ax.lines}["limit:roller_path[0]"]
+    assert set(np.asarray(limit.get_ydata(), float)) == {0.012}
