@@ -304,12 +304,17 @@ class DrivelineRotor(Rotor):
 
     def stable_step(self, solver: str = "rk44") -> float:
         """Fixed step (s) for an explicit solver: ``STEP_SAFETY`` x the stability bound
-        omega_max h of :data:`RK_STABILITY` at the highest natural frequency (stiffest DMF
-        stage, so the bound holds at any twist), rounded down to 2 significant digits."""
+        omega_max h of :data:`RK_STABILITY` at the highest natural frequency with the DMF at its
+        stiffest (its stiffest stage, or beyond ``max_angle`` the last stage plus the end stop),
+        so that the bound holds at any twist; rounded down to 2 significant digits."""
         if solver not in RK_STABILITY:
             raise ValueError(f"no stability bound for solver {solver!r}; expected one of {sorted(RK_STABILITY)}")
-        stiffest = replace(self, arc_spring=replace(self.arc_spring, stiffness=(max(self.arc_spring.stiffness),),
-                                                    stage_limits=(), hysteresis_torque=(0.0,)))
+        spring = self.arc_spring
+        k_max = max(spring.stiffness)
+        if spring.max_angle is not None:
+            k_max = max(k_max, spring.stiffness[-1] + spring.end_stiffness)
+        stiffest = replace(self, arc_spring=replace(spring, stiffness=(k_max,), stage_limits=(),
+                                                    hysteresis_torque=(0.0,), max_angle=None))
         omega = 2.0 * math.pi * float(stiffest.natural_frequencies_hz()[-1])
         raw = STEP_SAFETY * RK_STABILITY[solver] / omega
         exponent = math.floor(math.log10(raw)) - 1
@@ -320,12 +325,14 @@ class DrivelineRotor(Rotor):
     def from_section(cls, sec: Section) -> "DrivelineRotor":
         inertias = sec.numbers("inertias", positive=True, unit="kg m^2")
         n = len(inertias)
+        if n < 2:  # a DMF needs its primary and secondary
+            raise sec.error("inertias", f"expected at least two numbers > 0 kg m^2, got {list(inertias)}")
         stiffness, dmf_pair = _read_shafts(sec, n)
         speed = sec.number("speed_rpm", 850.0, positive=True, unit="rpm")
         shaft_damping = sec.numbers("shaft_damping", (0.0,) * (n - 1), nonnegative=True, length=n - 1, unit="N m s/rad")
         ground_damping = sec.numbers("ground_damping", (0.0,) * n, nonnegative=True, length=n, unit="N m s/rad")
         if shaft_damping[dmf_pair - 1] != 0.0:
-            raise sec.error("shaft_damping", f"the DMF pair's entry (position {dmf_pair}) must be 0: "
+            raise sec.error("shaft_damping", f"the DMF pair's entry (position {dmf_pair - 1}) must be 0: "
                             "the DMF's damping is arc_spring.damping")
         initial_speed = sec.number("initial_speed_rpm", 0.0, nonnegative=True, unit="rpm")
         initial_angle = sec.number("initial_crank_angle_deg", 0.0, unit="deg")

@@ -275,9 +275,6 @@ def test_the_constructor_refuses_in_the_readers_field_names():
         assert info.value.field == field, (edit, str(info.value))
 
 
-@pytest.mark.xfail(strict=True, reason="a one-inertia [rotor] is refused for shaft_stiffness ('expected a list of "
-                                       "0 entries', then 'expected exactly one \"dmf\" entry, got 0': no file can "
-                                       "satisfy both) instead of for inertias, which needs at least two")
 def test_a_single_inertia_is_refused_for_inertias():
     with pytest.raises(ModelError) as info:
         _rotor({"rotor.inertias": [0.1], "rotor.shaft_stiffness": [], "rotor.shaft_damping": DELETE,
@@ -285,9 +282,6 @@ def test_a_single_inertia_is_refused_for_inertias():
     assert info.value.field == "rotor.inertias", str(info.value)
 
 
-@pytest.mark.xfail(strict=True, reason="the DMF-pair message of shaft_damping counts positions from 1 "
-                                       "('position 7' for the 7th entry, index 6) while every other position in "
-                                       "these lists' messages counts from 0 ('position 0' is the first entry)")
 def test_the_dmf_entry_of_shaft_damping_is_quoted_in_the_lists_position_convention():
     with pytest.raises(ModelError) as negative:
         _rotor({"rotor.shaft_damping": [-2.0] + [0.0] * 7})
@@ -346,10 +340,6 @@ def test_stable_step_is_the_stiffest_stage_bound_rounded_down_to_two_digits(solv
         rotor.stable_step("euler")
 
 
-@pytest.mark.xfail(strict=True, reason="stable_step takes the stiffest arc-spring stage but not the end stop "
-                                       "(default 100 x the last stage) that acts beyond max_angle: on a two-inertia "
-                                       "driveline omega h at the end stop is 23.7, above RK44's bound 2.83, though "
-                                       "the docstring says the bound holds at any twist")
 def test_stable_step_holds_at_the_end_stop():
     spring = _rotor().arc_spring
     j1, j2 = 0.133, 0.1401
