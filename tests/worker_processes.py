@@ -10,9 +10,9 @@ import time
 # record) to a file, one line per new worker: the test finds the workers without /proc or ps.
 REPORTING_WORKERS = """
 import sys, threading, time
-from cpva_mbs.studies import runner
+from cpva_mbs.studies import pool as worker_pool
 report = open(sys.argv.pop(1), "a", buffering=1)
-init = runner.LocalPool.__init__
+init = worker_pool.LocalPool.__init__
 
 def watched(pool, *args, **kwargs):
     init(pool, *args, **kwargs)
@@ -26,7 +26,7 @@ def watched(pool, *args, **kwargs):
             time.sleep(0.01)
     threading.Thread(target=watch, daemon=True).start()
 
-runner.LocalPool.__init__ = watched
+worker_pool.LocalPool.__init__ = watched
 from cpva_mbs.cli import main
 sys.exit(main(sys.argv[1:]))
 """

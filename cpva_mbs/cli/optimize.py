@@ -125,7 +125,7 @@ def run(args: argparse.Namespace) -> int:
     import cpva_mbs as cm
     from cpva_mbs.guards import writable_dir
     from cpva_mbs.studies.optimize import OptimizationInterrupted, optimize_design
-    from cpva_mbs.studies.runner import check_workers, sigterm_as_interrupt
+    from cpva_mbs.studies.pool import check_workers, sigterm_as_interrupt
 
     from cpva_mbs.guards import MAX_GRID_POINTS, check_count, check_monte_carlo
 

@@ -16,7 +16,7 @@ NAME = "study"
 
 def add_parser(subparsers) -> argparse.ArgumentParser:
     """Add the ``study`` subcommand to an argparse subparser collection."""
-    from cpva_mbs.studies.runner import MAX_WORKERS
+    from cpva_mbs.studies.pool import MAX_WORKERS
 
     p = subparsers.add_parser(NAME, help="run every case of a study file (in parallel) and write its report")
     p.add_argument("study", help="study file (TOML)")
@@ -52,7 +52,9 @@ def run(args: argparse.Namespace) -> int:
     """Run the subcommand; returns the exit code (errors propagate to :func:`cpva_mbs.cli.main`)."""
     from cpva_mbs.fileio import json_safe
     from cpva_mbs.studies.report import write_report
-    from cpva_mbs.studies.runner import check_study, check_workers, run_study, sigterm_as_interrupt
+    from cpva_mbs.studies.plan import check_study
+    from cpva_mbs.studies.pool import check_workers, sigterm_as_interrupt
+    from cpva_mbs.studies.runner import run_study
     from cpva_mbs.studies.spec import load_study, slug
 
     overrides = parse_set(args.set)
@@ -120,7 +122,7 @@ def run(args: argparse.Namespace) -> int:
 def _animate_case(args: argparse.Namespace, study, out: Path) -> int:
     """``--animate CASE``: the case's stored (compact) result from the study's cache, animated
     to ``--animation-out`` (default ``OUT/cases/<case>.gif``); nothing is simulated."""
-    from cpva_mbs.cache import ResultCache, cache_key
+    from cpva_mbs.cache import ResultCache
     from cpva_mbs.cli.animate import check_output, render
     from cpva_mbs.studies.analyses import ANALYSES
     from cpva_mbs.studies.spec import slug
@@ -131,9 +133,7 @@ def _animate_case(args: argparse.Namespace, study, out: Path) -> int:
         raise ModelError(f"no case {args.animate!r} in the study; its cases: {shown}", field="--animate",
                          source=str(args.study))
     model = cases[args.animate].model()
-    analysis = ANALYSES[study.analysis]
-    key = cache_key(model, analysis=study.analysis if study.analysis != "attenuation" else None,
-                    history=analysis.history_key(model, args.full_history))
+    key = ANALYSES[study.analysis].cache_key(model, args.full_history)
     store = ResultCache(args.cache if args.cache is not None else out / "results")
     result, damaged = store.load(key)
     if result is None:

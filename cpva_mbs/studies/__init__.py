@@ -2,7 +2,8 @@
 report. The result cache lives in :mod:`cpva_mbs.cache`; its names stay importable from here."""
 from cpva_mbs.cache import ResultCache, cache_key, default_cache_dir
 from cpva_mbs.studies.report import StudyTable, plot_comparison, write_report
-from cpva_mbs.studies.runner import StudyRun, make_executor, run_study
+from cpva_mbs.studies.pool import make_executor
+from cpva_mbs.studies.runner import StudyRun, run_study
 from cpva_mbs.studies.spec import PaperValue, Study, StudyCase, load_study, set_field
 
 __all__ = [

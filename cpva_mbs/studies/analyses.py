@@ -5,20 +5,29 @@ locked), %Att and order-wise attenuation, swing, roller contact -- the stages of
 :func:`cpva_mbs.pipeline.run_case`. ``startup``: a driveline start-up, its phases and the
 start-up paper's metrics, no baseline -- the stages of :func:`cpva_mbs.startup.simulate_startup`.
 
-The runner (:mod:`cpva_mbs.studies.runner`) only calls :meth:`CaseAnalysis.check`,
-:meth:`~CaseAnalysis.simulate`, :meth:`~CaseAnalysis.estimate` and
-:meth:`~CaseAnalysis.summarise`, so it never asks which kind of study it runs.
+The study's planner, workers and run loop (:mod:`cpva_mbs.studies.plan`,
+:mod:`~cpva_mbs.studies.tasks`, :mod:`~cpva_mbs.studies.runner`) only call the methods of
+:class:`CaseAnalysis` (:meth:`~CaseAnalysis.check`, :meth:`~CaseAnalysis.cache_key`,
+:meth:`~CaseAnalysis.estimate`, :meth:`~CaseAnalysis.baseline`, :meth:`~CaseAnalysis.simulate`,
+:meth:`~CaseAnalysis.summarise`, :meth:`~CaseAnalysis.failure_status`,
+:meth:`~CaseAnalysis.complete_reused`, :meth:`~CaseAnalysis.headline`), so they never ask
+which kind of study they run.
 """
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Any, ClassVar
+from typing import TYPE_CHECKING, Any, ClassVar
 
 import numpy as np
 
 from cpva_mbs.fileio import atomic_savez
 from cpva_mbs.pipeline import check_model, evaluate_case, preflight
 from cpva_mbs.startup import check_startup_model, startup_report, startup_settings
+from cpva_mbs.studies.spec import SATURATING_CONDITIONS
+
+if TYPE_CHECKING:
+    from cpva_mbs.model.spec import Model
+    from cpva_mbs.studies.spec import Study, StudyCase
 
 CURVE_POINTS = 12000
 """Samples kept per history for the report's figures (decimated evenly)."""
@@ -53,7 +62,6 @@ class CaseAnalysis:
     """Interface of a kind of study (subclasses are stateless)."""
 
     kind: ClassVar[str]
-    needs_baseline: ClassVar[bool] = False
     options: ClassVar[dict[str, str]] = {}
     """The ``[study.options]`` this kind reads, with their meaning."""
     compact_results: ClassVar[bool] = False
@@ -86,6 +94,18 @@ class CaseAnalysis:
 
         return history_key(model, full_history or not self.compact_results)
 
+    def cache_key(self, model, full_history: bool = False) -> str:
+        """The key the case's result is cached under (:func:`cpva_mbs.cache.cache_key`): the
+        model's content, how the result is sampled (:meth:`history_key`) and this kind's name."""
+        from cpva_mbs.cache import cache_key
+
+        return cache_key(model, analysis=self.kind, history=self.history_key(model, full_history))
+
+    def baseline(self, model, full_history: bool = False) -> tuple[str, Model] | None:
+        """``(cache key, model)`` of the baseline the case is compared with, the model with the
+        case's end time (for :meth:`estimate`); ``None``: this kind needs none."""
+        return None
+
     def simulate(self, model, failed_path: Path, full_history: bool = False):
         """Run the case (compact unless ``full_history`` or the kind keeps full results); a
         failure raises :class:`cpva_mbs.SimulationError`."""
@@ -110,6 +130,26 @@ class CaseAnalysis:
         from the study file's ``[study.options]``."""
         raise NotImplementedError
 
+    def failure_status(self, failure: dict[str, Any], study: Study) -> str:
+        """The status of a case whose own simulation did not complete (``failure``: the
+        simulation task's answer, :func:`cpva_mbs.studies.tasks.simulate_task`): its
+        ``"status"``, or ``"saturated"`` for a point of an operating map
+        (``study.operating_map``) stopped on one of :data:`SATURATING_CONDITIONS` (the swing
+        reached the design's end: a map result, not a failure)."""
+        if (study.operating_map is not None
+                and (failure.get("violation") or {}).get("condition") in SATURATING_CONDITIONS):
+            return "saturated"
+        return failure["status"]
+
+    def complete_reused(self, summary: dict[str, Any], case: StudyCase) -> None:
+        """Add to ``summary``, a complete case's summary reused from an earlier run, the
+        entries this kind's summaries hold that it lacks (in place, from the case's model
+        alone: nothing is simulated)."""
+
+    def headline(self, summary: dict[str, Any]) -> str:
+        """What the line of a complete case says after its name (e.g. its %Att)."""
+        return "complete"
+
     @staticmethod
     def _common(model, result) -> dict[str, Any]:
         return {
@@ -128,11 +168,45 @@ class AttenuationAnalysis(CaseAnalysis):
     """Each case against its baseline: the paper's %Att (eq. 9) and order-wise attenuation."""
 
     kind = "attenuation"
-    needs_baseline = True
     compact_results = True
 
     def check(self, model) -> None:
         check_model(model)
+
+    def cache_key(self, model, full_history: bool = False) -> str:
+        """The key of :meth:`CaseAnalysis.cache_key` without the kind's name: a plain
+        simulation's key."""
+        from cpva_mbs.cache import cache_key
+
+        return cache_key(model, history=self.history_key(model, full_history))
+
+    def baseline(self, model, full_history: bool = False) -> tuple[str, Model]:
+        """The baseline of :func:`cpva_mbs.simulate.baseline_plan` (absorbers removed or
+        locked, ``[analysis] baseline``), its key and its model with the case's end time."""
+        from cpva_mbs.simulate import baseline_plan
+
+        base, _, key = baseline_plan(model, full_history=full_history)
+        return key, base.with_end_time(model.simulation.end_time)
+
+    def complete_reused(self, summary: dict[str, Any], case: StudyCase) -> None:
+        """The groups' design orders (``"absorber_design"``, :func:`design_summary`) when the
+        summary has none; left out where the model cannot give them (the report then leaves
+        the orders blank)."""
+        if "absorber_design" in summary:
+            return
+        try:
+            summary["absorber_design"] = design_summary(case.model())
+        except Exception:  # the report then leaves the orders blank
+            pass
+
+    def headline(self, summary: dict[str, Any]) -> str:
+        """``"%Att 86.80 %"`` (:func:`cpva_mbs.analysis.attenuation.marked_percent`), or
+        ``"complete"`` for a summary without a %Att."""
+        from cpva_mbs.analysis.attenuation import marked_percent
+
+        if "attenuation_percent" not in summary:
+            return "complete"
+        return f"%Att {marked_percent(summary['attenuation_percent'], summary.get('window_inside_ramp'))}"
 
     def preflight(self, model, *, limits: bool | None = None, allow_ramp_window: bool = False) -> None:
         """The checks of ``cpva-mbs simulate`` (:func:`cpva_mbs.pipeline.preflight`); a case

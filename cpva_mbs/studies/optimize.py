@@ -486,7 +486,7 @@ def _store_point(path: Path, point: PointEvaluation) -> None:
 def _map_points(pool: Any, calls: Sequence[tuple], options: Mapping[str, Any]) -> tuple[PointEvaluation, ...]:
     """``_evaluate_point(*call, **options)`` for every call, on the executor ``pool``; a
     worker that dies (killed, out of memory) fails its point, and a
-    :class:`~cpva_mbs.studies.runner.LocalPool` replaces it."""
+    :class:`~cpva_mbs.studies.pool.LocalPool` replaces it."""
     futures = [pool.submit(_evaluate_point, *call, **options) for call in calls]
     replenish = getattr(pool, "replenish", lambda: None)
     waiting = set(futures)
@@ -498,7 +498,7 @@ def _map_points(pool: Any, calls: Sequence[tuple], options: Mapping[str, Any]) -
         try:
             out.append(future.result())
         except Exception as exc:  # the worker died, or the task could not be sent
-            from cpva_mbs.studies.runner import WorkerDied
+            from cpva_mbs.studies.pool import WorkerDied
 
             why = str(exc) if isinstance(exc, WorkerDied) else f"worker: {type(exc).__name__}: {exc}"
             out.append(PointEvaluation(float(call[1]), float(call[2]), math.nan, math.nan, None, "failed", why))
@@ -647,9 +647,9 @@ def optimize_design(
         For differential evolution: 0 to 2**32 - 1, or None (fresh entropy).
     workers : int, optional
         Processes running one design's grid points in parallel (1: in this process; None: one
-        per CPU), 1 to :data:`~cpva_mbs.studies.runner.MAX_WORKERS`; at most one per CPU and per
-        run of a design is started (:func:`~cpva_mbs.studies.runner.effective_workers`, as a
-        study does). They die with the calling process (:class:`~cpva_mbs.studies.runner.LocalPool`).
+        per CPU), 1 to :data:`~cpva_mbs.studies.pool.MAX_WORKERS`; at most one per CPU and per
+        run of a design is started (:func:`~cpva_mbs.studies.pool.effective_workers`, as a
+        study does). They die with the calling process (:class:`~cpva_mbs.studies.pool.LocalPool`).
     cache : ResultCache, path, False or None
         Cache folder of the baselines (:func:`cpva_mbs.simulate_baseline`) and of every grid
         run's evaluation (``<key>.point.json``), which the same search run again reuses;
@@ -705,7 +705,7 @@ def optimize_design(
     if not variables:
         raise ModelError("expected at least one variable to vary", field="variables")
     from cpva_mbs.guards import MAX_GRID_POINTS, check_count
-    from cpva_mbs.studies.runner import check_workers
+    from cpva_mbs.studies.pool import check_workers
 
     check_count(len(speeds_rpm) * len(loads), MAX_GRID_POINTS, what="grid points (speeds x loads; every design "
                 "runs each)", field="speeds_rpm x loads")
@@ -757,7 +757,7 @@ def optimize_design(
     except ModelError as exc:  # name the model file
         raise type(exc)(exc.reason, source=exc.source or model.path, field=exc.field) from None
 
-    from cpva_mbs.studies.runner import LocalPool, capped_workers_note, effective_workers, sigterm_as_interrupt
+    from cpva_mbs.studies.pool import LocalPool, capped_workers_note, effective_workers, sigterm_as_interrupt
 
     say = log or (lambda line: None)
     runs = max(len(grid), int(tolerances.samples) if tolerances is not None and min_yield is not None else 0)

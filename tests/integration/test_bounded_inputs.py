@@ -390,7 +390,7 @@ def test_study_case_file_with_nan_is_repaired_and_a_foreign_cache_is_named(tmp_p
 
 
 def test_case_file_checks_follow_what_a_written_file_passes(tmp_path):
-    from cpva_mbs.studies.runner import _read_summary
+    from cpva_mbs.studies.case_files import read_summary
 
     good = {"name": "a", "status": "complete", "case_key": "k", "attenuation_percent": 90.0, "window_s": [1, 2],
             "orderwise_percent": {"1": 90.0}, "speed_nominal_rpm": None}
@@ -398,15 +398,15 @@ def test_case_file_checks_follow_what_a_written_file_passes(tmp_path):
 
     def check(data, name="a"):
         path.write_text(json.dumps(data))
-        return _read_summary(path, name)
+        return read_summary(path, name)
 
     assert check(good) == (good, None)
     path.write_text(json.dumps(good).replace("90.0,", "NaN,", 1))
-    assert "not strict JSON: NaN" in _read_summary(path, "a")[1]
+    assert "not strict JSON: NaN" in read_summary(path, "a")[1]
     assert "names the case 'a', not 'b'" in check(good, "b")[1]
     assert "no case status and key" in check({**good, "status": "done"})[1]
     assert "attenuation_percent: expected a number or null" in check({**good, "attenuation_percent": "90"})[1]
-    assert _read_summary(tmp_path / "missing.json", "a") == (None, None)
+    assert read_summary(tmp_path / "missing.json", "a") == (None, None)
 
 
 def test_cache_origin_names_only_results_another_checkout_wrote(tmp_path):
