@@ -33,13 +33,16 @@ def _import_exudyn() -> None:
 
 _import_exudyn()
 
-from cpva_mbs.exudyn_adapter.tree import (  # noqa: E402
-    EXPLICIT,
-    RawSolution,
-    build_system,
-    evaluate_diagnostics,
-    period_error,
-    solve,
-)
+# One question per module: assembly (TreeSystem -> Exudyn items), solvers (solver types and
+# settings), pre_step (the start of every step), events_stepper (the contact-event pendula),
+# solution (the stored samples), diagnostics (signals and checks on them), run (solve),
+# accuracy (period_error), plus partition, reduced, symbolic and linearize.
+from cpva_mbs.exudyn_adapter.accuracy import period_error  # noqa: E402
+from cpva_mbs.exudyn_adapter.assembly import SYMBOLIC_MAX_SIZE, build_system  # noqa: E402
+from cpva_mbs.exudyn_adapter.diagnostics import evaluate_diagnostics  # noqa: E402
+from cpva_mbs.exudyn_adapter.run import solve  # noqa: E402
+from cpva_mbs.exudyn_adapter.solution import RawSolution  # noqa: E402
+from cpva_mbs.exudyn_adapter.solvers import EXPLICIT  # noqa: E402
 
-__all__ = ["EXPLICIT", "RawSolution", "build_system", "evaluate_diagnostics", "period_error", "solve"]
+__all__ = ["EXPLICIT", "SYMBOLIC_MAX_SIZE", "RawSolution", "build_system", "evaluate_diagnostics", "period_error",
+           "solve"]

@@ -10,7 +10,7 @@ import exudyn
 import numpy as np
 from exudyn.solver import ComputeLinearizedSystem
 
-from cpva_mbs.exudyn_adapter.tree import build_system
+from cpva_mbs.exudyn_adapter.assembly import build_system
 from cpva_mbs.mechanics import TreeSystem
 
 __all__ = ["linearize_tree"]

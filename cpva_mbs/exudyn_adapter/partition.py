@@ -1,6 +1,6 @@
 """Split a large :class:`~cpva_mbs.mechanics.TreeSystem` into kinematic trees of at most
 ``capacity`` coordinates, so that each gets a *symbolic* force function (Exudyn 1.13.6 aborts
-on symbolic vectors of 8 or more entries, see :data:`cpva_mbs.exudyn_adapter.tree.SYMBOLIC_MAX_SIZE`).
+on symbolic vectors of 8 or more entries, see :data:`cpva_mbs.exudyn_adapter.assembly.SYMBOLIC_MAX_SIZE`).
 
 The trunk (the rotor links every absorber hangs on) is copied into every tree; the adapter ties
 each copy to the original by a coordinate constraint ``q_copy = q_trunk`` (so the split needs

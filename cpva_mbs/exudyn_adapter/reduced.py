@@ -254,7 +254,7 @@ def event_kernels():
 
 class CompiledAccelerations:
     """The eliminated ODE's right-hand side as compiled code, every pose body at once: for
-    trees of :data:`~cpva_mbs.exudyn_adapter.tree.SYMBOLIC_MAX_SIZE` coordinates or more,
+    trees of :data:`~cpva_mbs.exudyn_adapter.assembly.SYMBOLIC_MAX_SIZE` coordinates or more,
     where Exudyn's symbolic vectors fail and no recorded right-hand side is possible.
 
     One Python call per solver stage replaces the kinematic tree's two (force vector and

@@ -13,7 +13,7 @@ import pytest
 
 import cpva_mbs as cm
 from cpva_mbs.analysis.linearize import exudyn_linearization, linear_system, model_modes
-from cpva_mbs.exudyn_adapter.tree import solve
+from cpva_mbs.exudyn_adapter import solve
 from cpva_mbs.model import AnalysisSpec, Excitation, Meta, Model, SimulationSpec
 from cpva_mbs.morphologies import PointMassGroup
 from cpva_mbs.rotors import ArcSpring, DMFRotor

@@ -1,5 +1,5 @@
 """End-cap impacts of the contact-event roller-slot model (``contact_model = "events"``) run
-through the engine (cpva_mbs.exudyn_adapter.tree.solve, RK44), against independent references:
+through the engine (cpva_mbs.exudyn_adapter.solve, RK44), against independent references:
 
 1. the restitution, peak force, duration and maximum penetration of one roller striking its
    end cap, against the one-degree-of-freedom impact on the same contact law
@@ -31,7 +31,7 @@ import cpva_mbs as cm
 from cpva_mbs.contact import roller_events as ev
 from cpva_mbs.contact.impact import impact_response
 from cpva_mbs.contact.normal import ContactParameters
-from cpva_mbs.exudyn_adapter.tree import solve
+from cpva_mbs.exudyn_adapter import solve
 from cpva_mbs.model import AnalysisSpec, Excitation, Meta, Model, SimulationSpec
 from cpva_mbs.rotors import RigidRotor
 

@@ -22,7 +22,7 @@ RUN = """
 import json, sys
 from dataclasses import replace
 import cpva_mbs as cm
-from cpva_mbs.exudyn_adapter.tree import solve
+from cpva_mbs.exudyn_adapter import solve
 model = cm.load_model(sys.argv[1])
 (group,) = model.absorbers
 model = replace(model, absorbers=(replace(group, initial_swing=0.05),))

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 import cpva_mbs as cm
-from cpva_mbs.exudyn_adapter.tree import SYMBOLIC_MAX_SIZE
+from cpva_mbs.exudyn_adapter import SYMBOLIC_MAX_SIZE
 
 pytestmark = pytest.mark.exudyn  # simulates with Exudyn
 

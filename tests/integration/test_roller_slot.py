@@ -12,7 +12,7 @@ import pytest
 
 import cpva_mbs as cm
 from cpva_mbs.contact import FrictionParameters
-from cpva_mbs.exudyn_adapter.tree import solve
+from cpva_mbs.exudyn_adapter import solve
 from cpva_mbs.errors import SimulationError
 from cpva_mbs.model import AnalysisSpec, Excitation, Meta, Model, SimulationSpec
 from cpva_mbs.rotors import RigidRotor

@@ -13,7 +13,7 @@ import numpy as np
 
 import cpva_mbs as cm
 from cpva_mbs.exudyn_adapter.partition import kernel_coordinates, partition
-from cpva_mbs.exudyn_adapter.tree import SYMBOLIC_MAX_SIZE, solve
+from cpva_mbs.exudyn_adapter import SYMBOLIC_MAX_SIZE, solve
 from cpva_mbs.mechanics import Link, TreeSystem
 from cpva_mbs.model import AnalysisSpec, Excitation, Meta, Model, SimulationSpec
 from cpva_mbs.morphologies import PointMassGroup
@@ -116,7 +116,7 @@ def test_split_into_four_trees_equals_the_single_tree_for_two_groups(models_dir)
     7-coordinate pendula, each with its pin between two polar chains) split into four trees,
     the rotor copied into each: the motion equals the single tree's (Python force function).
     Different initial swings so the groups move differently."""
-    from cpva_mbs.exudyn_adapter.tree import build_system
+    from cpva_mbs.exudyn_adapter import build_system
 
     model = with_contact_model(cm.load_model(models_dir / "cirelli_morphologies" / "cs_conv_orders12.toml"), "penalty")
     model = replace(model, absorbers=tuple(replace(g, initial_swing=0.05 * (k + 1))

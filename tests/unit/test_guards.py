@@ -281,7 +281,7 @@ def test_swing_check(peak, turns, words):
 def test_solver_stop_by_a_check_says_why():
     """A check that stops the solver between two stored samples: the check's own message is kept,
     not only 'the solver stopped early'."""
-    from cpva_mbs.exudyn_adapter.tree import solve
+    from cpva_mbs.exudyn_adapter import solve
 
     tree = pm_model().build_tree()
     tree.checks.append(("swing beyond 0.02 rad at t = {time:.4g} s", lambda xm, t, q, q_t: q[1] * q[1] - 0.02**2))
