@@ -43,6 +43,15 @@ kept in this bottom layer so that the layers below the registry (:mod:`cpva_mbs.
 :mod:`cpva_mbs.model.spec`) can ask a registered class what it declares."""
 
 
+SPECTRAL_RADIUS = 0.9
+"""Generalized-alpha's spectral radius at infinite frequency (-), the implicit solver's
+default: below 1 it damps the penalty model's unresolved contact modes."""
+GA_PERIOD_ERROR_FACTOR = 1.012
+"""Generalized-alpha's relative period error is this times (omega h)^2/12 at
+:data:`SPECTRAL_RADIUS` (measured by :func:`cpva_mbs.exudyn_adapter.accuracy.period_error`:
+1.0123 at omega h = 0.05; 1.055 at a spectral radius of 0.8, 1.000 at 1; tests/unit/exudyn_adapter/test_accuracy.py
+checks it). The penalty roller models' step rule rests on it."""
+
 MAX_TEXT_CHARS = 2_000
 """Characters of a text field of a model or study file (names, labels, titles, sources,
 notes); the longest shipped one has 799. Titles are drawn on every figure."""

@@ -10,6 +10,7 @@ import numpy as np
 from exudyn import itemInterface as eii
 
 from cpva_mbs.exudyn_adapter.solvers import ORDER, SOLVERS
+from cpva_mbs.options import SPECTRAL_RADIUS
 
 __all__ = ["MAX_PERIOD_STEPS", "period_error"]
 
@@ -18,7 +19,7 @@ MAX_PERIOD_STEPS = 200_000
 
 
 @functools.lru_cache(maxsize=256)
-def period_error(solver: str, omega_h: float, spectral_radius: float = 0.9, periods: int = 200) -> float:
+def period_error(solver: str, omega_h: float, spectral_radius: float = SPECTRAL_RADIUS, periods: int = 200) -> float:
     """Relative period error of ``solver`` at fixed step on the undamped oscillator
     ``x'' = -omega^2 x`` with ``omega h = omega_h``: ``T_numerical / T - 1`` (> 0: the
     numerical swing is slower, i.e. a pendulum is detuned toward a lower order).

@@ -15,6 +15,7 @@ from cpva_mbs.exudyn_adapter.pre_step import PreStep
 from cpva_mbs.exudyn_adapter.solution import RawSolution, cut_at_limits, cut_non_finite, read_samples, state_history
 from cpva_mbs.exudyn_adapter.solvers import EXPLICIT, SOLVERS, check_solver, run_settings
 from cpva_mbs.mechanics import TreeSystem
+from cpva_mbs.options import SPECTRAL_RADIUS
 
 __all__ = ["solve"]
 
@@ -28,7 +29,7 @@ def solve(
     output_step: float | None = None,
     progress: Callable[[float], None] | None = None,
     progress_interval: float = 0.5,
-    spectral_radius: float = 0.9,
+    spectral_radius: float = SPECTRAL_RADIUS,
     newton_tolerance: float = 1e-6,
     split: bool = True,
     eliminate: bool = True,

@@ -106,6 +106,7 @@ from cpva_mbs.model.linear import LinearBody
 from cpva_mbs.model.reader import Section
 from cpva_mbs.morphologies.base import AbsorberGroup, DesignSummary
 from cpva_mbs.morphologies.slot_contact import (
+    SLOT_CLEARANCE,
     RollingThenPenalty,
     check_contact_friction,
     contact_friction_tables,
@@ -175,7 +176,7 @@ class RollerPathGroup(RollingThenPenalty, AbsorberGroup):
     contact_model : str
         ``"rolling"`` (default), ``"penalty"`` or ``"auto"`` (module notes).
     slot_clearance : float
-        Slot width minus roller diameter (m), as roller_slot (default 2e-5).
+        Slot width minus roller diameter (m), as roller_slot (default :data:`SLOT_CLEARANCE`).
     contact : ContactParameters
         Normal contact law of the penalty model (default the paper's, as roller_slot).
     friction : FrictionParameters
@@ -207,7 +208,7 @@ class RollerPathGroup(RollingThenPenalty, AbsorberGroup):
     initial_swing: float = 0.0
     contact_model: str = "rolling"
     damping: float = 0.0
-    slot_clearance: float = 2e-5
+    slot_clearance: float = SLOT_CLEARANCE
     contact: ContactParameters = field(default_factory=ContactParameters.paper)
     friction: FrictionParameters = field(default_factory=FrictionParameters.paper)
     max_penetration: float = 1e-4
@@ -367,7 +368,7 @@ class RollerPathGroup(RollingThenPenalty, AbsorberGroup):
         travel = sec.number("max_travel", positive=True, unit="m")
         contact_model = sec.string("contact_model", "rolling", choices=cls.CONTACT_MODELS)
         event_model = sec.string("event_model", "events", choices=cls.EVENT_MODELS)
-        clearance = sec.number("slot_clearance", 2e-5, nonnegative=True, unit="m")
+        clearance = sec.number("slot_clearance", SLOT_CLEARANCE, nonnegative=True, unit="m")
         contact, friction = read_contact_friction(sec)
         max_pen = sec.number("max_penetration", 1e-4, positive=True, unit="m")
         each = sec.boolean("simulate_each", False)

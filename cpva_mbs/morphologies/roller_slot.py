@@ -58,6 +58,7 @@ from cpva_mbs.model.reader import Section
 from cpva_mbs.morphologies.base import AbsorberGroup, DesignSummary
 from cpva_mbs.shapes import Shape
 from cpva_mbs.morphologies.slot_contact import (
+    SLOT_CLEARANCE,
     RollingThenPenalty,
     check_contact_friction,
     contact_friction_tables,
@@ -131,7 +132,7 @@ class RollerSlotGroup(RollingThenPenalty, AbsorberGroup):
     roller_radius: float
     roller_mass: float
     roller_inertia: float
-    slot_clearance: float = 2e-5
+    slot_clearance: float = SLOT_CLEARANCE
     contact: ContactParameters = field(default_factory=ContactParameters.paper)
     friction: FrictionParameters = field(default_factory=FrictionParameters.paper)
     max_swing: float | None = None
@@ -224,7 +225,7 @@ class RollerSlotGroup(RollingThenPenalty, AbsorberGroup):
                 raise sec.error("tuning_order", str(exc)) from None
         contact_model = sec.string("contact_model", "auto", choices=cls.CONTACT_MODELS)
         event_model = sec.string("event_model", "events", choices=cls.EVENT_MODELS)
-        clearance = sec.number("slot_clearance", 2e-5, nonnegative=True, unit="m")
+        clearance = sec.number("slot_clearance", SLOT_CLEARANCE, nonnegative=True, unit="m")
         contact, friction = read_contact_friction(sec)
         max_swing = sec.number("max_swing", None, positive=True, unit="rad")
         max_pen = sec.number("max_penetration", 1e-4, positive=True, unit="m")

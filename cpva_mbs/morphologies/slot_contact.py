@@ -14,8 +14,13 @@ from cpva_mbs.contact.friction import FrictionParameters
 from cpva_mbs.contact.normal import ContactParameters
 from cpva_mbs.model import checks
 from cpva_mbs.model.reader import Section
+from cpva_mbs.options import GA_PERIOD_ERROR_FACTOR
 from cpva_mbs.shapes import circle, place, plate, polygon, polyline
 from cpva_mbs.contact.states import ROLLING as CONTACT_ROLLING
+
+SLOT_CLEARANCE = 2e-5
+"""m: the default slot width minus roller diameter of both roller groups (the roller's play
+between the outer and the inner edge)."""
 
 
 def check_contact_friction(contact: ContactParameters, friction: FrictionParameters) -> None:
@@ -355,9 +360,8 @@ class RollingThenPenalty:
         if self.contact_model != "penalty":
             return None
         budget = self.numerical_detuning_budget(excitation_orders)
-        # generalized-alpha (spectral radius 0.9): period error 1.012 (omega h)^2/12, measured
-        # by cpva_mbs.exudyn_adapter.period_error
-        return math.sqrt(12.0 * budget / 1.012) / (self.highest_frequency_order() * speed)
+        # generalized-alpha at its default spectral radius: period error GA_PERIOD_ERROR_FACTOR (omega h)^2/12
+        return math.sqrt(12.0 * budget / GA_PERIOD_ERROR_FACTOR) / (self.highest_frequency_order() * speed)
 
 
 def rolling_roller_signals(key: str, normal, tangential, travel, contact, mu_s: float) -> dict:
