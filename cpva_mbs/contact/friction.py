@@ -133,9 +133,6 @@ class FrictionParameters:
         ``τ``, s, >= 0: weight of the slip velocity in the stiction argument
         ``ξ = (Δ + τ v)/Δmax``. Not a paper parameter; ``None`` (default) means ``Δmax/v_t``.
 
-    Notes
-    -----
-    Aliases ``mu_s``, ``mu_d``, ``v_t``, ``delta_max`` are read-only properties.
     """
 
     static: float
@@ -192,23 +189,6 @@ class FrictionParameters:
         """Paper Table 3 in SI: μs = 0.3, μd = 0.2, v_t = 10 mm/s = 0.01 m/s,
         Δmax = 0.1 mm = 1e-4 m."""
         return cls(static=0.3, dynamic=0.2, transition_velocity=0.01, max_stiction_deformation=1e-4)
-
-    # Short aliases (read-only) for formula-like code.
-    @property
-    def mu_s(self) -> float:
-        return self.static
-
-    @property
-    def mu_d(self) -> float:
-        return self.dynamic
-
-    @property
-    def v_t(self) -> float:
-        return self.transition_velocity
-
-    @property
-    def delta_max(self) -> float:
-        return self.max_stiction_deformation
 
     @property
     def stiction_time(self) -> float:

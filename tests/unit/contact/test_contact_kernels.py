@@ -123,9 +123,9 @@ P_FRICTION = FrictionParameters.paper()
 
 def test_friction_paper_values_in_si():
     p = P_FRICTION
-    assert (p.mu_s, p.mu_d) == (0.3, 0.2)
-    assert p.v_t == pytest.approx(0.01)
-    assert p.delta_max == pytest.approx(1e-4)
+    assert (p.static, p.dynamic) == (0.3, 0.2)
+    assert p.transition_velocity == pytest.approx(0.01)
+    assert p.max_stiction_deformation == pytest.approx(1e-4)
     assert p.stiction_time == pytest.approx(1e-4 / 0.01)
 
 
@@ -145,7 +145,7 @@ def test_friction_parameters_validate(kwargs):
 
 def test_sliding_force_is_exactly_dynamic_coulomb():
     p, fn = P_FRICTION, 850.0
-    v = np.concatenate([np.linspace(p.v_t, 5.0, 200), -np.linspace(p.v_t, 5.0, 200)])
+    v = np.concatenate([np.linspace(p.transition_velocity, 5.0, 200), -np.linspace(p.transition_velocity, 5.0, 200)])
     for creep in (-2e-4, -1e-4, -3e-5, 0.0, 6e-5, 1e-4):
         force = friction_force(xm, v, creep, fn, p)
         np.testing.assert_allclose(force, -0.2 * fn * np.sign(v), rtol=1e-14, atol=0.0)
@@ -163,37 +163,37 @@ def test_stiction_force_at_rest_is_the_creep_spring():
 def test_friction_is_continuous_and_bounded():
     fn = 1.0
     for p in (P_FRICTION, FrictionParameters(0.15, 0.25, 0.02, 5e-5)):  # also μd > μs
-        v = np.linspace(-3 * p.v_t, 3 * p.v_t, 1201)
-        creep = np.linspace(-1.5 * p.delta_max, 1.5 * p.delta_max, 1201)
+        v = np.linspace(-3 * p.transition_velocity, 3 * p.transition_velocity, 1201)
+        creep = np.linspace(-1.5 * p.max_stiction_deformation, 1.5 * p.max_stiction_deformation, 1201)
         V, D = np.meshgrid(v, creep, indexing="ij")
         F = friction_force(xm, V, D, fn, p)
         assert np.all(np.isfinite(F))
         assert np.max(np.abs(F)) <= p.mu_max * fn * (1 + 1e-12)
         # Lipschitz bounds of the C1 law: no jumps anywhere, in particular at v = 0, ±v_t, ±Δmax.
         dv, dd = v[1] - v[0], creep[1] - creep[0]
-        slope_v = 1.5 * fn * (p.mu_d + p.mu_s + p.mu_s * p.stiction_time / p.delta_max * p.v_t) / p.v_t
-        slope_d = 1.5 * fn * p.mu_s / p.delta_max
+        slope_v = 1.5 * fn * (p.dynamic + p.static + p.static * p.stiction_time / p.max_stiction_deformation * p.transition_velocity) / p.transition_velocity
+        slope_d = 1.5 * fn * p.static / p.max_stiction_deformation
         assert np.max(np.abs(np.diff(F, axis=0))) <= 2.0 * slope_v * dv
         assert np.max(np.abs(np.diff(F, axis=1))) <= 2.0 * slope_d * dd
         # a jump would not shrink with the sampling step: the largest step halves with it
-        for creep_value in (-p.delta_max, -0.3 * p.delta_max, 0.0, 0.95 * p.delta_max):
+        for creep_value in (-p.max_stiction_deformation, -0.3 * p.max_stiction_deformation, 0.0, 0.95 * p.max_stiction_deformation):
             jumps = [np.max(np.abs(np.diff(friction_force(
-                xm, np.linspace(-2 * p.v_t, 2 * p.v_t, n), creep_value, fn, p)))) for n in (2001, 4001)]
+                xm, np.linspace(-2 * p.transition_velocity, 2 * p.transition_velocity, n), creep_value, fn, p)))) for n in (2001, 4001)]
             assert jumps[1] == pytest.approx(0.5 * jumps[0], rel=0.05)
 
 
 def test_friction_opposes_slip_and_creep():
     p = P_FRICTION
-    assert float(friction_force(xm, 0.5 * p.v_t, 0.0, 10.0, p)) < 0.0
-    assert float(friction_force(xm, -0.5 * p.v_t, 0.0, 10.0, p)) > 0.0
-    assert float(friction_force(xm, 0.0, 0.5 * p.delta_max, 10.0, p)) < 0.0
+    assert float(friction_force(xm, 0.5 * p.transition_velocity, 0.0, 10.0, p)) < 0.0
+    assert float(friction_force(xm, -0.5 * p.transition_velocity, 0.0, 10.0, p)) > 0.0
+    assert float(friction_force(xm, 0.0, 0.5 * p.max_stiction_deformation, 10.0, p)) < 0.0
     assert float(friction_force(xm, 0.0, 0.0, 10.0, p)) == 0.0
     assert float(friction_force(xm, 1.0, 0.0, -10.0, p)) == 0.0  # negative F_n: no contact
 
 
 def test_creep_rate_follows_slip_and_saturates():
     p = P_FRICTION
-    d = p.delta_max
+    d = p.max_stiction_deformation
     for v in (-3e-2, -1e-3, 1e-3, 2e-2):
         for creep in np.linspace(-0.9 * d, 0.9 * d, 7):  # elastic range r <= r0
             assert float(creep_rate(xm, v, creep, p)) == pytest.approx(v, rel=1e-14)
@@ -219,17 +219,17 @@ def test_creep_stays_bounded_and_force_continuous_through_reversals():
     # Oscillating slip: amplitude ~3 v_t, reversals every ~25 ms, slip ~5 Δmax per half period.
 
     def v_of_t(t):
-        return 3 * p.v_t * math.sin(2 * math.pi * 20.0 * t) + 0.5 * p.v_t * math.sin(2 * math.pi * 53.0 * t)
+        return 3 * p.transition_velocity * math.sin(2 * math.pi * 20.0 * t) + 0.5 * p.transition_velocity * math.sin(2 * math.pi * 53.0 * t)
 
     max_steps = []
     for n in (4001, 8001):
         t, creep = _integrate_creep(v_of_t, 0.2, p, n=n)
-        assert np.max(np.abs(creep)) <= p.delta_max * (1 + 1e-6)
-        assert np.max(np.abs(creep)) > 0.99 * p.delta_max  # it did saturate
+        assert np.max(np.abs(creep)) <= p.max_stiction_deformation * (1 + 1e-6)
+        assert np.max(np.abs(creep)) > 0.99 * p.max_stiction_deformation  # it did saturate
         v = np.array([v_of_t(ti) for ti in t])
         force = friction_force(xm, v, creep, fn, p)
         assert np.max(np.abs(force)) <= p.mu_max * fn * (1 + 1e-12)
-        assert np.max(np.abs(force)) > 0.99 * p.mu_s * fn  # stiction peaks at reversals
+        assert np.max(np.abs(force)) > 0.99 * p.static * fn  # stiction peaks at reversals
         max_steps.append(np.max(np.abs(np.diff(force))))
     # continuous in time: the largest sample-to-sample change halves with the sampling step
     assert max_steps[1] == pytest.approx(0.5 * max_steps[0], rel=0.05)
@@ -237,18 +237,18 @@ def test_creep_stays_bounded_and_force_continuous_through_reversals():
 
 def test_creep_unloads_one_to_one_after_reversal():
     p = P_FRICTION
-    speed = 2 * p.v_t
-    t_rev = 20 * p.delta_max / speed  # long enough to saturate
+    speed = 2 * p.transition_velocity
+    t_rev = 20 * p.max_stiction_deformation / speed  # long enough to saturate
 
     def v_of_t(t):
         return speed if t < t_rev else -speed
 
-    t, creep = _integrate_creep(v_of_t, t_rev + 1.5 * p.delta_max / speed, p)
+    t, creep = _integrate_creep(v_of_t, t_rev + 1.5 * p.max_stiction_deformation / speed, p)
     at_rev = np.interp(t_rev, t, creep)
-    assert at_rev == pytest.approx(p.delta_max, rel=2e-3)
+    assert at_rev == pytest.approx(p.max_stiction_deformation, rel=2e-3)
     # one Δmax of back-slip later the creep has crossed zero; it is linear in between
-    later = np.interp(t_rev + p.delta_max / speed, t, creep)
-    assert later == pytest.approx(at_rev - p.delta_max, abs=1e-3 * p.delta_max)
+    later = np.interp(t_rev + p.max_stiction_deformation / speed, t, creep)
+    assert later == pytest.approx(at_rev - p.max_stiction_deformation, abs=1e-3 * p.max_stiction_deformation)
 
 
 def test_coulomb_force():
@@ -291,44 +291,44 @@ def _pull_block(load, t_end, ramp=0.0):
 
 def test_block_sticks_under_a_step_load_below_static_friction():
     p = P_FRICTION
-    load = 0.8 * p.mu_s * BLOCK_FN
+    load = 0.8 * p.static * BLOCK_FN
     sol = _pull_block(load, 0.5)
     x, v, creep = sol.y
-    assert np.max(x) <= p.delta_max  # stuck: presliding only
+    assert np.max(x) <= p.max_stiction_deformation  # stuck: presliding only
     assert abs(v[-1]) < 1e-6
     # equilibrium: μs F_n S(Δ/Δmax) = load, solved by hand-written S; creep == displacement
-    r_eq = brentq(lambda r: p.mu_s * BLOCK_FN * _S(r) - load, 0.0, 1.0)
-    assert creep[-1] == pytest.approx(r_eq * p.delta_max, rel=1e-4)
+    r_eq = brentq(lambda r: p.static * BLOCK_FN * _S(r) - load, 0.0, 1.0)
+    assert creep[-1] == pytest.approx(r_eq * p.max_stiction_deformation, rel=1e-4)
     assert x[-1] == pytest.approx(creep[-1], rel=1e-6)
     assert float(friction_force(xm, v[-1], creep[-1], BLOCK_FN, p)) == pytest.approx(-load, rel=1e-4)
 
 
 def test_block_sticks_under_a_ramped_load_close_to_static_friction():
     p = P_FRICTION
-    load = 0.95 * p.mu_s * BLOCK_FN
+    load = 0.95 * p.static * BLOCK_FN
     sol = _pull_block(load, 0.4, ramp=0.1)
     x, v, creep = sol.y
-    assert np.max(np.abs(creep)) <= p.delta_max
-    assert np.max(x) <= p.delta_max
+    assert np.max(np.abs(creep)) <= p.max_stiction_deformation
+    assert np.max(x) <= p.max_stiction_deformation
     assert abs(v[-1]) < 1e-6
-    r_eq = brentq(lambda r: p.mu_s * BLOCK_FN * _S(r) - load, 0.0, 1.0)
-    assert creep[-1] == pytest.approx(r_eq * p.delta_max, rel=1e-4)
+    r_eq = brentq(lambda r: p.static * BLOCK_FN * _S(r) - load, 0.0, 1.0)
+    assert creep[-1] == pytest.approx(r_eq * p.max_stiction_deformation, rel=1e-4)
 
 
 def test_block_slides_above_static_friction_at_dynamic_friction():
     p = P_FRICTION
-    load = 1.2 * p.mu_s * BLOCK_FN
+    load = 1.2 * p.static * BLOCK_FN
     sol = _pull_block(load, 0.5)
     t, (x, v, creep) = sol.t, sol.y
-    assert x[-1] > 100 * p.delta_max
+    assert x[-1] > 100 * p.max_stiction_deformation
     late = t > 0.25
-    assert np.all(v[late] > p.v_t)
+    assert np.all(v[late] > p.transition_velocity)
     friction = friction_force(xm, v[late], creep[late], BLOCK_FN, p)
-    np.testing.assert_allclose(friction, -p.mu_d * BLOCK_FN, rtol=1e-12)
+    np.testing.assert_allclose(friction, -p.dynamic * BLOCK_FN, rtol=1e-12)
     # the motion itself shows it: constant acceleration (load - μd F_n)/m
     accel = np.polyfit(t[late], v[late], 1)[0]
-    assert accel == pytest.approx((load - p.mu_d * BLOCK_FN) / BLOCK_MASS, rel=1e-5)
-    assert np.max(np.abs(creep)) <= p.delta_max * (1 + 1e-9)
+    assert accel == pytest.approx((load - p.dynamic * BLOCK_FN) / BLOCK_MASS, rel=1e-5)
+    assert np.max(np.abs(creep)) <= p.max_stiction_deformation * (1 + 1e-9)
 
 
 # --------------------------------------------------------------------------- Hertz
