@@ -139,9 +139,9 @@ class Impact:
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready (NaN -> None)."""
-        return {"kind": self.kind, "start_s": _num(self.start_s), "end_s": _num(self.end_s),
-                "velocity_m_s": _num(self.velocity_m_s), "peak_force_n": _num(self.peak_force_n),
-                "impulse_n_s": _num(self.impulse_n_s), "clipped": self.clipped}
+        return {"kind": self.kind, "start_s": _json_number(self.start_s), "end_s": _json_number(self.end_s),
+                "velocity_m_s": _json_number(self.velocity_m_s), "peak_force_n": _json_number(self.peak_force_n),
+                "impulse_n_s": _json_number(self.impulse_n_s), "clipped": self.clipped}
 
 
 @dataclass(frozen=True)
@@ -183,11 +183,11 @@ class RollerEvents:
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready (NaN -> None)."""
-        return {"impact_count": self.impact_count, "max_impact_velocity_m_s": _num(self.max_impact_velocity_m_s),
-                "peak_force_n": _num(self.peak_force_n), "sliding_time_s": _num(self.sliding_time_s),
-                "lifted_time_s": _num(self.lifted_time_s), "states_derived": self.states_derived,
+        return {"impact_count": self.impact_count, "max_impact_velocity_m_s": _json_number(self.max_impact_velocity_m_s),
+                "peak_force_n": _json_number(self.peak_force_n), "sliding_time_s": _json_number(self.sliding_time_s),
+                "lifted_time_s": _json_number(self.lifted_time_s), "states_derived": self.states_derived,
                 "impacts": [i.to_dict() for i in self.impacts],
-                "states": [[name, _num(s), _num(e)] for name, s, e in self.states]}
+                "states": [[name, _json_number(s), _json_number(e)] for name, s, e in self.states]}
 
 
 @dataclass(frozen=True)
@@ -229,8 +229,8 @@ class ContactEvents:
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready summary: strict JSON, an undefined value (NaN) is None."""
-        return {"window_s": [_num(self.window[0]), _num(self.window[1])], "impact_count": self.impact_count,
-                "max_impact_velocity_m_s": _num(self.max_impact_velocity_m_s), "peak_force_n": _num(self.peak_force_n),
+        return {"window_s": [_json_number(self.window[0]), _json_number(self.window[1])], "impact_count": self.impact_count,
+                "max_impact_velocity_m_s": _json_number(self.max_impact_velocity_m_s), "peak_force_n": _json_number(self.peak_force_n),
                 "rollers": {name: r.to_dict() for name, r in self.rollers.items()}}
 
     def table(self) -> str:
@@ -242,9 +242,9 @@ class ContactEvents:
         title = f"{self.title}: " if self.title else ""
         lines = [f"{title}roller contact events, {self.window[0]:.6g}-{self.window[1]:.6g} s", head]
         for name, r in self.rollers.items():
-            lines.append(f"{name:<{width}} {r.impact_count:>7d} {_fmt(r.max_impact_velocity_m_s, '.4g'):>25} "
-                         f"{_fmt(r.peak_force_n, '.4g'):>14} {_fmt(r.sliding_time_s, '.4g'):>11} "
-                         f"{_fmt(r.lifted_time_s, '.4g'):>10}")
+            lines.append(f"{name:<{width}} {r.impact_count:>7d} {_format_or_na(r.max_impact_velocity_m_s, '.4g'):>25} "
+                         f"{_format_or_na(r.peak_force_n, '.4g'):>14} {_format_or_na(r.sliding_time_s, '.4g'):>11} "
+                         f"{_format_or_na(r.lifted_time_s, '.4g'):>10}")
         if not self.rollers:
             lines.append("(no rollers)")
         derived = [n for n, r in self.rollers.items() if r.states_derived]
@@ -483,9 +483,11 @@ def _finite_max(values: Any) -> float:
     return float(np.max(values)) if values.size else float("nan")
 
 
-def _num(value: float) -> float | None:
+def _json_number(value: float) -> float | None:
+    """``value`` as a JSON number, None (null) when not finite."""
     return float(value) if math.isfinite(value) else None
 
 
-def _fmt(value: float, spec: str) -> str:
+def _format_or_na(value: float, spec: str) -> str:
+    """``value`` formatted by ``spec``, ``"n/a"`` when not finite."""
     return format(value, spec) if math.isfinite(value) else "n/a"
