@@ -13,7 +13,7 @@ import numpy as np
 from _common import MODELS, parser, pin_one_core, timed
 
 import cpva_mbs as cm
-from cpva_mbs.analysis.linearize import model_campbell
+from cpva_mbs.analysis.linear.whole_model import model_campbell
 
 
 def main() -> int:

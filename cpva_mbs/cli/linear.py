@@ -52,7 +52,7 @@ def run(args: argparse.Namespace) -> int:
 
     import cpva_mbs as cm
     from cpva_mbs.analysis.linear import LinearChain, natural_frequencies
-    from cpva_mbs.analysis.linearize import linear_system, model_campbell, model_forced_response
+    from cpva_mbs.analysis.linear.whole_model import linear_system, model_campbell, model_forced_response
 
     model = cm.load_model(args.model)
     speeds = _parse_speeds(args.speeds) if args.speeds else None

@@ -2,7 +2,7 @@
 state, in the tree's own (joint) coordinates.
 
 The model side (which speed, every pendulum on its own coordinate, the map to the analytic
-coordinates) is in :mod:`cpva_mbs.analysis.linearize`; only the Exudyn calls are here.
+coordinates) is in :mod:`cpva_mbs.analysis.linear.whole_model`; only the Exudyn calls are here.
 """
 from __future__ import annotations
 

@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 import cpva_mbs as cm
-from cpva_mbs.analysis.linearize import exudyn_linearization, linear_system, model_modes
+from cpva_mbs.analysis.linear.whole_model import exudyn_linearization, linear_system, model_modes
 from cpva_mbs.exudyn_adapter import solve
 from cpva_mbs.model import AnalysisSpec, Excitation, Meta, Model, SimulationSpec
 from cpva_mbs.morphologies import PointMassGroup

@@ -25,7 +25,7 @@ import pytest
 import scipy.linalg
 
 import cpva_mbs as cm
-from cpva_mbs.analysis.linearize import exudyn_linearization, linear_system, model_campbell, model_modes
+from cpva_mbs.analysis.linear.whole_model import exudyn_linearization, linear_system, model_campbell, model_modes
 from cpva_mbs.cli import main as cli_main
 
 pytestmark = pytest.mark.exudyn  # simulates with Exudyn

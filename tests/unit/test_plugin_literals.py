@@ -172,7 +172,7 @@ def test_a_toy_morphology_loads_from_a_model_dict_and_round_trips(toy):
 
 
 def test_the_toys_declared_properties_reach_the_figures_events_and_linear_model(toy):
-    from cpva_mbs.analysis.linearize import linear_system
+    from cpva_mbs.analysis.linear.whole_model import linear_system
     from cpva_mbs.analysis.run_up import RunUpOrders, limit_events
     from cpva_mbs.model import model_from_dict
     from cpva_mbs.plots.common import limit_name, pendulum_traces, short_name

@@ -21,7 +21,7 @@ import pytest
 
 import cpva_mbs as cm
 from cpva_mbs.studies.seed_linear import configuration_comparison, seed_dmf, seed_pendulum, tuning_study
-from cpva_mbs.analysis.linearize import model_campbell, model_modes
+from cpva_mbs.analysis.linear.whole_model import model_campbell, model_modes
 from tests.reference import linear_dmf as ref
 
 FOLDER = Path(__file__).resolve().parents[2] / "models" / "mall_dmf_cpva"

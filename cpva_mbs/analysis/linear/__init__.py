@@ -11,6 +11,8 @@ One module per question:
 * :mod:`.campbell_diagram`: natural frequencies over speed, resonance crossings, veerings;
 * :mod:`.response`: forced (harmonic) response, anti-resonances, two inertias in closed form;
 * :mod:`.comparison`: pendulum tunings and absorber set-ups compared on a DMF.
+* :mod:`.whole_model`: a whole model's linear system (from the plug-ins' linear models), its
+  Campbell diagram and forced response, cross-checked against Exudyn's linearisation.
 
 The seed paper's studies at its own parameters are in :mod:`cpva_mbs.studies.seed_linear`;
 the figures in :mod:`cpva_mbs.plots.linear`.
