@@ -15,8 +15,8 @@ a dict). The table that holds the field is written as its model file table
 (:meth:`~cpva_mbs.model.Model.to_dict`), changed, and read again by the model file reader, so
 a file field that the object stores in another form means what it means in a file (degrees,
 a ``tuning_order`` that sets a length, ``"rigid"`` in a driveline's ``shaft_stiffness``), the
-checks and messages are the reader's, and the result is exactly
-``model_from_dict(set_field(model.to_dict(), path, value))``. The other tables stay the same
+checks and messages are the reader's, and the result is exactly the model read from
+``model.to_dict()`` with that field of the file set to ``value``. The other tables stay the same
 objects; the model is rebuilt with :func:`dataclasses.replace` and checked with
 :meth:`Model.validate`.
 

@@ -4,7 +4,7 @@ from cpva_mbs.cache import ResultCache, cache_key, default_cache_dir
 from cpva_mbs.studies.report import StudyTable, plot_comparison, write_report
 from cpva_mbs.studies.pool import make_executor
 from cpva_mbs.studies.runner import StudyRun, run_study
-from cpva_mbs.studies.spec import PaperValue, Study, StudyCase, load_study, set_field
+from cpva_mbs.studies.spec import PaperValue, Study, StudyCase, load_study
 
 __all__ = [
     "PaperValue",
@@ -19,6 +19,5 @@ __all__ = [
     "make_executor",
     "plot_comparison",
     "run_study",
-    "set_field",
     "write_report",
 ]

@@ -314,43 +314,6 @@ def _map_cases(cases: list[StudyCase], grid: OperatingMapSpec, source: str) -> l
 
 
 # -- field paths -----------------------------------------------------------------------------
-def set_field(data: dict, path: str, value: Any) -> None:
-    """Set the field at dotted ``path`` of a parsed model file in place.
-
-    Studies vary :class:`Model` objects (:func:`cpva_mbs.model.replace_path`); this is the
-    same path syntax on a model file's content, for code that edits files.
-
-    The tables on the way must exist (a misspelt table is an error); the last key may be new,
-    then the model loader validates it like any other field.
-
-    Raises
-    ------
-    KeyError
-        With a message naming the missing component.
-    """
-    parts = split_path(path)
-    node: Any = data
-    for depth, key in enumerate(parts[:-1]):
-        where = ".".join(str(p) for p in parts[: depth + 1])
-        if isinstance(key, int):
-            if not isinstance(node, list) or key >= len(node):
-                size = len(node) if isinstance(node, list) else 0
-                raise KeyError(f"{where}: no entry {key} (the model file has {size})")
-        elif not isinstance(node, dict) or key not in node:
-            have = ", ".join(sorted(node)) if isinstance(node, dict) else "none"
-            raise KeyError(f"{where}: no such table in the model file (it has: {have})")
-        node = node[key]
-    last = parts[-1]
-    if isinstance(last, int):
-        if not isinstance(node, list) or last >= len(node):
-            raise KeyError(f"{path}: no entry {last}")
-        node[last] = value
-    elif isinstance(node, dict):
-        node[last] = value
-    else:
-        raise KeyError(f"{path}: the parent is not a table")
-
-
 def _names_a_field(data: dict, parts: list[str | int]) -> bool:
     """Whether the tables (and list entries) on the way to ``parts`` exist in ``data`` (a
     model's :meth:`~Model.to_dict`): if not, the study file misnames a table, else a refusal is

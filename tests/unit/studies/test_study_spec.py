@@ -9,7 +9,7 @@ import pytest
 import cpva_mbs.studies.spec as study_spec
 from cpva_mbs.errors import ModelError
 from cpva_mbs.model import Model
-from cpva_mbs.studies import StudyTable, load_study, set_field
+from cpva_mbs.studies import StudyTable, load_study
 from tests.conftest import MODELS
 
 PM = (MODELS / "cirelli_morphologies" / "pm_order1.toml").read_text()  # 1.435 kg, 875 rpm, 40 s
@@ -189,15 +189,6 @@ def test_cases_hold_models_read_once_per_file(tmp_path, monkeypatch):
     assert b.spec.path == b.source == f"{tmp_path / 'pm.toml'} (with absorbers.0.mass=1.0)"
     back = pickle.loads(pickle.dumps(b.spec))
     assert back == b.spec and back.content_hash(include_analysis=True) == b.spec.content_hash(include_analysis=True)
-
-
-def test_set_field_paths():
-    data = {"absorbers": [{"mass": 1.0}], "rotor": {"inertia": 1.0}}
-    set_field(data, "absorbers[0].mass", 2.0)
-    set_field(data, "rotor.speed_rpm", 900.0)
-    assert data == {"absorbers": [{"mass": 2.0}], "rotor": {"inertia": 1.0, "speed_rpm": 900.0}}
-    with pytest.raises(KeyError, match="no entry 3"):
-        set_field(data, "absorbers.3.mass", 1.0)
 
 
 def test_study_table_csv_has_swept_columns(tmp_path):
