@@ -18,6 +18,7 @@ from cpva_mbs.errors import ModelError
 from cpva_mbs.mechanics import SineTorque, TreeSystem
 from cpva_mbs.model import checks
 from cpva_mbs.model.amplitudes import AmplitudeTable
+from cpva_mbs.model.build_context import BuildContext
 from cpva_mbs.model.drive import Drive, drive_problem
 from cpva_mbs.model.run_up import RunUp, run_up_problem
 from cpva_mbs.model.transient import TransientTorque, transient_problem
@@ -501,11 +502,10 @@ class Model:
     def build_tree(self) -> TreeSystem:
         """The solver-neutral tree of this model (rotor, excitation, absorbers)."""
         tree = TreeSystem()
-        if self.run_up is not None and self.rotor.governs_run_up:  # its own governor drives the run-up
-            carried = sum(group.locked_inertia() for group in self.absorbers)
-            mount = self.rotor.build(tree, run_up=self.run_up, carried_inertia=carried)
-        else:
-            mount = self.rotor.build(tree)
+        context = BuildContext()
+        if self.run_up is not None:  # a rotor whose own governor drives it builds it in (governs_run_up)
+            context = BuildContext(self.run_up, sum(group.locked_inertia() for group in self.absorbers))
+        mount = self.rotor.build(tree, context)
         speed = self.rotor.speed
         excitation = self.excitation
         excited = mount.excited
@@ -593,7 +593,7 @@ class Model:
         if self.rotor.governs_run_up:
             if "speed_reference" not in tree.diagnostics:  # built without its run-up: it would idle
                 raise RuntimeError(f"a {self.rotor.type} run-up needs the rotor built with it: "
-                                   "rotor.build(tree, run_up=..., carried_inertia=...)")
+                                   "rotor.build(tree, BuildContext(run_up, carried_inertia))")
             return
         inertia = self.rotor.total_inertia() + carried
         k, c = run_up.gains(inertia, min(self.excitation.orders))

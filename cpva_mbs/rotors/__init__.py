@@ -5,9 +5,9 @@ The model file's names of the rotor types (``ROTORS``, ``register_rotor``) are i
 """
 from __future__ import annotations
 
-from cpva_mbs.rotors.base import Rotor, RotorMount
+from cpva_mbs.rotors.base import BuildContext, Rotor, RotorMount
 from cpva_mbs.rotors.dmf import ArcSpring, DMFRotor
 from cpva_mbs.rotors.driveline import DrivelineRotor
 from cpva_mbs.rotors.rigid import RigidRotor
 
-__all__ = ["Rotor", "RotorMount", "RigidRotor", "DMFRotor", "DrivelineRotor", "ArcSpring"]
+__all__ = ["Rotor", "RotorMount", "BuildContext", "RigidRotor", "DMFRotor", "DrivelineRotor", "ArcSpring"]

@@ -10,6 +10,7 @@ from typing import Any, ClassVar
 from cpva_mbs.errors import ModelError
 from cpva_mbs.units import RPM_TO_RAD_S, rpm_to_rad_s
 from cpva_mbs.mechanics import TreeSystem
+from cpva_mbs.model.build_context import BuildContext
 from cpva_mbs.model.reader import Section
 from cpva_mbs.shapes import Shape, circle, polyline
 
@@ -88,8 +89,9 @@ class Rotor(ABC):
     result's excitation follows the angle; no excitation ramp to wait for), it needs no
     ``[excitation]`` orders, and it refuses a ``[drive]`` and an ``[excitation.transient]``."""
     governs_run_up: ClassVar[bool] = False
-    """Its own governor drives a run-up: :meth:`build` is called with ``run_up`` and
-    ``carried_inertia`` and no coupling is added; its :meth:`run_up_problem` checks the run-up."""
+    """Its own governor drives a run-up: :meth:`build` builds the context's ``run_up`` (with its
+    ``carried_inertia``) into the tree and no coupling is added; its :meth:`run_up_problem`
+    checks the run-up."""
     start_up: ClassVar[bool] = False
     """It simulates an engine start (starter, firing, idle): start-up studies and the start-up
     phase bounds ``[analysis] phases`` belong to it."""
@@ -111,8 +113,10 @@ class Rotor(ABC):
         """Read and validate from the ``[rotor]`` table."""
 
     @abstractmethod
-    def build(self, tree: TreeSystem) -> RotorMount:
-        """Add the rotor's bodies (and internal forces) to an empty tree."""
+    def build(self, tree: TreeSystem, context: BuildContext = BuildContext()) -> RotorMount:
+        """Add the rotor's bodies (and internal forces) to an empty tree; ``context``
+        (:class:`BuildContext`) holds the model's parts the rotor may use (a run-up, the
+        absorbers' carried inertia, kg m^2); a rotor ignores what it does not use."""
 
     @abstractmethod
     def with_added_inertia(self, inertia: float) -> "Rotor":

@@ -19,7 +19,7 @@ from cpva_mbs.model import checks
 from cpva_mbs.model.checks import assign
 from cpva_mbs.model.linear import LinearRotor
 from cpva_mbs.model.reader import Section
-from cpva_mbs.rotors.base import Rotor, RotorMount, rotor_outline
+from cpva_mbs.rotors.base import BuildContext, Rotor, RotorMount, rotor_outline
 from cpva_mbs.rotors.dmf_elements import (
     end_stop_torque,
     hysteresis_torque,
@@ -202,7 +202,9 @@ class DMFRotor(Rotor):
         """``primary_inertia + secondary_inertia``, kg m^2."""
         return float(self.primary_inertia + self.secondary_inertia)
 
-    def build(self, tree: TreeSystem) -> RotorMount:
+    def build(self, tree: TreeSystem, context: BuildContext = BuildContext()) -> RotorMount:
+        """Add the primary and secondary to an empty ``tree``. ``context`` is unused: a run-up drives this
+        rotor through the model's coupling."""
         primary = tree.add_link(
             Link("primary", -1, "revolute_z", (0.0, 0.0), 0.0, (0.0, 0.0), self.primary_inertia,
                  v0=self.speed, damping=self.primary_damping)

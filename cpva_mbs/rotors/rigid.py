@@ -9,7 +9,7 @@ from cpva_mbs.model import checks
 from cpva_mbs.model.checks import assign
 from cpva_mbs.model.linear import LinearRotor
 from cpva_mbs.model.reader import Section
-from cpva_mbs.rotors.base import Rotor, RotorMount, rotor_outline
+from cpva_mbs.rotors.base import BuildContext, Rotor, RotorMount, rotor_outline
 from cpva_mbs.shapes import Shape
 
 
@@ -45,7 +45,9 @@ class RigidRotor(Rotor):
         """The ``[rotor]`` table."""
         return {"type": self.type, "inertia": self.inertia, "speed_rpm": self.speed_rpm, "damping": self.damping}
 
-    def build(self, tree: TreeSystem) -> RotorMount:
+    def build(self, tree: TreeSystem, context: BuildContext = BuildContext()) -> RotorMount:
+        """Add the flywheel to an empty ``tree``. ``context`` is unused: a run-up drives this
+        rotor through the model's coupling."""
         index = tree.add_link(
             Link(
                 name="rotor",

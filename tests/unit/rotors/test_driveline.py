@@ -26,6 +26,7 @@ from cpva_mbs.model.loader import model_from_dict
 from cpva_mbs.model.run_up import RunUp
 from cpva_mbs.powertrain import Engine, IdleGovernor, Starter
 from cpva_mbs.rotors.dmf_elements import end_stop_torque, stage_torque
+from cpva_mbs.rotors.base import BuildContext
 from cpva_mbs.rotors.driveline import RK_STABILITY, STEP_SAFETY, DrivelineRotor
 from cpva_mbs.xmath import NUMPY, PYMATH
 from tests.conftest import MODELS
@@ -70,7 +71,7 @@ FREE = {"rotor.starter": DELETE, "rotor.engine": DELETE, "rotor.governor": DELET
 
 def _built(rotor: DrivelineRotor, run_up: RunUp | None = None):
     tree = TreeSystem()
-    mount = rotor.build(tree, run_up)
+    mount = rotor.build(tree, BuildContext(run_up=run_up))
     index = {link.name: i for i, link in enumerate(tree.links)}
     return tree, mount, index, {s.name: s for s in tree.states}
 
