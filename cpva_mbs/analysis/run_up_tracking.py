@@ -1,0 +1,189 @@
+"""What a run-up's order tracking reads from a result: the samples it analyses, its default
+orders and angle resolution, the swing channels per absorber group and their largest swing in
+each crank-angle window, and the mean speed at any time.
+
+The tracking itself (resampling onto the rotor's angle, order amplitudes per window) is
+:mod:`cpva_mbs.analysis.orders`; :mod:`cpva_mbs.analysis.run_up` returns its results and
+:mod:`cpva_mbs.analysis.run_up_detection` finds the events in them.
+"""
+from __future__ import annotations
+
+import math
+import re
+from functools import partial
+from typing import Any, Mapping, NamedTuple
+
+import numpy as np
+
+from cpva_mbs.analysis.orders import resample_to_angle, window_starts
+from cpva_mbs.model.loader import rotor_class
+from cpva_mbs.rotors.base import Rotor
+from cpva_mbs.units import RAD_S_TO_RPM
+
+__all__ = ["AnalysedSamples", "analysed_samples", "default_samples_per_revolution", "excitation_orders", "group_of",
+           "mean_speed_at", "swing_groups", "swing_maxima", "window_max"]
+
+_GROUP = re.compile(r"^(?P<group>[A-Za-z_]+\[\d+\])(?:\.|$)")
+
+
+def group_of(name: str) -> str | None:
+    """The absorber group label (``"roller_slot[0]"``) that a channel, pendulum or roller name
+    (``"roller_slot[0].0.A"``) starts with; None for any other name."""
+    return m.group("group") if (m := _GROUP.match(name)) else None
+
+
+def rotor_class_of(model: Mapping[str, Any]) -> type[Rotor]:
+    """The registered class of the model's stored rotor table; the base :class:`Rotor`, whose
+    declared defaults then apply, when none is registered under its type."""
+    return rotor_class(model.get("rotor", {})) or Rotor
+
+
+class AnalysedSamples(NamedTuple):
+    """The samples a run-up analysis reads.
+
+    Attributes
+    ----------
+    model : dict
+        The result's stored model fields (``Result.meta["model"]``).
+    start : float
+        Analysis start, s.
+    keep : ndarray of bool
+        Which of the result's samples are analysed (at or after ``start``).
+    time : ndarray
+        Their times, s.
+    """
+
+    model: dict
+    start: float
+    keep: np.ndarray
+    time: np.ndarray
+
+
+def _analysis_start(model: Mapping[str, Any], start: float | None) -> float:
+    """``start`` (s), by default the end of the excitation ramp; 0 when the rotor fires its own
+    engine (a driveline's, from t = 0: no excitation ramp to skip)."""
+    if start is not None:
+        return start
+    if rotor_class_of(model).own_engine:
+        return 0.0
+    return float(model.get("excitation", {}).get("ramp_time", 0.0))
+
+
+def analysed_samples(result: Any, start: float | None, what: str) -> AnalysedSamples:
+    """The model fields, the analysis start (s) and the kept samples of a full-history result.
+
+    Raises
+    ------
+    ValueError
+        For a result without full history, or with fewer than two samples after the start
+        (the message starts with ``what``).
+    """
+    history = result.meta.get("history", {}) or {}
+    if history.get("kind", "full") != "full":
+        raise ValueError(f"{what} needs a full-history result (simulate(..., full_history=True))")
+    model = result.meta.get("model") or {}
+    start = _analysis_start(model, start)
+    time = np.asarray(result.time, float)
+    keep = time >= start
+    if keep.sum() < 2:
+        raise ValueError(f"{what}: no samples after start = {start:g} s")
+    return AnalysedSamples(model, float(start), keep, time[keep])
+
+
+def default_samples_per_revolution(model: Mapping[str, Any], highest: float) -> int:
+    """16 x the highest order, at least the rotor's ``run_up_samples_per_revolution`` (64; 256
+    on a driveline)."""
+    floor = rotor_class_of(model).run_up_samples_per_revolution
+    return max(floor, int(np.ceil(16 * highest)))
+
+
+def excitation_orders(model: Mapping[str, Any], what: str) -> tuple[float, ...]:
+    """The model's excitation orders; for a rotor that fires its own engine the firing order
+    of a four-stroke, n_cyl / 2, and its double.
+
+    Raises
+    ------
+    ValueError
+        When the model has none (the message starts with ``what``).
+    """
+    engine = model.get("rotor", {}).get("engine") if rotor_class_of(model).own_engine else None
+    if engine:  # a four-stroke fires n_cyl / 2 times per revolution: that order and its double
+        firing = len(engine.get("firing_order", ())) / 2.0
+        return (firing, 2.0 * firing)
+    orders = tuple(float(o) for o in model.get("excitation", {}).get("orders", ()))
+    if not orders:
+        raise ValueError(f"{what}: the model has no excitation orders; pass orders=")
+    return orders
+
+
+def _group_labels(result: Any, names: list[str]) -> list[str]:
+    """The keys of ``meta["swing_limits"]``, else the group prefixes of the swing channels."""
+    labels = list((result.meta.get("swing_limits") or {}).keys())
+    if labels:
+        return labels
+    return list(dict.fromkeys(g for n in names if (g := group_of(n))))
+
+
+def swing_groups(result: Any) -> dict[str, list[int]]:
+    """Columns of ``result.swing`` per absorber group, by the group's label
+    (``"<morphology>[<index>]"``: the keys of ``meta["swing_limits"]``, else the prefixes of
+    the swing channel names)."""
+    names = list((getattr(result, "roles", None) or {}).get("swing", []))
+    return {label: [k for k, n in enumerate(names) if n == label or n.startswith(label + ".")]
+            for label in _group_labels(result, names)}
+
+
+def window_max(t: np.ndarray, theta: np.ndarray, values: np.ndarray, samples_per_revolution: int,
+               revolutions: float) -> np.ndarray:
+    """Largest of ``values`` (sampled at ``t``, s) in each crank-angle window of
+    :func:`cpva_mbs.analysis.orders.order_track` (``theta``: rotor angle, rad)."""
+    _, _, (peak,) = resample_to_angle(t, theta, [values], samples_per_revolution)
+    begins, length = window_starts(len(peak), samples_per_revolution, revolutions, revolutions)
+    return peak[begins[:, None] + np.arange(length)[None, :]].max(axis=1)
+
+
+def swing_maxima(result: Any, samples: AnalysedSamples, samples_per_revolution: int, revolutions: float,
+                 windows: int) -> tuple[np.ndarray, dict[str, np.ndarray]]:
+    """The largest |swing| of any pendulum and of each group's pendula over each window, on the
+    angle grid and windows of the order track, in the swing's unit (rad; m of arc on a roller
+    path); zeros for no pendula.
+
+    Parameters
+    ----------
+    result : Result
+    samples : AnalysedSamples
+        The analysed samples (:func:`analysed_samples`).
+    samples_per_revolution : int
+    revolutions : float
+        Window length, revolutions.
+    windows : int
+        Number of windows of the order track.
+
+    Returns
+    -------
+    ndarray, dict of str to ndarray
+        Over all pendula; by group label (:func:`swing_groups`).
+    """
+    swing = np.abs(result.swing[samples.keep])
+    theta = result.channel("rotor")[samples.keep]
+    peak = partial(window_max, samples.time, theta, samples_per_revolution=samples_per_revolution,
+                   revolutions=revolutions)
+    groups = {label: peak(swing[:, columns].max(axis=1)) if columns else np.zeros(windows)
+              for label, columns in swing_groups(result).items()}
+    overall = peak(swing.max(axis=1)) if swing.shape[1] else np.zeros(windows)
+    return overall, groups
+
+
+def mean_speed_at(time: np.ndarray, angle: np.ndarray, at: np.ndarray | float) -> np.ndarray:
+    """Mean speed (rpm) over the revolution centred at each time ``at`` (s), from the angle
+    ``angle`` (rad, made non-decreasing) sampled at ``time``; near the record's ends the
+    whole revolution nearest inside it (at its end: the last revolution, centred half a
+    revolution earlier); the whole record when it is shorter than a revolution."""
+    time, angle = np.asarray(time, float), np.maximum.accumulate(np.asarray(angle, float))
+    keep = np.concatenate(([True], np.diff(angle) > 0))  # strictly increasing support
+    angle, time = angle[keep], time[keep]
+    centre = np.interp(at, time, angle)
+    lo = np.clip(centre - math.pi, angle[0], max(angle[-1] - 2.0 * math.pi, angle[0]))
+    hi = np.minimum(lo + 2.0 * math.pi, angle[-1])
+    span = np.interp(hi, angle, time) - np.interp(lo, angle, time)
+    return (hi - lo) / np.maximum(span, 1e-300) * RAD_S_TO_RPM
