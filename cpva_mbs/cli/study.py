@@ -151,9 +151,10 @@ def _map_table(run_) -> str:
     """%Att of an operating map: a line per design and load, a column per speed ('sat': the
     swing reached the design's limit; 'undef': the run completed but its %Att is undefined,
     its reason in a line below the table; '-': failed or missing), and a line on the points
-    whose speed warning fired (:func:`~cpva_mbs.studies.report.speed_warning_text`)."""
+    whose speed warning fired (:func:`~cpva_mbs.studies.speed_warnings.speed_warning_text`)."""
     from cpva_mbs.analysis.operating_map import OperatingMap
-    from cpva_mbs.studies.report import map_rows, speed_warning_text, speed_warnings
+    from cpva_mbs.studies.map_report import map_rows
+    from cpva_mbs.studies.speed_warnings import speed_warning_text, speed_warnings
 
     grid = run_.study.operating_map
     omap = OperatingMap.from_rows(map_rows(run_), groups=tuple(dict.fromkeys(c.group for c in run_.study.cases)),
@@ -180,7 +181,7 @@ def _table(run_) -> str:
     if run_.study.operating_map is not None:
         return _map_table(run_)
     if getattr(run_.study, "monte_carlo", None) is not None:  # the yield, quantiles and ranking, not every sample
-        from cpva_mbs.studies.report import monte_carlo_text
+        from cpva_mbs.studies.monte_carlo_report import monte_carlo_text
 
         return monte_carlo_text(run_)
     if run_.study.analysis == "startup":

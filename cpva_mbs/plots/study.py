@@ -18,7 +18,7 @@ _COLORS = {"PM": "C0", "CONV-T": "C1", "DIV-T": "C1", "CONV-CS": "C2", "DIV-CS":
 
 
 def plot_study_attenuation(table, title: str | None = None):
-    """Bar chart of %Att per case of a :class:`~cpva_mbs.studies.report.StudyTable`, ours
+    """Bar chart of %Att per case of a :class:`~cpva_mbs.studies.table.StudyTable`, ours
     beside the paper's where it gives one; ``title`` names the study."""
     import matplotlib.pyplot as plt
 
@@ -42,7 +42,7 @@ def plot_study_attenuation(table, title: str | None = None):
 
 
 def plot_study_sweep(table, title: str | None = None):
-    """%Att over the swept fields of a :class:`~cpva_mbs.studies.report.StudyTable`: a line
+    """%Att over the swept fields of a :class:`~cpva_mbs.studies.table.StudyTable`: a line
     per excitation order over one field, a heat map over two. ``None`` for other sweeps."""
     import matplotlib.pyplot as plt
 

@@ -1,10 +1,12 @@
 """Running many cases: study files, the parallel runner (local processes or Dask) and the
 report. The result cache lives in :mod:`cpva_mbs.cache`; its names stay importable from here."""
 from cpva_mbs.cache import ResultCache, cache_key, default_cache_dir
-from cpva_mbs.studies.report import StudyTable, plot_comparison, write_report
+from cpva_mbs.studies.paper_tables import plot_comparison
+from cpva_mbs.studies.report import write_report
 from cpva_mbs.studies.pool import make_executor
 from cpva_mbs.studies.runner import StudyRun, run_study
 from cpva_mbs.studies.spec import PaperValue, Study, StudyCase, load_study
+from cpva_mbs.studies.table import StudyTable
 
 __all__ = [
     "PaperValue",

@@ -146,7 +146,7 @@ def test_a_monte_carlo_report_says_how_many_samples_warned_about_their_speed(tmp
     rotor (as above) every sample and the nominal run slow by some 3 % and warn, and the line
     gives the largest of their case files' departures; on the undamped one none warns."""
     from cpva_mbs.studies.monte_carlo import SAMPLE_FIELD
-    from cpva_mbs.studies.report import monte_carlo_text
+    from cpva_mbs.studies.monte_carlo_report import monte_carlo_text
 
     text = textwrap.dedent(f"""
         [study]

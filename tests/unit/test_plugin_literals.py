@@ -37,11 +37,6 @@ KNOWN = {
 """(file, constant) -> how often it is written: the constants that equal a kind's name but are
 no branch on a kind."""
 
-NOT_YET = ("cpva_mbs/studies/report.py",)
-"""Modules that still name kinds (the report's roller-slot and roller-path sections): checked
-by :func:`test_the_report_still_names_kinds`, which fails once they ask the classes."""
-
-
 def _docstrings(tree: ast.AST) -> set[int]:
     """ids of the docstring constants: a module's, class's or function's first statement and
     every bare string statement (an attribute's docstring)."""
@@ -84,8 +79,6 @@ def test_no_kind_name_outside_its_module_and_the_registry():
     counts: dict[tuple[str, str], int] = {}
     stray = []
     for rel, hits in found.items():
-        if rel in NOT_YET:
-            continue
         for line, text in hits:
             if (rel, text) in KNOWN:
                 counts[rel, text] = counts.get((rel, text), 0) + 1
@@ -93,13 +86,6 @@ def test_no_kind_name_outside_its_module_and_the_registry():
                 stray.append(f"{rel}:{line}: {text!r}")
     assert not stray, "kind names outside their modules and the registry:\n" + "\n".join(stray)
     assert counts == KNOWN
-
-
-def test_the_report_still_names_kinds():
-    """The modules of :data:`NOT_YET` still hold kind names (remove an entry once its module
-    asks the classes instead)."""
-    found = _package_literals()
-    assert all(found.get(rel) for rel in NOT_YET), {rel: found.get(rel) for rel in NOT_YET}
 
 
 def test_the_scan_finds_a_branch_on_a_name_and_skips_docstrings():

@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import pytest
 
-from cpva_mbs.studies.report import tuning_pairs, write_report
+from cpva_mbs.studies.paper_tables import tuning_pairs
+from cpva_mbs.studies.report import write_report
 from cpva_mbs.studies.runner import StudyRun
 from cpva_mbs.studies.spec import Study
 

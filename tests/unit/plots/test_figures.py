@@ -254,7 +254,7 @@ def test_startup_figures_are_titled_and_label_the_phases():
 
 
 def test_study_comparison_figure_plots_the_case_curves(tmp_path):
-    from cpva_mbs.studies.report import plot_comparison
+    from cpva_mbs.studies.paper_tables import plot_comparison
 
     t, with_, without = _pair(duration=10.0)
     att = attenuation(_result(with_, t), _result(without, t))
