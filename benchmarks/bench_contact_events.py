@@ -28,7 +28,7 @@ from _common import MODELS, load_avg, parser, pin_one_core
 
 import cpva_mbs as cm
 from cpva_mbs.analysis.contact_events import contact_events
-from cpva_mbs.errors import SimulationError
+from cpva_mbs.core.errors import SimulationError
 
 SCENARIOS = ("saturation", "slip", "lift_off")
 

@@ -17,7 +17,7 @@ import time
 
 from _common import MODELS, parser
 
-from cpva_mbs.studies import load_study, run_study, write_report
+from cpva_mbs.workflows.studies import load_study, run_study, write_report
 
 TARGET_S = 180.0
 

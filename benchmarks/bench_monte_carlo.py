@@ -19,7 +19,7 @@ import time
 
 from _common import MODELS, parser
 
-from cpva_mbs.studies import load_study, run_study, write_report
+from cpva_mbs.workflows.studies import load_study, run_study, write_report
 
 TARGET_S = 300.0
 QUICK_SAMPLES = 6

@@ -17,7 +17,7 @@ from dataclasses import replace
 from _common import MODELS, parser, pin_one_core, timed
 
 import cpva_mbs as cm
-from cpva_mbs.errors import SimulationError
+from cpva_mbs.core.errors import SimulationError
 
 ROWS = ("cs_conv_order1", "cs_dive_order2")
 FACTORS = (0.25, 0.5, 1.0, 2.0)

@@ -5,7 +5,7 @@ Per case, one after the other in this process (so that they see the same machine
 
 * the ideal-rolling model (``contact_model = "rolling"``, explicit RK67 at its default step);
 * the penalty model (``contact_model = "penalty"``, generalized-alpha) at its DEFAULT step h
-  (:meth:`RollerSlotGroup.max_step` rounded by :func:`cpva_mbs.simulate.default_step`) and at
+  (:meth:`RollerSlotGroup.max_step` rounded by :func:`cpva_mbs.run.simulate.default_step`) and at
   h/2. Richardson extrapolation, second order: P_ext = P(h/2) + (P(h/2) - P(h)) / 3.
 
 Each %Att is against a baseline at the same step (``simulate_baseline(step=..., cache=False)``).
@@ -26,8 +26,8 @@ from dataclasses import replace
 from _common import MODELS, load_avg, parser, pin_one_core
 
 import cpva_mbs as cm
-from cpva_mbs.errors import SimulationError
-from cpva_mbs.morphologies.roller_slot import RollerSlotGroup
+from cpva_mbs.core.errors import SimulationError
+from cpva_mbs.components.morphologies.roller_slot import RollerSlotGroup
 
 CASES = ["cs_conv_order1", "cs_conv_order2", "cs_dive_order1", "cs_dive_order2", "cs_conv_orders12", "cs_dive_orders12"]
 REQUIREMENT = 0.2  # points: |P(h) - P_ext|

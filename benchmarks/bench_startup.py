@@ -12,7 +12,7 @@ from _common import MODELS, parser, pin_one_core, timed
 
 import cpva_mbs as cm
 from cpva_mbs.analysis.startup import Phases
-from cpva_mbs.startup import simulate_startup, startup_step
+from cpva_mbs.workflows.startup import simulate_startup, startup_step
 
 
 def main() -> int:

@@ -15,7 +15,7 @@ import time
 
 from _common import MODELS, parser
 
-from cpva_mbs.studies import load_study, run_study
+from cpva_mbs.workflows.studies import load_study, run_study
 
 TARGET_S = 20.0
 

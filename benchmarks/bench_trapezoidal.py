@@ -16,6 +16,7 @@ from dataclasses import replace
 
 from _common import MODELS, parser, pin_one_core, timed
 
+from cpva_mbs.run.assembly import build_tree
 import cpva_mbs as cm
 from cpva_mbs.analysis import spectrum_of
 from tests.reference.t_constraint_model import TPendulum, simulate_constraint_model
@@ -68,9 +69,9 @@ def main() -> int:
             rows[step] = (wall, att.percent, [o.percent for o in att.orders])
         # reference in the same process: the kinematic tree with the Python mass-matrix
         # callback (the engine's path before the eliminated ODE), same model and step
-        from cpva_mbs.exudyn_adapter import solve
+        from cpva_mbs.run.exudyn import solve
 
-        tree = model.build_tree()
+        tree = build_tree(model)
         ref_raw, _ = timed(solve, tree, end_time=end, step=h, solver="rk67", eliminate=False, repeat=1)
         elim_raw, _ = timed(solve, tree, end_time=end, step=h, solver="rk67", eliminate=True, repeat=1)
         print(f"{'':<18} solver wall: eliminated ODE {elim_raw.wall_time:.3f} s vs kinematic tree + Python mass "

@@ -20,28 +20,16 @@ import logging as _logging
 
 _logging.getLogger(__name__).addHandler(_logging.NullHandler())
 
-from cpva_mbs.version import __version__  # noqa: E402,F401
+from cpva_mbs.core.version import __version__  # noqa: E402,F401
 
-from cpva_mbs.errors import CpvaError, LimitError, ModelError, SimulationError, SimulationInterrupted  # noqa: E402
-from cpva_mbs.model import (  # noqa: E402
-    AmplitudeTable,
-    AnalysisSpec,
-    Drive,
-    Excitation,
-    Meta,
-    Model,
-    RunUp,
-    SimulationSpec,
-    TransientTorque,
-    load_model,
-    model_from_dict,
-    replace_path,
-    save_model,
-)
-from cpva_mbs.morphologies import PointMassGroup, RollerPathGroup, RollerSlotGroup, TrapezoidalGroup  # noqa: E402
-from cpva_mbs.rotors import ArcSpring, DMFRotor, DrivelineRotor, RigidRotor  # noqa: E402
-from cpva_mbs.results import Result, load_result  # noqa: E402
-from cpva_mbs.simulate import default_step, simulate, simulate_baseline  # noqa: E402
+from cpva_mbs.core import errors  # noqa: E402,F401  (cm.errors.ModelError)
+from cpva_mbs.core.errors import CpvaError, LimitError, ModelError, SimulationError, SimulationInterrupted  # noqa: E402
+from cpva_mbs.model import AmplitudeTable, AnalysisSpec, Drive, Excitation, Meta, Model, RunUp, SimulationSpec, TransientTorque  # noqa: E402
+from cpva_mbs.modelfile import load_model, model_from_dict, replace_path, save_model  # noqa: E402
+from cpva_mbs.components.morphologies import PointMassGroup, RollerPathGroup, RollerSlotGroup, TrapezoidalGroup  # noqa: E402
+from cpva_mbs.components.rotors import ArcSpring, DMFRotor, DrivelineRotor, RigidRotor  # noqa: E402
+from cpva_mbs.run.results import Result, load_result  # noqa: E402
+from cpva_mbs.run.simulate import default_step, simulate, simulate_baseline  # noqa: E402
 from cpva_mbs.analysis import (  # noqa: E402
     OperatingMap,
     attenuation,
@@ -50,7 +38,7 @@ from cpva_mbs.analysis import (  # noqa: E402
     run_up_orders,
     spectrum,
 )
-from cpva_mbs.studies import load_study, run_study, write_report  # noqa: E402
+from cpva_mbs.workflows.studies import load_study, run_study, write_report  # noqa: E402
 
 __all__ = [
     "CpvaError",

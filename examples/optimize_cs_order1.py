@@ -35,9 +35,9 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
 import cpva_mbs as cm  # noqa: E402
-from cpva_mbs.model.paths import replace_paths  # noqa: E402
-from cpva_mbs.studies.monte_carlo import load_tolerances  # noqa: E402
-from cpva_mbs.studies.optimize import evaluate_design, optimize_design  # noqa: E402
+from cpva_mbs.modelfile.paths import replace_paths  # noqa: E402
+from cpva_mbs.workflows.studies.monte_carlo import load_tolerances  # noqa: E402
+from cpva_mbs.workflows.studies.optimize import evaluate_design, optimize_design  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 PAPER = ROOT / "models" / "cirelli_morphologies" / "cs_conv_order1.toml"

@@ -22,7 +22,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 import cpva_mbs as cm  # noqa: E402
-from cpva_mbs.studies.seed_linear import configuration_comparison, seed_dmf, seed_pendulum, tuning_study  # noqa: E402
+from cpva_mbs.workflows.studies.seed_linear import configuration_comparison, seed_dmf, seed_pendulum, tuning_study  # noqa: E402
 from cpva_mbs.analysis.linear.whole_model import model_campbell  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]

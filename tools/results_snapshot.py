@@ -44,10 +44,10 @@ def snapshot(path: Path, end_time: float | None = None) -> dict[str, float]:
     if end_time is not None:  # a quick check: the last quarter of the shortened run is the window
         model = model.with_end_time(end_time)
         model = replace(model, analysis=replace(model.analysis, steady_from=0.75 * end_time))
-    from cpva_mbs.rotors import DrivelineRotor
+    from cpva_mbs.components.rotors import DrivelineRotor
 
     if isinstance(model.rotor, DrivelineRotor) and model.run_up is None:  # a start-up
-        from cpva_mbs.startup import simulate_startup
+        from cpva_mbs.workflows.startup import simulate_startup
 
         _, report = simulate_startup(model, progress=False)
         values = {}

@@ -8,12 +8,12 @@ from typing import Any
 import numpy as np
 
 from cpva_mbs.analysis.spectrum import Spectrum, order_key, spectrum
-from cpva_mbs.model.loader import morphology_class
-from cpva_mbs.results import Result
-from cpva_mbs.options import BINS
-from cpva_mbs.signals import (LEAKAGE_TOLERANCE, SPEED_WARNING_FRACTION, angle_window_samples, follows_angle,
+from cpva_mbs.modelfile.loader import morphology_class
+from cpva_mbs.run.results import Result
+from cpva_mbs.core.options import BINS
+from cpva_mbs.core.signals import (LEAKAGE_TOLERANCE, SPEED_WARNING_FRACTION, angle_window_samples, follows_angle,
                               leakage_bound, reference_channel)
-from cpva_mbs.units import RAD_S_TO_RPM
+from cpva_mbs.core.units import RAD_S_TO_RPM
 
 SWING_LIMIT_RAD = math.pi / 2
 """Largest swing (rad) the attenuation analysis accepts without a warning: beyond +-90 deg a
@@ -118,10 +118,10 @@ class Attenuation:
         window of either run, ``|mean / nominal - 1| + |drift| / (2 nominal)``.
     leakage_bound : float
         The departure below which the nominal lines are within
-        :data:`~cpva_mbs.signals.LEAKAGE_TOLERANCE` (:func:`cpva_mbs.signals.leakage_bound`).
+        :data:`~cpva_mbs.core.signals.LEAKAGE_TOLERANCE` (:func:`cpva_mbs.core.signals.leakage_bound`).
     speed_warning : str or None
         Set when either run's mean speed departs from the nominal by more than
-        :data:`~cpva_mbs.signals.SPEED_WARNING_FRACTION`.
+        :data:`~cpva_mbs.core.signals.SPEED_WARNING_FRACTION`.
     swing_limits : dict of str to float or None
         Each absorber group's own swing limit by its label (``"trapezoidal[0]"``:
         ``Result.meta["swing_limits"]``, :meth:`AbsorberGroup.swing_limit`): rad, m of arc
@@ -297,11 +297,11 @@ def attenuation(
     both runs are resampled onto the angle of the excited body and their lines read over
     the same number of whole base periods of that angle (``"angle"``, order tracking). The
     departure is ``|Omega_mean / Omega0 - 1| + |drift| / (2 Omega0)`` (the largest of a
-    linear trend), of either run; the bound is :func:`cpva_mbs.signals.leakage_bound` for
+    linear trend), of either run; the bound is :func:`cpva_mbs.core.signals.leakage_bound` for
     the band's top order and the window's revolutions: an order-n line is ``n eps N`` bins
     off after N revolutions at the relative departure eps, and the rectangular window then
     reads it with the gain ``sinc(n eps N) = 1 - (pi n eps N)^2 / 6``; the bound keeps this
-    within :data:`~cpva_mbs.signals.LEAKAGE_TOLERANCE` (1e-3): ``eps <= sqrt(6e-3) / (pi n
+    within :data:`~cpva_mbs.core.signals.LEAKAGE_TOLERANCE` (1e-3): ``eps <= sqrt(6e-3) / (pi n
     N)``; with ``bins = "all"`` the sum over all lines collects the side lobes too,
     ``eps <= 1e-3 / (2 (ln lines + 1) n N)``. A time-referenced excitation stays at the
     nominal frequencies whatever the speed does, so its lines are those of ``"time"``.
@@ -407,7 +407,7 @@ def _angle_periods(result: Result, start: float, base: float) -> int:
 
 def _speed_warning(meta: dict, nominal: float, s_with: Spectrum, s_without: Spectrum, reference: str) -> str | None:
     """A warning when either run's mean speed over its window departs from the nominal one by
-    more than :data:`~cpva_mbs.signals.SPEED_WARNING_FRACTION`, saying how the lines were read
+    more than :data:`~cpva_mbs.core.signals.SPEED_WARNING_FRACTION`, saying how the lines were read
     and what would hold the speed; None otherwise."""
     runs = [(name, s.mean_speed) for name, s in (("with absorbers", s_with), ("baseline", s_without))]
     off = [(name, mean) for name, mean in runs if abs(mean / nominal - 1.0) > SPEED_WARNING_FRACTION]

@@ -76,7 +76,7 @@ import numpy as np
 from cpva_mbs.contact.states import CONTACT_STATES
 
 if TYPE_CHECKING:
-    from cpva_mbs.results import Result
+    from cpva_mbs.run.results import Result
 
 __all__ = ["CAP_OUT_OF_REACH", "SIGNALS", "STATES", "STATE_CODES", "ContactEvents", "Impact", "RollerEvents",
            "contact_events", "contact_events_from_arrays", "roller_names"]

@@ -22,8 +22,8 @@ from typing import Any, Mapping, Sequence
 
 import numpy as np
 
-from cpva_mbs.fileio import atomic_open
-from cpva_mbs.units import RAD_TO_DEG
+from cpva_mbs.core.fileio import atomic_open
+from cpva_mbs.core.units import RAD_TO_DEG
 
 __all__ = ["OperatingMap", "STATUSES", "quantity_label"]
 

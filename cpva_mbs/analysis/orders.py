@@ -26,7 +26,7 @@ from typing import Any, Sequence
 import numpy as np
 from scipy.interpolate import CubicSpline, PchipInterpolator
 
-from cpva_mbs.units import RAD_S_TO_RPM
+from cpva_mbs.core.units import RAD_S_TO_RPM
 
 
 def resample_to_angle(time: np.ndarray, angle: np.ndarray, signals: Sequence[np.ndarray], samples_per_revolution: int):

@@ -144,7 +144,7 @@ def run_up_orders(
     Parameters
     ----------
     result : Result
-        A full-history result (:func:`cpva_mbs.simulate`) of a run-up model (any run with the
+        A full-history result (:func:`cpva_mbs.run.simulate`) of a run-up model (any run with the
         ``"rotor"`` channel works; a failed run's partial result is analysed up to its end).
     orders : sequence of float or None
         Orders to track (default: the excitation orders of the result's model; on a driveline

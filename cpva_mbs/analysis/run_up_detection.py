@@ -17,8 +17,8 @@ from typing import TYPE_CHECKING, Any, Callable, Iterator, Mapping, Sequence
 import numpy as np
 
 from cpva_mbs.analysis.run_up_tracking import group_of, mean_speed_at, swing_groups
-from cpva_mbs.model.loader import morphology_class
-from cpva_mbs.morphologies.base import AbsorberGroup
+from cpva_mbs.modelfile.loader import morphology_class
+from cpva_mbs.components.morphologies.base import AbsorberGroup
 
 if TYPE_CHECKING:
     from cpva_mbs.analysis.run_up import RunUpOrders
@@ -576,7 +576,7 @@ def run_up_events(
         without absorbers (``orders.baseline``; without one, to its largest with them) and to
         a group's swing limit (without one, to its largest swing).
     stopped_at : float or None
-        Time the run stopped, s (a :class:`~cpva_mbs.errors.SimulationError`'s ``.time``);
+        Time the run stopped, s (a :class:`~cpva_mbs.core.errors.SimulationError`'s ``.time``);
         default: the end of a failed result. With the result's violation record
         (``meta["violation"]``) the stop is an event of its own (a roller past its slot end,
         a four-bar at its range, a roller lifting off or sliding) unless a window already

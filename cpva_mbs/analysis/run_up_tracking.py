@@ -16,9 +16,9 @@ from typing import Any, Mapping, NamedTuple
 import numpy as np
 
 from cpva_mbs.analysis.orders import resample_to_angle, window_starts
-from cpva_mbs.model.loader import rotor_class
-from cpva_mbs.rotors.base import Rotor
-from cpva_mbs.units import RAD_S_TO_RPM
+from cpva_mbs.modelfile.loader import rotor_class
+from cpva_mbs.components.rotors.base import Rotor
+from cpva_mbs.core.units import RAD_S_TO_RPM
 
 __all__ = ["AnalysedSamples", "analysed_samples", "default_samples_per_revolution", "excitation_orders", "group_of",
            "mean_speed_at", "swing_groups", "swing_maxima", "window_max"]

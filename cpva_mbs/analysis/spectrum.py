@@ -8,8 +8,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from cpva_mbs.results import Result
-from cpva_mbs.signals import (angle_line_spectrum, base_order, line_spectrum, order_key,  # noqa: F401 (public here too)
+from cpva_mbs.run.results import Result
+from cpva_mbs.core.signals import (angle_line_spectrum, base_order, line_spectrum, order_key,  # noqa: F401 (public here too)
                               reference_channel, steady_window, window_speed)
 
 
@@ -126,14 +126,14 @@ def spectrum(
     reference : {"time", "angle"}
         ``"time"``: whole base periods at the nominal speed (:func:`spectrum_of`).
         ``"angle"``: the channel resampled onto the angle of the body the excitation acts on
-        (a DMF's primary, else the rotor: :func:`cpva_mbs.signals.reference_channel`), whole
-        base periods of that angle (:func:`cpva_mbs.signals.angle_line_spectrum`).
+        (a DMF's primary, else the rotor: :func:`cpva_mbs.core.signals.reference_channel`), whole
+        base periods of that angle (:func:`cpva_mbs.core.signals.angle_line_spectrum`).
     periods : int, optional
         With ``reference = "angle"``: the number of base periods (default: all that start at
         or after the window's start).
 
     The spectrum carries the window's mean speed of the reference angle and its drift
-    (:func:`cpva_mbs.signals.window_speed`, rad/s).
+    (:func:`cpva_mbs.core.signals.window_speed`, rad/s).
     """
     meta = result.meta
     start = steady_from if steady_from is not None else meta["steady_from"]

@@ -32,7 +32,7 @@ from typing import Any
 import numpy as np
 
 from cpva_mbs.analysis.orders import OrderTrack, order_track, resample_to_angle, window_starts
-from cpva_mbs.units import RAD_S_TO_RPM
+from cpva_mbs.core.units import RAD_S_TO_RPM
 
 
 
@@ -165,7 +165,7 @@ class StartupReport:
         return plot_startup(self, out_dir, title=title)
 
     def save_json(self, path: str | Path) -> Path:
-        from cpva_mbs.fileio import write_json  # atomic, strict JSON (NaN as null with a reason)
+        from cpva_mbs.core.fileio import write_json  # atomic, strict JSON (NaN as null with a reason)
 
         return write_json(path, self.to_dict())
 
@@ -252,7 +252,7 @@ def startup_metrics(
 
 
 def detect_result_phases(result, *, tolerance: float = 0.01) -> Phases:
-    """:func:`detect_phases` of a start-up :class:`~cpva_mbs.results.Result`: the starter
+    """:func:`detect_phases` of a start-up :class:`~cpva_mbs.run.results.Result`: the starter
     state, the DMF primary's speed and the idle target (``meta["speed"]``, rad/s).
 
     Raises
@@ -268,7 +268,7 @@ def detect_result_phases(result, *, tolerance: float = 0.01) -> Phases:
 
 
 def analyse_startup(result, *, phases: Phases | None = None, order: float = 2.0, settle_tolerance: float = 0.01) -> StartupReport:
-    """:func:`startup_metrics` of a start-up :class:`~cpva_mbs.results.Result` of a
+    """:func:`startup_metrics` of a start-up :class:`~cpva_mbs.run.results.Result` of a
     ``driveline`` model (channels ``primary``, ``rotor``, ``dmf_angle``; the starter state),
     with phases detected unless given."""
     time = result.time

@@ -24,8 +24,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from cpva_mbs.results import Result
-from cpva_mbs.signals import base_order, order_key, window_samples
+from cpva_mbs.run.results import Result
+from cpva_mbs.core.signals import base_order, order_key, window_samples
 
 AMPLITUDE_TOLERANCE = 0.05
 """Largest |ratio - 1| (amplitude of a pendulum over the mean amplitude of its design, at an
@@ -71,7 +71,7 @@ def complex_lines(time: np.ndarray, signals: np.ndarray, *, speed: float, base: 
     """Complex amplitude ``X`` (``signal ~ |X| cos(order * speed * t + angle(X))`` on the line)
     of each column of ``signals`` at each of ``orders`` over the steady window.
 
-    The window and the resampling are those of :func:`cpva_mbs.signals.line_spectrum` (whole
+    The window and the resampling are those of :func:`cpva_mbs.core.signals.line_spectrum` (whole
     base periods ending at the last sample, cubic spline onto a uniform grid at least as dense
     as the samples, mean removed), so ``abs(X)`` is its amplitude at the same line.
 

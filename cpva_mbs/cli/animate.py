@@ -10,7 +10,7 @@ from types import SimpleNamespace
 
 from cpva_mbs.cli.common import NO_LIMITS_HELP, check_positive_seconds
 from cpva_mbs.cli.exit_codes import ExitCode
-from cpva_mbs.errors import ModelError
+from cpva_mbs.core.errors import ModelError
 
 NAME = "animate"
 
@@ -68,7 +68,7 @@ def render(args: argparse.Namespace, result, model, path: Path) -> Path:
 def check_output(path: Path, flag: str = "--out") -> None:
     """Refuse an output file of another format, or in a folder that cannot be written, before
     anything is simulated or rendered."""
-    from cpva_mbs.guards import writable_dir
+    from cpva_mbs.run.guards import writable_dir
     from cpva_mbs.plots.animation import check_format
 
     try:
@@ -116,9 +116,9 @@ def _simulated(model, args: argparse.Namespace):
     """``model``'s compact result from the cache (the key a study's case has), else simulated and
     cached."""
     import cpva_mbs as cm
-    from cpva_mbs.cache import ResultCache, cache_key, default_cache_dir
-    from cpva_mbs.guards import writable_dir
-    from cpva_mbs.simulate import history_key
+    from cpva_mbs.run.cache import ResultCache, cache_key, default_cache_dir
+    from cpva_mbs.run.guards import writable_dir
+    from cpva_mbs.run.simulate import history_key
 
     store = None
     if not args.no_cache:

@@ -14,7 +14,7 @@ from types import ModuleType
 
 from cpva_mbs.cli import animate, contact, design, linear, optimize, run_up, simulate, startup, study
 from cpva_mbs.cli.exit_codes import ExitCode
-from cpva_mbs.errors import CpvaError, ModelError, SimulationError, SimulationInterrupted
+from cpva_mbs.core.errors import CpvaError, ModelError, SimulationError, SimulationInterrupted
 
 COMMANDS: dict[str, ModuleType] = {module.NAME: module for module in (simulate, linear, design, study, startup, run_up, optimize, contact, animate)}
 """Subcommand name -> its module (``add_parser(subparsers)``, ``run(args) -> int``), in the
@@ -52,7 +52,7 @@ def _parser() -> argparse.ArgumentParser:
 
 
 def _version() -> str:
-    from cpva_mbs.version import __version__
+    from cpva_mbs.core.version import __version__
 
     return f"cpva-mbs {__version__}"
 
@@ -61,7 +61,7 @@ def _version() -> str:
 def _limits_env(lift: bool) -> Iterator[None]:
     """``--no-limits``: set ``$CPVA_MBS_NO_LIMITS`` for this command (and the worker processes
     it starts), then restore it."""
-    from cpva_mbs.guards import NO_LIMITS_ENV
+    from cpva_mbs.run.guards import NO_LIMITS_ENV
 
     before = os.environ.get(NO_LIMITS_ENV)
     if lift:

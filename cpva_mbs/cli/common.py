@@ -6,7 +6,7 @@ import tomllib
 from pathlib import Path
 from typing import Any
 
-from cpva_mbs.errors import ModelError
+from cpva_mbs.core.errors import ModelError
 
 FULL_HISTORY_HELP = ("store every solver step of every coordinate and diagnostic (default: compact results, "
                      "exact for %%Att, amplitudes, swing and contact extremes)")
@@ -38,7 +38,7 @@ def default_out_dir(model_path: str | Path, suffix: str) -> Path:
 
 def strict_json(data: dict[str, Any]) -> dict[str, Any]:
     """``data`` for strict JSON: NaN/inf become null, listed under ``"undefined"`` with why."""
-    from cpva_mbs.fileio import json_safe
+    from cpva_mbs.core.fileio import json_safe
 
     reasons: dict[str, str] = {}
     data = json_safe(data, reasons)

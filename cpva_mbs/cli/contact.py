@@ -12,8 +12,8 @@ from pathlib import Path
 
 from cpva_mbs.cli.common import NO_LIMITS_HELP, check_positive_seconds, strict_json
 from cpva_mbs.cli.exit_codes import ExitCode
-from cpva_mbs.errors import ModelError
-from cpva_mbs.fileio import write_json
+from cpva_mbs.core.errors import ModelError
+from cpva_mbs.core.fileio import write_json
 
 NAME = "contact"
 
@@ -36,7 +36,7 @@ def run(args: argparse.Namespace) -> int:
     """Run the subcommand; returns the exit code (errors propagate to :func:`cpva_mbs.cli.main`)."""
     import cpva_mbs as cm
     from cpva_mbs.analysis.contact_events import contact_events
-    from cpva_mbs.guards import writable_dir
+    from cpva_mbs.run.guards import writable_dir
 
     check_positive_seconds("--end-time", args.end_time)
     check_positive_seconds("--step", args.step)

@@ -170,7 +170,7 @@ def path_order_curves(group, points: int = _CURVE_POINTS) -> PathOrderCurves:
     equal to the group's own path)."""
     import numpy as np
 
-    from cpva_mbs.errors import ModelError
+    from cpva_mbs.core.errors import ModelError
 
     travel = group.max_travel
     amplitude = np.linspace(0.0, travel, int(points))
@@ -290,7 +290,7 @@ FADED = 0.3
 def _mechanism_figure(model, out: Path, stem: str) -> dict[str, str]:
     """``<stem>_mechanism.png``: the model drawn at true scale in the rotor frame (mm,
     :mod:`cpva_mbs.plots.mechanism`), every pendulum at its central pose and, faded, at both
-    swing limits of its group (:meth:`~cpva_mbs.morphologies.AbsorberGroup.swing_limit`: a slot
+    swing limits of its group (:meth:`~cpva_mbs.components.morphologies.AbsorberGroup.swing_limit`: a slot
     end, a four-bar's usable range, a roller path's travel; a group without one, e.g. a point
     mass without stops, at its central pose only)."""
     import matplotlib

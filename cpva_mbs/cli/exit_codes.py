@@ -14,7 +14,7 @@ class ExitCode(IntEnum):
     """Success."""
     BAD_INPUT = 2
     """Bad input: a model or study file, an argument, a run beyond the size limits of
-    :mod:`cpva_mbs.guards`, an output or cache folder that cannot be written."""
+    :mod:`cpva_mbs.run.guards`, an output or cache folder that cannot be written."""
     SIMULATION_FAILED = 3
     """A simulation failed (its partial result is saved); for ``study``: at least one case
     failed (see the report)."""

@@ -9,7 +9,7 @@ from pathlib import Path
 
 from cpva_mbs.cli.common import NO_LIMITS_HELP, default_out_dir, strict_json
 from cpva_mbs.cli.exit_codes import ExitCode
-from cpva_mbs.errors import ModelError
+from cpva_mbs.core.errors import ModelError
 
 NAME = "linear"
 
@@ -40,7 +40,7 @@ def _parse_speeds(text: str) -> list[float]:
         raise ModelError(f"expected A:B:N (rpm, rpm, count), got {text!r}", field="--speeds") from None
     if not (0 <= a < b and n >= 2 and math.isfinite(b)):
         raise ModelError(f"expected 0 <= A < B and N >= 2, got {text!r}", field="--speeds")
-    from cpva_mbs.guards import check_linear
+    from cpva_mbs.run.guards import check_linear
 
     check_linear(None, n)  # N is refused before the speeds are even allocated
     return list(np.linspace(a, b, n))
@@ -56,7 +56,7 @@ def run(args: argparse.Namespace) -> int:
 
     model = cm.load_model(args.model)
     speeds = _parse_speeds(args.speeds) if args.speeds else None
-    from cpva_mbs.guards import check_linear
+    from cpva_mbs.run.guards import check_linear
 
     check_linear(model)  # every pendulum becomes a coordinate: refuse a huge model before building it
     system = linear_system(model)

@@ -1,5 +1,5 @@
 """``cpva-mbs optimize MODEL --vary PATH=LO:HI ...``: search model fields within bounds for the
-best worst-case %Att over a speed x load grid (:func:`cpva_mbs.studies.optimize.optimize_design`),
+best worst-case %Att over a speed x load grid (:func:`cpva_mbs.workflows.studies.optimize.optimize_design`),
 print the start and best designs, write ``optimization.json`` (every evaluated design) and
 ``optimization.png`` (objective per evaluation) atomically. With ``--tolerances STUDY
 --min-yield F`` a design must also keep a fraction F of its Monte-Carlo production units (the
@@ -21,8 +21,8 @@ from pathlib import Path
 
 from cpva_mbs.cli.common import NO_LIMITS_HELP, RAMP_WINDOW_HELP, check_positive_seconds, default_out_dir, parse_set
 from cpva_mbs.cli.exit_codes import ExitCode
-from cpva_mbs.errors import ModelError
-from cpva_mbs.fileio import write_json
+from cpva_mbs.core.errors import ModelError
+from cpva_mbs.core.fileio import write_json
 
 NAME = "optimize"
 METHODS = {"nelder-mead": "Nelder-Mead", "powell": "Powell", "de": "differential_evolution"}
@@ -65,7 +65,7 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
 def _bounds(items: list[str]) -> dict[str, tuple[float, float]]:
     """``--vary PATH=LO:HI`` options -> ``{path: (low, high)}``; a field given twice (also
     spelt differently: ``absorbers[0].mass``, ``absorbers.0.mass``) is refused."""
-    from cpva_mbs.model.paths import split_path
+    from cpva_mbs.modelfile.paths import split_path
 
     out: dict[str, tuple[float, float]] = {}
     fields: dict[tuple, str] = {}
@@ -100,8 +100,8 @@ def _speeds(text: str) -> list[float]:
             or (n > 1 and a == b)):
         raise ModelError(f"expected 0 < A <= B and N >= 1 (A = B for N = 1, A < B for N > 1: N distinct speeds), "
                          f"got {text!r}", field="--speeds")
-    from cpva_mbs.guards import MAX_GRID_POINTS, check_count
-    from cpva_mbs.studies.spec import check_grid_axis
+    from cpva_mbs.run.guards import MAX_GRID_POINTS, check_count
+    from cpva_mbs.workflows.studies.spec import check_grid_axis
 
     check_count(n, MAX_GRID_POINTS, what="speeds (every design runs each)", field="--speeds")  # before building them
     speeds = [a] if n == 1 else [a + (b - a) * k / (n - 1) for k in range(n)]
@@ -115,7 +115,7 @@ def _loads(text: str) -> list[float]:
         raise ModelError(f"expected comma-separated numbers, got {text!r}", field="--loads") from None
     if not loads or not all(math.isfinite(x) and x > 0 for x in loads):
         raise ModelError(f"expected load fractions > 0, got {text!r}", field="--loads")
-    from cpva_mbs.studies.spec import check_grid_axis
+    from cpva_mbs.workflows.studies.spec import check_grid_axis
 
     return list(check_grid_axis(loads, field="--loads"))  # as a map's [map] load
 
@@ -123,11 +123,11 @@ def _loads(text: str) -> list[float]:
 def run(args: argparse.Namespace) -> int:
     """Run the subcommand; returns the exit code (errors propagate to :func:`cpva_mbs.cli.main`)."""
     import cpva_mbs as cm
-    from cpva_mbs.guards import writable_dir
-    from cpva_mbs.studies.optimize import OptimizationInterrupted, optimize_design
-    from cpva_mbs.studies.pool import check_workers, sigterm_as_interrupt
+    from cpva_mbs.run.guards import writable_dir
+    from cpva_mbs.workflows.studies.optimize import OptimizationInterrupted, optimize_design
+    from cpva_mbs.workflows.studies.pool import check_workers, sigterm_as_interrupt
 
-    from cpva_mbs.guards import MAX_GRID_POINTS, check_count, check_monte_carlo
+    from cpva_mbs.run.guards import MAX_GRID_POINTS, check_count, check_monte_carlo
 
     variables, speeds, loads = _bounds(args.vary), _speeds(args.speeds), _loads(args.loads)
     check_count(len(speeds) * len(loads), MAX_GRID_POINTS, field="--speeds x --loads",
@@ -183,7 +183,7 @@ def run(args: argparse.Namespace) -> int:
 
 
 def _infeasible(design, swing_margin: float, min_yield: float | None) -> str:
-    """Why ``design`` (a :class:`~cpva_mbs.studies.optimize.DesignEvaluation`) is infeasible:
+    """Why ``design`` (a :class:`~cpva_mbs.workflows.studies.optimize.DesignEvaluation`) is infeasible:
     its first grid run that did not finish, else its largest swing, else its yield."""
     for p in design.points:
         if p.status != "complete" or not math.isfinite(p.percent):
@@ -199,7 +199,7 @@ def _infeasible(design, swing_margin: float, min_yield: float | None) -> str:
 
 _API_FLAGS = {"seed": "--seed", "workers": "--workers", "swing_margin": "--swing-margin", "method": "--method",
               "max_evaluations": "--budget", "min_yield": "--min-yield", "yield_point": "--yield-at"}
-""":func:`~cpva_mbs.studies.optimize.optimize_design`'s argument -> the flag that sets it."""
+""":func:`~cpva_mbs.workflows.studies.optimize.optimize_design`'s argument -> the flag that sets it."""
 
 
 def _named(exc: ModelError, args: argparse.Namespace, variables: dict) -> ModelError:
@@ -243,7 +243,7 @@ def _write(out: Path, args: argparse.Namespace, found, speeds: list[float], load
 
     matplotlib.use("Agg")
     fig = found.plot()
-    from cpva_mbs.fileio import atomic_open
+    from cpva_mbs.core.fileio import atomic_open
 
     with atomic_open(out / "optimization.png", "wb") as fh:
         fig.savefig(fh, format="png", dpi=120)
@@ -264,7 +264,7 @@ def _tolerances(args: argparse.Namespace):
         raise ModelError("--tolerances needs --min-yield F (a fraction in (0, 1])", field="--min-yield")
     if not 0.0 < args.min_yield <= 1.0:
         raise ModelError(f"expected a fraction in (0, 1], got {args.min_yield}", field="--min-yield")
-    from cpva_mbs.studies.monte_carlo import load_tolerances
+    from cpva_mbs.workflows.studies.monte_carlo import load_tolerances
 
     spec = load_tolerances(args.tolerances)
     if spec.target_percent is None:

@@ -23,8 +23,8 @@ import numpy as np
 
 from cpva_mbs.cli.common import NO_LIMITS_HELP, default_out_dir, strict_json
 from cpva_mbs.cli.exit_codes import ExitCode
-from cpva_mbs.errors import ModelError, SimulationError
-from cpva_mbs.fileio import atomic_open, write_json, write_text
+from cpva_mbs.core.errors import ModelError, SimulationError
+from cpva_mbs.core.fileio import atomic_open, write_json, write_text
 
 if TYPE_CHECKING:
     from cpva_mbs.analysis.run_up import RunUpEvent, RunUpOrders
@@ -115,7 +115,7 @@ def run(args: argparse.Namespace) -> int:
     """Run the subcommand; returns the exit code (errors propagate to :func:`cpva_mbs.cli.main`)."""
     import cpva_mbs as cm
     from cpva_mbs.analysis.run_up import DEFAULT_REVOLUTIONS, run_up_events, run_up_order_map, run_up_orders
-    from cpva_mbs.guards import writable_dir
+    from cpva_mbs.run.guards import writable_dir
 
     model = _model(args)
     revolutions = args.revolutions if args.revolutions is not None else DEFAULT_REVOLUTIONS

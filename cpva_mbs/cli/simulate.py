@@ -1,4 +1,4 @@
-"""``cpva-mbs simulate MODEL``: run a model and its baseline (:func:`cpva_mbs.pipeline.run_case`),
+"""``cpva-mbs simulate MODEL``: run a model and its baseline (:func:`cpva_mbs.workflows.pipeline.run_case`),
 print the attenuation and write the results, the summary and the figures."""
 from __future__ import annotations
 
@@ -13,13 +13,13 @@ from typing import TYPE_CHECKING
 from cpva_mbs.cli.common import (FULL_HISTORY_HELP, NO_LIMITS_HELP, RAMP_WINDOW_HELP, check_positive_seconds,
                                  strict_json)
 from cpva_mbs.cli.exit_codes import ExitCode
-from cpva_mbs.errors import ModelError, SimulationError, SimulationInterrupted
-from cpva_mbs.fileio import write_json
-from cpva_mbs.options import BASELINES
+from cpva_mbs.core.errors import ModelError, SimulationError, SimulationInterrupted
+from cpva_mbs.core.fileio import write_json
+from cpva_mbs.core.options import BASELINES
 
 if TYPE_CHECKING:
     from cpva_mbs.model.spec import Model
-    from cpva_mbs.results import Result
+    from cpva_mbs.run.results import Result
 
 NAME = "simulate"
 
@@ -48,7 +48,7 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
 def _model(args: argparse.Namespace) -> Model:
     """The model file with the command's overrides (baseline kind, window start, end time)."""
     import cpva_mbs as cm
-    from cpva_mbs.pipeline import check_model
+    from cpva_mbs.workflows.pipeline import check_model
 
     check_positive_seconds("--end-time", args.end_time)
     check_positive_seconds("--step", args.step)
@@ -74,9 +74,9 @@ def _model(args: argparse.Namespace) -> Model:
 
 def run(args: argparse.Namespace) -> int:
     """Run the subcommand; returns the exit code (errors propagate to :func:`cpva_mbs.cli.main`)."""
-    from cpva_mbs.cache import default_cache_dir
-    from cpva_mbs.guards import writable_dir
-    from cpva_mbs.pipeline import run_case
+    from cpva_mbs.run.cache import default_cache_dir
+    from cpva_mbs.run.guards import writable_dir
+    from cpva_mbs.workflows.pipeline import run_case
 
     model = _model(args)
     stem = Path(args.model).stem
@@ -171,8 +171,8 @@ def run(args: argparse.Namespace) -> int:
 
 def _cache_origin(baseline: Result, cache) -> str | None:
     """For a baseline reused from the cache that another checkout wrote, where it came from
-    (:func:`cpva_mbs.cache.origin_note`), else None."""
-    from cpva_mbs.cache import origin_note
+    (:func:`cpva_mbs.run.cache.origin_note`), else None."""
+    from cpva_mbs.run.cache import origin_note
 
     if cache is False or not baseline.meta.get("cached"):
         return None

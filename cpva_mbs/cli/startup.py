@@ -1,5 +1,5 @@
 """``cpva-mbs startup MODEL [--out DIR] [--json]``: simulate an engine start-up of a
-``driveline`` model (:func:`cpva_mbs.startup.simulate_startup`), print the phase metrics (the
+``driveline`` model (:func:`cpva_mbs.workflows.startup.simulate_startup`), print the phase metrics (the
 start-up paper's a_A1max ... gamma, max DMF angle, speed fluctuation) and write the figures
 (speeds, DMF angle, 2nd-order acceleration vs time and vs speed, like the paper's Figs 7-17).
 """
@@ -18,7 +18,7 @@ NAME = "startup"
 
 def add_parser(subparsers) -> argparse.ArgumentParser:
     """Add the ``startup`` subcommand to an argparse subparser collection."""
-    from cpva_mbs.model.toml import ROTORS
+    from cpva_mbs.modelfile.registry import ROTORS
 
     types = " or ".join(f'"{name}"' for name, cls in ROTORS.items() if cls.start_up)  # Rotor.start_up
     p = subparsers.add_parser(NAME, help="engine start-up of a driveline model: phases A/B/C and their metrics")
@@ -38,7 +38,7 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
 def _phases(text: str | None, end_time: float):
     """``--phases``: None (the model file's, else detected), ``"detect"`` or a Phases."""
     from cpva_mbs.analysis.startup import Phases
-    from cpva_mbs.startup import DETECT
+    from cpva_mbs.workflows.startup import DETECT
 
     if text is None:
         return None
@@ -71,7 +71,7 @@ def _phase_line(report) -> str:
 def run(args: argparse.Namespace) -> int:
     """Run the subcommand; returns the exit code (errors propagate to :func:`cpva_mbs.cli.main`)."""
     import cpva_mbs as cm
-    from cpva_mbs.startup import simulate_startup
+    from cpva_mbs.workflows.startup import simulate_startup
 
     for name in ("end_time", "step"):
         value = getattr(args, name, None)
@@ -80,7 +80,7 @@ def run(args: argparse.Namespace) -> int:
     model = cm.load_model(args.model)
     end_time = args.end_time or model.simulation.end_time
     phases = _phases(args.phases, end_time)
-    from cpva_mbs.guards import writable_dir
+    from cpva_mbs.run.guards import writable_dir
 
     out = writable_dir(args.out or default_out_dir(args.model, "startup"), "--out")  # before the run
     result, report = simulate_startup(model, end_time=args.end_time, step=args.step, phases=phases,

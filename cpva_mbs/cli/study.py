@@ -9,14 +9,14 @@ from pathlib import Path
 from cpva_mbs.cli.animate import add_animation_options
 from cpva_mbs.cli.common import FULL_HISTORY_HELP, NO_LIMITS_HELP, RAMP_WINDOW_HELP, check_positive_seconds, parse_set
 from cpva_mbs.cli.exit_codes import ExitCode
-from cpva_mbs.errors import ModelError
+from cpva_mbs.core.errors import ModelError
 
 NAME = "study"
 
 
 def add_parser(subparsers) -> argparse.ArgumentParser:
     """Add the ``study`` subcommand to an argparse subparser collection."""
-    from cpva_mbs.studies.pool import MAX_WORKERS
+    from cpva_mbs.workflows.studies.pool import MAX_WORKERS
 
     p = subparsers.add_parser(NAME, help="run every case of a study file (in parallel) and write its report")
     p.add_argument("study", help="study file (TOML)")
@@ -50,12 +50,12 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
 
 def run(args: argparse.Namespace) -> int:
     """Run the subcommand; returns the exit code (errors propagate to :func:`cpva_mbs.cli.main`)."""
-    from cpva_mbs.fileio import json_safe
-    from cpva_mbs.studies.report import write_report
-    from cpva_mbs.studies.plan import check_study
-    from cpva_mbs.studies.pool import check_workers, sigterm_as_interrupt
-    from cpva_mbs.studies.runner import run_study
-    from cpva_mbs.studies.spec import load_study, slug
+    from cpva_mbs.core.fileio import json_safe
+    from cpva_mbs.workflows.studies.report import write_report
+    from cpva_mbs.workflows.studies.plan import check_study
+    from cpva_mbs.workflows.studies.pool import check_workers, sigterm_as_interrupt
+    from cpva_mbs.workflows.studies.runner import run_study
+    from cpva_mbs.workflows.studies.spec import load_study, slug
 
     overrides = parse_set(args.set)
     if args.end_time is not None:
@@ -122,10 +122,10 @@ def run(args: argparse.Namespace) -> int:
 def _animate_case(args: argparse.Namespace, study, out: Path) -> int:
     """``--animate CASE``: the case's stored (compact) result from the study's cache, animated
     to ``--animation-out`` (default ``OUT/cases/<case>.gif``); nothing is simulated."""
-    from cpva_mbs.cache import ResultCache
+    from cpva_mbs.run.cache import ResultCache
     from cpva_mbs.cli.animate import check_output, render
-    from cpva_mbs.studies.analyses import ANALYSES
-    from cpva_mbs.studies.spec import slug
+    from cpva_mbs.workflows.studies.analyses import ANALYSES
+    from cpva_mbs.workflows.studies.spec import slug
 
     cases = {case.name: case for case in study.cases}
     if args.animate not in cases:
@@ -151,10 +151,10 @@ def _map_table(run_) -> str:
     """%Att of an operating map: a line per design and load, a column per speed ('sat': the
     swing reached the design's limit; 'undef': the run completed but its %Att is undefined,
     its reason in a line below the table; '-': failed or missing), and a line on the points
-    whose speed warning fired (:func:`~cpva_mbs.studies.speed_warnings.speed_warning_text`)."""
+    whose speed warning fired (:func:`~cpva_mbs.workflows.studies.speed_warnings.speed_warning_text`)."""
     from cpva_mbs.analysis.operating_map import OperatingMap
-    from cpva_mbs.studies.map_report import map_rows
-    from cpva_mbs.studies.speed_warnings import speed_warning_text, speed_warnings
+    from cpva_mbs.workflows.studies.map_report import map_rows
+    from cpva_mbs.workflows.studies.speed_warnings import speed_warning_text, speed_warnings
 
     grid = run_.study.operating_map
     omap = OperatingMap.from_rows(map_rows(run_), groups=tuple(dict.fromkeys(c.group for c in run_.study.cases)),
@@ -181,7 +181,7 @@ def _table(run_) -> str:
     if run_.study.operating_map is not None:
         return _map_table(run_)
     if getattr(run_.study, "monte_carlo", None) is not None:  # the yield, quantiles and ranking, not every sample
-        from cpva_mbs.studies.monte_carlo_report import monte_carlo_text
+        from cpva_mbs.workflows.studies.monte_carlo_report import monte_carlo_text
 
         return monte_carlo_text(run_)
     if run_.study.analysis == "startup":

@@ -1,6 +1,6 @@
 """Contact kernels: normal force (Choi et al.), stick-slip friction (after Pennestrì et al.)
 and Hertz line contact with its power-law fit. SI units; kernels take a math backend ``xm``
-(:mod:`cpva_mbs.xmath`) so they run on NumPy and record as Exudyn symbolic expressions."""
+(:mod:`cpva_mbs.core.xmath`) so they run on NumPy and record as Exudyn symbolic expressions."""
 from cpva_mbs.contact.friction import (
     FrictionParameters,
     coulomb_force,

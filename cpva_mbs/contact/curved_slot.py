@@ -19,7 +19,7 @@ Geometry. With ``g = R'/R`` (``R' = dR/dphi``) and ``N = sqrt(1 + g^2)`` the cur
 tangent and outward normal at angle ``phi`` are ``t = (e_phi + g e_rho)/N`` and
 ``n = (e_rho - g e_phi)/N`` (``tan(delta) = g``, ``delta`` the angle between ``n`` and the radius).
 On a circle (``g = 0``) every formula reduces to the roller-slot model's
-(:mod:`cpva_mbs.morphologies.roller_slot`).
+(:mod:`cpva_mbs.components.morphologies.roller_slot`).
 """
 from __future__ import annotations
 
@@ -29,7 +29,7 @@ from typing import Callable
 
 import numpy as np
 
-from cpva_mbs.xmath import power_series_fit
+from cpva_mbs.core.xmath import power_series_fit
 
 
 __all__ = ["PolarEdge", "fit_polar_edge", "series", "edge_kinematics", "edge_generalised_forces", "cap_penetration"]

@@ -9,7 +9,7 @@ Notation
 ``v`` slip velocity (m/s), ``Δ`` creep = tangential stiction deformation (m), ``F_n >= 0``
 normal force (N), ``μs, μd`` static and dynamic coefficients, ``v_t`` transition velocity (m/s),
 ``Δmax`` maximum stiction deformation (m), ``τ`` stiction damping time (s, default
-``Δmax/v_t``), ``step`` the cubic step of paper eq. 5 (:func:`cpva_mbs.xmath.cubic_step`) and
+``Δmax/v_t``), ``step`` the cubic step of paper eq. 5 (:func:`cpva_mbs.core.xmath.cubic_step`) and
 the regularised sign
 
 .. math::  S(x) = \mathrm{step}(x, -1, -1, 1, 1) = x\,(3 - x^2)/2 \ (|x|\le 1), \quad
@@ -94,14 +94,14 @@ slip (> 0: slip loads the creep further, < 0: slip unloads it).
 ``Δ`` has no dynamics of its own (``|dΔ/dt| <= |v|``), so the creep ODE adds no stiffness.
 Its state belongs to the simulator: one first-order coordinate per contact, ``Δ(0) = 0``.
 
-Units: SI (m, m/s, s, N). All kernels run on any :mod:`cpva_mbs.xmath` backend.
+Units: SI (m, m/s, s, N). All kernels run on any :mod:`cpva_mbs.core.xmath` backend.
 """
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
 
-from cpva_mbs.xmath import cubic_step
+from cpva_mbs.core.xmath import cubic_step
 
 __all__ = [
     "FrictionParameters",

@@ -11,7 +11,7 @@ import math
 from dataclasses import dataclass
 
 from cpva_mbs.contact.normal import ContactParameters, normal_force
-from cpva_mbs.xmath import PYMATH
+from cpva_mbs.core.xmath import PYMATH
 
 __all__ = ["ImpactResponse", "impact_response", "undamped_impact"]
 

@@ -161,7 +161,7 @@ def normal_force(xm, delta, delta_dot, p: ContactParameters):
     Parameters
     ----------
     xm : namespace
-        Math backend (:data:`cpva_mbs.xmath.NUMPY` or the symbolic one).
+        Math backend (:data:`cpva_mbs.core.xmath.NUMPY` or the symbolic one).
     delta : float or expression
         Penetration, m; ``<= 0`` means separated.
     delta_dot : float or expression

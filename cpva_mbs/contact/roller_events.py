@@ -473,7 +473,7 @@ def next_modes(modes, aux, w_t, step, mu_s, mu_d, out):
 # * slip at the outer contact ``t . c_j' + r psi_j'``; the outer normal force ``-F_n n``, friction
 #   along ``t``; the rolling row's time derivative uses ``dt/dphi``;
 # * end caps: circles of radius ``clearance/2`` about the slot mid-line points at the travel's end
-#   angles (``(phi, radius)`` each, :meth:`cpva_mbs.morphologies.roller_path.RollerPathGroup.cap_centres`),
+#   angles (``(phi, radius)`` each, :meth:`cpva_mbs.components.morphologies.roller_path.RollerPathGroup.cap_centres`),
 #   the geometry of :func:`~cpva_mbs.contact.curved_slot.cap_penetration`; edges act within the
 #   travel only.
 #
@@ -485,7 +485,7 @@ def next_modes(modes, aux, w_t, step, mu_s, mu_d, out):
 # :data:`P_AXIS_A`, :data:`P_AXIS_B`, the four cap radii, the number of series coefficients and
 # the coefficients of ``R(phi)`` (lowest order first; one series for both rollers: translated
 # copies about translated centres). :func:`path_pendulum_parameters` builds it
-# (:meth:`cpva_mbs.morphologies.roller_path.RollerPathGroup.event_parameters` for a group).
+# (:meth:`cpva_mbs.components.morphologies.roller_path.RollerPathGroup.event_parameters` for a group).
 
 P_AXIS_A, P_AXIS_B = N_PARAMETERS, N_PARAMETERS + 1
 """Axis angle (rad, pendulum frame) of ``phi = 0`` for roller A's and B's polar edge."""
@@ -761,7 +761,7 @@ def sine_torque(t, q, exc):
 def carrier_accelerations(t, q, v, forces, damping, exc, coords, table, carrier, axial, cr, m_inv, u, kappa,
                           ev_coords, ev_params, ev_modes, ev_scale, ev_aux, ev_kind, out):  # pragma: no cover
     """The accelerations of a tree of axial links (the carrier), pose bodies and event
-    pendula, into ``out``: :func:`cpva_mbs.exudyn_adapter.reduced._eliminated_kernel` (whose
+    pendula, into ``out``: :func:`cpva_mbs.run.exudyn.reduced._eliminated_kernel` (whose
     pose-body loops these are) with the event pendula (``ev_*``: coordinates, parameters, modes,
     scale, and their ``aux`` written here; ``ev_kind``: :data:`CIRCULAR` or :data:`CURVED`
     slots, each body's parameters padded to the longest) joining the carrier's elimination

@@ -99,7 +99,7 @@ def rolling_inertia_functions(
 
     Notes
     -----
-    The body terms are those of :func:`cpva_mbs.morphologies.trapezoidal.inertia_functions`
+    The body terms are those of :func:`cpva_mbs.components.morphologies.trapezoidal.inertia_functions`
     (massless links); joint A moves on its circle at rate 1, joint B's velocity follows from
     the coupler, ``B' = A' + c gamma' e_perp(gamma)``, and link B's rate is the component of
     ``B'`` normal to ``B - B0`` over ``l'``. Each roller adds ``m_r |P|^2 + I_r`` to A,
@@ -118,7 +118,7 @@ def rolling_inertia_functions(
         beta = np.asarray(beta, float)
         d = pose_derivatives(g, beta)
         gg, dg, gam = d["G"], d["dG"], d["dgamma"]
-        # the body (as cpva_mbs.morphologies.trapezoidal.inertia_functions, massless links)
+        # the body (as cpva_mbs.components.morphologies.trapezoidal.inertia_functions, massless links)
         a = m * (gg**2).sum(-1) + inertia
         b = m * (gg[..., 0] * dg[..., 1] - gg[..., 1] * dg[..., 0]) + inertia * gam
         c = m * (dg**2).sum(-1) + inertia * gam**2

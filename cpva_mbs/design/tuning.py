@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import math
 
-from cpva_mbs.units import rad_s_to_rpm, rpm_to_rad_s  # noqa: F401 (re-exported: design API)
+from cpva_mbs.core.units import rad_s_to_rpm, rpm_to_rad_s  # noqa: F401 (re-exported: design API)
 
 
 def point_mass_length_for_order(pivot_radius: float, order: float) -> float:

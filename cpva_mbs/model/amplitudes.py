@@ -6,7 +6,7 @@ the square of the speed and not with the load, and the two add with their signs.
 :class:`AmplitudeTable` holds T_i at the nodes of a speed x load grid; between the nodes it is
 interpolated linearly in each axis (bilinear), and it is not extrapolated.
 
-The simulation needs it as a kernel of the :mod:`cpva_mbs.xmath` namespace
+The simulation needs it as a kernel of the :mod:`cpva_mbs.core.xmath` namespace
 (:meth:`AmplitudeTable.speed_kernel`): the load is a number of the model and is interpolated
 first, the speed (e.g. a run-up's reference speed, an expression) then enters a
 piecewise-linear sum built from ``minimum``/``maximum`` alone.
@@ -18,9 +18,9 @@ from typing import Any
 
 import numpy as np
 
-from cpva_mbs.errors import ModelError
+from cpva_mbs.core.errors import ModelError
 from cpva_mbs.model import checks
-from cpva_mbs.units import rpm_to_rad_s
+from cpva_mbs.core.units import rpm_to_rad_s
 
 AXIS_TOLERANCE = 1e-9
 """Relative slack at an axis end: a query this close beyond the first or last node (the

@@ -1,7 +1,7 @@
 """What a rotor is built with besides the tree: :class:`BuildContext`.
 
 It sits in the model layer, below the rotors, so that the model (:meth:`cpva_mbs.Model.build_tree`)
-can make one; the rotors' interface (:mod:`cpva_mbs.rotors.base`) re-exports it.
+can make one; the rotors' interface (:mod:`cpva_mbs.components.rotors.base`) re-exports it.
 """
 from __future__ import annotations
 
@@ -14,7 +14,7 @@ if TYPE_CHECKING:  # annotations only
 
 @dataclass(frozen=True)
 class BuildContext:
-    """The model's parts a rotor's :meth:`~cpva_mbs.rotors.base.Rotor.build` may use; a rotor
+    """The model's parts a rotor's :meth:`~cpva_mbs.components.rotors.base.Rotor.build` may use; a rotor
     ignores what it does not use.
 
     Attributes

@@ -1,7 +1,7 @@
 """Value checks shared by the model file reader and the model classes' constructors.
 
 Each check returns the value in its canonical type (float, int, tuple) or raises
-:class:`~cpva_mbs.errors.ModelError` whose ``field`` is the name of the field in its table
+:class:`~cpva_mbs.core.errors.ModelError` whose ``field`` is the name of the field in its table
 (as a model file spells it) and whose message is the one the file reader gives: a model built
 in code and one read from a file are refused in the same words. The reader
 (:class:`cpva_mbs.model.reader.Section`) adds the file and the table's path.
@@ -15,8 +15,8 @@ from typing import Any, Sequence
 
 import numpy as np
 
-from cpva_mbs.errors import LimitError, ModelError
-from cpva_mbs.options import MAX_TEXT_CHARS, NO_LIMITS_ENV, limits_enabled
+from cpva_mbs.core.errors import LimitError, ModelError
+from cpva_mbs.core.options import MAX_TEXT_CHARS, NO_LIMITS_ENV, limits_enabled
 
 
 def is_number(value: Any) -> bool:
@@ -94,7 +94,7 @@ def numbers(
 
 def string(value: Any, field: str | None, *, choices: Sequence[str] | None = None) -> str:
     """A string, optionally one of ``choices`` (a close match is suggested), at most
-    :data:`cpva_mbs.options.MAX_TEXT_CHARS` characters long while the limits apply."""
+    :data:`cpva_mbs.core.options.MAX_TEXT_CHARS` characters long while the limits apply."""
     if not isinstance(value, str):
         raise ModelError(f"expected a string, got {value!r} ({type(value).__name__})", field=field)
     if len(value) > MAX_TEXT_CHARS:
@@ -165,7 +165,7 @@ def to_degrees(angle: float) -> float:
 
 
 def check_text(value: str, field: str | None, *, source: str | None = None, limits: bool | None = None) -> str:
-    """``value`` unless it is longer than :data:`~cpva_mbs.options.MAX_TEXT_CHARS` (a text
+    """``value`` unless it is longer than :data:`~cpva_mbs.core.options.MAX_TEXT_CHARS` (a text
     field: a name, a title, a note), when limits apply; returns it.
 
     Raises

@@ -25,8 +25,8 @@ from dataclasses import dataclass
 from typing import Any
 
 from cpva_mbs.model import checks
-from cpva_mbs.options import ROTOR_CLASSES
-from cpva_mbs.xmath import cubic_step
+from cpva_mbs.core.options import ROTOR_CLASSES
+from cpva_mbs.core.xmath import cubic_step
 
 
 def ramp_factor(xm, t, ramp_time: float):

@@ -348,7 +348,7 @@ class LinearRotor:
 class LinearChain:
     """A torsional chain of lumped rotor bodies, linearised: the rotor block of a
     :class:`LinearSystem` given by its matrices (e.g. a start-up driveline,
-    :meth:`cpva_mbs.rotors.driveline.DrivelineRotor.linear_model`).
+    :meth:`cpva_mbs.components.rotors.driveline.DrivelineRotor.linear_model`).
 
     Coordinates are the oscillating parts of the bodies' absolute angles about the mean
     rotation ``Omega t`` (rad); the pendula ride on body ``carrier_index``.

@@ -5,7 +5,7 @@ import difflib
 import re
 from typing import Any, Callable, Iterable, Sequence, TypeVar
 
-from cpva_mbs.errors import ModelError
+from cpva_mbs.core.errors import ModelError
 from cpva_mbs.model import checks
 
 _T = TypeVar("_T")

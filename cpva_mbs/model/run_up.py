@@ -16,7 +16,7 @@ A ``driveline`` rotor has its own excitation, the engine: no coupling is added. 
 governor's set-point follows ``Omega_ref`` and a feed-forward supplies the fuel of the mean
 torque the reference needs (drag and the ramp's inertia torque), so the gas torque, and with
 it the firing orders, grows with the load as on a test bed; the run starts with the engine
-already firing at ``start_rpm`` (:meth:`cpva_mbs.rotors.driveline.DrivelineRotor.build`).
+already firing at ``start_rpm`` (:meth:`cpva_mbs.components.rotors.driveline.DrivelineRotor.build`).
 """
 from __future__ import annotations
 
@@ -24,8 +24,8 @@ from dataclasses import dataclass
 from typing import Any
 
 from cpva_mbs.model import checks
-from cpva_mbs.options import ROTOR_CLASSES
-from cpva_mbs.units import rpm_to_rad_s
+from cpva_mbs.core.options import ROTOR_CLASSES
+from cpva_mbs.core.units import rpm_to_rad_s
 
 COUPLING_FREQUENCY_RATIO = 0.1
 """Coupling natural frequency / lowest excitation frequency at the start speed."""
@@ -73,7 +73,7 @@ class RunUp:
         return w0, w1, (w1 - w0) / self.duration
 
     def speed(self, xm, t):
-        """Reference speed Omega_ref(t), rad/s (``xm``: the math kernel, :mod:`cpva_mbs.xmath`)."""
+        """Reference speed Omega_ref(t), rad/s (``xm``: the math kernel, :mod:`cpva_mbs.core.xmath`)."""
         w0, _, a = self._rates()
         tc = xm.minimum(xm.maximum(t - self.hold, xm.real(0.0)), xm.real(self.duration))
         return w0 + a * tc

@@ -2,7 +2,7 @@
 
 A :class:`Model` is what a model file says (see docs/model-files.md); it knows nothing about
 Exudyn. Build one in code or with :func:`cpva_mbs.load_model`. Every class checks its own
-values on construction and raises :class:`~cpva_mbs.errors.ModelError` in the words the model
+values on construction and raises :class:`~cpva_mbs.core.errors.ModelError` in the words the model
 file reader uses; ``ModelError.field`` is then the field's name as a model file spells it,
 relative to the object (the reader adds the file and the table's path).
 """
@@ -14,21 +14,19 @@ import math
 from dataclasses import dataclass, field, fields, is_dataclass, replace
 from typing import TYPE_CHECKING, Any
 
-from cpva_mbs.errors import ModelError
-from cpva_mbs.mechanics import SineTorque, TreeSystem
+from cpva_mbs.core.errors import ModelError
 from cpva_mbs.model import checks
 from cpva_mbs.model.amplitudes import AmplitudeTable
-from cpva_mbs.model.build_context import BuildContext
 from cpva_mbs.model.drive import Drive, drive_problem
 from cpva_mbs.model.run_up import RunUp, run_up_problem
 from cpva_mbs.model.transient import TransientTorque, transient_problem
-from cpva_mbs.options import BASELINES, BINS, EXCITATION_REFERENCES, ROTOR_CLASSES, SOLVERS
-from cpva_mbs.units import rad_s_to_rpm
-from cpva_mbs.xmath import cubic_step
+from cpva_mbs.core.options import BASELINES, BINS, EXCITATION_REFERENCES, ROTOR_CLASSES, SOLVERS
+from cpva_mbs.core.units import rad_s_to_rpm
+from cpva_mbs.core.xmath import cubic_step
 
 if TYPE_CHECKING:  # annotations only: the plug-in packages build on this module, not the reverse
-    from cpva_mbs.morphologies.base import AbsorberGroup
-    from cpva_mbs.rotors.base import Rotor
+    from cpva_mbs.components.morphologies.base import AbsorberGroup
+    from cpva_mbs.components.rotors.base import Rotor
 
 DEFAULT_RAMP_TIME = 5.0
 """Excitation ramp time of a model without an ``[excitation]`` table, s."""
@@ -367,7 +365,7 @@ class Model:
             (``"drive"``); a transient torque on a driveline (``"excitation.transient"``); a
             group whose path the solver's series fits cannot resolve
             (``"absorbers[i].max_travel"``: a group's ``simulation_problem()``, e.g.
-            :meth:`cpva_mbs.morphologies.roller_path.RollerPathGroup.simulation_problem`).
+            :meth:`cpva_mbs.components.morphologies.roller_path.RollerPathGroup.simulation_problem`).
         """
         step, output_step = self.simulation.step, self.simulation.output_step
         if output_step is not None and step is not None:
@@ -498,106 +496,12 @@ class Model:
             start = max(0.5 * end, 0.5 * (ramp + end)) if ramp < end else 0.5 * end
         return start
 
-    # -- building and identity ------------------------------------------------------------
-    def build_tree(self) -> TreeSystem:
-        """The solver-neutral tree of this model (rotor, excitation, absorbers)."""
-        tree = TreeSystem()
-        context = BuildContext()
-        if self.run_up is not None:  # a rotor whose own governor drives it builds it in (governs_run_up)
-            context = BuildContext(self.run_up, sum(group.locked_inertia() for group in self.absorbers))
-        mount = self.rotor.build(tree, context)
-        speed = self.rotor.speed
-        excitation = self.excitation
-        excited = mount.excited
-        run_up = self.run_up
-        if excitation.orders:
-            def speed_now(xm, t):  # a run-up's amplitudes follow its reference speed (an amplitude table)
-                return run_up.speed(xm, t) if run_up is not None else None
-
-            if excitation.table is None:  # constant amplitudes: a kernel the adapter may compile
-                tree.add_force(SineTorque(excited, excitation.orders, excitation.amplitudes_at(rad_s_to_rpm(speed)),
-                                          excitation.phases, speed, excitation.ramp_time,
-                                          angle=excitation.reference == "angle"))
-            elif excitation.reference == "angle":  # the excited body's coordinate is its absolute angle
-                tree.add_force(lambda xm, t, q, q_t: [(excited, excitation.torque(xm, t, speed, q[excited],
-                                                                                  speed_now=speed_now(xm, t)))])
-            else:
-                tree.add_force(lambda xm, t, q, q_t: [(excited, excitation.torque(xm, t, speed,
-                                                                                  speed_now=speed_now(xm, t)))])
-        if excitation.transient is not None:
-            self._add_transient(tree, excited)
-        for g, group in enumerate(self.absorbers):
-            group.build(tree, mount.mount, label=self.group_label(g))
-        if self.run_up is not None:
-            self._add_run_up_coupling(tree, excited)
-        if self.drive is not None:
-            self._add_drive(tree, excited)
-        return tree
-
-    def _add_transient(self, tree: TreeSystem, excited: int) -> None:
-        """The ``[excitation.transient]`` torque T_tr(t) on the excited body (the rigid rotor, a
-        DMF's primary: the body the orders act on, whose coordinate is its absolute angle),
-        neither ramped nor scaled by the load (:mod:`cpva_mbs.model.transient`). The one place
-        it enters the tree, for every rotor that takes the engine orders; a driveline refuses it."""
-        transient = self.excitation.transient
-        found = transient_problem(transient, self.rotor)
-        if found is not None:
-            raise ModelError(found[1], field=found[0])
-        tree.add_force(lambda xm, t, q, q_t: [(excited, transient.torque(xm, t))])
+    # -- identity -------------------------------------------------------------------------
 
     def group_label(self, g: int) -> str:
         """The label absorber group ``g`` is built with: its swing channels and links are named
         ``<label>.<k>...`` (``"roller_slot[0]"``)."""
         return f"{self.absorbers[g].morphology}[{g}]"
-
-    def _add_drive(self, tree: TreeSystem, excited: int) -> None:
-        """The ``[drive]`` torques, both ramped in with the excitation (:mod:`cpva_mbs.model.drive`):
-        the mean torque on the excited body (its coordinate is its absolute angle) and the load
-        on the output body, whose absolute angle is the ``"rotor"`` channel ``sum c_i q_i``
-        (a DMF secondary's: primary angle + twist). A torque T on that angle does the virtual
-        work T sum c_i dq_i, so it enters every coordinate i of the channel as c_i T."""
-        drive = self.drive
-        found = drive_problem(drive, self.rotor)
-        if found is not None:
-            raise ModelError(found[1], field=found[0])
-        if not drive.mean_torque and not drive.drag:  # nothing to add (an all-default [drive])
-            return
-        ramp_time, load = self.excitation.ramp_time, self.excitation.load
-        terms = tree.channels["rotor"].terms
-
-        def forces(xm, t, q, q_t):
-            out = []
-            if drive.mean_torque:
-                out.append((excited, drive.torque(xm, t, ramp_time, load)))
-            if drive.drag:
-                rate = None
-                for i, c in terms:
-                    rate = c * q_t[i] if rate is None else rate + c * q_t[i]
-                load_torque = drive.drag_torque(xm, t, rate, ramp_time)
-                out += [(i, c * load_torque) for i, c in terms]
-            return out
-
-        tree.add_force(forces)
-
-    def _add_run_up_coupling(self, tree: TreeSystem, excited: int) -> None:
-        """The run-up's PD coupling on the excited body (the excited body's coordinate is its
-        absolute angle; gains from the total inertia with the absorbers locked). A driveline
-        gets none: its own governor drives the run-up, set up when the rotor was built with
-        ``run_up`` (:meth:`cpva_mbs.rotors.driveline.DrivelineRotor.build`)."""
-        run_up = self.run_up
-        carried = sum(group.locked_inertia() for group in self.absorbers)
-        found = run_up_problem(run_up, self.rotor, self.excitation.reference, self.excitation.orders,
-                               self.simulation.end_time, carried)
-        if found is not None and found[0] != "simulation.end_time":
-            raise ModelError(found[1], field=found[0])
-        if self.rotor.governs_run_up:
-            if "speed_reference" not in tree.diagnostics:  # built without its run-up: it would idle
-                raise RuntimeError(f"a {self.rotor.type} run-up needs the rotor built with it: "
-                                   "rotor.build(tree, BuildContext(run_up, carried_inertia))")
-            return
-        inertia = self.rotor.total_inertia() + carried
-        k, c = run_up.gains(inertia, min(self.excitation.orders))
-        tree.add_force(lambda xm, t, q, q_t: [(excited, run_up.coupling_torque(xm, t, q[excited], q_t[excited], k, c))])
 
     def to_dict(self) -> dict[str, Any]:
         """The model as the content of a model file (docs/model-files.md): the tables as dicts,

@@ -7,7 +7,7 @@ held at the first torque before the first time and at the last torque after the 
 body the engine orders act on, and adds to them; unlike the orders and ``[drive]`` it is not
 scaled by the excitation's ramp nor by its ``load``: the times and torques are what acts.
 
-The simulation needs it as a kernel of the :mod:`cpva_mbs.xmath` namespace (symbolic Exudyn
+The simulation needs it as a kernel of the :mod:`cpva_mbs.core.xmath` namespace (symbolic Exudyn
 expressions included), so it is written as a sum of clamped ramps built from
 ``minimum``/``maximum`` alone::
 
@@ -21,7 +21,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any
 
-from cpva_mbs.errors import ModelError
+from cpva_mbs.core.errors import ModelError
 from cpva_mbs.model import checks
 
 @dataclass(frozen=True)

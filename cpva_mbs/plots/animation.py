@@ -13,7 +13,7 @@ Each frame draws the mechanism through :func:`cpva_mbs.plots.mechanism.mechanism
   integral of its speed);
 - a roller's colour is its contact state at ``t_k`` (zero-order hold of the stored states:
   ``meta["history"]["contact_state_changes"]`` of a compact result, else
-  ``Result.extra["<roller>.contact_state"]`` at :attr:`~cpva_mbs.results.Result.diagnostics_time`);
+  ``Result.extra["<roller>.contact_state"]`` at :attr:`~cpva_mbs.run.results.Result.diagnostics_time`);
 - a star marks a roller that was in an impact (state code ``IMPACT``, or a cap force > 0)
   at any stored sample since the previous frame, so an impact shorter than a frame still
   flashes for one frame (a group simulated by one representative: every pendulum's roller
@@ -36,12 +36,12 @@ from typing import TYPE_CHECKING, Any, Mapping
 import numpy as np
 
 from cpva_mbs.contact.states import IMPACT
-from cpva_mbs.errors import LimitError, ModelError
-from cpva_mbs.options import NO_LIMITS_ENV, limits_enabled
+from cpva_mbs.core.errors import LimitError, ModelError
+from cpva_mbs.core.options import NO_LIMITS_ENV, limits_enabled
 
 if TYPE_CHECKING:
     from cpva_mbs.model.spec import Model
-    from cpva_mbs.results import Result
+    from cpva_mbs.run.results import Result
 
 MAX_FRAMES = 10_000
 """Frames of one animation (400 s of video at 25 frames/s); ``--no-limits`` (``limits=False``,
@@ -84,7 +84,7 @@ def frame_times(result: Result, *, start: float | None = None, end: float | None
     ------
     ModelError
         A window outside the run or empty, a speed or frame rate not > 0
-        (:class:`~cpva_mbs.errors.LimitError` beyond :data:`MAX_FRAMES`).
+        (:class:`~cpva_mbs.core.errors.LimitError` beyond :data:`MAX_FRAMES`).
     """
     name = {"start": "start", "end": "end", "speed": "speed", "fps": "fps", "no_limits": "limits=False",
             **(flags or {})}
@@ -456,7 +456,7 @@ def animation_frame(result: Result, model: Model | None, index: int, *, start: f
 def _model_of(result: Result, model: Model | None) -> Model:
     if model is not None:
         return model
-    from cpva_mbs.model.loader import model_from_dict
+    from cpva_mbs.modelfile.loader import model_from_dict
 
     return model_from_dict(result.meta["model"], source=str(result.meta.get("model_path") or "result"))
 
@@ -520,7 +520,7 @@ def animate(result: Result, model: Model | None, path: str | Path, *, start: flo
     ------
     ModelError
         A window outside the run, an unknown frame, a format not supported (naming the
-        package MP4 needs), too many frames (:class:`~cpva_mbs.errors.LimitError`).
+        package MP4 needs), too many frames (:class:`~cpva_mbs.core.errors.LimitError`).
     """
     name = {"frame": "frame", "dpi": "dpi", **(flags or {})}
     if frame not in FRAMES:
@@ -546,7 +546,7 @@ def _write_gif(path: Path, frames, fps: float) -> None:
     """Every frame (RGB arrays) as a looping GIF, atomically."""
     from PIL import Image
 
-    from cpva_mbs.fileio import atomic_open
+    from cpva_mbs.core.fileio import atomic_open
 
     images = [Image.fromarray(rgb).quantize(colors=128, method=Image.Quantize.FASTOCTREE, dither=Image.Dither.NONE)
               for rgb in frames]

@@ -17,8 +17,8 @@ from typing import Any, Mapping, Sequence
 
 import numpy as np
 
-from cpva_mbs.model.loader import morphology_class
-from cpva_mbs.units import RAD_S_TO_RPM
+from cpva_mbs.modelfile.loader import morphology_class
+from cpva_mbs.core.units import RAD_S_TO_RPM
 
 ZOOM_PERIODS = 4
 """Excitation base periods shown in the zoom panel of a long history."""
@@ -190,7 +190,7 @@ def add_hz_axis(ax: Any, speed: float) -> Any:
 # -- pendulum names --------------------------------------------------------------------------
 def short_name(morphology: str) -> str:
     """The name figures give a morphology (or a group label's, ``"roller_slot[0]"``): its
-    class's :meth:`~cpva_mbs.morphologies.AbsorberGroup.display_name` (``"PM"``, ``"T"``,
+    class's :meth:`~cpva_mbs.components.morphologies.AbsorberGroup.display_name` (``"PM"``, ``"T"``,
     ``"CS"`` as in the paper), else ``morphology`` itself (no class registered under it)."""
     cls = morphology_class(morphology)
     return cls.display_name() if cls is not None else morphology
@@ -241,7 +241,7 @@ class PendulumTrace:
 
 def group_order(absorber: Mapping[str, Any]) -> float | None:
     """Small-swing tuning order of a group from its stored model fields (``Model.to_dict``),
-    as its class computes it (:meth:`~cpva_mbs.morphologies.AbsorberGroup.legend_order`: PM
+    as its class computes it (:meth:`~cpva_mbs.components.morphologies.AbsorberGroup.legend_order`: PM
     sqrt(pivot_radius/length), T the four-bar's linear order, ``None`` with link mass, CS the
     rolling pendulum's, rollers included); ``None`` when it cannot be computed or no class is
     registered under its morphology.

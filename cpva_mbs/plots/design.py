@@ -192,7 +192,7 @@ def plot_path_order_comparison(amplitude: Sequence[float], orders: Mapping[str, 
         Arc-length amplitudes (m), drawn in mm.
     orders : mapping of str to sequence of float
         Label -> order at each amplitude (dimensionless), computed by the caller (e.g.
-        :meth:`cpva_mbs.morphologies.roller_path.RollerPathGroup.order_vs_amplitude`). The
+        :meth:`cpva_mbs.components.morphologies.roller_path.RollerPathGroup.order_vs_amplitude`). The
         first entry (the design's own path) is drawn solid and thick, the others dashed.
     ax : matplotlib Axes, optional
         Drawn into; default new Axes (:func:`cpva_mbs.plots.common.new_axes`).

@@ -13,7 +13,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from cpva_mbs.plots.common import new_axes
-from cpva_mbs.units import RPM_TO_RAD_S
+from cpva_mbs.core.units import RPM_TO_RAD_S
 
 if TYPE_CHECKING:
     from cpva_mbs.analysis.linear import (Campbell, ConfigurationComparison, FrequencyResponse, Modes, TuningStudy,

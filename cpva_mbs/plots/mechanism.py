@@ -3,8 +3,8 @@ rollers, slots with their edges, end caps (the stops) and roller-centre paths, a
 mm.
 
 Each morphology and rotor says what it looks like
-(:meth:`cpva_mbs.morphologies.AbsorberGroup.mechanism_shapes`,
-:meth:`cpva_mbs.rotors.base.Rotor.mechanism_shapes`: :class:`cpva_mbs.shapes.Shape` lists
+(:meth:`cpva_mbs.components.morphologies.AbsorberGroup.mechanism_shapes`,
+:meth:`cpva_mbs.components.rotors.base.Rotor.mechanism_shapes`: :class:`cpva_mbs.mechanics.shapes.Shape` lists
 from its own kinematics and design functions); this module only draws them, by their role.
 
 * :func:`plot_mechanism`: one pose as a figure;
@@ -31,7 +31,7 @@ import numpy as np
 
 from cpva_mbs.contact.states import CONTACT_STATES, IMPACT, LIFTED, ROLLING, SLIDING
 from cpva_mbs.plots.common import new_axes
-from cpva_mbs.shapes import ROLES, Shape
+from cpva_mbs.mechanics.shapes import ROLES, Shape
 
 __all__ = ["FRAMES", "ROLE_STYLES", "STATE_COLOURS", "mechanism_artists", "model_shapes", "plot_mechanism",
            "pose_from_result", "rotor_radius", "setup_mechanism_axes"]
@@ -144,7 +144,7 @@ def _group_shapes(model, state) -> list[tuple[Shape, str | None]]:
 
 
 def model_shapes(model, state=None) -> list[Shape]:
-    """Every :class:`~cpva_mbs.shapes.Shape` of ``model`` in the pose ``state`` (module notes),
+    """Every :class:`~cpva_mbs.mechanics.shapes.Shape` of ``model`` in the pose ``state`` (module notes),
     rotor frame, m: the rotor's (outline of :func:`rotor_radius`), then each group's pendula."""
     return [shape for shape, _ in _group_shapes(model, state)]
 

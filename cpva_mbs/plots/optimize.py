@@ -1,4 +1,4 @@
-"""Figure of a design search (:class:`cpva_mbs.studies.optimize.OptimizationResult`): the
+"""Figure of a design search (:class:`cpva_mbs.workflows.studies.optimize.OptimizationResult`): the
 objective (penalised worst-case %Att) of each evaluated design in order, feasible designs filled
 and infeasible ones hollow, with the best so far as a step line and the start design's value as
 a horizontal line. Draws the search's own numbers.

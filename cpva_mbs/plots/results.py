@@ -5,12 +5,12 @@ from typing import Any
 
 from cpva_mbs.plots.common import (ZOOM_PERIODS, base_period, limit_name, mark_window, model_title, new_figure,
                                    pendulum_traces, plot_envelope, plot_zoom, short_name, swing_unit, zoom_start)
-from cpva_mbs.results import Result
+from cpva_mbs.run.results import Result
 
 
 def _base_period(meta: dict) -> float | None:
     """The excitation's base period at the nominal speed (s), ``None`` without excitation."""
-    from cpva_mbs.signals import base_order
+    from cpva_mbs.core.signals import base_order
 
     orders = meta.get("excitation_orders") or []
     speed = meta.get("speed")

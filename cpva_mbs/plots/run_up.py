@@ -10,7 +10,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from cpva_mbs.model.loader import morphology_class
+from cpva_mbs.modelfile.loader import morphology_class
 from cpva_mbs.plots.common import limit_name, new_axes, swing_unit
 
 if TYPE_CHECKING:

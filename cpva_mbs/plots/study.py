@@ -11,14 +11,14 @@ import numpy as np
 from cpva_mbs.analysis.attenuation import marked_percent
 from cpva_mbs.plots.common import (ZOOM_PERIODS, add_hz_axis, mark_window, order_axis_label, plot_envelope, plot_zoom,
                                    zoom_start)
-from cpva_mbs.signals import base_order
+from cpva_mbs.core.signals import base_order
 
 _COLORS = {"PM": "C0", "CONV-T": "C1", "DIV-T": "C1", "CONV-CS": "C2", "DIV-CS": "C2", "CONV-CS tuned": "C3",
            "DIV-CS tuned": "C3"}
 
 
 def plot_study_attenuation(table, title: str | None = None):
-    """Bar chart of %Att per case of a :class:`~cpva_mbs.studies.table.StudyTable`, ours
+    """Bar chart of %Att per case of a :class:`~cpva_mbs.workflows.studies.table.StudyTable`, ours
     beside the paper's where it gives one; ``title`` names the study."""
     import matplotlib.pyplot as plt
 
@@ -42,7 +42,7 @@ def plot_study_attenuation(table, title: str | None = None):
 
 
 def plot_study_sweep(table, title: str | None = None):
-    """%Att over the swept fields of a :class:`~cpva_mbs.studies.table.StudyTable`: a line
+    """%Att over the swept fields of a :class:`~cpva_mbs.workflows.studies.table.StudyTable`: a line
     per excitation order over one field, a heat map over two. ``None`` for other sweeps."""
     import matplotlib.pyplot as plt
 

@@ -53,8 +53,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from cpva_mbs.units import rpm_to_rad_s
-from cpva_mbs.errors import ModelError
+from cpva_mbs.core.units import rpm_to_rad_s
+from cpva_mbs.core.errors import ModelError
 from cpva_mbs.model import checks
 from cpva_mbs.model.checks import assign
 
@@ -327,7 +327,7 @@ class Engine:
     def mean_gas_torque(self, fuel: float, points: int = 14400) -> float:
         """Cycle-mean gas torque of all cylinders at fuel command ``fuel`` (N m), by the
         trapezoidal rule over one 720 deg cycle (NumPy)."""
-        from cpva_mbs.xmath import NUMPY
+        from cpva_mbs.core.xmath import NUMPY
 
         psi = np.linspace(-2.0 * math.pi, 2.0 * math.pi, points + 1)[1:]
         torque = self.gas_torque(NUMPY, psi, fuel)

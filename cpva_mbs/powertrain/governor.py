@@ -22,13 +22,13 @@ exactly integrated by the same Runge-Kutta steps).
 In a run-up (``[run_up]``, docs/theory.md §5) the set-point is the run-up's reference speed
 instead (``target``), and the feed-forward is an expression of time: the command whose mean
 gas torque supplies the drag at Omega_ref and the ramp's inertia torque J Omega_ref'
-(:meth:`cpva_mbs.rotors.driveline.DrivelineRotor.run_up_fuel`). Without it a PI loop on a
+(:meth:`cpva_mbs.components.rotors.driveline.DrivelineRotor.run_up_fuel`). Without it a PI loop on a
 plant with viscous drag C follows a ramp of rate a with the steady speed error C a / K_i
 (K_i = k_i T_u / omega_i, T_u the engine's torque per unit fuel: 2.9 rpm at 25 rpm/s on the
 start-up driveline, measured 2.885); with it the integrator only trims what the mean model
 leaves out. The driveline then feeds the governor a low-passed speed (and the reference through
 the same filter), so the fuel does not follow the firing ripple within the cycle
-(:data:`cpva_mbs.rotors.driveline.RUN_UP_SPEED_FILTER_REVOLUTIONS`).
+(:data:`cpva_mbs.components.rotors.driveline.RUN_UP_SPEED_FILTER_REVOLUTIONS`).
 
 Defaults: k_p = 2 (2 % fuel per 1 % speed error), k_i = 5 1/s -- a loop settling within about
 a second on a 0.3 kg m^2 driveline, like an ECU idle controller (which acts on the cycle's
@@ -43,7 +43,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from cpva_mbs.units import rpm_to_rad_s
+from cpva_mbs.core.units import rpm_to_rad_s
 from cpva_mbs.model import checks
 from cpva_mbs.model.checks import assign
 

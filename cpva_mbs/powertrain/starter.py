@@ -20,7 +20,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from cpva_mbs.units import rpm_to_rad_s
+from cpva_mbs.core.units import rpm_to_rad_s
 from cpva_mbs.model import checks
 from cpva_mbs.model.checks import assign
 

@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 
 import cpva_mbs as cm
-from cpva_mbs.xmath import NUMPY, cubic_step
+from cpva_mbs.core.xmath import NUMPY, cubic_step
 
 pytestmark = pytest.mark.exudyn  # simulates with Exudyn
 

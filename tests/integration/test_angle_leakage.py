@@ -4,7 +4,7 @@ angle instead (cpva_mbs.analysis.attenuation, docs/theory.md "Orders in the roto
 
 References: an independent solver of the same equations of motion integrated in the rotor's
 angle, with its own order tracking (tests/reference/angle_rotor.py), and the fixed-time line
-spectrum (cpva_mbs.signals.line_spectrum) for a time-referenced run at constant speed."""
+spectrum (cpva_mbs.core.signals.line_spectrum) for a time-referenced run at constant speed."""
 from __future__ import annotations
 
 import json
@@ -13,8 +13,8 @@ import numpy as np
 import pytest
 
 import cpva_mbs as cm
-from cpva_mbs.signals import base_order, line_spectrum
-from cpva_mbs.units import RAD_S_TO_RPM
+from cpva_mbs.core.signals import base_order, line_spectrum
+from cpva_mbs.core.units import RAD_S_TO_RPM
 from tests.reference.angle_rotor import angle_orders
 
 pytestmark = pytest.mark.exudyn  # simulates with Exudyn

@@ -1,6 +1,6 @@
 """Inputs refused before anything runs, and stops that still leave their files.
 
-* size limits (:mod:`cpva_mbs.guards`): Monte-Carlo samples, map and sweep cases, optimisation
+* size limits (:mod:`cpva_mbs.run.guards`): Monte-Carlo samples, map and sweep cases, optimisation
   grids and yield units, text fields; a run-up's step checked at its end speed. Each is one
   line with exit code 2 naming the file, the field or flag and the limit, lifted by
   ``--no-limits`` (or ``CPVA_MBS_NO_LIMITS=1``);
@@ -28,8 +28,8 @@ import numpy as np
 import pytest
 
 import cpva_mbs as cm
-from cpva_mbs import guards
-from cpva_mbs.errors import LimitError, ModelError, SimulationError
+from cpva_mbs.run import guards
+from cpva_mbs.core.errors import LimitError, ModelError, SimulationError
 from tests.integration.test_cli_guards import strict_json
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -142,7 +142,7 @@ def test_the_limits_are_lifted_by_the_environment(monkeypatch):
     """The study loader checks its cases against the limit; CPVA_MBS_NO_LIMITS=1 (what
     --no-limits sets for the command and its workers) lifts it. A limit of 100 refuses the
     shipped map's 240 cases."""
-    from cpva_mbs.studies import spec
+    from cpva_mbs.workflows.studies import spec
 
     monkeypatch.setattr(spec, "MAX_CASES", 100)
     monkeypatch.delenv(guards.NO_LIMITS_ENV, raising=False)
@@ -224,7 +224,7 @@ def test_empty_out_and_cache_are_refused(tmp_path, command, flag):
 
 
 def test_slug_shortens_long_names_to_distinct_stems():
-    from cpva_mbs.studies.spec import MAX_STEM_CHARS, slug
+    from cpva_mbs.workflows.studies.spec import MAX_STEM_CHARS, slug
 
     assert slug("pm__rpm=875, load=0.25") == "pm__rpm_875_load_0.25"  # short names unchanged
     a, b = "p" * 300, "p" * 299 + "q"
@@ -263,7 +263,7 @@ def test_every_documented_shape_resolves_within_the_stated_range(tmp_path, shape
     """At 0.7 of the way to the cusp (the whole quarter circle's 0.9 for a circle, lambda = 0)
     every shape's solver fit resolves (what failed in simulate)."""
     from cpva_mbs.design.slots.denman import DENMAN_SHAPES
-    from cpva_mbs.morphologies.roller_path import FIT_SAFE_REACH
+    from cpva_mbs.components.morphologies.roller_path import FIT_SAFE_REACH
 
     assert shape in DENMAN_SHAPES
     model = cm.load_model(_rp(tmp_path, [('shape = "tautochrone"', f'shape = "{shape}"'),
@@ -356,9 +356,9 @@ def _quick_study(tmp_path) -> Path:
 
 @pytest.mark.exudyn
 def test_study_case_file_with_nan_is_repaired_and_a_foreign_cache_is_named(tmp_path):
-    from cpva_mbs.results import Result
+    from cpva_mbs.run.results import Result
 
-    from cpva_mbs.studies.spec import slug
+    from cpva_mbs.workflows.studies.spec import slug
 
     study, out, cache = _quick_study(tmp_path), tmp_path / "out", tmp_path / "cache"
     proc = run_cli("study", study, "--out", out, "--cache", cache, "--quiet")
@@ -390,7 +390,7 @@ def test_study_case_file_with_nan_is_repaired_and_a_foreign_cache_is_named(tmp_p
 
 
 def test_case_file_checks_follow_what_a_written_file_passes(tmp_path):
-    from cpva_mbs.studies.case_files import read_summary
+    from cpva_mbs.workflows.studies.case_files import read_summary
 
     good = {"name": "a", "status": "complete", "case_key": "k", "attenuation_percent": 90.0, "window_s": [1, 2],
             "orderwise_percent": {"1": 90.0}, "speed_nominal_rpm": None}
@@ -410,7 +410,7 @@ def test_case_file_checks_follow_what_a_written_file_passes(tmp_path):
 
 
 def test_cache_origin_names_only_results_another_checkout_wrote(tmp_path):
-    from cpva_mbs.cache import PACKAGE_DIR, origin_note
+    from cpva_mbs.run.cache import PACKAGE_DIR, origin_note
 
     own = {"cache_origin": {"package_dir": PACKAGE_DIR, "version": "0.1.0", "written": "2026-01-01T00:00:00+00:00"}}
     assert origin_note(own, tmp_path) is None

@@ -20,7 +20,7 @@ import cpva_mbs as cm
 from cpva_mbs.analysis.run_up import run_up_orders
 from cpva_mbs.cli import main
 from cpva_mbs.cli.exit_codes import ExitCode
-from cpva_mbs.errors import SimulationError
+from cpva_mbs.core.errors import SimulationError
 
 pytestmark = pytest.mark.exudyn  # simulates with Exudyn
 

@@ -182,7 +182,7 @@ def test_cli_stores_compact_results_and_full_history_on_request(tmp_path, capsys
 
 
 def test_study_stores_compact_results_unless_full_history(tmp_path):
-    from cpva_mbs.studies import load_study, run_study
+    from cpva_mbs.workflows.studies import load_study, run_study
 
     study_file = tmp_path / "study.toml"
     study_file.write_text(f"""

@@ -11,12 +11,13 @@ import sys
 import numpy as np
 import pytest
 
+from cpva_mbs.run.assembly import build_tree
 import cpva_mbs as cm
 from cpva_mbs.analysis.linear.whole_model import exudyn_linearization, linear_system, model_modes
-from cpva_mbs.exudyn_adapter import solve
+from cpva_mbs.run.exudyn import solve
 from cpva_mbs.model import AnalysisSpec, Excitation, Meta, Model, SimulationSpec
-from cpva_mbs.morphologies import PointMassGroup
-from cpva_mbs.rotors import ArcSpring, DMFRotor
+from cpva_mbs.components.morphologies import PointMassGroup
+from cpva_mbs.components.rotors import ArcSpring, DMFRotor
 from tests.reference import linear_dmf as ref
 
 pytestmark = pytest.mark.exudyn  # simulates with Exudyn
@@ -107,7 +108,7 @@ def test_hysteresis_decay_is_the_coulomb_oscillator():
     cycle. Peaks within 0.5 % of that recursion (the solver's step error is far smaller)."""
     t_h, width = 2.0, 1e-3
     rotor = DMFRotor(J1, J2, 300.0, ArcSpring((K_SEED,), hysteresis_torque=(t_h,), hysteresis_width=width))
-    tree = Model(rotor).build_tree()
+    tree = build_tree(Model(rotor))
     x0 = 0.1
     tree.links[1].q0 = x0
     raw = solve(tree, end_time=0.5, step=2e-4)

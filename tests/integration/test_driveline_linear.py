@@ -194,8 +194,8 @@ def test_the_dmf_is_linearised_at_the_stage_of_its_operating_twist(tmp_path):
     M, K, _, _ = _chain_from_file(path, dmf_stiffness=k2)
     _compare(model_modes(model).frequencies_hz, _hz(M, K))
     # the simulated spring kernel carries the mean torque at that twist
-    from cpva_mbs.rotors.dmf_elements import stage_torque
-    from cpva_mbs.xmath import NUMPY
+    from cpva_mbs.components.rotors.dmf_elements import stage_torque
+    from cpva_mbs.core.xmath import NUMPY
 
     carried = -stage_torque(NUMPY, -point.angle, spring["stiffness"], spring["stage_limits"])
     assert carried == pytest.approx(-torque, rel=1e-9)  # the secondary lags: x < 0 pulls it forward

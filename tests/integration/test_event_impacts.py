@@ -1,5 +1,5 @@
 """End-cap impacts of the contact-event roller-slot model (``contact_model = "events"``) run
-through the engine (cpva_mbs.exudyn_adapter.solve, RK44), against independent references:
+through the engine (cpva_mbs.run.exudyn.solve, RK44), against independent references:
 
 1. the restitution, peak force, duration and maximum penetration of one roller striking its
    end cap, against the one-degree-of-freedom impact on the same contact law
@@ -27,13 +27,14 @@ import math
 import numpy as np
 import pytest
 
+from cpva_mbs.run.assembly import build_tree
 import cpva_mbs as cm
 from cpva_mbs.contact import roller_events as ev
 from cpva_mbs.contact.impact import impact_response
 from cpva_mbs.contact.normal import ContactParameters
-from cpva_mbs.exudyn_adapter import solve
+from cpva_mbs.run.exudyn import solve
 from cpva_mbs.model import AnalysisSpec, Excitation, Meta, Model, SimulationSpec
-from cpva_mbs.rotors import RigidRotor
+from cpva_mbs.components.rotors import RigidRotor
 
 pytestmark = pytest.mark.exudyn  # simulates with Exudyn
 
@@ -52,7 +53,7 @@ def _tree(group, inertia: float, rpm: float):
     """The tree of ``group`` on a free rigid rotor (no excitation), its links by name, its event body."""
     model = Model(RigidRotor(inertia, rpm), Excitation(), (group,), SimulationSpec(end_time=1.0),
                   AnalysisSpec(steady_from=0.0), Meta(title="event impacts"))
-    tree = model.build_tree()
+    tree = build_tree(model)
     (body,) = tree.event_bodies
     assert tree.links[0].name == "rotor" and body.carrier == ((0, 1.0),)
     return tree, {link.name: link for link in tree.links}, body

@@ -22,11 +22,12 @@ RUN = """
 import json, sys
 from dataclasses import replace
 import cpva_mbs as cm
-from cpva_mbs.exudyn_adapter import solve
+from cpva_mbs.run.assembly import build_tree
+from cpva_mbs.run.exudyn import solve
 model = cm.load_model(sys.argv[1])
 (group,) = model.absorbers
 model = replace(model, absorbers=(replace(group, initial_swing=0.05),))
-raw = solve(model.build_tree(), end_time=0.05, step=2.5e-4, solver="generalized_alpha", newton_tolerance=1e-10)
+raw = solve(build_tree(model), end_time=0.05, step=2.5e-4, solver="generalized_alpha", newton_tolerance=1e-10)
 print(json.dumps({"module": raw.info["exudyn_module"], "q": raw.q.tolist(), "q_tt": raw.q_tt[:, 0].tolist()}))
 """
 
@@ -60,7 +61,7 @@ FAST = "exudynCPPfast" if _avx2() else "exudynCPP"  # what "when it can" means o
 
 
 def test_engine_loads_the_fast_module_when_it_can_silently():
-    code = "import cpva_mbs.exudyn_adapter, exudyn; print(exudyn._compiledModuleName)"
+    code = "import cpva_mbs.run.exudyn, exudyn; print(exudyn._compiledModuleName)"
     assert _python(code).stdout == f"{FAST}\n"  # nothing else on stdout
     assert _python(code, CPVA_MBS_EXUDYN="regular").stdout == "exudynCPP\n"
 

@@ -10,8 +10,9 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
+from cpva_mbs.run.assembly import build_tree
 import cpva_mbs as cm
-from cpva_mbs.exudyn_adapter import SYMBOLIC_MAX_SIZE
+from cpva_mbs.run.exudyn import SYMBOLIC_MAX_SIZE
 
 pytestmark = pytest.mark.exudyn  # simulates with Exudyn
 
@@ -26,7 +27,7 @@ def test_eight_pendula_equal_two_of_four_times_the_mass(models_dir, name):
         geom = replace(group.geometry, mass=group.geometry.mass / 4, inertia=group.geometry.inertia / 4)
         many = replace(group, count=8, geometry=geom, simulate_each=True)  # each on its own coordinate
     big = replace(model, absorbers=(many,))
-    assert big.build_tree().size >= SYMBOLIC_MAX_SIZE, "the 8-pendulum tree must be beyond the symbolic limit"
+    assert build_tree(big).size >= SYMBOLIC_MAX_SIZE, "the 8-pendulum tree must be beyond the symbolic limit"
     a, b = cm.simulate(model, progress=False), cm.simulate(big, progress=False)
     scale = np.abs(a.rotor_acceleration).max()
     # same equations; for the PM both runs are the same tree with a Python force function

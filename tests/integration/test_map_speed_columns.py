@@ -17,8 +17,8 @@ import numpy as np
 import pytest
 
 from cpva_mbs.cli.study import _table
-from cpva_mbs.studies import load_study, run_study, write_report
-from cpva_mbs.studies.spec import MAP_SPEED_FIELD, slug
+from cpva_mbs.workflows.studies import load_study, run_study, write_report
+from cpva_mbs.workflows.studies.spec import MAP_SPEED_FIELD, slug
 
 pytestmark = pytest.mark.exudyn  # simulates with Exudyn
 
@@ -145,8 +145,8 @@ def test_a_monte_carlo_report_says_how_many_samples_warned_about_their_speed(tmp
     """4 samples of the PM-CPVA at 900 rpm under an angle-referenced torque: on the damped
     rotor (as above) every sample and the nominal run slow by some 3 % and warn, and the line
     gives the largest of their case files' departures; on the undamped one none warns."""
-    from cpva_mbs.studies.monte_carlo import SAMPLE_FIELD
-    from cpva_mbs.studies.monte_carlo_report import monte_carlo_text
+    from cpva_mbs.workflows.studies.monte_carlo import SAMPLE_FIELD
+    from cpva_mbs.workflows.studies.monte_carlo_report import monte_carlo_text
 
     text = textwrap.dedent(f"""
         [study]

@@ -12,10 +12,10 @@ import numpy as np
 import pytest
 
 import cpva_mbs as cm
-from cpva_mbs.model.paths import replace_paths
-from cpva_mbs.pipeline import run_case
-from cpva_mbs.studies import load_study, run_study, write_report
-from cpva_mbs.studies.monte_carlo import SAMPLE_FIELD, split_groups
+from cpva_mbs.modelfile.paths import replace_paths
+from cpva_mbs.workflows.pipeline import run_case
+from cpva_mbs.workflows.studies import load_study, run_study, write_report
+from cpva_mbs.workflows.studies.monte_carlo import SAMPLE_FIELD, split_groups
 
 pytestmark = pytest.mark.exudyn  # simulates with Exudyn
 

@@ -13,8 +13,8 @@ import pytest
 
 import cpva_mbs as cm
 from cpva_mbs.cli import main
-from cpva_mbs.errors import SimulationError
-from cpva_mbs.model.paths import replace_paths
+from cpva_mbs.core.errors import SimulationError
+from cpva_mbs.modelfile.paths import replace_paths
 from tests.integration.test_operating_map_study import _map_file
 
 pytestmark = pytest.mark.exudyn  # simulates with Exudyn

@@ -10,11 +10,11 @@ from pathlib import Path
 import pytest
 
 import cpva_mbs as cm
-from cpva_mbs.errors import ModelError, SimulationError
-from cpva_mbs.model.paths import replace_paths
-from cpva_mbs.pipeline import evaluate_case
-from cpva_mbs.studies import load_study, run_study, write_report
-from cpva_mbs.studies.spec import MAP_LOAD_FIELD, MAP_SPEED_FIELD
+from cpva_mbs.core.errors import ModelError, SimulationError
+from cpva_mbs.modelfile.paths import replace_paths
+from cpva_mbs.workflows.pipeline import evaluate_case
+from cpva_mbs.workflows.studies import load_study, run_study, write_report
+from cpva_mbs.workflows.studies.spec import MAP_LOAD_FIELD, MAP_SPEED_FIELD
 
 pytestmark = pytest.mark.exudyn  # simulates with Exudyn
 

@@ -7,9 +7,9 @@ from pathlib import Path
 import pytest
 
 import cpva_mbs as cm
-from cpva_mbs.studies.optimize import design_objective, optimize_design
-from cpva_mbs.model.paths import replace_paths
-from cpva_mbs.studies import optimize as opt
+from cpva_mbs.workflows.studies.optimize import design_objective, optimize_design
+from cpva_mbs.modelfile.paths import replace_paths
+from cpva_mbs.workflows.studies import optimize as opt
 
 pytestmark = pytest.mark.exudyn
 
@@ -48,7 +48,7 @@ def test_cli_optimize_writes_the_search_and_refuses_bad_bounds(tmp_path, capsys)
 
     from cpva_mbs.cli import main
     from cpva_mbs.cli.exit_codes import ExitCode
-    from cpva_mbs.studies.optimize import optimize_design
+    from cpva_mbs.workflows.studies.optimize import optimize_design
 
     model_file = Path(__file__).resolve().parents[2] / "models" / "robust_design" / "rp_circle_order1.toml"
     args = ["optimize", str(model_file), "--vary", "absorbers.0.tuning_order=0.95:1.15", "--speeds", "700:1400:2",
@@ -70,7 +70,7 @@ def test_cli_optimize_writes_the_search_and_refuses_bad_bounds(tmp_path, capsys)
 def _zero_tolerance(target: float):
     """Two production units with no deviation: each is the design with its pendula split
     (every pendulum simulated on its own), so its %Att is the design's own %Att at that point."""
-    from cpva_mbs.studies.monte_carlo import MonteCarloSpec, Tolerance
+    from cpva_mbs.workflows.studies.monte_carlo import MonteCarloSpec, Tolerance
 
     return MonteCarloSpec("(test)", 2, 7, (Tolerance("mass", "normal", 0.0, 0.0, None, True),), target)
 
@@ -130,7 +130,7 @@ def test_a_gain_below_the_measured_noise_is_flagged(tmp_path, capsys):
     import json
 
     from cpva_mbs.cli import main
-    from cpva_mbs.stepping import default_step
+    from cpva_mbs.run.stepping import default_step
 
     model_file = Path(__file__).resolve().parents[2] / "models" / "cirelli_morphologies" / "pm_order1.toml"
     args = ["optimize", str(model_file), "--vary", "absorbers.0.length=0.0345:0.0345005", "--speeds", "875:875:1",

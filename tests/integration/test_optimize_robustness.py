@@ -20,8 +20,8 @@ from pathlib import Path
 import pytest
 
 import cpva_mbs as cm
-from cpva_mbs.studies.optimize import optimize_design
-from tests.worker_processes import REPORTING_WORKERS, Process, wait_gone
+from cpva_mbs.workflows.studies.optimize import optimize_design
+from tests.helpers.worker_processes import REPORTING_WORKERS, Process, wait_gone
 
 pytestmark = pytest.mark.exudyn  # simulates with Exudyn
 
@@ -37,7 +37,11 @@ def _start(tmp_path: Path, out: Path) -> tuple[subprocess.Popen, Path]:
     proc = subprocess.Popen([sys.executable, "-c", REPORTING_WORKERS, str(report), "optimize", str(MODEL),
                              "--vary", f"{path}={low}:{high}", "--speeds", f"{SPEEDS[0]:g}:{SPEEDS[1]:g}:2",
                              "--end-time", f"{END_TIME:g}", "--budget", "20", "--workers", "2", "--out", str(out)],
-                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
+                            # SIGINT at its default, as from a terminal: a parent that ignores it (a
+                            # test worker after some library set it so, nohup) passes SIG_IGN on, and
+                            # Python then never raises KeyboardInterrupt
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     return proc, report
 
 

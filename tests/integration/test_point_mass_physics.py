@@ -9,8 +9,8 @@ import pytest
 import cpva_mbs as cm
 from cpva_mbs.analysis import spectrum_of
 from cpva_mbs.model import Excitation, Meta, Model, SimulationSpec, AnalysisSpec
-from cpva_mbs.morphologies import PointMassGroup
-from cpva_mbs.rotors import RigidRotor
+from cpva_mbs.components.morphologies import PointMassGroup
+from cpva_mbs.components.rotors import RigidRotor
 from tests.reference.pm_ode import Pendulum, angular_momentum, kinetic_energy, simulate_reference
 
 pytestmark = pytest.mark.exudyn  # simulates with Exudyn

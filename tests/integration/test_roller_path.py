@@ -12,9 +12,9 @@ import pytest
 
 import cpva_mbs as cm
 from cpva_mbs.design.path_order import path_order_vs_amplitude
-from cpva_mbs.errors import SimulationError
+from cpva_mbs.core.errors import SimulationError
 from cpva_mbs.model import AnalysisSpec, Excitation, Meta, Model, SimulationSpec
-from cpva_mbs.rotors import RigidRotor
+from cpva_mbs.components.rotors import RigidRotor
 
 pytestmark = pytest.mark.exudyn  # simulates with Exudyn
 

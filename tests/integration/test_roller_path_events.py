@@ -26,8 +26,8 @@ from cpva_mbs import load_model
 from cpva_mbs.contact import roller_events as ev
 from cpva_mbs.contact import roller_events as pe  # the curved-slot kernels' names
 from cpva_mbs.contact.normal import ContactParameters, normal_force
-from cpva_mbs.xmath import PYMATH
-from tests.event_pendulum import (_along, _perp, centre_jacobian, kinetic_energy, mass, positions,
+from cpva_mbs.core.xmath import PYMATH
+from tests.helpers.event_pendulum import (_along, _perp, centre_jacobian, kinetic_energy, mass, positions,
                                   rolling_accelerations, velocities)
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -162,7 +162,7 @@ def contact_forces(geo, q, qd, modes):
 
 
 def reference_accelerations(geo, q, qd, modes):
-    """The rolling rows' KKT solve (:func:`tests.event_pendulum.rolling_accelerations`) with this
+    """The rolling rows' KKT solve (:func:`tests.helpers.event_pendulum.rolling_accelerations`) with this
     slot geometry's contact forces and slip."""
     return rolling_accelerations(geo, q, qd, modes, contact_forces, slip, slip_rows, ROLL)
 

@@ -13,12 +13,13 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
+from cpva_mbs.run.assembly import build_tree
 import cpva_mbs as cm
-from cpva_mbs.errors import SimulationError
+from cpva_mbs.core.errors import SimulationError
 from cpva_mbs.mechanics import TreeSystem
 from cpva_mbs.model import AnalysisSpec, Excitation, Meta, Model, SimulationSpec
-from cpva_mbs.rotors import RigidRotor
-from cpva_mbs.xmath import PYMATH
+from cpva_mbs.components.rotors import RigidRotor
+from cpva_mbs.core.xmath import PYMATH
 
 RPM = 875.0
 OMEGA = RPM * math.pi / 30
@@ -41,7 +42,7 @@ def _with(model, contact_model, **fields):
 def _rolling_tree(group):
     model = Model(RigidRotor(1e9, RPM), Excitation(), (group.with_contact_model("rolling"),),
                   SimulationSpec(end_time=0.1), AnalysisSpec(steady_from=0.0), Meta(title="roller_path handover test"))
-    return model.build_tree()
+    return build_tree(model)
 
 
 # -- the recovered forces -------------------------------------------------------------------
@@ -71,7 +72,7 @@ def test_static_recovery_is_half_the_centrifugal_load_and_normals_are_the_edges(
         assert np.all(out[f"{NAME}.{roller}.contact_state"] == 0.0)
     np.testing.assert_allclose(out[f"{NAME}.tangential_residual"], 0.0, atol=1e-9)
     # the normals
-    from cpva_mbs.morphologies.roller_path import _PathRollingContact
+    from cpva_mbs.components.morphologies.roller_path import _PathRollingContact
 
     penalty = group.with_contact_model("penalty")
     edge = penalty.polar_edge()
@@ -156,7 +157,7 @@ def test_each_rolling_condition_names_roller_condition_and_time(models_dir, sign
     """The rolling model's validity check on recovered signals, as roller_slot's: the first
     sample where a normal force is <= 0 or a friction use >= 1 stops rolling, the message names
     pendulum, roller, condition and time; the slot ends keep their message (both rollers)."""
-    from cpva_mbs.morphologies.roller_path import _PathRollingContact
+    from cpva_mbs.components.morphologies.roller_path import _PathRollingContact
 
     group = _group(models_dir, "circle")
     contact = _PathRollingContact(group, NAME, 1, ((0, 1.0),))
@@ -231,7 +232,7 @@ def test_rolling_penalty_rolling_is_the_identity_and_closes_the_pin(models_dir, 
     group = _group(models_dir, shape).with_contact_model("penalty")
     model = Model(RigidRotor(1e9, RPM), Excitation(), (group,), SimulationSpec(end_time=0.1),
                   AnalysisSpec(steady_from=0.0), Meta(title="roller_path handover test"))
-    tree = model.build_tree()
+    tree = build_tree(model)
     index = {link.name: i for i, link in enumerate(tree.links)}
     kernels = tree.handback[NAME]
     assert len(kernels) == 2
@@ -347,7 +348,7 @@ def test_penalty_hands_back_to_rolling_once_rolling_holds(models_dir, monkeypatc
     at once, so after the 5 ms dwell the group hands back (to_rolling_state) and rolling runs to
     the end. The swing then follows the plain rolling run's within 2e-5 m of a 15.6 mm swing
     (the 5 ms of ~1 um compliance: measured 5.9e-6 m with the anchors' values)."""
-    from cpva_mbs.morphologies import roller_path
+    from cpva_mbs.components.morphologies import roller_path
 
     model = _model(models_dir, "tautochrone")
     exc = model.excitation

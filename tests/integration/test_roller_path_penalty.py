@@ -12,9 +12,10 @@ import numpy as np
 import pytest
 
 import cpva_mbs as cm
-from cpva_mbs.errors import ModelError, SimulationError
-from cpva_mbs.model import AnalysisSpec, Excitation, Meta, Model, SimulationSpec, model_from_dict
-from cpva_mbs.rotors import RigidRotor
+from cpva_mbs.core.errors import ModelError, SimulationError
+from cpva_mbs.model import AnalysisSpec, Excitation, Meta, Model, SimulationSpec
+from cpva_mbs.modelfile import model_from_dict
+from cpva_mbs.components.rotors import RigidRotor
 
 pytestmark = pytest.mark.exudyn  # simulates with Exudyn
 

@@ -10,12 +10,13 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
+from cpva_mbs.run.assembly import build_tree
 import cpva_mbs as cm
 from cpva_mbs.contact import FrictionParameters
-from cpva_mbs.exudyn_adapter import solve
-from cpva_mbs.errors import SimulationError
+from cpva_mbs.run.exudyn import solve
+from cpva_mbs.core.errors import SimulationError
 from cpva_mbs.model import AnalysisSpec, Excitation, Meta, Model, SimulationSpec
-from cpva_mbs.rotors import RigidRotor
+from cpva_mbs.components.rotors import RigidRotor
 from tests.conftest import with_contact_model
 from tests.reference.four_bar import FourBar, Pendulum
 
@@ -105,7 +106,7 @@ def test_frictionless_undamped_energy_is_conserved(cs_model):
 
 def _energy_drift(group, model, step):
     """Peak-to-peak of the total energy over the swing energy exchanged."""
-    tree = model.build_tree()
+    tree = build_tree(model)
     raw = solve(tree, end_time=0.3, step=step, solver="generalized_alpha")
     assert raw.ok, raw.message
     q, v = raw.q, raw.q_t

@@ -12,9 +12,9 @@ import pytest
 
 import cpva_mbs as cm
 from cpva_mbs.design.roller_tuning import rolling_linear_order
-from cpva_mbs.errors import SimulationError
+from cpva_mbs.core.errors import SimulationError
 from cpva_mbs.model import AnalysisSpec, Excitation, Meta, Model, SimulationSpec
-from cpva_mbs.rotors import RigidRotor
+from cpva_mbs.components.rotors import RigidRotor
 from tests.conftest import with_contact_model
 from tests.reference.four_bar import Pendulum
 
@@ -184,7 +184,7 @@ def test_each_rolling_condition_names_roller_condition_and_time(models_dir, sign
     normal force is <= 0, a friction use >= 1 or the travel reaches a slot end stops rolling,
     and the message names pendulum, roller, condition and time."""
     from cpva_mbs.mechanics import TreeSystem
-    from cpva_mbs.morphologies.roller_slot import _RollingContact
+    from cpva_mbs.components.morphologies.roller_slot import _RollingContact
 
     (group,) = _load(models_dir, "cs_conv_order1").absorbers
     contact = _RollingContact(group.with_contact_model("rolling"), "roller_slot[0].0", 1, ((0, 1.0),))

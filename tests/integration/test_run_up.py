@@ -13,13 +13,14 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from cpva_mbs.run.assembly import build_tree
 import cpva_mbs as cm
 from cpva_mbs.analysis import run_up_events, run_up_orders
-from cpva_mbs.errors import ModelError
+from cpva_mbs.core.errors import ModelError
 from cpva_mbs.model.run_up import RunUp
-from cpva_mbs.units import RAD_S_TO_RPM
-from cpva_mbs.xmath import NUMPY
-from tests.model_edits import assert_edit_refused
+from cpva_mbs.core.units import RAD_S_TO_RPM
+from cpva_mbs.core.xmath import NUMPY
+from tests.helpers.model_edits import assert_edit_refused
 
 pytestmark = pytest.mark.exudyn  # simulates with Exudyn
 
@@ -122,7 +123,7 @@ def test_a_driveline_or_time_reference_is_refused_in_code():
         timed.validate()
     assert info.value.field == "excitation.reference"
     with pytest.raises(ModelError):
-        timed.build_tree()
+        build_tree(timed)
     with pytest.raises(ModelError) as info:
         RunUp(600.0, 1200.0, 0.0)
     assert info.value.field == "duration"

@@ -21,13 +21,14 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
+from cpva_mbs.run.assembly import build_tree
 import cpva_mbs as cm
 from cpva_mbs.analysis.orders import order_track
-from cpva_mbs.errors import ModelError
+from cpva_mbs.core.errors import ModelError
 from cpva_mbs.model.run_up import RunUp
-from cpva_mbs.units import RAD_S_TO_RPM, rpm_to_rad_s
-from cpva_mbs.xmath import NUMPY
-from tests.model_edits import assert_edit_refused
+from cpva_mbs.core.units import RAD_S_TO_RPM, rpm_to_rad_s
+from cpva_mbs.core.xmath import NUMPY
+from tests.helpers.model_edits import assert_edit_refused
 
 pytestmark = pytest.mark.exudyn  # simulates with Exudyn
 
@@ -274,5 +275,5 @@ def test_run_up_relations_are_checked_in_code(model):
         _driven(model, RunUp(850.0, 0.9 * engine.firing_speed_rpm, 10.0)).validate()
     assert info.value.field == "run_up.end_rpm" and "firing_speed_rpm" in str(info.value), str(info.value)
     with pytest.raises(ModelError) as info:
-        replace(model, rotor=replace(model.rotor, governor=None)).build_tree()
+        build_tree(replace(model, rotor=replace(model.rotor, governor=None)))
     assert info.value.field == "rotor.governor", str(info.value)

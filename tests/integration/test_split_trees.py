@@ -1,6 +1,6 @@
 """Trees of 8+ coordinates under generalized-alpha are split into several kinematic trees with
 symbolic force functions, the rotor copied into each and tied to it by coordinate
-constraints (cpva_mbs.exudyn_adapter.partition). The split changes how the equations are assembled,
+constraints (cpva_mbs.run.exudyn.partition). The split changes how the equations are assembled,
 not the equations: the motion equals the single-tree run (Python force function) to Newton
 tolerance and an independent SciPy integration of the point-mass equations to the
 integrator's error."""
@@ -11,13 +11,14 @@ from dataclasses import replace
 
 import numpy as np
 
+from cpva_mbs.run.assembly import build_tree
 import cpva_mbs as cm
-from cpva_mbs.exudyn_adapter.partition import kernel_coordinates, partition
-from cpva_mbs.exudyn_adapter import SYMBOLIC_MAX_SIZE, solve
+from cpva_mbs.run.exudyn.partition import kernel_coordinates, partition
+from cpva_mbs.run.exudyn import SYMBOLIC_MAX_SIZE, solve
 from cpva_mbs.mechanics import Link, TreeSystem
 from cpva_mbs.model import AnalysisSpec, Excitation, Meta, Model, SimulationSpec
-from cpva_mbs.morphologies import PointMassGroup
-from cpva_mbs.rotors import RigidRotor
+from cpva_mbs.components.morphologies import PointMassGroup
+from cpva_mbs.components.rotors import RigidRotor
 from tests.conftest import with_contact_model
 from tests.reference.pm_ode import Pendulum, simulate_reference
 import pytest
@@ -40,7 +41,7 @@ def test_partition_of_the_roller_slot_trees(models_dir):
     """Each part has at most 7 coordinates, the rotor is the trunk, every link is stored once,
     and every force kernel reads and writes coordinates of its own part only."""
     for name, parts in (("cs_conv_order1", 2), ("cs_conv_orders12", 4)):
-        tree = with_contact_model(cm.load_model(models_dir / "cirelli_morphologies" / f"{name}.toml"), "penalty").build_tree()
+        tree = build_tree(with_contact_model(cm.load_model(models_dir / "cirelli_morphologies" / f"{name}.toml"), "penalty"))
         layout = partition(tree, SYMBOLIC_MAX_SIZE - 1)
         assert layout is not None and layout.trunk == [0] and len(layout.parts) == parts
         assert all(len(p.members) <= SYMBOLIC_MAX_SIZE - 1 for p in layout.parts)
@@ -76,7 +77,7 @@ def test_split_trees_match_the_single_tree_and_an_independent_reference():
     tolerance; both agree with SciPy's DOP853 on the equations of motion written from the
     Lagrangian (tests/reference/pm_ode.py) to generalized-alpha's step error."""
     end, step = 0.3, 1e-4
-    tree = _pm_model(end).build_tree()
+    tree = build_tree(_pm_model(end))
     assert tree.size == 9
     runs = [solve(tree, end_time=end, step=step, solver="generalized_alpha", split=s, newton_tolerance=1e-10)
             for s in (True, False)]
@@ -101,7 +102,7 @@ def test_split_roller_slot_run_equals_the_single_tree(models_dir):
     model = with_contact_model(cm.load_model(models_dir / "cirelli_morphologies" / "cs_conv_order1.toml"), "penalty")
     (group,) = model.absorbers
     model = replace(model, absorbers=(replace(group, initial_swing=0.05),))
-    tree = model.build_tree()
+    tree = build_tree(model)
     runs = [solve(tree, end_time=0.05, step=2.5e-4, solver="generalized_alpha", split=s, newton_tolerance=1e-10)
             for s in (True, False)]
     assert all(r.ok for r in runs)
@@ -116,12 +117,12 @@ def test_split_into_four_trees_equals_the_single_tree_for_two_groups(models_dir)
     7-coordinate pendula, each with its pin between two polar chains) split into four trees,
     the rotor copied into each: the motion equals the single tree's (Python force function).
     Different initial swings so the groups move differently."""
-    from cpva_mbs.exudyn_adapter import build_system
+    from cpva_mbs.run.exudyn import build_system
 
     model = with_contact_model(cm.load_model(models_dir / "cirelli_morphologies" / "cs_conv_orders12.toml"), "penalty")
     model = replace(model, absorbers=tuple(replace(g, initial_swing=0.05 * (k + 1))
                                            for k, g in enumerate(model.absorbers)))
-    tree = model.build_tree()
+    tree = build_tree(model)
     assert tree.size == 15
     _, _, handles = build_system(tree, split=True)
     assert len(handles["partition"].parts) == 4 and not handles["python_forces"]

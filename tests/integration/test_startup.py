@@ -15,11 +15,12 @@ import numpy as np
 import pytest
 import scipy.linalg
 
+from cpva_mbs.run.assembly import build_tree
 import cpva_mbs as cm
 from cpva_mbs.cli import main as cli_main
-from cpva_mbs.exudyn_adapter import solve
-from cpva_mbs.errors import ModelError
-from cpva_mbs.rotors.dmf import ArcSpring
+from cpva_mbs.run.exudyn import solve
+from cpva_mbs.core.errors import ModelError
+from cpva_mbs.components.rotors.dmf import ArcSpring
 from tests.regression import load
 
 pytestmark = pytest.mark.exudyn  # simulates with Exudyn
@@ -72,7 +73,7 @@ def test_simulated_chain_rings_at_the_eigenfrequencies():
         assert abs(f - printed) <= 0.5 * 10.0**-decimals, (printed, f)
     model = _free_chain()
     np.testing.assert_allclose(model.rotor.natural_frequencies_hz(), expected, rtol=1e-10, atol=1e-4)
-    tree = model.build_tree()
+    tree = build_tree(model)
     for link, v in zip(tree.links, (3.0, -2.0, 1.0, -1.5, 2.0, -1.0, 0.5, 0.0)):
         link.v0 = v  # a kick that excites every mode
     dt = 2.5e-5
@@ -85,7 +86,7 @@ def test_simulated_chain_rings_at_the_eigenfrequencies():
         assert prominence > 20, f"no clear peak near {f0:.1f} Hz"
         assert f == pytest.approx(f0, rel=2e-3)  # 1 Hz bins, interpolated
     # the DMF mode (3.77 Hz): period from the zero crossings of the DMF angle
-    tree = model.build_tree()
+    tree = build_tree(model)
     for link in tree.links:
         link.v0 = 1.0 if link.name != "I8+I9" else -1.0
     raw = solve(tree, end_time=3.0, step=1.5e-4, solver="rk44")
@@ -119,7 +120,7 @@ def test_default_step_is_rk44s_stability_bound_on_the_stiffest_chain():
 def baseline_run():
     """The baseline start-up as `cpva-mbs startup` runs it: the model file's 5 s, its phases,
     RK44 at the stable step (the README's Table 2 is this run)."""
-    from cpva_mbs.startup import simulate_startup
+    from cpva_mbs.workflows.startup import simulate_startup
 
     model = cm.load_model(MODEL)
     return simulate_startup(model, progress=False)
@@ -217,7 +218,7 @@ def test_phase_a_excess_is_the_window_that_starts_at_rest(baseline_run):
     leaves it in); every later cranking window lies near the paper's 124.3 rpm."""
     from cpva_mbs.analysis.orders import resample_to_angle
     from cpva_mbs.analysis.startup import speed_fluctuation
-    from cpva_mbs.units import RAD_S_TO_RPM as RPM
+    from cpva_mbs.core.units import RAD_S_TO_RPM as RPM
 
     result, _ = baseline_run
     theta, t_grid, (secondary,) = resample_to_angle(result.time, result.channel("primary"),
@@ -258,7 +259,7 @@ def test_startup_command_prints_table_2(baseline_run, monkeypatch, tmp_path, cap
     command above prints exactly these numbers". The command is run on the fixture's start-up
     (simulating it again would cost the suite another run): it must ask for exactly the
     fixture's run -- the model file as it is -- and print Table 2 from it."""
-    import cpva_mbs.startup as startup
+    import cpva_mbs.workflows.startup as startup
 
     calls = []
 
@@ -289,7 +290,7 @@ def test_half_the_step_gives_the_same_dmf_angles(baseline_run):
     within 1e-5 rad). The DMF-angle history itself differs by up to 1.2e-4 rad (in B, at the
     flare, 0.60 s): the starter release, the ignition and the hysteresis anchor switch at step
     ends, an O(h) timing error; it is recorded as a regression value, not asserted at 1e-4 rad."""
-    from cpva_mbs.startup import simulate_startup
+    from cpva_mbs.workflows.startup import simulate_startup
 
     coarse, coarse_report = baseline_run
     h = float(np.diff(coarse.time[:2])[0])
@@ -339,7 +340,7 @@ def test_order2_cpva_on_the_secondary_through_the_start_up(baseline_run):
     the pendulum summary is what the result's swing history says (counted here
     independently); the README's startup_cpva numbers are regression values."""
     from cpva_mbs.analysis.startup import Phases, analyse_startup
-    from cpva_mbs.startup import simulate_startup
+    from cpva_mbs.workflows.startup import simulate_startup
 
     base, _ = baseline_run
     end = float(base.time[-1])

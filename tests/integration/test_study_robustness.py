@@ -18,11 +18,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from cpva_mbs.errors import ModelError
-from cpva_mbs.fileio import atomic_open
-from cpva_mbs.studies import ResultCache, load_study, run_study, write_report
-from cpva_mbs.studies.spec import Study, slug
-from tests.worker_processes import REPORTING_WORKERS, Process, wait_gone
+from cpva_mbs.core.errors import ModelError
+from cpva_mbs.core.fileio import atomic_open
+from cpva_mbs.workflows.studies import ResultCache, load_study, run_study, write_report
+from cpva_mbs.workflows.studies.spec import Study, slug
+from tests.helpers.worker_processes import REPORTING_WORKERS, Process, wait_gone
 
 pytestmark = pytest.mark.exudyn  # simulates with Exudyn
 
@@ -301,7 +301,7 @@ def test_stale_tmp_and_outdated_files_are_removed(tmp_path):
     base_key = failing.summaries["x"]["baseline_key"]
     killer = textwrap.dedent(f"""
         import os, signal
-        from cpva_mbs.fileio import atomic_open
+        from cpva_mbs.core.fileio import atomic_open
         a = atomic_open({str(cases / 'x_curves.npz')!r}, "wb"); a.__enter__().write(b"half")
         b = atomic_open({str(results / f'{base_key}.npz')!r}, "wb"); b.__enter__().write(b"half")
         os.kill(os.getpid(), signal.SIGKILL)

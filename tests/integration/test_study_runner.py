@@ -10,7 +10,7 @@ from pathlib import Path
 import pytest
 
 import cpva_mbs as cm
-from cpva_mbs.studies import load_study, run_study, write_report
+from cpva_mbs.workflows.studies import load_study, run_study, write_report
 
 pytestmark = pytest.mark.exudyn  # simulates with Exudyn
 

@@ -20,9 +20,9 @@ import pytest  # noqa: E402
 import cpva_mbs as cm  # noqa: E402
 from cpva_mbs.cli import main  # noqa: E402
 from cpva_mbs.design.trapezoidal import swing_limits  # noqa: E402
-from cpva_mbs.morphologies.trapezoidal import FIT_FRACTION, FIT_LIMIT  # noqa: E402
+from cpva_mbs.components.morphologies.trapezoidal import FIT_FRACTION, FIT_LIMIT  # noqa: E402
 from cpva_mbs.plots import plot_swing  # noqa: E402
-from cpva_mbs.results import Result  # noqa: E402
+from cpva_mbs.run.results import Result  # noqa: E402
 
 pytestmark = pytest.mark.exudyn  # simulates with Exudyn
 
@@ -73,7 +73,7 @@ def test_a_point_mass_has_no_limit_and_says_why(tmp_path, capsys):
 
 
 def test_a_study_report_gives_each_cases_own_limit(tmp_path):
-    from cpva_mbs.studies import load_study, run_study, write_report
+    from cpva_mbs.workflows.studies import load_study, run_study, write_report
 
     study = tmp_path / "limits.toml"
     study.write_text(

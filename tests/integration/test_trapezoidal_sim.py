@@ -20,8 +20,8 @@ from scipy.interpolate import CubicSpline
 import cpva_mbs as cm
 from cpva_mbs.design.trapezoidal import design_trapezoid
 from cpva_mbs.model import AnalysisSpec, Excitation, Meta, Model, SimulationSpec
-from cpva_mbs.morphologies import TrapezoidalGroup
-from cpva_mbs.rotors import RigidRotor
+from cpva_mbs.components.morphologies import TrapezoidalGroup
+from cpva_mbs.components.rotors import RigidRotor
 from tests.conftest import MODELS
 from tests.reference.four_bar import Pendulum
 from tests.reference.t_constraint_model import (

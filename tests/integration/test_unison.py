@@ -26,7 +26,7 @@ import pytest
 
 import cpva_mbs as cm
 from cpva_mbs.analysis.unison import unison
-from cpva_mbs.pipeline import run_case
+from cpva_mbs.workflows.pipeline import run_case
 
 pytestmark = pytest.mark.exudyn
 

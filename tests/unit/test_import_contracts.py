@@ -26,9 +26,9 @@ def test_a_violation_is_caught(tmp_path):
 
     shutil.copytree(ROOT / "cpva_mbs", tmp_path / "cpva_mbs", ignore=shutil.ignore_patterns("__pycache__"))
     shutil.copy(ROOT / "pyproject.toml", tmp_path / "pyproject.toml")
-    results = tmp_path / "cpva_mbs" / "results" / "result.py"
+    results = tmp_path / "cpva_mbs" / "run" / "results" / "result.py"
     results.write_text(results.read_text() + "\n\ndef _bad():\n    from cpva_mbs.cli import main  # noqa\n")
     proc = subprocess.run([sys.executable, "-c", RUN], cwd=tmp_path, capture_output=True, text=True, timeout=300,
                           env={"PYTHONPATH": str(tmp_path), "PATH": "/usr/bin:/bin"})
     assert proc.returncode != 0
-    assert "cpva_mbs.results is not allowed to import cpva_mbs.cli" in proc.stdout
+    assert "cpva_mbs.run is not allowed to import cpva_mbs.cli" in proc.stdout

@@ -31,7 +31,7 @@ def test_simulate_logs_model_end_time_step_solver_and_wall_time(caplog):
     model = cm.load_model(path)
     with caplog.at_level(logging.INFO, logger="cpva_mbs"):
         run = cm.simulate(model, end_time=0.5, progress=False)
-    start, end = _messages(caplog, "cpva_mbs.simulate")
+    start, end = _messages(caplog, "cpva_mbs.run.simulate")
     assert start == (f"{model.meta.title} ({model.path}): simulating to 0.5 s, step {run.meta['step']:g} s, "
                      f"solver {run.meta['solver']}")
     assert end == (f"{model.meta.title}: complete at {run.time[-1]:g} s after {run.wall_time:.3f} s wall time, "
@@ -44,7 +44,7 @@ def test_every_hand_over_is_logged_as_recorded(caplog):
     slip = cm.replace_path(cm.load_model(MODELS / "contact_events" / "slip.toml"), "analysis.steady_from", 0.06)
     with caplog.at_level(logging.INFO, logger="cpva_mbs"):
         run = cm.simulate(slip.with_end_time(0.07), progress=False)
-    logged = _messages(caplog, "cpva_mbs.handover")
+    logged = _messages(caplog, "cpva_mbs.run.handover")
     recorded = run.meta["handovers"]
     assert len(recorded) >= 2 and len(logged) == len(recorded)
     for line, h in zip(logged, recorded):
@@ -67,7 +67,7 @@ def test_a_study_logs_its_start_and_end(tmp_path, caplog):
     study = cm.load_study(study_file)
     with caplog.at_level(logging.INFO, logger="cpva_mbs"):
         run = cm.run_study(study, tmp_path / "out", workers=1, progress=False)
-    start, end = _messages(caplog, "cpva_mbs.studies.runner")
+    start, end = _messages(caplog, "cpva_mbs.workflows.studies.runner")
     assert start == f"study quick ({study.path}): 1 cases to {tmp_path / 'out'}, local executor"
     assert run.failed == [] and run.simulated == 2  # the case and its baseline
     assert end == (f"study quick: 1 cases, 0 failed, 0 saturated, 2 simulations on {run.workers} workers in "

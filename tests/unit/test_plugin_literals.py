@@ -1,5 +1,5 @@
 """A morphology or rotor is a plug-in: its name is written only in its own module and in the
-registry (cpva_mbs/model/toml.py), and everything other layers ask it is declared on the
+registry (cpva_mbs/modelfile/registry.py), and everything other layers ask it is declared on the
 AbsorberGroup and Rotor base classes (docs/extending.md).
 
 The scan reads every module of the package with :mod:`ast` and lists each string constant of
@@ -25,13 +25,13 @@ PACKAGE = ROOT / "cpva_mbs"
 KINDS = ("point_mass", "trapezoidal", "roller_slot", "roller_path", "rigid", "dmf", "driveline")
 """The names of the shipped morphologies and rotor types."""
 
-OWN_PLACES = ("cpva_mbs/morphologies/", "cpva_mbs/rotors/", "cpva_mbs/model/toml.py")
+OWN_PLACES = ("cpva_mbs/components/morphologies/", "cpva_mbs/components/rotors/", "cpva_mbs/modelfile/registry.py")
 """Where the names belong: the morphologies' and rotors' own modules (with their bases) and
 the registry."""
 
 KNOWN = {
-    ("cpva_mbs/model/loader.py", "rigid"): 1,  # DEFAULT_ROTOR_TYPE: [rotor] type when a table gives none
-    ("cpva_mbs/shapes.py", "dmf"): 1,  # the drawing role of a DMF's primary and arc springs (ROLES)
+    ("cpva_mbs/modelfile/loader.py", "rigid"): 1,  # DEFAULT_ROTOR_TYPE: [rotor] type when a table gives none
+    ("cpva_mbs/mechanics/shapes.py", "dmf"): 1,  # the drawing role of a DMF's primary and arc springs (ROLES)
     ("cpva_mbs/plots/mechanism.py", "dmf"): 2,  # that role's style and legend name
 }
 """(file, constant) -> how often it is written: the constants that equal a kind's name but are
@@ -104,8 +104,8 @@ def kind(group):
 
 
 # -- a toy morphology from outside the package ---------------------------------------------------
-from cpva_mbs.model.toml import MORPHOLOGIES, register_morphology  # noqa: E402
-from cpva_mbs.morphologies import PointMassGroup  # noqa: E402
+from cpva_mbs.modelfile.registry import MORPHOLOGIES, register_morphology  # noqa: E402
+from cpva_mbs.components.morphologies import PointMassGroup  # noqa: E402
 
 TOY = "toy_pendulum"
 TOY_LIMIT = 0.5  # rad: the toy's declared stop
@@ -146,7 +146,7 @@ def _toy_model_dict(count: int = 2) -> dict:
 
 
 def test_a_toy_morphology_loads_from_a_model_dict_and_round_trips(toy):
-    from cpva_mbs.model import model_from_dict
+    from cpva_mbs.modelfile import model_from_dict
 
     model = model_from_dict(_toy_model_dict())
     (group,) = model.absorbers
@@ -160,7 +160,7 @@ def test_a_toy_morphology_loads_from_a_model_dict_and_round_trips(toy):
 def test_the_toys_declared_properties_reach_the_figures_events_and_linear_model(toy):
     from cpva_mbs.analysis.linear.whole_model import linear_system
     from cpva_mbs.analysis.run_up import RunUpOrders, limit_events
-    from cpva_mbs.model import model_from_dict
+    from cpva_mbs.modelfile import model_from_dict
     from cpva_mbs.plots.common import limit_name, pendulum_traces, short_name
     from cpva_mbs.plots.run_up import plot_run_up_swing
 

@@ -11,8 +11,8 @@ import numpy as np
 import pytest
 
 from cpva_mbs.analysis.operating_map import OperatingMap
-from cpva_mbs.studies import load_study, run_study
-from cpva_mbs.studies.map_report import map_rows
+from cpva_mbs.workflows.studies import load_study, run_study
+from cpva_mbs.workflows.studies.map_report import map_rows
 
 from tests.regression import load
 

@@ -24,8 +24,8 @@ import pytest
 from scipy.special import ellipk
 
 import cpva_mbs as cm
-from cpva_mbs.studies import load_study, run_study, write_report
-from cpva_mbs.studies.spec import slug
+from cpva_mbs.workflows.studies import load_study, run_study, write_report
+from cpva_mbs.workflows.studies.spec import slug
 from tests.conftest import MODELS
 from tests.reference.four_bar import Pendulum
 from tests.regression import load

@@ -22,7 +22,7 @@ import numpy as np
 import pytest
 
 import cpva_mbs as cm
-from cpva_mbs.studies import load_study, run_study
+from cpva_mbs.workflows.studies import load_study, run_study
 from tests.conftest import MODELS
 from tests.reference.four_bar import Pendulum
 from tests.regression import load

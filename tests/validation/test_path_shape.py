@@ -14,7 +14,7 @@ from pathlib import Path
 import pytest
 
 import cpva_mbs as cm
-from cpva_mbs.model.paths import replace_paths
+from cpva_mbs.modelfile.paths import replace_paths
 
 from tests.regression import load
 

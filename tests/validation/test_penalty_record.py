@@ -11,7 +11,7 @@ import re
 import pytest
 
 import cpva_mbs as cm
-from cpva_mbs.simulate import default_step
+from cpva_mbs.run.simulate import default_step
 from tests.conftest import MODELS, with_contact_model
 from tests.regression import load
 

@@ -20,7 +20,7 @@ import numpy as np
 import pytest
 
 import cpva_mbs as cm
-from cpva_mbs.studies.seed_linear import configuration_comparison, seed_dmf, seed_pendulum, tuning_study
+from cpva_mbs.workflows.studies.seed_linear import configuration_comparison, seed_dmf, seed_pendulum, tuning_study
 from cpva_mbs.analysis.linear.whole_model import model_campbell, model_modes
 from tests.reference import linear_dmf as ref
 

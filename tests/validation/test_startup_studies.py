@@ -25,7 +25,7 @@ import math
 import numpy as np
 import pytest
 
-from cpva_mbs.studies import load_study, run_study, write_report
+from cpva_mbs.workflows.studies import load_study, run_study, write_report
 from tests.conftest import MODELS
 from tests.regression import load
 

@@ -14,7 +14,7 @@ One module per question:
 * :mod:`.whole_model`: a whole model's linear system (from the plug-ins' linear models), its
   Campbell diagram and forced response, cross-checked against Exudyn's linearisation.
 
-The seed paper's studies at its own parameters are in :mod:`cpva_mbs.studies.seed_linear`;
+The seed paper's studies at its own parameters are in :mod:`cpva_mbs.workflows.studies.seed_linear`;
 the figures in :mod:`cpva_mbs.plots.linear`.
 """
 from cpva_mbs.analysis.linear.campbell_diagram import Campbell, Crossing, Veering, campbell

@@ -13,7 +13,7 @@ from scipy.optimize import minimize_scalar
 
 from cpva_mbs.analysis.linear.modes import undamped_frequencies_hz
 from cpva_mbs.model.linear import LinearChain, LinearPendulum, LinearRotor, as_pendulum_list, linear_matrices
-from cpva_mbs.units import RPM_TO_RAD_S
+from cpva_mbs.core.units import RPM_TO_RAD_S
 
 __all__ = ["Campbell", "Crossing", "Veering", "campbell"]
 

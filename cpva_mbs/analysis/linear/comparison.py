@@ -3,7 +3,7 @@ tuning, and how four absorber set-ups of equal total inertia compare (torsional 
 CPVA, DMF + CPVA), along a frequency sweep at one speed or an engine-order sweep.
 
 Generic in the rotor, pendulum, sweep and torque; the seed paper's parameters and defaults are
-in :mod:`cpva_mbs.studies.seed_linear`. Frequencies in rad/s, speeds in rpm, amplitudes in rad.
+in :mod:`cpva_mbs.workflows.studies.seed_linear`. Frequencies in rad/s, speeds in rpm, amplitudes in rad.
 """
 from __future__ import annotations
 
@@ -16,7 +16,7 @@ import numpy as np
 
 from cpva_mbs.analysis.linear.response import FrequencyResponse, antiresonances, solve_harmonic
 from cpva_mbs.model.linear import LinearPendulum, LinearRotor, linear_matrices
-from cpva_mbs.units import RPM_TO_RAD_S
+from cpva_mbs.core.units import RPM_TO_RAD_S
 
 __all__ = ["ConfigurationComparison", "TuningStudy", "compare_configurations", "compare_tunings", "sweep_response"]
 

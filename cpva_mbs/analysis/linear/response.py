@@ -15,7 +15,7 @@ from scipy.optimize import minimize_scalar
 
 from cpva_mbs.model.linear import (LinearChain, LinearPendulum, LinearRotor, LinearSystem, check_parameter,
                                    dof_index, linear_matrices)
-from cpva_mbs.units import RPM_TO_RAD_S
+from cpva_mbs.core.units import RPM_TO_RAD_S
 
 __all__ = [
     "FrequencyResponse",

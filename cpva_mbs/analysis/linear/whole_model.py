@@ -8,7 +8,7 @@ pendulum (``"pendulum k swing"``); :attr:`LinearSystem.dof_descriptions` explain
 simulated tree uses relative joint angles (a DMF's secondary is the relative angle); the map
 between them is linear and built from the rotor's channels.
 
-The Exudyn calls themselves are in :mod:`cpva_mbs.exudyn_adapter.linearize`; this module prepares the
+The Exudyn calls themselves are in :mod:`cpva_mbs.run.exudyn.linearize`; this module prepares the
 model and maps the result (pure numpy).
 """
 from __future__ import annotations
@@ -23,6 +23,7 @@ from cpva_mbs.analysis.linear.response import FrequencyResponse, forced_response
 from cpva_mbs.mechanics import TreeSystem
 from cpva_mbs.model.linear import LinearSystem, linear_matrices
 from cpva_mbs.model.spec import Model
+from cpva_mbs.run.assembly import build_tree
 
 
 def _parts(model: Model):
@@ -121,15 +122,15 @@ def exudyn_linearization(model: Model, speed: float | None = None) -> ExudynLine
 
     Exudyn differentiates the assembled equations numerically (forces, including the
     symbolic user functions, and the mass matrix) about the initial state
-    (:func:`cpva_mbs.exudyn_adapter.linearize.linearize_tree`); the matrices are then mapped to the
+    (:func:`cpva_mbs.run.exudyn.linearize.linearize_tree`); the matrices are then mapped to the
     analytic coordinates, ``M = P^-T M_tree P^-1`` (same for K, D).
     """
     # lazy, as simulate.run does: the Exudyn adapter loads only when a model is linearised by it,
     # not for the analytic analyses above (the CLI's ``linear`` command)
-    from cpva_mbs.exudyn_adapter.linearize import linearize_tree
+    from cpva_mbs.run.exudyn.linearize import linearize_tree
 
     model = linearization_model(model, speed)
-    tree = model.build_tree()
+    tree = build_tree(model)
     names, transform = coordinate_map(model, tree)
     m_tree, k_tree, d_tree = linearize_tree(tree)
     inverse = np.linalg.inv(transform)

@@ -111,7 +111,7 @@ def bifilar_slots(path: CentrePath, half_spacing: float, roller_radius: float, c
     ----------
     path : CentrePath
         Path ``p(s)`` of the mid-point between the two roller centres (rotor frame, m), e.g.
-        :meth:`cpva_mbs.morphologies.roller_path.RollerPathGroup.path`.
+        :meth:`cpva_mbs.components.morphologies.roller_path.RollerPathGroup.path`.
     half_spacing : float
         ``h`` (m), > 0: each roller centre is ``h`` from the mid-point along ``e_t``.
     roller_radius : float
@@ -130,7 +130,7 @@ def bifilar_slots(path: CentrePath, half_spacing: float, roller_radius: float, c
         Default: the path's unit tangent at the middle of its ``s_range`` — for a
         :class:`~cpva_mbs.design.slots.denman.DenmanPath` the vertex tangent, counter-clockwise
         about the axis: ``(−1, 0)`` for the radial line ``+y``, the ``e_t`` of
-        :mod:`cpva_mbs.morphologies.roller_path`.
+        :mod:`cpva_mbs.components.morphologies.roller_path`.
     points, cap_points : int
         Samples of each edge and cap, as :func:`synthesize_slot`.
     allow_overlap : bool

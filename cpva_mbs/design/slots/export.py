@@ -36,7 +36,7 @@ def _atomic_write_text(path: str | os.PathLike[str], text: str) -> Path:
     fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp",
                                dir=target.parent if str(target.parent) else ".")
     try:
-        from cpva_mbs.fileio import current_umask
+        from cpva_mbs.core.fileio import current_umask
 
         try:  # the permissions of a plain open (0o666 less the umask), not mkstemp's 0o600
             os.fchmod(fd, 0o666 & ~current_umask())

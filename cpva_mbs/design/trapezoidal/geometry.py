@@ -9,7 +9,7 @@ import math
 import numbers
 from dataclasses import dataclass
 
-from cpva_mbs.errors import ModelError
+from cpva_mbs.core.errors import ModelError
 
 __all__ = ["TrapezoidGeometry", "paper_table2"]
 
@@ -71,7 +71,7 @@ class TrapezoidGeometry:
         )
 
     def validate(self) -> None:
-        """Raise :class:`~cpva_mbs.errors.ModelError` (a ``ValueError``) naming the bad field."""
+        """Raise :class:`~cpva_mbs.core.errors.ModelError` (a ``ValueError``) naming the bad field."""
         for name in ("chord_angle", "link_angle", "mass_offset", "link_length",
                      "chord_distance", "mass", "inertia"):
             value = getattr(self, name)

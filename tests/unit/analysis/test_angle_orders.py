@@ -10,10 +10,10 @@ import numpy as np
 import pytest
 
 from cpva_mbs.analysis import run_up_orders
-from cpva_mbs.signals import angle_line_spectrum, leakage_bound, line_spectrum, window_speed
-from cpva_mbs.units import RAD_S_TO_RPM
+from cpva_mbs.core.signals import angle_line_spectrum, leakage_bound, line_spectrum, window_speed
+from cpva_mbs.core.units import RAD_S_TO_RPM
 
-from tests.unit.analysis.chirp import Chirp
+from tests.helpers.chirp import Chirp
 
 MODELS = Path(__file__).resolve().parents[3] / "models" / "operating_range"
 

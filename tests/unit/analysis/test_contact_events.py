@@ -18,7 +18,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 
 from cpva_mbs.analysis.contact_events import (CAP_OUT_OF_REACH, ContactEvents, contact_events,  # noqa: E402
                                               contact_events_from_arrays, roller_names)
-from cpva_mbs.results import Result  # noqa: E402
+from cpva_mbs.run.results import Result  # noqa: E402
 
 R = "roller_slot[0].0.A"
 

@@ -20,7 +20,7 @@ from cpva_mbs.analysis.linear import (
     two_inertia_response,
 )
 from cpva_mbs.model.linear import LinearPendulum, LinearRotor, linear_matrices
-from cpva_mbs.studies.seed_linear import configuration_comparison, seed_dmf, seed_pendulum, tuning_study
+from cpva_mbs.workflows.studies.seed_linear import configuration_comparison, seed_dmf, seed_pendulum, tuning_study
 from tests.reference import linear_dmf as ref
 
 RPM = math.pi / 30.0

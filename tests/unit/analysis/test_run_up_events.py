@@ -12,9 +12,9 @@ import pytest
 
 from cpva_mbs.analysis.run_up import (RunUpEvent, jump_events, limit_events, mean_speed_at, run_up_events,
                                       run_up_order_map, run_up_orders, stop_event, threshold_events)
-from cpva_mbs.units import RAD_S_TO_RPM
+from cpva_mbs.core.units import RAD_S_TO_RPM
 
-from tests.unit.analysis.chirp import Chirp
+from tests.helpers.chirp import Chirp
 
 
 def _sweep(n=60, lo=600.0, hi=1200.0):

@@ -8,9 +8,9 @@ import numpy as np
 import pytest
 
 from cpva_mbs.analysis import RunUpOrders, run_up_orders
-from cpva_mbs.units import RAD_S_TO_RPM
+from cpva_mbs.core.units import RAD_S_TO_RPM
 
-from tests.unit.analysis.chirp import Chirp
+from tests.helpers.chirp import Chirp
 
 
 def _Chirp(w0=60.0, w1=130.0, duration=20.0, dt=2e-4) -> Chirp:

@@ -53,7 +53,7 @@ def test_known_amplitudes_are_recovered_without_leakage():
 def test_attenuation_index_of_eq9(tmp_path):
     """Eq. 9 on two synthetic results built from known amplitudes."""
     from cpva_mbs.analysis import attenuation
-    from cpva_mbs.results import Result
+    from cpva_mbs.run.results import Result
 
     dt = 1e-3
     t = np.arange(0, 30 + dt / 2, dt)

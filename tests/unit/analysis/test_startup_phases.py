@@ -11,7 +11,7 @@ import pytest
 
 import cpva_mbs as cm
 from cpva_mbs.cli import main as cli_main
-from cpva_mbs.errors import ModelError
+from cpva_mbs.core.errors import ModelError
 
 FOLDER = Path(__file__).resolve().parents[3] / "models"
 MODEL = FOLDER / "zeng_dmf_startup" / "startup_baseline.toml"
@@ -65,7 +65,7 @@ def test_a_run_that_ends_before_phase_c_is_refused_before_simulating(capsys):
 def test_detect_overrides_the_model_files_phases():
     """``phases="detect"`` ignores the file's bounds (which would not fit this 0.3 s run) and
     detects them: in 0.3 s the starter is still engaged, which detection reports."""
-    from cpva_mbs.startup import simulate_startup
+    from cpva_mbs.workflows.startup import simulate_startup
 
     with pytest.raises(ModelError, match="analysis.phases"):
         simulate_startup(cm.load_model(MODEL), end_time=0.3, progress=False)

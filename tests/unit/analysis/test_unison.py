@@ -10,8 +10,8 @@ import numpy as np
 import pytest
 
 from cpva_mbs.analysis.unison import AMPLITUDE_TOLERANCE, PHASE_TOLERANCE_DEG, complex_lines, unison, unison_if_any
-from cpva_mbs.results import Result
-from cpva_mbs.signals import line_spectrum
+from cpva_mbs.run.results import Result
+from cpva_mbs.core.signals import line_spectrum
 
 SPEED = 2 * math.pi * 10.0  # rad/s: 10 rev/s
 

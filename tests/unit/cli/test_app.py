@@ -13,7 +13,7 @@ import pytest
 from cpva_mbs.cli import main
 from cpva_mbs.cli.app import COMMANDS, log_level
 from cpva_mbs.cli.exit_codes import ExitCode
-from cpva_mbs.results import load_result
+from cpva_mbs.run.results import load_result
 
 ROOT = Path(__file__).resolve().parents[3]
 PM = ROOT / "models" / "cirelli_morphologies" / "pm_order1.toml"
@@ -65,7 +65,7 @@ def test_v_logs_the_run_on_stderr_and_restores_the_logger(tmp_path, capsys):
     err = capsys.readouterr().err
     run = load_result(tmp_path / "pm_order1.npz")
     info = _log_lines(err, "INFO")
-    start = (f"cpva-mbs: INFO cpva_mbs.simulate: {run.meta['title']} ({PM}): simulating to 1 s, "
+    start = (f"cpva-mbs: INFO cpva_mbs.run.simulate: {run.meta['title']} ({PM}): simulating to 1 s, "
              f"step {run.meta['step']:g} s, solver {run.meta['solver']}")
     assert start in info  # the run with absorbers (the baseline logs its own line)
     ends = [line for line in info if ": complete at 1 s after " in line]
@@ -86,4 +86,4 @@ def test_vv_adds_debug_lines(tmp_path, capsys):
 def test_without_v_nothing_of_the_logger_shows(tmp_path, capsys):
     assert main(_simulate_args(tmp_path)) == ExitCode.OK
     err = capsys.readouterr().err
-    assert "cpva_mbs.simulate" not in err and "INFO" not in err and "DEBUG" not in err
+    assert "cpva_mbs.run.simulate" not in err and "INFO" not in err and "DEBUG" not in err

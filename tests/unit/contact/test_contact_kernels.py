@@ -28,7 +28,7 @@ from cpva_mbs.contact import (
     normal_force,
     static_penetration,
 )
-from cpva_mbs.xmath import NUMPY as xm
+from cpva_mbs.core.xmath import NUMPY as xm
 
 
 def _S(x: float) -> float:
@@ -468,7 +468,7 @@ def test_paper_stiffness_is_that_of_the_sized_order1_roller():
 
 @pytest.mark.exudyn  # simulates with Exudyn
 def test_kernels_record_as_exudyn_symbolic_expressions():
-    from cpva_mbs.exudyn_adapter import symbolic  # exudyn is a hard dependency: no skip
+    from cpva_mbs.run.exudyn import symbolic  # exudyn is a hard dependency: no skip
     esym = symbolic.esym
     xs = symbolic.SYMBOLIC
     pn, pf = ContactParameters.paper(), P_FRICTION

@@ -18,7 +18,7 @@ from cpva_mbs.contact.curved_slot import (
     fit_polar_edge,
 )
 from cpva_mbs.design.slots.denman import DenmanPath
-from cpva_mbs.xmath import NUMPY as xm
+from cpva_mbs.core.xmath import NUMPY as xm
 
 A_ELL, B_ELL = 0.05, 0.03          # m, ellipse semi-axes (curvature 12 to 25 1/m on the arc used)
 U_LO, U_HI = 0.5 * math.pi - 0.8, 0.5 * math.pi + 0.8

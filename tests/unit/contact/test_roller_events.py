@@ -26,8 +26,8 @@ import pytest
 from cpva_mbs import load_model
 from cpva_mbs.contact import roller_events as ev
 from cpva_mbs.contact.normal import ContactParameters, normal_force
-from cpva_mbs.xmath import NUMPY, PYMATH
-from tests.event_pendulum import (H_CS, _along, _perp, _rot, centre_jacobian, kinetic_energy, mass,
+from cpva_mbs.core.xmath import NUMPY, PYMATH
+from tests.helpers.event_pendulum import (H_CS, _along, _perp, _rot, centre_jacobian, kinetic_energy, mass,
                                   positions, rolling_accelerations, velocities)
 
 MODEL = Path(__file__).resolve().parents[3] / "models" / "cirelli_morphologies" / "cs_conv_order1.toml"
@@ -148,7 +148,7 @@ def contact_forces(geo, q, qd, modes):
 
 
 def reference_accelerations(geo, q, qd, modes):
-    """The rolling rows' KKT solve (:func:`tests.event_pendulum.rolling_accelerations`) with this
+    """The rolling rows' KKT solve (:func:`tests.helpers.event_pendulum.rolling_accelerations`) with this
     slot geometry's contact forces and slip."""
     return rolling_accelerations(geo, q, qd, modes, contact_forces, slip, slip_rows, ROLL)
 

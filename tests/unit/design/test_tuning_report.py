@@ -4,10 +4,10 @@ from __future__ import annotations
 
 import pytest
 
-from cpva_mbs.studies.paper_tables import tuning_pairs
-from cpva_mbs.studies.report import write_report
-from cpva_mbs.studies.runner import StudyRun
-from cpva_mbs.studies.spec import Study
+from cpva_mbs.workflows.studies.paper_tables import tuning_pairs
+from cpva_mbs.workflows.studies.report import write_report
+from cpva_mbs.workflows.studies.runner import StudyRun
+from cpva_mbs.workflows.studies.spec import Study
 
 
 def _summary(name, percent, design, status="complete"):
@@ -74,7 +74,7 @@ def test_no_table_without_pairs(tmp_path):
 def test_design_summary_of_the_shipped_cs_models():
     """The summary's orders come from the model alone; the tuned files hit their targets."""
     import cpva_mbs as cm
-    from cpva_mbs.studies.analyses import design_summary
+    from cpva_mbs.workflows.studies.analyses import design_summary
     from tests.conftest import MODELS
 
     folder = MODELS / "cirelli_morphologies"

@@ -17,10 +17,10 @@ import numpy as np
 import pytest
 
 import cpva_mbs as cm
-from cpva_mbs.errors import ModelError
-from cpva_mbs.model.paths import replace_path
-from cpva_mbs.xmath import NUMPY
-from tests.model_edits import assert_edit_refused
+from cpva_mbs.core.errors import ModelError
+from cpva_mbs.modelfile.paths import replace_path
+from cpva_mbs.core.xmath import NUMPY
+from tests.helpers.model_edits import assert_edit_refused
 
 ROOT = Path(__file__).resolve().parents[3]
 MODELS = ROOT / "models"

@@ -11,9 +11,9 @@ import pytest
 
 import cpva_mbs as cm
 from cpva_mbs.design.trapezoidal import TrapezoidGeometry
-from cpva_mbs.errors import ModelError
-from cpva_mbs.model.paths import split_path
-from cpva_mbs.model.toml import dumps
+from cpva_mbs.core.errors import ModelError
+from cpva_mbs.modelfile.paths import split_path
+from cpva_mbs.modelfile.registry import dumps
 
 MODELS = Path(__file__).resolve().parents[3] / "models"
 PM, T, CS = "cirelli_morphologies/pm_order1.toml", "cirelli_morphologies/t_conv_order1.toml", \

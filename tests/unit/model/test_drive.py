@@ -15,12 +15,13 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from cpva_mbs.run.assembly import build_tree
 import cpva_mbs as cm
-from cpva_mbs.errors import ModelError
+from cpva_mbs.core.errors import ModelError
 from cpva_mbs.model.drive import Drive, ramp_factor
 from cpva_mbs.model.spec import first_difference
-from cpva_mbs.xmath import NUMPY
-from tests.model_edits import assert_edit_refused
+from cpva_mbs.core.xmath import NUMPY
+from tests.helpers.model_edits import assert_edit_refused
 
 MODELS = Path(__file__).resolve().parents[3] / "models"
 PM = MODELS / "cirelli_morphologies" / "pm_order1.toml"
@@ -96,7 +97,7 @@ def test_drive_forces_on_a_dmf_follow_from_virtual_work():
     (theta_2 = q0 + q1): the virtual work T_d dq0 - c theta_2' (dq0 + dq1) gives
     Q0 = T_d - c theta_2', Q1 = -c theta_2' (times the ramp, and T_d = load x mean_torque)."""
     drive = Drive(mean_torque=20.0, drag=0.2)
-    with_drive, without = _dmf_model(drive, load=0.7).build_tree(), _dmf_model(None).build_tree()
+    with_drive, without = build_tree(_dmf_model(drive, load=0.7)), build_tree(_dmf_model(None))
     q, q_t = [0.3, 0.02], [95.0, -1.5]
     for t in (0.0, 0.5, 1.0, 2.5):
         z = min(t / 2.0, 1.0)
@@ -110,7 +111,7 @@ def test_drive_forces_on_a_dmf_follow_from_virtual_work():
 
 def test_drive_forces_on_a_rigid_rotor_with_absorbers_act_on_the_rotor_only():
     model = cm.load_model(PM)
-    tree, plain = replace(model, drive=Drive(20.0, 0.2)).build_tree(), model.build_tree()
+    tree, plain = build_tree(replace(model, drive=Drive(20.0, 0.2))), build_tree(model)
     q, q_t = [0.1] * tree.size, [91.0] + [0.5] * (tree.size - 1)
     t = 7.0  # after the 5 s ramp
     got = np.array(tree.generalised_forces(NUMPY, t, q, q_t)) - np.array(plain.generalised_forces(NUMPY, t, q, q_t))
@@ -125,7 +126,7 @@ def test_a_driveline_refuses_a_drive_and_a_run_up_takes_one(tmp_path):
         replace(driveline, drive=Drive(20.0, 0.2)).validate()
     assert info.value.field == "drive" and "own engine" in info.value.reason, info.value
     with pytest.raises(ModelError) as info:
-        replace(driveline, drive=Drive(20.0, 0.2)).build_tree()
+        build_tree(replace(driveline, drive=Drive(20.0, 0.2)))
     assert info.value.field == "drive", info.value
     with pytest.raises(ModelError) as info:
         cm.load_model(_with_drive(DRIVELINE, tmp_path))

@@ -4,7 +4,7 @@
 References: :func:`numpy.interp` (the definition: linear between the points, held at the end
 values beyond them); the generalised forces of a torque on a rigid rotor or a DMF primary
 (the primary's coordinate is its absolute angle, the secondary's the twist, on which a torque
-on the primary does no work); the model file reader's words (tests/model_edits.py)."""
+on the primary does no work); the model file reader's words (tests/helpers/model_edits.py)."""
 from __future__ import annotations
 
 import math
@@ -15,12 +15,13 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from cpva_mbs.run.assembly import build_tree
 import cpva_mbs as cm
-from cpva_mbs.errors import ModelError
+from cpva_mbs.core.errors import ModelError
 from cpva_mbs.model.spec import first_difference
 from cpva_mbs.model.transient import TransientTorque
-from cpva_mbs.xmath import NUMPY, PYMATH
-from tests.model_edits import assert_edit_refused
+from cpva_mbs.core.xmath import NUMPY, PYMATH
+from tests.helpers.model_edits import assert_edit_refused
 
 MODELS = Path(__file__).resolve().parents[3] / "models"
 PM = MODELS / "cirelli_morphologies" / "pm_order1.toml"
@@ -127,7 +128,7 @@ def test_the_torque_adds_on_the_rigid_rotor_unramped_and_unscaled():
     multiplies it. To 1e-13 N m (the sum of the order torque and T_tr rounds once more)."""
     transient = TransientTorque(TIMES, TORQUES)
     for orders in ((1.0,), ()):
-        with_it, without = _rigid(transient, orders).build_tree(), _rigid(None, orders).build_tree()
+        with_it, without = build_tree(_rigid(transient, orders)), build_tree(_rigid(None, orders))
         for t in (0.0, 0.3, 0.505, 0.6, 0.805, 1.5, 3.0):
             got = (np.array(with_it.generalised_forces(NUMPY, t, [0.2], [91.0]))
                    - np.array(without.generalised_forces(NUMPY, t, [0.2], [91.0])))
@@ -140,8 +141,8 @@ def test_the_torque_acts_on_a_dmf_primary_only():
     work T dtheta_1, so Q = (T_tr, 0); the absorbers ride on the secondary and feel none."""
     model = cm.load_model(DMF)
     transient = TransientTorque(TIMES, TORQUES)
-    with_it = replace(model, excitation=replace(model.excitation, transient=transient)).build_tree()
-    without = model.build_tree()
+    with_it = build_tree(replace(model, excitation=replace(model.excitation, transient=transient)))
+    without = build_tree(model)
     q, q_t = [0.1] * with_it.size, [95.0] + [0.3] * (with_it.size - 1)
     for t in (0.2, 0.505, 0.7, 2.0):
         got = (np.array(with_it.generalised_forces(NUMPY, t, q, q_t))
@@ -154,7 +155,7 @@ def test_the_torque_acts_on_a_dmf_primary_only():
 def test_a_driveline_refuses_a_transient(tmp_path):
     driveline = cm.load_model(DRIVELINE)
     bad = replace(driveline, excitation=replace(driveline.excitation, transient=TransientTorque(TIMES, TORQUES)))
-    for attempt in (bad.validate, bad.build_tree):
+    for attempt in (bad.validate, lambda: build_tree(bad)):
         with pytest.raises(ModelError) as info:
             attempt()
         assert info.value.field == "excitation.transient" and "own engine" in info.value.reason, info.value

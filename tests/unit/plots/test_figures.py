@@ -14,7 +14,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
 from cpva_mbs.analysis import attenuation, spectrum_of  # noqa: E402
-from cpva_mbs.results import Result  # noqa: E402
+from cpva_mbs.run.results import Result  # noqa: E402
 
 SPEED = 875.0 * math.pi / 30  # rad/s
 PERIOD = 2 * math.pi / SPEED  # s, order 1
@@ -254,7 +254,7 @@ def test_startup_figures_are_titled_and_label_the_phases():
 
 
 def test_study_comparison_figure_plots_the_case_curves(tmp_path):
-    from cpva_mbs.studies.paper_tables import plot_comparison
+    from cpva_mbs.workflows.studies.paper_tables import plot_comparison
 
     t, with_, without = _pair(duration=10.0)
     att = attenuation(_result(with_, t), _result(without, t))

@@ -23,7 +23,7 @@ import cpva_mbs as cm  # noqa: E402
 from cpva_mbs.contact.states import IMPACT, LIFTED, ROLLING, SLIDING  # noqa: E402
 from cpva_mbs.plots.mechanism import (STATE_COLOURS, mechanism_artists, model_shapes, plot_mechanism,  # noqa: E402
                                       pose_from_result, setup_mechanism_axes)
-from cpva_mbs.results import Result  # noqa: E402
+from cpva_mbs.run.results import Result  # noqa: E402
 from tests.conftest import MODELS, ROOT  # noqa: E402
 
 CS = MODELS / "cirelli_morphologies" / "cs_conv_order1.toml"

@@ -9,7 +9,7 @@ import pytest
 
 from cpva_mbs.powertrain import CrankGeometry, Engine, IdleGovernor, Starter, reciprocating_torque_eq4
 from cpva_mbs.powertrain.engine_torque import cycle_angle, wiebe_fraction
-from cpva_mbs.xmath import NUMPY, PYMATH
+from cpva_mbs.core.xmath import NUMPY, PYMATH
 
 CYCLE = np.linspace(-2.0 * math.pi, 2.0 * math.pi, 20001)[1:]
 

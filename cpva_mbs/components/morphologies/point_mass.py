@@ -1,0 +1,156 @@
+"""Point-mass pendulum (PM-CPVA): a mass on a massless rod hinged to the rotor.
+
+Pivot at radius r' (``pivot_radius``), mass m at distance rho (``length``) from the pivot,
+swing angle phi relative to the rotor. Equation of motion (docs/theory.md §2):
+``rho (theta'' + phi'') + r' theta'' cos(phi) + r' theta'^2 sin(phi) = -c phi' / (m rho)``.
+Linear tuning order ``n = sqrt(r'/rho)``.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any, ClassVar, Mapping
+
+import numpy as np
+
+from cpva_mbs.design.tuning import point_mass_length_for_order
+from cpva_mbs.mechanics import Channel, Link, TreeSystem
+from cpva_mbs.model import checks
+from cpva_mbs.model.checks import assign
+from cpva_mbs.model.linear import LinearPendulum
+from cpva_mbs.model.reader import Section
+from cpva_mbs.components.morphologies.base import BOB_RADIUS, PIVOT_RADIUS, AbsorberGroup, DesignSummary
+from cpva_mbs.mechanics.shapes import Shape, circle, place, polyline
+
+
+@dataclass(frozen=True)
+class PointMassGroup(AbsorberGroup):
+    """``count`` identical point-mass pendula.
+
+    Parameters
+    ----------
+    count : int
+        Pendula in the group, spaced evenly around the rotor.
+    mass : float
+        Mass of EACH pendulum, kg.
+    pivot_radius : float
+        r', distance from the rotor axis to the pivot, m.
+    length : float
+        rho, distance from the pivot to the mass, m.
+    bearing_damping : float
+        Viscous damping on the swing, N m s/rad.
+    angle_offset : float
+        Angular position of the first pendulum in the rotor frame, rad.
+    initial_swing : float
+        Swing angle of every pendulum at t = 0, rad (free-vibration studies).
+    """
+
+    morphology: ClassVar[str] = "point_mass"
+    short_name: ClassVar[str | None] = "PM"
+    linear_coordinate: ClassVar[str] = "rod angle"
+
+    count: int
+    mass: float
+    pivot_radius: float
+    length: float
+    bearing_damping: float = 0.0
+    angle_offset: float = 0.0
+    initial_swing: float = 0.0
+
+    def __post_init__(self) -> None:
+        # the reader's checks, in its order and words (fields as the model file names them)
+        assign(self, "count", checks.integer(self.count, "count", minimum=1))
+        assign(self, "mass", checks.number(self.mass, "mass", positive=True, unit="kg"))
+        assign(self, "pivot_radius", checks.number(self.pivot_radius, "pivot_radius", positive=True, unit="m"))
+        assign(self, "length", checks.number(self.length, "length", positive=True, unit="m"))
+        assign(self, "bearing_damping", checks.number(self.bearing_damping, "bearing_damping", nonnegative=True,
+                                                      unit="N m s/rad"))
+        assign(self, "angle_offset", checks.number(self.angle_offset, "angle_offset_deg", unit="deg"))
+        assign(self, "initial_swing", checks.number(self.initial_swing, "initial_swing", minimum=-math.pi / 2,
+                                                    maximum=math.pi / 2, unit="rad"))
+
+    @classmethod
+    def from_section(cls, sec: Section) -> "PointMassGroup":
+        count = sec.integer("count", minimum=1)
+        mass = sec.number("mass", positive=True, unit="kg")
+        pivot_radius = sec.number("pivot_radius", positive=True, unit="m")
+        has_length, has_order = sec.has("length"), sec.has("tuning_order")
+        if has_length == has_order:
+            raise sec.error("length", "give exactly one of 'length' (m) or 'tuning_order' (rho = r'/n^2)")
+        if has_length:
+            length = sec.number("length", positive=True, unit="m")
+        else:
+            order = sec.number("tuning_order", positive=True)
+            length = point_mass_length_for_order(pivot_radius, order)
+        damping = sec.number("bearing_damping", 0.0, nonnegative=True, unit="N m s/rad")
+        offset_deg = sec.number("angle_offset_deg", 0.0, unit="deg")
+        swing0 = sec.number("initial_swing", 0.0, minimum=-math.pi / 2, maximum=math.pi / 2, unit="rad")
+        sec.done(extra_allowed=("morphology",))
+        return sec.construct(cls, count, mass, pivot_radius, length, damping, math.radians(offset_deg), swing0)
+
+    @classmethod
+    def legend_order(cls, table: Mapping[str, Any]) -> float:
+        """``sqrt(pivot_radius / length)`` of the stored table."""
+        return math.sqrt(float(table["pivot_radius"]) / float(table["length"]))
+
+    def to_dict(self) -> dict:
+        """The group's ``[[absorbers]]`` table (``length``, not a ``tuning_order``)."""
+        return {"morphology": self.morphology, "count": self.count, "mass": self.mass,
+                "pivot_radius": self.pivot_radius, "length": self.length, "bearing_damping": self.bearing_damping,
+                "angle_offset_deg": checks.to_degrees(self.angle_offset), "initial_swing": self.initial_swing}
+
+    @property
+    def linear_order(self) -> float:
+        """sqrt(r'/rho)."""
+        return math.sqrt(self.pivot_radius / self.length)
+
+    def build(self, tree: TreeSystem, mount: int, label: str) -> None:
+        for k, angle in enumerate(self.pendulum_angles()):
+            # Radial unit vector of this pendulum in the rotor frame; y is the symmetry line
+            # of the first pendulum (docs/theory.md §1).
+            ex, ey = -math.sin(angle), math.cos(angle)
+            index = tree.add_link(
+                Link(
+                    name=f"{label}.{k}",
+                    parent=mount,
+                    joint="revolute_z",
+                    joint_position=(self.pivot_radius * ex, self.pivot_radius * ey),
+                    mass=self.mass,
+                    com=(self.length * ex, self.length * ey),
+                    inertia=0.0,
+                    damping=self.bearing_damping,
+                    q0=self.initial_swing,
+                )
+            )
+            tree.add_channel(f"{label}.{k}", Channel(((index, 1.0),)), role="swing")
+
+    def mechanism_shapes(self, swing: float, pendulum: int, label: str) -> list[Shape]:
+        """Pendulum ``pendulum`` at swing angle ``swing`` (rad, the rod's angle relative to the
+        rotor): its pivot at ``pivot_radius`` on its radial line, the rod and the bob at
+        ``length`` from the pivot (the point of :meth:`build`'s link), in the rotor frame (m).
+        The bob's drawn radius is :data:`~cpva_mbs.components.morphologies.base.BOB_RADIUS` of the length."""
+        phi = self.check_pose(swing, pendulum)
+        pivot = np.array([0.0, self.pivot_radius])
+        bob = pivot + self.length * np.array([-math.sin(phi), math.cos(phi)])
+        shapes = [polyline([pivot, bob], "link", f"{label}.{pendulum}"),
+                  circle(bob, BOB_RADIUS * self.length, "body", f"{label}.{pendulum}"),
+                  circle(pivot, PIVOT_RADIUS * self.length, "pivot")]
+        return place(shapes, self.pendulum_angles()[int(pendulum)])
+
+    def linear_model(self):
+        return LinearPendulum(self.mass, self.pivot_radius, self.length, 0.0, self.bearing_damping, self.count)
+
+    def locked_inertia(self) -> float:
+        return self.count * self.mass * (self.pivot_radius + self.length) ** 2
+
+    def design(self) -> DesignSummary:
+        n = self.linear_order
+        return DesignSummary(
+            morphology=self.morphology,
+            count=self.count,
+            linear_order=n,
+            linear_order_point_mass=n,
+            equivalent_pivot_radius=self.pivot_radius,
+            equivalent_length=self.length,
+            equivalent_mass=self.mass,
+        )

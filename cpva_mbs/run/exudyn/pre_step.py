@@ -1,0 +1,185 @@
+"""What happens at the start of every integration step (Exudyn's pre-step user function):
+the contact-event pendula's modes and rates, the monitor that may stop the run, the
+plain-Python checks, the discrete states' updates, and the progress report.
+
+It runs every step (~70,000 per simulated second on the contact-event model): its state is
+in slots, and a part the run does not use costs one test per step.
+"""
+from __future__ import annotations
+
+import math
+import operator
+from typing import Callable
+
+from cpva_mbs.run.exudyn.events_stepper import EventStepper
+from cpva_mbs.mechanics import TreeSystem
+from cpva_mbs.core.xmath import PYMATH
+
+__all__ = ["PreStep"]
+
+
+class PreStep:
+    """The pre-step function of a run of ``tree`` on ``system_data`` (``mbs.systemData`` of
+    :func:`~cpva_mbs.run.exudyn.assembly.build_system`, whose ``handles`` it reads).
+
+    Called as ``hook(mbs, t)`` (``t``, s) at the start of every step; returns False to stop
+    the run (a failed check, evaluated every 10th step, or the monitor). After the run,
+    ``history`` holds the discrete states' ``(t, [values])`` rows (each in force from ``t``
+    on), ``stopped`` the message of a failed check, and ``monitor_stop`` ``{"time",
+    "reason"}`` when the monitor stopped the run.
+
+    Parameters
+    ----------
+    step : float
+        The fixed step, s.
+    start_time : float
+        The run's start, s (the monitor's grid starts there).
+    progress : callable, optional
+        ``progress(t)`` about every ``progress_interval`` simulated seconds (s).
+    monitor : callable, optional
+        ``monitor(t, q, q_t)`` (plain sequences of the tree's coordinates) at the start of a
+        step once per ``monitor_period`` (s; default every step); a returned reason (a string)
+        stops the run.
+    """
+
+    __slots__ = ("states", "symbols", "values", "history", "checks", "count", "stopped", "progress",
+                 "progress_interval", "progress_next", "monitor", "period", "start_time", "monitor_due",
+                 "monitor_stop", "get_q", "get_v", "get_a", "set_v", "ode2_index", "identity", "pick",
+                 "stepper")
+
+    def __init__(
+        self,
+        tree: TreeSystem,
+        system_data,
+        handles: dict,
+        *,
+        step: float,
+        start_time: float = 0.0,
+        progress: Callable[[float], None] | None = None,
+        progress_interval: float = 0.5,
+        monitor: Callable[[float, list, list], str | None] | None = None,
+        monitor_period: float | None = None,
+    ):
+        self.states = tree.states
+        self.symbols = handles["state_symbols"]
+        self.values = {s.name: float(s.initial) for s in self.states}
+        self.history: list = []
+        self.checks = tree.checks
+        self.count = 0
+        self.stopped: str | None = None
+        self.progress, self.progress_interval = progress, progress_interval
+        self.progress_next = 0.0 if progress is not None else math.inf
+        self.monitor, self.start_time, self.monitor_stop = monitor, start_time, None
+        self.period = step * max(1, int(round((monitor_period or step) / step)))
+        # by the time, not by counting calls (the pre-step's t is not always a step's start,
+        # and generalized-alpha shortens steps where Newton fails)
+        self.monitor_due = start_time + self.period - 1e-6 * self.period if monitor is not None else math.inf
+        self.ode2_index = handles["ode2_index"]
+        self.get_q, self.get_v = system_data.GetODE2Coordinates, system_data.GetODE2Coordinates_t
+        self.get_a, self.set_v = system_data.GetODE2Coordinates_tt, system_data.SetODE2Coordinates_t
+        self.identity = self.ode2_index == list(range(len(self.ode2_index)))
+        # original order from the split trees' vector
+        self.pick = None if self.identity else operator.itemgetter(*self.ode2_index)
+        self.stepper = EventStepper(tree, step, handles["user_function"].forget) if tree.event_bodies else None
+
+    @property
+    def active(self) -> bool:
+        """Whether the run needs a pre-step function at all."""
+        return bool(self.states or self.checks or self.progress is not None or self.monitor is not None
+                    or self.stepper is not None)
+
+    def __call__(self, mbs_, t: float) -> bool:
+        """The start of the step at ``t`` (s); False stops the run."""
+        stepper = self.stepper
+        if stepper is not None:
+            if self.identity:
+                changes = stepper(t, self.get_q(), self.get_v(), self.get_a())
+            else:
+                index = self.ode2_index
+                changes = stepper(t, self.get_q()[index], self.get_v()[index], self.get_a()[index])
+            if changes:
+                self._set_rates(changes)
+        if t >= self.monitor_due and self._monitor_stops(t):
+            return False
+        if self.checks:
+            self.count += 1
+            if self.count % 10 == 0 and self._check_fails(t):  # every 10th step
+                return False
+        if self.states:
+            self._update_states(t)
+        if t >= self.progress_next:
+            self.progress_next = t + self.progress_interval
+            self.progress(t)
+        return True
+
+    def _coordinates(self) -> tuple:
+        """The tree's coordinates and rates now (plain sequences in the original order)."""
+        q, v = self.get_q().tolist(), self.get_v().tolist()
+        if self.pick is None:
+            return q, v
+        return self.pick(q), self.pick(v)
+
+    def _set_rates(self, changes: dict) -> None:
+        """Set the rates ``{coordinate: value}`` in the system's state."""
+        v_all = self.get_v()
+        ode2_index = self.ode2_index
+        for i, value in changes.items():
+            v_all[ode2_index[i]] = value
+        self.set_v(v_all)
+
+    def _plain_states(self) -> None:
+        """The discrete states' values for the plain-Python kernels (not their symbols)."""
+        values = self.values
+        for s in self.states:
+            s.current = values[s.name]
+
+    def _symbolic_states(self) -> None:
+        """The discrete states' symbols back, for the recorded expressions."""
+        symbols = self.symbols
+        if symbols:
+            for s in self.states:
+                s.current = symbols[s.name]
+
+    def _monitor_stops(self, t: float) -> bool:
+        """Run the monitor (it is due at ``t``, s); True when it stops the run."""
+        start, period = self.start_time, self.period
+        # the next whole multiple of the period after the start (a grid the caller chose)
+        monitor_next = start + (math.floor((t - start) / period + 1e-6) + 1) * period
+        self.monitor_due = monitor_next - 1e-6 * period
+        q_now, v_now = self._coordinates()
+        self._plain_states()
+        reason = self.monitor(t, q_now, v_now)
+        self._symbolic_states()
+        if reason:
+            self.monitor_stop = {"time": float(t), "reason": reason}
+            return True
+        return False
+
+    def _check_fails(self, t: float) -> bool:
+        """Evaluate the checks at ``t`` (s, plain-Python kernels); True (the message in
+        ``stopped``: the stored samples may end before ``t``) when one fails."""
+        q_now, v_now = self._coordinates()
+        self._plain_states()
+        for template, kernel in self.checks:
+            value = kernel(PYMATH, t, q_now, v_now)
+            if value > 0:
+                self.stopped = template.format(time=t, value=value)
+                return True
+        self._symbolic_states()
+        return False
+
+    def _update_states(self, t: float) -> None:
+        """Advance every discrete state at ``t`` (s) and record the row."""
+        q, q_t = self.get_q().tolist(), self.get_v().tolist()
+        if self.pick is not None:
+            q, q_t = self.pick(q), self.pick(q_t)
+        values, symbols, row = self.values, self.symbols, []
+        for s in self.states:
+            value = s.update(q, q_t, values[s.name])
+            values[s.name] = value
+            if symbols:
+                symbols[s.name].SetValue(value)
+            else:
+                s.current = value
+            row.append(value)
+        self.history.append((t, row))

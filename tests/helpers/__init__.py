@@ -1,0 +1,1 @@
+"""Shared test helpers (no tests): reference kinematics, model-file edits, worker processes, chirps."""
