@@ -184,7 +184,7 @@ def path_order_curves(group, points: int = _CURVE_POINTS) -> PathOrderCurves:
     orders, shapes = {own: curve(group)}, {own: "this"}
     for shape in ("circle", "tautochrone"):
         try:
-            other = dataclasses.replace(group, shape=shape, lam=None)
+            other = dataclasses.replace(group, shape=shape, lambda_=None)
         except ModelError:
             continue
         if abs(other.lambda_value - lam) <= 1e-12:

@@ -155,8 +155,8 @@ class RollerPathGroup(RollingThenPenalty, AbsorberGroup):
         Arc length from the vertex to either slot end (m): the rollers' travel.
     shape : str or None
         One of :data:`~cpva_mbs.design.slots.denman.DENMAN_SHAPES`; exactly one of ``shape``
-        and ``lam`` (the file's ``lambda``).
-    lam : float or None
+        and ``lambda_`` (the file's ``lambda``; Python's keyword takes the underscore).
+    lambda_ : float or None
         Shape parameter ``lambda >= 0`` (dimensionless).
     vertex_radius : float or None
         Distance of the path's vertex (the rollers' mid-point in the central pose) from the
@@ -199,7 +199,7 @@ class RollerPathGroup(RollingThenPenalty, AbsorberGroup):
     roller_inertia: float
     max_travel: float
     shape: str | None = None
-    lam: float | None = None
+    lambda_: float | None = None
     vertex_radius: float | None = None
     tuning_order: float | None = None
     mass_offset: float = 0.0
@@ -242,13 +242,13 @@ class RollerPathGroup(RollingThenPenalty, AbsorberGroup):
         assign(self, "roller_inertia", checks.number(self.roller_inertia, "roller_inertia", nonnegative=True,
                                                      unit="kg m^2"))
         assign(self, "max_travel", checks.number(self.max_travel, "max_travel", positive=True, unit="m"))
-        if (self.shape is None) == (self.lam is None):
+        if (self.shape is None) == (self.lambda_ is None):
             raise ModelError("give exactly one of 'shape' (one of " + ", ".join(DENMAN_SHAPES)
                              + ") or 'lambda' (>= 0)", field="shape")
         if self.shape is not None:
             checks.string(self.shape, "shape", choices=DENMAN_SHAPES)
         else:
-            assign(self, "lam", checks.number(self.lam, "lambda", nonnegative=True))
+            assign(self, "lambda_", checks.number(self.lambda_, "lambda", nonnegative=True))
         if (self.vertex_radius is None) == (self.tuning_order is None):
             raise ModelError("give exactly one of 'vertex_radius' (m) or 'tuning_order'", field="vertex_radius")
         assign(self, "vertex_radius", checks.optional_number(self.vertex_radius, "vertex_radius", positive=True,
@@ -377,7 +377,7 @@ class RollerPathGroup(RollingThenPenalty, AbsorberGroup):
         damping = sec.number("damping", 0.0, nonnegative=True, unit="N s/m")
         sec.done(extra_allowed=("morphology",))
         return sec.construct(cls, count, mass, inertia, rho0, spacing, radius, r_mass, r_inertia, travel,
-                             shape=shape, lam=lam, vertex_radius=vertex, tuning_order=order, mass_offset=offset,
+                             shape=shape, lambda_=lam, vertex_radius=vertex, tuning_order=order, mass_offset=offset,
                              simulate_each=each, angle_offset=math.radians(offset_deg), initial_swing=swing0,
                              contact_model=contact_model, damping=damping, slot_clearance=clearance,
                              contact=contact, friction=friction, max_penetration=max_pen, event_model=event_model)
@@ -385,7 +385,7 @@ class RollerPathGroup(RollingThenPenalty, AbsorberGroup):
     def to_dict(self) -> dict:
         """The group's ``[[absorbers]]`` table (``tuning_order`` or ``vertex_radius`` as given)."""
         out = {"morphology": self.morphology, "count": self.count, "mass": self.mass, "inertia": self.inertia,
-               "rho0": self.rho0, "shape": self.shape, "lambda": self.lam, "vertex_radius": self.vertex_radius,
+               "rho0": self.rho0, "shape": self.shape, "lambda": self.lambda_, "vertex_radius": self.vertex_radius,
                "tuning_order": self.tuning_order, "half_spacing": self.half_spacing,
                "mass_offset": self.mass_offset, "roller_radius": self.roller_radius,
                "roller_mass": self.roller_mass, "roller_inertia": self.roller_inertia,
@@ -433,8 +433,8 @@ class RollerPathGroup(RollingThenPenalty, AbsorberGroup):
     def lambda_value(self) -> float:
         """``lambda`` (dimensionless): given, or of the named shape (tautochrone/epicycloid from
         the effective centre's order ``nu``, exactly tautochronic with the rollers)."""
-        if self.lam is not None:
-            return float(self.lam)
+        if self.lambda_ is not None:
+            return float(self.lambda_)
         nu2 = self.effective_order_squared
         return denman_lambda(self.shape, math.sqrt(nu2) if nu2 > 0.0 else None) if self.shape in (
             "tautochrone", "epicycloid") else denman_lambda(self.shape)

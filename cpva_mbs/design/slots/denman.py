@@ -102,7 +102,7 @@ class DenmanPath(CentrePath):
     ----------
     rho0 : float
         Radius of curvature at the vertex ``ρ0`` (m), > 0.
-    lam : float
+    lambda_ : float
         Shape parameter ``λ >= 0`` (dimensionless): 0 circle, 1 cycloid.
     s_max : float
         Half-range of the arc length (m): ``s_range = (−s_max, s_max)``; needs
@@ -121,24 +121,24 @@ class DenmanPath(CentrePath):
     ``curvature(s) = 1/√(ρ0² − λ² s²) > 0``.
     """
 
-    def __init__(self, rho0: float, lam: float, s_max: float, *, vertex_radius: float,
+    def __init__(self, rho0: float, lambda_: float, s_max: float, *, vertex_radius: float,
                  angle: float = 0.0) -> None:
         self.rho0 = _finite("rho0", rho0, "m")
-        self.lam = _finite("lam", lam, "dimensionless")
+        self.lambda_ = _finite("lambda_", lambda_, "dimensionless")
         sm = _finite("s_max", s_max, "m")
         self.vertex_radius = _finite("vertex_radius", vertex_radius, "m")
         self.angle = _finite("angle", angle, "rad")
         if not self.rho0 > 0.0:
             raise ValueError(f"rho0 must be > 0 m, got {rho0!r}")
-        if not self.lam >= 0.0:
-            raise ValueError(f"lam must be >= 0, got {lam!r}")
+        if not self.lambda_ >= 0.0:
+            raise ValueError(f"lambda must be >= 0, got {lambda_!r}")
         if not sm > 0.0:
             raise ValueError(f"s_max must be > 0 m, got {s_max!r}")
-        if not self.lam * sm < self.rho0:
+        if not self.lambda_ * sm < self.rho0:
             raise ValueError(
-                f"s_max = {sm!r} m reaches the family's cusp at s = rho0/lam = "
-                f"{self.rho0 / self.lam:.6g} m; need lam*s_max < rho0")
-        if self.lam == 0.0 and sm > math.pi * self.rho0 * (1.0 + 4.0 * _EPS):
+                f"s_max = {sm!r} m reaches the family's cusp at s = rho0/lambda = "
+                f"{self.rho0 / self.lambda_:.6g} m; need lambda*s_max < rho0")
+        if self.lambda_ == 0.0 and sm > math.pi * self.rho0 * (1.0 + 4.0 * _EPS):
             raise ValueError(f"s_max = {sm!r} m exceeds half the circle, pi*rho0")
         if not self.vertex_radius > 0.0:
             raise ValueError(f"vertex_radius must be > 0 m, got {vertex_radius!r}")
@@ -150,7 +150,7 @@ class DenmanPath(CentrePath):
         self._et = _rot90(self._er)  # vertex tangent, CCW about the axis
 
     def __repr__(self) -> str:
-        return (f"DenmanPath(rho0={self.rho0!r}, lam={self.lam!r}, s_max={self.s_max!r}, "
+        return (f"DenmanPath(rho0={self.rho0!r}, lambda_={self.lambda_!r}, s_max={self.s_max!r}, "
                 f"vertex_radius={self.vertex_radius!r}, angle={self.angle!r})")
 
     @property
@@ -167,20 +167,20 @@ class DenmanPath(CentrePath):
     def radius_of_curvature(self, s: ArrayLike) -> _FloatArray:
         """``√(ρ0² − λ² s²)`` (m)."""
         sa = np.asarray(s, dtype=float)
-        return np.sqrt(self.rho0 ** 2 - (self.lam * sa) ** 2)
+        return np.sqrt(self.rho0 ** 2 - (self.lambda_ * sa) ** 2)
 
     def tangent_angle(self, s: ArrayLike) -> _FloatArray:
         """``ψ(s) = arcsin(λ s/ρ0)/λ`` (``s/ρ0`` at ``λ = 0``), from the vertex tangent (rad)."""
         sa = np.asarray(s, dtype=float)
-        if self.lam == 0.0:
+        if self.lambda_ == 0.0:
             return sa / self.rho0
-        return np.arcsin(self.lam * sa / self.rho0) / self.lam
+        return np.arcsin(self.lambda_ * sa / self.rho0) / self.lambda_
 
     def local_point(self, s: ArrayLike) -> _FloatArray:
         """``(x, y)`` in the vertex frame (x along the vertex tangent, y to the centre of
         curvature) (m), shape ``s.shape + (2,)``; closed form of the module notes."""
         psi = self.tangent_angle(s)
-        lam, r0 = self.lam, self.rho0
+        lam, r0 = self.lambda_, self.rho0
         x = 0.5 * r0 * (_sin_over(1.0 + lam, psi) + _sin_over(1.0 - lam, psi))
         y = 0.5 * r0 * (_versin_over(1.0 + lam, psi) + _versin_over(1.0 - lam, psi))
         return np.stack([x, y], axis=-1)
@@ -221,7 +221,7 @@ class DenmanPath(CentrePath):
         return float(s1 - s0)
 
 
-def denman_path(rho0: float, lam: float | str, s_max: float, *, order: float | None = None,
+def denman_path(rho0: float, lambda_: float | str, s_max: float, *, order: float | None = None,
                 vertex_radius: float | None = None, angle: float = 0.0) -> DenmanPath:
     """Member of Denman's family ``ρ² = ρ0² − λ² s²`` placed in the rotor frame.
 
@@ -229,7 +229,7 @@ def denman_path(rho0: float, lam: float | str, s_max: float, *, order: float | N
     ----------
     rho0 : float
         Vertex radius of curvature ``ρ0`` (m).
-    lam : float or str
+    lambda_ : float or str
         ``λ`` (>= 0), or a name from :data:`DENMAN_SHAPES` (:func:`denman_lambda`).
     s_max : float
         Arc-length half-range (m).
@@ -264,7 +264,7 @@ def denman_path(rho0: float, lam: float | str, s_max: float, *, order: float | N
             raise ValueError(f"order = {order!r} disagrees with vertex_radius/rho0: "
                              f"sqrt(R0/rho0 - 1) = {n_from_r!r}")
         n = n_from_r if order is None else float(order)
-    lam_v = denman_lambda(lam, n) if isinstance(lam, str) else lam
+    lam_v = denman_lambda(lambda_, n) if isinstance(lambda_, str) else lambda_
     return DenmanPath(r0, lam_v, s_max, vertex_radius=big_r, angle=angle)
 
 

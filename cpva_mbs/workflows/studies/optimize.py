@@ -1,7 +1,7 @@
 """Design search: the absorber design with the best worst-case attenuation over an operating range.
 
 :func:`optimize_design` varies some model fields (e.g. ``absorbers.0.tuning_order``,
-``absorbers.0.roller_radius``, ``absorbers.0.lam``) inside bounds and runs each candidate at
+``absorbers.0.roller_radius``, ``absorbers.0.lambda``) inside bounds and runs each candidate at
 every point of a speed x load grid (the same fields an operating map sets:
 ``rotor.speed_rpm`` and ``excitation.load``). A design's objective is its worst %Att over the
 grid (the paper's eq. 9, higher is better), penalised where it is not usable:
@@ -635,7 +635,7 @@ def optimize_design(
         Further field changes applied to every run (e.g. ``{"excitation.ramp_time": 0.5}``).
     fixed : dict, optional
         Field changes applied with every design's values (e.g. ``{"absorbers.0.shape": None}``
-        when ``absorbers.0.lam`` is varied).
+        when ``absorbers.0.lambda`` is varied).
     swing_margin : float
         Largest usable fraction of the swing limit, in (0, 1].
     swing_penalty : float

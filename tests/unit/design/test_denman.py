@@ -55,7 +55,7 @@ def test_lambda_one_is_the_cycloid_closed_form() -> None:
     x, y = a * (t + np.sin(t)), a * (1.0 - np.cos(t))  # vertex frame, y to the centre
     s = 4.0 * a * np.sin(0.5 * t)  # arc length from the vertex
     path = denman_path(RHO0, "cycloid", 0.999 * RHO0, order=N)
-    assert path.lam == 1.0
+    assert path.lambda_ == 1.0
     expect = np.stack([-x, path.vertex_radius - y], axis=-1)  # angle 0: t = -x, radial = +y
     assert np.max(np.abs(path.point(s) - expect)) < 1e-14, "lambda = 1 is not the cycloid"
     # Cesaro form of the cycloid: rho^2 + s^2 = (4a)^2, rho = 4a cos(t/2)
@@ -91,7 +91,7 @@ def test_tautochrone_is_the_epicycloid_about_the_axis() -> None:
         "R^2 must fall exactly as n^2 s^2 on the tautochrone"
     assert denman_lambda("epicycloid", N) == denman_lambda("tautochrone", N)
     R0 = path.vertex_radius
-    a = path.lam * R0  # fixed circle about the axis
+    a = path.lambda_ * R0  # fixed circle about the axis
     b = 0.5 * (R0 - a)  # rolling circle: vertex at a + 2b = R0
     th = np.linspace(-0.6, 0.6, 31) * np.pi * b / a  # the cusps are at +-pi b/a
     k = (a + b) / b

@@ -246,7 +246,7 @@ def test_a_roller_paths_shape_and_lambda_replace_each_other():
     circle = cm.load_model(MODELS / "robust_design" / "rp_circle_order1.toml")
     tautochrone = cm.load_model(MODELS / "robust_design" / "rp_tautochrone_order1.toml").absorbers[0]
     by_value = replace_path(circle, "absorbers.0.lambda", tautochrone.lambda_value).absorbers[0]
-    assert by_value.shape is None and by_value.lam == tautochrone.lambda_value
+    assert by_value.shape is None and by_value.lambda_ == tautochrone.lambda_value
     assert by_value.inertia_functions()(0.01) == pytest.approx(tautochrone.inertia_functions()(0.01), rel=1e-12)
     by_name = replace_path(replace_path(circle, "absorbers.0.lambda", 0.3), "absorbers.0.shape", "tautochrone")
     assert by_name.absorbers[0] == tautochrone

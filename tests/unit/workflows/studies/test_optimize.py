@@ -117,7 +117,7 @@ def test_bad_inputs_refused(monkeypatch):
         optimize_design(model, {"absorbers.0.tuning_order": (0.95, 1.1)}, [875.0], method="BFGS")
     with pytest.raises(ModelError, match="swing_margin"):
         optimize_design(model, {"absorbers.0.tuning_order": (0.95, 1.1)}, [875.0], swing_margin=1.5)
-    with pytest.raises(ModelError, match="absorbers.0.lam"):  # None on a circle path: no start value
+    with pytest.raises(ModelError, match="absorbers.0.lam"):  # no such field: the file's name is lambda
         optimize_design(model, {"absorbers.0.lam": (0.0, 0.5)}, [875.0])
 
 
