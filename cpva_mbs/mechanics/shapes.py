@@ -20,7 +20,7 @@ KINDS = ("polyline", "polygon", "circle")
 """``polyline``: an open chain of points; ``polygon``: a closed outline (first point not
 repeated); ``circle``: one centre point and a radius."""
 
-ROLES = ("rotor", "body", "link", "roller", "slot", "path", "stop", "pivot", "dmf")
+ROLES = ("rotor", "body", "link", "roller", "slot", "path", "stop", "pivot", "flywheel")
 """What a shape is: the rotor outline (and its reference mark), a pendulum body, a link of a
 four-bar or a point-mass rod, a roller, a slot outline (edges and end caps), a roller-centre
 path, a stop (a slot's end cap, where the travel ends), a joint (fixed or on a body), a part of

@@ -44,7 +44,7 @@ ROLLER_FILL = "white"
 
 ROLE_STYLES: dict[str, dict[str, Any]] = {
     "rotor": {"edgecolor": "0.35", "facecolor": "none", "lw": 1.2, "zorder": 1},
-    "dmf": {"edgecolor": "tab:purple", "facecolor": "none", "lw": 1.0, "zorder": 1},
+    "flywheel": {"edgecolor": "tab:purple", "facecolor": "none", "lw": 1.0, "zorder": 1},
     "slot": {"edgecolor": "k", "facecolor": "0.92", "lw": 0.8, "zorder": 2},
     "path": {"edgecolor": "tab:blue", "ls": "--", "lw": 0.7, "zorder": 3},
     "stop": {"edgecolor": "tab:red", "lw": 1.6, "zorder": 3},
@@ -55,7 +55,7 @@ ROLE_STYLES: dict[str, dict[str, Any]] = {
 }
 """Matplotlib style of each shape role (edge colour, fill, line width and style, drawing order)."""
 
-ROLE_NAMES = {"rotor": "rotor", "dmf": "DMF primary, arc springs", "slot": "slot", "path": "roller-centre path",
+ROLE_NAMES = {"rotor": "rotor", "flywheel": "DMF primary, arc springs", "slot": "slot", "path": "roller-centre path",
               "stop": "slot end (stop)", "link": "link / rod", "body": "pendulum body", "roller": "roller",
               "pivot": "joint"}
 """Legend entry of each role."""

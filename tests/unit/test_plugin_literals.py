@@ -31,8 +31,6 @@ the registry."""
 
 KNOWN = {
     ("cpva_mbs/modelfile/loader.py", "rigid"): 1,  # DEFAULT_ROTOR_TYPE: [rotor] type when a table gives none
-    ("cpva_mbs/mechanics/shapes.py", "dmf"): 1,  # the drawing role of a DMF's primary and arc springs (ROLES)
-    ("cpva_mbs/plots/mechanism.py", "dmf"): 2,  # that role's style and legend name
 }
 """(file, constant) -> how often it is written: the constants that equal a kind's name but are
 no branch on a kind."""

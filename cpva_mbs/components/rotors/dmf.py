@@ -39,20 +39,20 @@ def dmf_shapes(outer_radius: float | None) -> list[Shape]:
     """A dual-mass flywheel drawn in the rotor frame (m): the secondary, the absorbers'
     carrier, as the rotor outline of ``outer_radius`` with its reference mark (tag
     ``"secondary"``); the primary as a ring around it (:data:`PRIMARY_RING` of
-    ``outer_radius``, role ``"dmf"``, tag ``"primary"``) holding two arc springs (zigzags along
+    ``outer_radius``, role ``"flywheel"``, tag ``"primary"``) holding two arc springs (zigzags along
     the ring, tag ``"arc spring"``). None: the axis alone."""
     shapes = rotor_outline(outer_radius, "secondary")
     if outer_radius is None:
         return shapes
     inner, outer = (f * float(outer_radius) for f in PRIMARY_RING)
-    shapes += [circle((0.0, 0.0), inner, "dmf", "primary"), circle((0.0, 0.0), outer, "dmf", "primary")]
+    shapes += [circle((0.0, 0.0), inner, "flywheel", "primary"), circle((0.0, 0.0), outer, "flywheel", "primary")]
     mid, amp = 0.5 * (inner + outer), 0.3 * (outer - inner)
     u = np.linspace(0.0, 1.0, 49)
     for centre in (0.0, math.pi):  # two springs, centred on the +-x axis
         angle = centre + (u - 0.5) * ARC_SPRING_SPAN
         radius = mid + amp * np.where(np.arange(len(u)) % 2 == 0, 1.0, -1.0)
         radius[0] = radius[-1] = mid
-        shapes.append(polyline(np.stack([radius * np.cos(angle), radius * np.sin(angle)], -1), "dmf", "arc spring"))
+        shapes.append(polyline(np.stack([radius * np.cos(angle), radius * np.sin(angle)], -1), "flywheel", "arc spring"))
     return shapes
 
 

@@ -221,7 +221,7 @@ def test_rotors_draw_their_outline_and_the_dmf_its_halves():
     for name in ("mall_dmf_cpva/seed_dmf_cpva.toml", "zeng_dmf_startup/startup_cpva.toml"):
         rotor = cm.load_model(MODELS / name).rotor
         shapes = rotor.mechanism_shapes(0.2)
-        rings = sorted(s.radius for s in shapes if s.role == "dmf" and s.kind == "circle")
+        rings = sorted(s.radius for s in shapes if s.role == "flywheel" and s.kind == "circle")
         assert len(rings) == 2 and 0.2 < rings[0] < rings[1]  # the primary ring around the secondary
         assert [s.radius for s in shapes if s.role == "rotor" and s.kind == "circle"] == [0.2]
         springs = [s for s in shapes if s.tag == "arc spring"]
