@@ -43,7 +43,7 @@ def run(args: argparse.Namespace) -> int:
     if not (math.isfinite(args.start) and args.start >= 0.0):
         raise ModelError(f"expected a time >= 0 s, got {args.start!r}", field="--from")
     model = cm.load_model(args.model)
-    if not any(hasattr(g, "contact_model") for g in model.absorbers):
+    if not any(g.contact_model is not None for g in model.absorbers):
         raise ModelError("the model has no roller group (roller_slot, roller_path): no contact to report",
                          source=str(args.model))
     if args.end_time is not None:

@@ -148,7 +148,7 @@ def _tree_counts(model) -> tuple[int, int]:
 
 def _each(group) -> bool:
     """Whether a group runs every pendulum on its own coordinates (else one representative)."""
-    return bool(getattr(group, "simulate_each", True))
+    return bool(group.simulate_each)
 
 
 def coordinate_count(model, *, every_pendulum: bool = False) -> tuple[int, int]:

@@ -70,7 +70,7 @@ def run_hybrid(model, *, end_time: float, step: float | None, progress=None):
     penalty model's coordinates; or, when rolling held throughout, the rolling model itself),
     a :class:`RawSolution` on that layout and ``{"handovers": [...], "segments": [...]}``."""
     managed = [g for g, group in enumerate(model.absorbers)
-               if getattr(group, "contact_model", None) in ("auto", "events")]
+               if group.contact_model in ("auto", "events")]
     auto = [g for g in managed if model.absorbers[g].contact_model == "auto"]
     detailed = {g: (model.absorbers[g].event_model if g in auto else "events") for g in managed}
     for g in managed:

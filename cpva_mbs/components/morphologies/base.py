@@ -103,6 +103,12 @@ class AbsorberGroup(ABC):
     and the tautochrone of the same tuning and cuts its two bifilar slots (a group with
     ``max_travel``, ``shape``, ``lambda_value``, ``path()``, ``half_spacing``, ``roller_radius``,
     ``slot_clearance``, ``order_vs_amplitude``; :mod:`cpva_mbs.cli.design`)."""
+    simulate_each: bool = True
+    """Every pendulum simulated on its own coordinate (True); a group whose synchronous pendula
+    may run as one representative has it as a field (default False there)."""
+    contact_model: str | None = None
+    """How the group's contacts are modelled (the roller groups' field: ``"rolling"``,
+    ``"penalty"``, ``"auto"``, ``"events"``); None for a group without contacts."""
 
     count: int
     angle_offset: float
@@ -131,9 +137,15 @@ class AbsorberGroup(ABC):
     def with_every_pendulum(self) -> "AbsorberGroup":
         """This group with each pendulum simulated on its own coordinate (a morphology that
         runs synchronous pendula as one representative returns a copy that does not)."""
-        if getattr(self, "simulate_each", True):
+        if self.simulate_each:
             return self
         return dataclasses.replace(self, simulate_each=True)  # type: ignore[type-var]
+
+    def solved_length(self) -> tuple[str, float] | None:
+        """``(file field, value in m)`` of the length that the group's ``tuning_order`` solved
+        for (a point mass's ``length``, a four-bar's ``link_length``), or None: a tolerance
+        study shifts that length itself (:func:`cpva_mbs.workflows.studies.monte_carlo.split_groups`)."""
+        return None
 
     def design_for(self, excitation_orders=()) -> DesignSummary:
         """:meth:`design` in the context of a model's excitation orders (a morphology may add

@@ -140,6 +140,10 @@ class PointMassGroup(AbsorberGroup):
     def linear_model(self):
         return LinearPendulum(self.mass, self.pivot_radius, self.length, 0.0, self.bearing_damping, self.count)
 
+    def solved_length(self) -> tuple[str, float]:
+        """The rod ``length`` (m) that ``tuning_order`` gives."""
+        return "length", float(self.length)
+
     def locked_inertia(self) -> float:
         return self.count * self.mass * (self.pivot_radius + self.length) ** 2
 

@@ -702,6 +702,10 @@ class RollerSlotGroup(RollingThenPenalty, AbsorberGroup):
     def t_group(self) -> TrapezoidalGroup:
         return TrapezoidalGroup(self.count, self.geometry, 0.0, 0.0, self.angle_offset, 0.0)
 
+    def solved_length(self) -> tuple[str, float]:
+        """The links' ``link_length`` (m) that ``tuning_order`` gives."""
+        return "link_length", float(self.geometry.link_length)
+
     def locked_inertia(self) -> float:
         a, _, _ = self.ideal_rolling_inertia().values(0.0)
         return self.count * a

@@ -271,6 +271,10 @@ class TrapezoidalGroup(AbsorberGroup):
         kappa = -p.coefficients[0][2]  # A = a0 + a1 s + a2 s^2 ...: -A''(0)/2 = -a2
         return LinearBody(a0, b0, c0, kappa, self.bearing_damping, self.count)
 
+    def solved_length(self) -> tuple[str, float]:
+        """The links' ``link_length`` (m) that ``tuning_order`` gives."""
+        return "link_length", float(self.geometry.link_length)
+
     def locked_inertia(self) -> float:
         a, _, _ = self.inertia_polynomials().values(0.0)
         return self.count * a

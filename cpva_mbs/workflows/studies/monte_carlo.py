@@ -190,12 +190,10 @@ def split_groups(model: Model) -> list[dict]:
     out = []
     for group in model.absorbers:
         table = group.to_dict()
-        if "tuning_order" in table:  # a length solved for an order: its value is the nominal to shift
-            holder = getattr(group, "geometry", group)
-            key = "link_length" if hasattr(group, "geometry") else "length"
-            if hasattr(holder, key):
-                del table["tuning_order"]
-                table[key] = float(getattr(holder, key))
+        solved = group.solved_length()
+        if "tuning_order" in table and solved is not None:  # a length solved for an order: the nominal to shift
+            del table["tuning_order"]
+            table[solved[0]] = float(solved[1])
         for angle in group.pendulum_angles():
             single = copy.deepcopy(table)
             single["count"] = 1

@@ -300,7 +300,7 @@ def _map_cases(cases: list[StudyCase], grid: OperatingMapSpec, source: str) -> l
                              source=source, field="map")
         if grid.at_limit == "stop":  # stop at the slot end instead of handing over to the event model
             absorbers = tuple(dataclasses.replace(g, contact_model="rolling")
-                              if getattr(g, "contact_model", None) == "auto" else g for g in base.absorbers)
+                              if g.contact_model == "auto" else g for g in base.absorbers)
             base = dataclasses.replace(base, absorbers=absorbers)
         for speed in grid.speed_rpm:
             for load in grid.load:
