@@ -79,7 +79,9 @@ def run(args: argparse.Namespace) -> int:
     if not rows:
         print("(no absorber groups)")
     for i, row in enumerate(rows):
-        print(f"[{i}] {row['morphology']} x{row['count']}: linear order {row['linear_order']:.5f} "
+        legend = model.absorbers[i].display_name()  # the name in figure legends, when it differs
+        named = row["morphology"] if legend == row["morphology"] else f"{row['morphology']} ({legend})"
+        print(f"[{i}] {named} x{row['count']}: linear order {row['linear_order']:.5f} "
               f"(point mass {row['linear_order_point_mass']:.5f}); equivalent r' = {row['equivalent_pivot_radius'] * 1e3:.3f} mm, "
               f"rho = {row['equivalent_length'] * 1e3:.3f} mm, m = {row['equivalent_mass']:.4f} kg")
         if "linear_order_without_rollers" in row:
