@@ -131,7 +131,10 @@ def main(argv: list[str] | None = None) -> int:
 
 
 def _dispatch(args: argparse.Namespace) -> int:
+    from cpva_mbs.modelfile.registry import load_plugins
+
     try:
+        load_plugins()  # installed plug-ins register their morphologies and rotor types
         return COMMANDS[args.command].run(args)
     except ModelError as exc:
         print(f"cpva-mbs: error: {exc}", file=sys.stderr)

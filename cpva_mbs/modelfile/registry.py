@@ -2,7 +2,8 @@
 
 * :data:`ROTORS` maps ``[rotor] type`` and :data:`MORPHOLOGIES` maps ``[[absorbers]]
   morphology`` to the classes that read those tables (``from_section``) and write them
-  (``to_dict``); a plug-in joins with :func:`register_rotor` / :func:`register_morphology`.
+  (``to_dict``); a plug-in joins with :func:`register_rotor` / :func:`register_morphology`,
+  and an installed one through the ``cpva_mbs.plugins`` entry points (:func:`load_plugins`).
 * :func:`dumps` writes the content of a model file (:meth:`cpva_mbs.model.Model.to_dict`) as
   TOML text with :mod:`tomli_w`, exactly: every float in its shortest form that reads back to
   the same float.
@@ -15,6 +16,7 @@ from typing import Any, TypeVar
 
 import tomli_w
 
+from cpva_mbs.core.errors import CpvaError
 from cpva_mbs.core.options import ROTOR_CLASSES
 from cpva_mbs.components.morphologies.base import AbsorberGroup
 from cpva_mbs.components.morphologies.point_mass import PointMassGroup
@@ -52,6 +54,35 @@ for _cls in (PointMassGroup, TrapezoidalGroup, RollerSlotGroup, RollerPathGroup)
     register_morphology(_cls)
 for _cls in (RigidRotor, DMFRotor, DrivelineRotor):
     register_rotor(_cls)
+
+PLUGIN_GROUP = "cpva_mbs.plugins"
+"""Entry-point group of installed plug-ins: each entry names a module that registers its
+morphologies or rotor types when imported (in the plug-in's ``pyproject.toml``:
+``[project.entry-points."cpva_mbs.plugins"] my_absorber = "my_package.my_absorber"``)."""
+
+
+def load_plugins() -> list[str]:
+    """Import the module of every :data:`PLUGIN_GROUP` entry point of the installed
+    distributions (each registers its classes on import), in the order of their names; returns
+    those names. The command line calls it before it reads a model file; a script registers
+    its own classes directly.
+
+    Raises
+    ------
+    CpvaError
+        Naming the entry point whose module fails to import, and why.
+    """
+    from importlib.metadata import entry_points
+
+    loaded = []
+    for entry in sorted(entry_points(group=PLUGIN_GROUP), key=lambda e: e.name):
+        try:
+            entry.load()
+        except Exception as exc:  # any failure of a third-party import is reported the same way
+            raise CpvaError(f"plug-in {entry.name!r} ({entry.value}, entry points {PLUGIN_GROUP!r}) failed to load: "
+                            f"{type(exc).__name__}: {exc}") from exc
+        loaded.append(entry.name)
+    return loaded
 
 
 # -- writing -----------------------------------------------------------------------------------
