@@ -49,7 +49,7 @@ def run(args: argparse.Namespace) -> int:
     if args.end_time is not None:
         model = model.with_end_time(args.end_time)
     if args.start >= model.simulation.end_time:
-        raise ModelError(f"--from {args.start} s is not before the end time {model.simulation.end_time} s",
+        raise ModelError(f"{args.start} s is not before the end time {model.simulation.end_time} s",
                          field="--from")
     stem = Path(args.model).stem
     out = args.out if args.out is not None else Path("results") / stem

@@ -83,8 +83,10 @@ def run(args: argparse.Namespace) -> int:
     from cpva_mbs.run.guards import writable_dir
 
     out = writable_dir(args.out or default_out_dir(args.model, "startup"), "--out")  # before the run
+    failed = out / f"{Path(args.model).stem}_failed.npz"  # the run up to a failure or Ctrl-C
+    failed.unlink(missing_ok=True)
     result, report = simulate_startup(model, end_time=args.end_time, step=args.step, phases=phases,
-                                      progress=False if args.quiet or args.json else None)
+                                      progress=False if args.quiet or args.json else None, failed_result_path=failed)
     result.save(out / "result.npz")
     report.save_json(out / "startup.json")
     figures = []

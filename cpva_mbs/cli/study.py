@@ -64,7 +64,7 @@ def run(args: argparse.Namespace) -> int:
         overrides.setdefault("analysis.steady_from", 0.5 * args.end_time)
     check_workers(args.workers, field="--workers")
     if args.scheduler and args.executor != "dask":
-        raise ModelError("--scheduler needs --executor dask", field="--scheduler")
+        raise ModelError("needs --executor dask", field="--scheduler")
     study = load_study(args.study, overrides=overrides)
     out = args.out if args.out is not None else Path("results") / slug(study.name)
     quiet = args.quiet or args.json

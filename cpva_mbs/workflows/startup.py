@@ -8,6 +8,7 @@ worker task and the report in another.
 from __future__ import annotations
 
 import math
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -89,6 +90,7 @@ def simulate_startup(
     step: float | None = None,
     phases: Phases | str | None = None,
     progress: bool | None = None,
+    failed_result_path: str | Path | None = None,
 ) -> tuple[Result, StartupReport]:
     """Simulate a start-up and compute its phase metrics.
 
@@ -104,6 +106,8 @@ def simulate_startup(
         ``extra["phases_source"]`` says which (``"given"``, ``"model file"``, ``"detected"``)
         and ``extra["detected_phases"]`` holds the detected bounds (``a_end``, ``c_start``, s)
         or the reason detection failed (``error``), whichever bounds the metrics use.
+    failed_result_path : path, optional
+        Where the run up to a failure or an interrupt is saved (:func:`cpva_mbs.simulate`).
 
     Raises
     ------
@@ -121,7 +125,7 @@ def simulate_startup(
         model_phases(model, end_time)  # refused before the run, not after it
     default_step, solver = startup_settings(model)
     result = simulate(model, end_time=end_time, step=step if step is not None else default_step, solver=solver,
-                      progress=progress)
+                      progress=progress, failed_result_path=failed_result_path)
     return result, startup_report(model, result, phases=phases)
 
 

@@ -269,7 +269,8 @@ def test_startup_command_prints_table_2(baseline_run, monkeypatch, tmp_path, cap
 
     monkeypatch.setattr(startup, "simulate_startup", fixture_run)
     assert cli_main(["startup", str(MODEL), "--out", str(tmp_path), "--no-plots", "--quiet"]) == 0
-    assert calls == [(MODEL, {"end_time": None, "step": None, "phases": None, "progress": False})]
+    assert calls == [(MODEL, {"end_time": None, "step": None, "phases": None, "progress": False,
+                              "failed_result_path": tmp_path / f"{MODEL.stem}_failed.npz"})]
     out = capsys.readouterr().out
     assert "phases (from the model file's [analysis] phases): A 0-0.4 s, B 0.4-3 s, C 3-5 s" in out
     found = re.search(r"detected: starter released at ([\d.]+) s, idle settled within 1 % from ([\d.]+) s", out)

@@ -121,7 +121,7 @@ def test_no_plots_and_the_end_time_override(calls, run_cli, tmp_path):
     (["--from", "-0.1"], "cpva-mbs: error: --from: expected a time >= 0 s, got -0.1"),
     (["--from", "nan"], "cpva-mbs: error: --from: expected a time >= 0 s, got nan"),
     (["--from", "inf"], "cpva-mbs: error: --from: expected a time >= 0 s, got inf"),
-    (["--end-time", "0.1", "--from", "0.1"], "cpva-mbs: error: --from: --from 0.1 s is not before the end time 0.1 s"),
+    (["--end-time", "0.1", "--from", "0.1"], "cpva-mbs: error: --from: 0.1 s is not before the end time 0.1 s"),
 ])
 def test_bad_options_exit_2_in_one_line_before_the_run(calls, run_cli, tmp_path, extra, line):
     code, stdout, stderr = run_cli("contact", SLIP, "--out", tmp_path / "out", "--quiet", *extra)

@@ -7,6 +7,8 @@ from __future__ import annotations
 import json
 
 import numpy as np
+from pathlib import Path
+
 import pytest
 
 import cpva_mbs.workflows.startup as startup_workflow
@@ -74,6 +76,8 @@ def test_options_reach_the_start_up_and_a_failed_run_exits_3(calls, run_cli, tmp
     assert code == ExitCode.SIMULATION_FAILED and stdout == ""
     assert one_error_line(stderr) == "cpva-mbs: simulation failed: the driveline diverged at t = 0.1 s"
     ((model, got),) = calls
+    # the run up to a failure or Ctrl-C is kept beside the outputs, as simulate keeps it
+    assert got.pop("failed_result_path") == out / f"{Path(BASELINE).stem}_failed.npz"
     assert got == kwargs and model.rotor.type == "driveline"
     assert out.is_dir() and not (out / "result.npz").exists()  # the folder is checked before the run
 

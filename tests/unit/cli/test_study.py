@@ -145,7 +145,7 @@ def test_an_interrupt_exits_130_and_says_what_is_kept(stubs, run_cli, study_file
 
 
 @pytest.mark.parametrize("extra, line", [
-    (["--scheduler", "tcp://host:8786"], "--scheduler: --scheduler needs --executor dask"),
+    (["--scheduler", "tcp://host:8786"], "--scheduler: needs --executor dask"),
     (["--workers", "0"], "--workers: expected at least 1 worker, got 0"),
     (["--end-time", "0"], "--end-time: expected a positive number of seconds, got 0.0"),
     (["--set", "absorbers.0.mass"], "--set: expected FIELD=VALUE, got 'absorbers.0.mass'"),
