@@ -3,15 +3,13 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Any
 
 import numpy as np
 
 from cpva_mbs.analysis.spectrum import Spectrum, order_key, spectrum
-from cpva_mbs.modelfile.loader import morphology_class
 from cpva_mbs.run.results import Result
 from cpva_mbs.core.options import BINS
-from cpva_mbs.core.signals import (LEAKAGE_TOLERANCE, SPEED_WARNING_FRACTION, angle_window_samples, follows_angle,
+from cpva_mbs.core.signals import (LEAKAGE_TOLERANCE, SPEED_WARNING_FRACTION, angle_window_samples,
                               leakage_bound, reference_channel)
 from cpva_mbs.core.units import RAD_S_TO_RPM
 
@@ -25,12 +23,10 @@ RAMP_MARK = "window inside the ramp"
 """How a %Att whose steady window starts inside the excitation ramp is marked."""
 
 
-def _arc_length(group: Any) -> bool:
-    """Whether group label ``group``'s swing coordinate is an arc length (m), not an angle: its
-    class declares ``swing_unit = "m"`` (a roller path, whose limit ``max_travel`` is no
-    ``swing_limit_rad``)."""
-    cls = morphology_class(str(group))
-    return cls is not None and cls.swing_unit == "m"
+def _follows_angle(result: Result) -> bool:
+    """Whether the excitation of ``result``'s model follows the excited rotor's angle
+    (:attr:`Model.follows_angle`); False for a result without a model."""
+    return result.model is not None and result.model.follows_angle
 
 
 def marked_percent(value, window_inside_ramp=False, *, digits: int = 2, unit: str = " %") -> str:
@@ -126,6 +122,9 @@ class Attenuation:
         Each absorber group's own swing limit by its label (``"trapezoidal[0]"``:
         ``Result.meta["swing_limits"]``, :meth:`AbsorberGroup.swing_limit`): rad, m of arc
         length for roller-path groups; None where nothing stops the swing.
+    swing_units : dict of str to str
+        Each absorber group's swing unit by its label (``AbsorberGroup.swing_unit``: ``"rad"``,
+        ``"m"`` for the arc length of a roller path), from the result's model.
     """
 
     percent: float
@@ -159,13 +158,19 @@ class Attenuation:
     leakage_bound: float = float("nan")
     speed_warning: str | None = None
     swing_limits: dict = field(default_factory=dict)
+    swing_units: dict = field(default_factory=dict)
+
+    def _arc_length(self, group: str) -> bool:
+        """Whether group ``group``'s swing coordinate is an arc length (m), not an angle (a
+        roller path, whose limit ``max_travel`` is no ``swing_limit_rad``)."""
+        return self.swing_units.get(group) == "m"
 
     @property
     def swing_limit(self) -> float | None:
         """The smallest of the groups' own swing limits whose swing is an angle, rad
         (:attr:`swing_limits`); None when none has one (a point mass has no end stop)."""
         found = [float(v) for k, v in self.swing_limits.items()
-                 if v is not None and not _arc_length(k)]
+                 if v is not None and not self._arc_length(k)]
         return min(found) if found else None
 
     def percent_text(self, digits: int = 2) -> str:
@@ -204,7 +209,7 @@ class Attenuation:
             "window_inside_ramp": self.window_inside_ramp,
             "ramp_time_s": self.ramp_time,
             "swing_limit_rad": self.swing_limit,
-            "swing_limits_rad": {k: v for k, v in self.swing_limits.items() if not _arc_length(k)},
+            "swing_limits_rad": {k: v for k, v in self.swing_limits.items() if not self._arc_length(k)},
             "swing_warning_level_rad": SWING_LIMIT_RAD,
             "turns_over_pivot": self.turns_over_pivot,
             "swing_warning": self.swing_warning,
@@ -223,7 +228,7 @@ class Attenuation:
         if self.swing_limit is None:
             out["swing_limit_reason"] = ("no absorber group has a swing limit (a point mass has no end stop); "
                                          "a swing beyond swing_warning_level_rad is warned about")
-        arc = {k: v for k, v in self.swing_limits.items() if _arc_length(k)}
+        arc = {k: v for k, v in self.swing_limits.items() if self._arc_length(k)}
         if arc:
             out["swing_limits_m"] = arc  # roller-path groups: the swing is an arc length
         return out
@@ -329,7 +334,7 @@ def attenuation(
     lines = int(np.count_nonzero((s_with.order > 0) & (s_with.order <= band + 1e-9))) if bins == "all" else None
     bound = leakage_bound(band, s_with.periods / s_with.base_order, lines=lines, tolerance=LEAKAGE_TOLERANCE)
     if reference is None:
-        reference = "angle" if follows_angle(meta) and departure > bound else "time"
+        reference = "angle" if _follows_angle(with_absorbers) and departure > bound else "time"
     if reference == "angle":
         periods = min(_angle_periods(r, start, s_with.base_order) for r in (with_absorbers, without_absorbers))
         s_with = spectrum(with_absorbers, steady_from=start, label="with absorbers", reference="angle",
@@ -360,8 +365,8 @@ def attenuation(
     max_swing = float(np.abs(swing[steady]).max()) if swing.size else 0.0
     max_total = float(np.abs(swing).max()) if swing.size else 0.0
     turns, warning = _swing_check(with_absorbers, swing)
-    ramp = (meta.get("model") or {}).get("excitation", {}).get("ramp_time")
-    ramp = float(ramp) if isinstance(ramp, (int, float)) else None
+    model = with_absorbers.model
+    ramp = float(model.excitation.ramp_time) if model is not None else None
     return Attenuation(
         percent=float(percent),
         band=(0.0, float(band)),
@@ -392,9 +397,19 @@ def attenuation(
         baseline_speed_drift_rpm=s_without.speed_drift * RAD_S_TO_RPM,
         speed_departure=float(departure),
         leakage_bound=float(bound),
-        speed_warning=_speed_warning(meta, nominal, s_with, s_without, reference),
+        speed_warning=_speed_warning(with_absorbers, nominal, s_with, s_without, reference),
         swing_limits=dict(meta.get("swing_limits") or {}),
+        swing_units=_swing_units(with_absorbers),
     )
+
+
+def _swing_units(result: Result) -> dict[str, str]:
+    """The swing unit of each absorber group of ``result``'s model, by its label; empty
+    without a model."""
+    model = result.model
+    if model is None:
+        return {}
+    return {model.group_label(g): group.swing_unit for g, group in enumerate(model.absorbers)}
 
 
 def _angle_periods(result: Result, start: float, base: float) -> int:
@@ -405,7 +420,8 @@ def _angle_periods(result: Result, start: float, base: float) -> int:
     return count
 
 
-def _speed_warning(meta: dict, nominal: float, s_with: Spectrum, s_without: Spectrum, reference: str) -> str | None:
+def _speed_warning(result: Result, nominal: float, s_with: Spectrum, s_without: Spectrum,
+                   reference: str) -> str | None:
     """A warning when either run's mean speed over its window departs from the nominal one by
     more than :data:`~cpva_mbs.core.signals.SPEED_WARNING_FRACTION`, saying how the lines were read
     and what would hold the speed; None otherwise."""
@@ -417,16 +433,16 @@ def _speed_warning(meta: dict, nominal: float, s_with: Spectrum, s_without: Spec
     told = ", ".join(f"{mean * rpm:.2f} rpm {name} ({100.0 * (mean / nominal - 1.0):+.2f} %)" for name, mean in off)
     head = (f"the mean speed over the window departs from the nominal {nominal * rpm:.2f} rpm by more than "
             f"{100.0 * SPEED_WARNING_FRACTION:g} %: {told}")
-    model = meta.get("model") or {}
+    model = result.model
     if reference == "angle":
         how = ("the orders were read in the rotor's angle (order tracking), so they are the response at the mean "
                "speed, not at the nominal one")
-    elif follows_angle(meta):
+    elif _follows_angle(result):
         how = "the nominal lines are still within the leakage bound"
     else:
         how = ("the time-referenced excitation stays at the nominal frequencies, so the absorbers see the orders "
                "shifted by the speed's departure (tuned in orders, they are detuned by it)")
-    if model.get("drive") or model.get("run_up"):
+    if model is not None and (model.drive is not None or model.run_up is not None):
         fix = ("the [drive] or [run_up] in this model sets the mean speed: choose its balance speed (mean_torque / "
                "drag) or its held rpm at the nominal one to analyse that operating point")
     else:

@@ -23,15 +23,20 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Any, Sequence
+from typing import TYPE_CHECKING, Any, Sequence
 
 import numpy as np
 
 from cpva_mbs.analysis.orders import OrderTrack, order_track
 from cpva_mbs.analysis.run_up_detection import (EVENT_KINDS, QUARTER_TURN_RAD, RunUpEvent, jump_events,
                                                 limit_events, run_up_events, stop_event, swing_events, threshold_events)
-from cpva_mbs.analysis.run_up_tracking import (AnalysedSamples, analysed_samples, default_samples_per_revolution,
-                                               excitation_orders, mean_speed_at, swing_groups, swing_maxima)
+from cpva_mbs.analysis.run_up_tracking import (AnalysedSamples, absorber_groups, analysed_samples,
+                                               default_samples_per_revolution, excitation_orders, mean_speed_at,
+                                               swing_groups, swing_maxima)
+
+if TYPE_CHECKING:
+    from cpva_mbs.model.labels import Group
+    from cpva_mbs.model.spec import Model
 
 __all__ = ["EVENT_KINDS", "QUARTER_TURN_RAD", "RunUpEvent", "RunUpOrderMap", "RunUpOrders", "jump_events",
            "limit_events", "mean_speed_at", "run_up_events", "run_up_order_map", "run_up_orders", "stop_event",
@@ -46,7 +51,7 @@ ORDER_MAP_SPAN = 2.5
 the harmonics a circular pendulum adds at twice them, and the gaps between."""
 
 
-def _orders_to_track(model: dict, orders: Sequence[float] | None) -> tuple[float, ...]:
+def _orders_to_track(model: Model | None, orders: Sequence[float] | None) -> tuple[float, ...]:
     """``orders`` as floats; by default the model's excitation orders."""
     if orders is None:
         return excitation_orders(model, "run_up_orders")
@@ -89,6 +94,9 @@ class RunUpOrders:
     swing_limits : dict of str to float or None
         Each group's swing limit, rad (``Result.meta["swing_limits"]``: the slot end of a
         roller-in-slot group, the usable range of a trapezoidal one; None: unbounded).
+    groups : dict of str to Group
+        Each absorber group of the result's model by its label
+        (:class:`cpva_mbs.model.labels.Group`: its index and the group; empty without a model).
     """
 
     speed_rpm: np.ndarray
@@ -101,6 +109,7 @@ class RunUpOrders:
     baseline: "RunUpOrders | None" = None
     group_swing_max: dict[str, np.ndarray] = field(default_factory=dict)
     swing_limits: dict[str, float | None] = field(default_factory=dict)
+    groups: dict[str, Group] = field(default_factory=dict)
 
     def order(self, order: float) -> np.ndarray:
         """Amplitude of ``order`` per window, rad/s^2."""
@@ -176,7 +185,7 @@ def run_up_orders(
                              samples_per_revolution=samples_per_revolution)
     title = str(result.meta.get("title") or "")
     return RunUpOrders(track.speed_rpm, track.time, orders, track.amplitude, swing_max, float(revolutions), title, base,
-                       group_max, limits)
+                       group_max, limits, absorber_groups(result))
 
 
 # -- order map ---------------------------------------------------------------------------------
@@ -263,7 +272,7 @@ def run_up_order_map(
                          str(result.meta.get("title") or ""))
 
 
-def _marked_orders(model: dict) -> tuple[float, ...]:
+def _marked_orders(model: Model | None) -> tuple[float, ...]:
     """The excitation orders to mark on the map; none when the model has none."""
     try:
         return excitation_orders(model, "run_up_order_map")

@@ -3,9 +3,10 @@ pendulum swings beyond 90 deg or turns over its pivot, an order amplitude or a s
 and a roller lifts off or slides.
 
 The detection works on plain arrays (:func:`limit_events`, :func:`swing_events`,
-:func:`jump_events`, :func:`threshold_events`, :func:`stop_event`); :func:`run_up_events`
-only reads them from a run-up's order tracking (:func:`cpva_mbs.analysis.run_up.run_up_orders`)
-and its result.
+:func:`jump_events`, :func:`threshold_events`, :func:`stop_event`), given the absorber groups by
+label (``absorbers``: :func:`cpva_mbs.model.labels.groups` of the result's model) where it names
+a group or asks it what it is; :func:`run_up_events` only reads them from a run-up's order
+tracking (:func:`cpva_mbs.analysis.run_up.run_up_orders`) and its result.
 """
 from __future__ import annotations
 
@@ -16,12 +17,12 @@ from typing import TYPE_CHECKING, Any, Callable, Iterator, Mapping, Sequence
 
 import numpy as np
 
-from cpva_mbs.analysis.run_up_tracking import group_of, mean_speed_at, swing_groups
-from cpva_mbs.modelfile.loader import morphology_class
+from cpva_mbs.analysis.run_up_tracking import absorber_groups, group_of, mean_speed_at, swing_groups
 from cpva_mbs.components.morphologies.base import AbsorberGroup
 
 if TYPE_CHECKING:
     from cpva_mbs.analysis.run_up import RunUpOrders
+    from cpva_mbs.model.labels import Group
 
 __all__ = ["EVENT_KINDS", "QUARTER_TURN_RAD", "RunUpEvent", "jump_events", "limit_events", "run_up_events",
            "stop_event", "swing_events", "threshold_events"]
@@ -96,15 +97,16 @@ class RunUpEvent:
         return {k: (float(v) if isinstance(v, (float, np.floating)) else v) for k, v in asdict(self).items()}
 
 
-def _group_class(group: str) -> type[AbsorberGroup]:
-    """The registered class of a group label's morphology (``"roller_slot[0]"``); the base
-    :class:`AbsorberGroup`, whose declared defaults then apply, for any other label."""
-    return morphology_class(group) or AbsorberGroup
+def _group_class(group: str | None, absorbers: Mapping[str, Group] | None) -> type[AbsorberGroup]:
+    """The class of the group labelled ``group`` among ``absorbers`` (``"roller_slot[0]"``); the
+    base :class:`AbsorberGroup`, whose declared defaults then apply, for any other label."""
+    found = (absorbers or {}).get(group) if group is not None else None
+    return type(found.absorber) if found is not None else AbsorberGroup
 
 
 # -- limits ------------------------------------------------------------------------------------
 def limit_events(time: np.ndarray, speed_rpm: np.ndarray, group_swing_max: Mapping[str, np.ndarray],
-                 limits: Mapping[str, float | None]) -> list[RunUpEvent]:
+                 limits: Mapping[str, float | None], absorbers: Mapping[str, Group] | None = None) -> list[RunUpEvent]:
     """The first window in which each group's largest |swing| reaches its limit.
 
     Parameters
@@ -116,6 +118,10 @@ def limit_events(time: np.ndarray, speed_rpm: np.ndarray, group_swing_max: Mappi
         a roller path: ``AbsorberGroup.swing_unit``).
     limits : mapping of str to float or None
         Swing limit by group label, same unit (None or missing: no limit, no event).
+    absorbers : mapping of str to Group, optional
+        The absorber groups by label (:func:`cpva_mbs.model.labels.groups` of the result's
+        model, ``RunUpOrders.groups``); a group not among them has the base
+        :class:`AbsorberGroup`'s declared defaults.
 
     Returns
     -------
@@ -130,14 +136,14 @@ def limit_events(time: np.ndarray, speed_rpm: np.ndarray, group_swing_max: Mappi
             continue
         hit = np.flatnonzero(np.asarray(peak, float) >= limit)
         if hit.size:
-            events.append(_limit_event(group, int(hit[0]), peak, limit, time, speed_rpm))
+            events.append(_limit_event(group, int(hit[0]), peak, limit, time, speed_rpm, absorbers))
     return events
 
 
 def _limit_event(group: str, i: int, peak: np.ndarray, limit: float, time: np.ndarray,
-                 speed_rpm: np.ndarray) -> RunUpEvent:
+                 speed_rpm: np.ndarray, absorbers: Mapping[str, Group] | None) -> RunUpEvent:
     """Group ``group`` at its limit ``limit`` in window ``i`` (``peak``: its largest |swing|)."""
-    cls = _group_class(group)
+    cls = _group_class(group, absorbers)
     unit = cls.swing_unit
     return RunUpEvent(cls.limit_kind, float(time[i]), float(speed_rpm[i]), group, None, float(peak[i]),
                       f"{group} reaches its {cls.limit_name} (max |swing| {peak[i]:.4g} {unit} >= "
@@ -198,7 +204,8 @@ _CROSSINGS: tuple[tuple[str, float, _Describe], ...] = (("past_90_deg", QUARTER_
 
 
 def swing_events(time: np.ndarray, swing: np.ndarray, groups: Mapping[str, Sequence[int]],
-                 names: Sequence[str], *, speed_time: np.ndarray, speed_rpm: np.ndarray) -> list[RunUpEvent]:
+                 names: Sequence[str], *, speed_time: np.ndarray, speed_rpm: np.ndarray,
+                 absorbers: Mapping[str, Group] | None = None) -> list[RunUpEvent]:
     """Per absorber group whose swing is an angle: the first sample at which one of its
     pendula swings beyond :data:`QUARTER_TURN_RAD` (``"past_90_deg"``) and the first at which
     one turns over its pivot, |swing| past pi (``"turn_over"``).
@@ -218,6 +225,10 @@ def swing_events(time: np.ndarray, swing: np.ndarray, groups: Mapping[str, Seque
         Name of each column (the swing channels, ``"point_mass[0].1"``).
     speed_time, speed_rpm : ndarray
         Mean speed (rpm) against time (s), interpolated at each event.
+    absorbers : mapping of str to Group, optional
+        The absorber groups by label (:func:`cpva_mbs.model.labels.groups` of the result's
+        model, ``RunUpOrders.groups``); a group not among them has the base
+        :class:`AbsorberGroup`'s declared defaults.
 
     Returns
     -------
@@ -233,7 +244,7 @@ def swing_events(time: np.ndarray, swing: np.ndarray, groups: Mapping[str, Seque
     events = []
     for group, columns in groups.items():
         columns = list(columns)
-        if columns and _group_class(group).swing_unit == "rad":
+        if columns and _group_class(group, absorbers).swing_unit == "rad":
             group_swing = _GroupSwing(group, columns, swing[:, columns], names)
             events += [e for c in _CROSSINGS if (e := _crossing_event(group_swing, *c, time, speed_time, speed_rpm))]
     return events
@@ -426,6 +437,7 @@ def threshold_events(
     speed_time: np.ndarray,
     speed_rpm: np.ndarray,
     merge_gap: float = 0.0,
+    absorbers: Mapping[str, Group] | None = None,
 ) -> list[RunUpEvent]:
     """Stretches in which a sampled diagnostic meets a threshold: ``values <= below`` or
     ``values >= above``, after ``start``.
@@ -448,6 +460,10 @@ def threshold_events(
         Consecutive samples that meet the threshold are one event, and so are stretches less
         than this apart (s; e.g. one window: a roller that lifts off once per revolution over
         a speed range is one event).
+    absorbers : mapping of str to Group, optional
+        The absorber groups by label (:func:`cpva_mbs.model.labels.groups` of the result's
+        model): an event's ``group`` is the one whose label its roller's name starts with
+        (None when none does).
 
     Returns
     -------
@@ -463,7 +479,8 @@ def threshold_events(
     for name, raw in values.items():
         raw = np.asarray(raw, float)
         hits = np.flatnonzero(threshold.met(raw) & (sample_time > start))
-        events += [_stretch_event(threshold, name, raw, idx, sample_time, speed_at)
+        group = group_of(name, absorbers or {})
+        events += [_stretch_event(threshold, name, group, raw, idx, sample_time, speed_at)
                    for idx in _stretches(hits, sample_time, merge_gap)]
     return events
 
@@ -477,22 +494,23 @@ def _stretches(hits: np.ndarray, sample_time: np.ndarray, merge_gap: float) -> l
     return [hits[first:last + 1] for first, last in zip(np.r_[0, breaks + 1], np.r_[breaks, hits.size - 1])]
 
 
-def _stretch_event(threshold: _Threshold, name: str, raw: np.ndarray, idx: np.ndarray, sample_time: np.ndarray,
-                   speed_at: Callable[[float], float]) -> RunUpEvent:
-    """The event of roller ``name`` over the samples ``idx`` that meet ``threshold``
-    (``speed_at``: mean speed in rpm at a time in s)."""
+def _stretch_event(threshold: _Threshold, name: str, group: str | None, raw: np.ndarray, idx: np.ndarray,
+                   sample_time: np.ndarray, speed_at: Callable[[float], float]) -> RunUpEvent:
+    """The event of roller ``name`` (of group ``group``) over the samples ``idx`` that meet
+    ``threshold`` (``speed_at``: mean speed in rpm at a time in s)."""
     t0, t1 = float(sample_time[idx[0]]), float(sample_time[idx[-1]])
     s0, s1 = (float(speed_at(x)) for x in (t0, t1))
     extreme = threshold.extreme(raw[idx])
     span = f"at {s0:.0f} rpm, t = {t0:.3f} s" if t1 == t0 else \
         f"from {s0:.0f} to {s1:.0f} rpm (t = {t0:.3f}-{t1:.3f} s)"
-    return RunUpEvent(threshold.kind, t0, s0, group_of(name), name, extreme,
+    return RunUpEvent(threshold.kind, t0, s0, group, name, extreme,
                       f"{name} {threshold.describe(extreme)} {span}", threshold.signal)
 
 
 # -- the stop of a run -------------------------------------------------------------------------
 def stop_event(violation: Mapping[str, Any] | None, time: float, speed_rpm: float,
-               limits: Mapping[str, float | None] | None = None) -> RunUpEvent | None:
+               limits: Mapping[str, float | None] | None = None,
+               absorbers: Mapping[str, Group] | None = None) -> RunUpEvent | None:
     """The event at which a simulation stopped, from its violation record
     (``Result.meta["violation"]``: ``condition``, ``pendulum``, ``roller``, ``message``), or
     None when the run did not stop at one (a solver failure, a complete run).
@@ -506,13 +524,17 @@ def stop_event(violation: Mapping[str, Any] | None, time: float, speed_rpm: floa
         Mean speed there, rpm.
     limits : mapping, optional
         Swing limit by group (the value of a limit event).
+    absorbers : mapping of str to Group, optional
+        The absorber groups by label (:func:`cpva_mbs.model.labels.groups` of the result's
+        model): the event's group is the one whose label its pendulum's name starts with, a
+        limit's kind the one its class declares (``AbsorberGroup.limit_kind``).
     """
     if not violation:
         return None
     condition = str(violation.get("condition"))
     pendulum = violation.get("pendulum")
-    group = group_of(str(pendulum)) if pendulum else None
-    kind = _stop_kind(condition, group)
+    group = group_of(str(pendulum), absorbers or {}) if pendulum else None
+    kind = _stop_kind(condition, group, absorbers)
     if kind is None:
         return None
     who = _stopped_who(kind, pendulum, violation.get("roller"))
@@ -530,12 +552,12 @@ def _stopped_who(kind: str, pendulum: Any, roller: Any) -> Any:
     return pendulum
 
 
-def _stop_kind(condition: str, group: str | None) -> str | None:
+def _stop_kind(condition: str, group: str | None, absorbers: Mapping[str, Group] | None) -> str | None:
     """The event kind of a violation's ``condition``; a limit's by the group's class, as for
     :func:`limit_events`."""
     kind = _STOP_KINDS.get(condition)
     if kind in _LIMIT_KINDS and group is not None:
-        return _group_class(group).limit_kind
+        return _group_class(group, absorbers).limit_kind
     return kind
 
 
@@ -594,17 +616,18 @@ def run_up_events(
     list of RunUpEvent
         Sorted by time.
     """
-    model = result.meta.get("model") or {}
-    ramp = float(model.get("excitation", {}).get("ramp_time", 0.0))
-    hold = float((model.get("run_up") or {}).get("hold", 0.0))
+    model = getattr(result, "model", None)
+    ramp = float(model.excitation.ramp_time) if model is not None else 0.0
+    hold = float(model.run_up.hold) if model is not None and model.run_up is not None else 0.0
     jump_start = max(ramp, hold) if jump_start is None else jump_start
     contact_start = ramp if contact_start is None else contact_start
-    events = limit_events(orders.time, orders.speed_rpm, orders.group_swing_max, orders.swing_limits)
+    absorbers = absorber_groups(result)
+    events = limit_events(orders.time, orders.speed_rpm, orders.group_swing_max, orders.swing_limits, absorbers)
     events += _tracked_jumps(orders, jump_ratio=jump_ratio, speed_step=speed_step, floor=floor, start=jump_start)
     speed_time, speed = _speed_along(result, orders)
-    events += _swing_crossings(result, speed_time, speed)
-    events += _contact_events(result, contact_start, speed_time, speed, _window_seconds(orders))
-    stop = _run_stop(result, orders, stopped_at, speed_time, speed)
+    events += _swing_crossings(result, speed_time, speed, absorbers)
+    events += _contact_events(result, contact_start, speed_time, speed, _window_seconds(orders), absorbers)
+    stop = _run_stop(result, orders, stopped_at, speed_time, speed, absorbers)
     if stop is not None and not _already_shown(stop, events):
         events.append(stop)
     return sorted(events, key=lambda e: e.time)
@@ -638,7 +661,8 @@ def _window_seconds(orders: RunUpOrders) -> float:
     return float(orders.revolutions * 60.0 / max(np.min(orders.speed_rpm), 1e-9))
 
 
-def _swing_crossings(result: Any, speed_time: np.ndarray, speed: np.ndarray) -> list[RunUpEvent]:
+def _swing_crossings(result: Any, speed_time: np.ndarray, speed: np.ndarray,
+                     absorbers: Mapping[str, Group]) -> list[RunUpEvent]:
     """:func:`swing_events` of the result's swing (all pendula one group when the result names none)."""
     time = np.asarray(result.time, float)
     swing = np.asarray(getattr(result, "swing", np.zeros((len(time), 0))), float)
@@ -646,11 +670,11 @@ def _swing_crossings(result: Any, speed_time: np.ndarray, speed: np.ndarray) -> 
         return []
     names = list((getattr(result, "roles", None) or {}).get("swing", []))
     groups = swing_groups(result) or {"pendula": range(swing.shape[1])}
-    return swing_events(time, swing, groups, names, speed_time=speed_time, speed_rpm=speed)
+    return swing_events(time, swing, groups, names, speed_time=speed_time, speed_rpm=speed, absorbers=absorbers)
 
 
 def _contact_events(result: Any, start: float, speed_time: np.ndarray, speed: np.ndarray,
-                    merge_gap: float) -> list[RunUpEvent]:
+                    merge_gap: float, absorbers: Mapping[str, Group]) -> list[RunUpEvent]:
     """:func:`threshold_events` of the rollers' recovered normal forces (lift-off) and friction
     use (slide) after ``start`` (s), stretches less than ``merge_gap`` (s) apart merged."""
     extra = getattr(result, "extra", None) or {}
@@ -662,12 +686,12 @@ def _contact_events(result: Any, start: float, speed_time: np.ndarray, speed: np
         values = {k[: -len(signal) - 1]: v for k, v in extra.items() if k.endswith("." + signal)}
         if values:
             events += threshold_events(kind, diag_time, values, start=start, speed_time=speed_time,
-                                       speed_rpm=speed, merge_gap=merge_gap, **threshold)
+                                       speed_rpm=speed, merge_gap=merge_gap, absorbers=absorbers, **threshold)
     return events
 
 
 def _run_stop(result: Any, orders: RunUpOrders, stopped_at: float | None, speed_time: np.ndarray,
-              speed: np.ndarray) -> RunUpEvent | None:
+              speed: np.ndarray, absorbers: Mapping[str, Group]) -> RunUpEvent | None:
     """:func:`stop_event` of the result's violation record at ``stopped_at`` (s; default the
     record's time, else the result's end); None without a record."""
     violation = result.meta.get("violation")
@@ -676,7 +700,8 @@ def _run_stop(result: Any, orders: RunUpOrders, stopped_at: float | None, speed_
     if stopped_at is None:
         time = np.asarray(result.time, float)
         stopped_at = float(violation.get("time", time[-1] if len(time) else math.nan))
-    return stop_event(violation, stopped_at, float(np.interp(stopped_at, speed_time, speed)), orders.swing_limits)
+    return stop_event(violation, stopped_at, float(np.interp(stopped_at, speed_time, speed)), orders.swing_limits,
+                      absorbers)
 
 
 def _already_shown(stop: RunUpEvent, events: list[RunUpEvent]) -> bool:

@@ -1,6 +1,7 @@
 """What a run-up's order tracking reads from a result: the samples it analyses, its default
-orders and angle resolution, the swing channels per absorber group and their largest swing in
-each crank-angle window, and the mean speed at any time.
+orders and angle resolution (from the result's model, ``Result.model``), the swing channels per
+absorber group and their largest swing in each crank-angle window, and the mean speed at any
+time.
 
 The tracking itself (resampling onto the rotor's angle, order amplitudes per window) is
 :mod:`cpva_mbs.analysis.orders`; :mod:`cpva_mbs.analysis.run_up` returns its results and
@@ -9,33 +10,43 @@ The tracking itself (resampling onto the rotor's angle, order amplitudes per win
 from __future__ import annotations
 
 import math
-import re
 from functools import partial
-from typing import Any, Mapping, NamedTuple
+from typing import TYPE_CHECKING, Any, NamedTuple
 
 import numpy as np
 
 from cpva_mbs.analysis.orders import resample_to_angle, window_starts
-from cpva_mbs.modelfile.loader import rotor_class
 from cpva_mbs.components.rotors.base import Rotor
 from cpva_mbs.core.units import RAD_S_TO_RPM
+from cpva_mbs.model.labels import Group, groups
 
-__all__ = ["AnalysedSamples", "analysed_samples", "default_samples_per_revolution", "excitation_orders", "group_of",
-           "mean_speed_at", "swing_groups", "swing_maxima", "window_max"]
+if TYPE_CHECKING:
+    from cpva_mbs.model.spec import Model
 
-_GROUP = re.compile(r"^(?P<group>[A-Za-z_]+\[\d+\])(?:\.|$)")
-
-
-def group_of(name: str) -> str | None:
-    """The absorber group label (``"roller_slot[0]"``) that a channel, pendulum or roller name
-    (``"roller_slot[0].0.A"``) starts with; None for any other name."""
-    return m.group("group") if (m := _GROUP.match(name)) else None
+__all__ = ["AnalysedSamples", "absorber_groups", "analysed_samples", "default_samples_per_revolution",
+           "excitation_orders", "group_of", "mean_speed_at", "swing_groups", "swing_maxima", "window_max"]
 
 
-def rotor_class_of(model: Mapping[str, Any]) -> type[Rotor]:
-    """The registered class of the model's stored rotor table; the base :class:`Rotor`, whose
-    declared defaults then apply, when none is registered under its type."""
-    return rotor_class(model.get("rotor", {})) or Rotor
+def group_of(name: str, labels) -> str | None:
+    """The label among the group labels ``labels`` (``"roller_slot[0]"``) that a channel,
+    pendulum or roller name (``"roller_slot[0].0.A"``) is or starts with; None for any other
+    name."""
+    text = str(name)
+    return next((label for label in labels if text == label or text.startswith(label + ".")), None)
+
+
+def absorber_groups(result: Any) -> dict[str, Group]:
+    """Every absorber group of the result's model (``Result.model``) by its label
+    (``"roller_slot[0]"``, :func:`cpva_mbs.model.labels.groups`), in model order; empty for a
+    result without a model."""
+    model = getattr(result, "model", None)
+    return groups(model) if model is not None else {}
+
+
+def _rotor(model: Model | None) -> Any:
+    """The model's rotor; the base :class:`Rotor` class, whose declared defaults then apply,
+    without a model."""
+    return model.rotor if model is not None else Rotor
 
 
 class AnalysedSamples(NamedTuple):
@@ -43,8 +54,8 @@ class AnalysedSamples(NamedTuple):
 
     Attributes
     ----------
-    model : dict
-        The result's stored model fields (``Result.meta["model"]``).
+    model : Model or None
+        The result's model (``Result.model``).
     start : float
         Analysis start, s.
     keep : ndarray of bool
@@ -53,24 +64,24 @@ class AnalysedSamples(NamedTuple):
         Their times, s.
     """
 
-    model: dict
+    model: Model | None
     start: float
     keep: np.ndarray
     time: np.ndarray
 
 
-def _analysis_start(model: Mapping[str, Any], start: float | None) -> float:
-    """``start`` (s), by default the end of the excitation ramp; 0 when the rotor fires its own
-    engine (a driveline's, from t = 0: no excitation ramp to skip)."""
+def _analysis_start(model: Model | None, start: float | None) -> float:
+    """``start`` (s), by default the end of the excitation ramp (0 without a model); 0 when the
+    rotor fires its own engine (a driveline's, from t = 0: no excitation ramp to skip)."""
     if start is not None:
         return start
-    if rotor_class_of(model).own_engine:
+    if model is None or model.rotor.own_engine:
         return 0.0
-    return float(model.get("excitation", {}).get("ramp_time", 0.0))
+    return float(model.excitation.ramp_time)
 
 
 def analysed_samples(result: Any, start: float | None, what: str) -> AnalysedSamples:
-    """The model fields, the analysis start (s) and the kept samples of a full-history result.
+    """The model, the analysis start (s) and the kept samples of a full-history result.
 
     Raises
     ------
@@ -81,7 +92,7 @@ def analysed_samples(result: Any, start: float | None, what: str) -> AnalysedSam
     history = result.meta.get("history", {}) or {}
     if history.get("kind", "full") != "full":
         raise ValueError(f"{what} needs a full-history result (simulate(..., full_history=True))")
-    model = result.meta.get("model") or {}
+    model = getattr(result, "model", None)
     start = _analysis_start(model, start)
     time = np.asarray(result.time, float)
     keep = time >= start
@@ -90,47 +101,45 @@ def analysed_samples(result: Any, start: float | None, what: str) -> AnalysedSam
     return AnalysedSamples(model, float(start), keep, time[keep])
 
 
-def default_samples_per_revolution(model: Mapping[str, Any], highest: float) -> int:
+def default_samples_per_revolution(model: Model | None, highest: float) -> int:
     """16 x the highest order, at least the rotor's ``run_up_samples_per_revolution`` (64; 256
     on a driveline)."""
-    floor = rotor_class_of(model).run_up_samples_per_revolution
+    floor = _rotor(model).run_up_samples_per_revolution
     return max(floor, int(np.ceil(16 * highest)))
 
 
-def excitation_orders(model: Mapping[str, Any], what: str) -> tuple[float, ...]:
-    """The model's excitation orders; for a rotor that fires its own engine the firing order
-    of a four-stroke, n_cyl / 2, and its double.
+def excitation_orders(model: Model | None, what: str) -> tuple[float, ...]:
+    """The model's excitation orders; for a rotor that fires its own engine the main orders of
+    that engine (:meth:`Rotor.engine_orders`: a four-stroke's n_cyl / 2 and its double).
 
     Raises
     ------
     ValueError
         When the model has none (the message starts with ``what``).
     """
-    engine = model.get("rotor", {}).get("engine") if rotor_class_of(model).own_engine else None
-    if engine:  # a four-stroke fires n_cyl / 2 times per revolution: that order and its double
-        firing = len(engine.get("firing_order", ())) / 2.0
-        return (firing, 2.0 * firing)
-    orders = tuple(float(o) for o in model.get("excitation", {}).get("orders", ()))
+    engine = model.rotor.engine_orders() if model is not None and model.rotor.own_engine else None
+    if engine:
+        return tuple(engine)
+    orders = tuple(float(o) for o in model.excitation.orders) if model is not None else ()
     if not orders:
         raise ValueError(f"{what}: the model has no excitation orders; pass orders=")
     return orders
 
 
-def _group_labels(result: Any, names: list[str]) -> list[str]:
-    """The keys of ``meta["swing_limits"]``, else the group prefixes of the swing channels."""
-    labels = list((result.meta.get("swing_limits") or {}).keys())
-    if labels:
-        return labels
-    return list(dict.fromkeys(g for n in names if (g := group_of(n))))
+def _group_labels(result: Any) -> list[str]:
+    """The labels of the result's absorber groups (:func:`absorber_groups`), else the keys of
+    ``meta["swing_limits"]``."""
+    labels = list(absorber_groups(result))
+    return labels or list((result.meta.get("swing_limits") or {}).keys())
 
 
 def swing_groups(result: Any) -> dict[str, list[int]]:
     """Columns of ``result.swing`` per absorber group, by the group's label
-    (``"<morphology>[<index>]"``: the keys of ``meta["swing_limits"]``, else the prefixes of
-    the swing channel names)."""
+    (``"<morphology>[<index>]"``: the groups of the result's model, else the keys of
+    ``meta["swing_limits"]``)."""
     names = list((getattr(result, "roles", None) or {}).get("swing", []))
-    return {label: [k for k, n in enumerate(names) if n == label or n.startswith(label + ".")]
-            for label in _group_labels(result, names)}
+    return {label: [k for k, n in enumerate(names) if group_of(n, (label,))]
+            for label in _group_labels(result)}
 
 
 def window_max(t: np.ndarray, theta: np.ndarray, values: np.ndarray, samples_per_revolution: int,

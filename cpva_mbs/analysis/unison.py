@@ -19,7 +19,6 @@ from __future__ import annotations
 
 import json
 import math
-import re
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -40,7 +39,6 @@ PHASE_TOLERANCE_DEG = 5.0
 phase counterpart of :data:`AMPLITUDE_TOLERANCE` (5 deg ~ 0.09 rad, a relative difference of
 the complex amplitude like 5 % in size)."""
 
-_LABEL = re.compile(r"^(?P<morphology>[^\[\]]+)\[(?P<group>\d+)\]\.(?P<k>\d+)$")
 # fields of an [[absorbers]] table that place or start a pendulum without changing its design
 _PLACEMENT_FIELDS = ("count", "angle_offset_deg", "initial_swing")
 
@@ -51,18 +49,20 @@ def _finite(value) -> float | None:
 
 
 def _design_keys(result: Result, labels: list[str], by: str) -> list[str]:
-    """The design each pendulum belongs to: its group's table without the placement fields
-    (``by="design"``, when the result holds the model's tables) or its morphology."""
-    tables = (result.meta.get("model") or {}).get("absorbers")
+    """The design each pendulum belongs to (``Result.pendula``): its group's table without the
+    placement fields (``by="design"``) or its morphology; a label that is no pendulum of the
+    result's model (or every label, without a model) is a design of its own."""
+    known = result.pendula
     keys = []
     for label in labels:
-        match = _LABEL.match(label)
-        morphology = match["morphology"] if match else label.split("[")[0]
-        if by == "design" and match and isinstance(tables, list) and int(match["group"]) < len(tables):
-            table = {k: v for k, v in tables[int(match["group"])].items() if k not in _PLACEMENT_FIELDS}
+        pendulum = known.get(label)
+        if pendulum is None:
+            keys.append(json.dumps({"label": label}))
+        elif by == "design":
+            table = {k: v for k, v in pendulum.absorber.to_dict().items() if k not in _PLACEMENT_FIELDS}
             keys.append(json.dumps(table, sort_keys=True, default=str))
         else:
-            keys.append(json.dumps({"morphology": morphology}))
+            keys.append(json.dumps({"morphology": pendulum.absorber.morphology}))
     return keys
 
 
@@ -219,8 +219,8 @@ def unison_sets(result: Result, *, by: str = "design") -> list[list[str]]:
     """Swing channels of ``result`` grouped into sets of pendula that should move alike: two
     or more pendula of the same design (``by="design"``: the same ``[[absorbers]]`` table but
     for ``count``, ``angle_offset_deg`` and ``initial_swing``) or of the same morphology
-    (``by="morphology"``, also the fallback when the result does not hold the model's tables).
-    Sets of one pendulum are left out."""
+    (``by="morphology"``), as the result's model (``Result.model``) has them; a result without
+    a model has no sets. Sets of one pendulum are left out."""
     if by not in ("design", "morphology"):
         raise ValueError(f"by must be 'design' or 'morphology', got {by!r}")
     labels = result.pendulum_labels

@@ -82,12 +82,11 @@ def check_windows(model, revolutions: float, *, flag_given: bool = False) -> Non
     from cpva_mbs.analysis.run_up import DEFAULT_REVOLUTIONS
     from cpva_mbs.analysis.run_up_tracking import default_samples_per_revolution, excitation_orders
 
-    data = model.to_dict()
     try:
-        orders = excitation_orders(data, "run-up")
+        orders = excitation_orders(model, "run-up")
     except ValueError:
         return  # no orders: the analysis says so itself
-    per_revolution = default_samples_per_revolution(data, max(orders))
+    per_revolution = default_samples_per_revolution(model, max(orders))
     if int(round(revolutions * per_revolution)) < MIN_WINDOW_SAMPLES:
         raise ModelError(f"a window of {revolutions:g} revolutions holds {revolutions * per_revolution:.3g} angle "
                          f"samples ({per_revolution} per revolution), fewer than {MIN_WINDOW_SAMPLES}: use --revolutions "

@@ -10,8 +10,6 @@ from fractions import Fraction
 import numpy as np
 from scipy.interpolate import CubicSpline
 
-from cpva_mbs.core.options import ROTOR_CLASSES
-
 
 def order_key(order: float) -> str:
     """An order as written in model files, without a trailing ".0": 1.0 -> "1", 1.5 -> "1.5"."""
@@ -208,18 +206,6 @@ def angle_line_spectrum(time: np.ndarray, angle: np.ndarray, signal: np.ndarray,
     order = np.arange(len(amplitude)) * base / count
     frequency = order * (a1 - a0) / (t1 - t0) / (2.0 * math.pi)
     return frequency, order, amplitude, (t0, t1), count
-
-
-def follows_angle(meta: dict) -> bool:
-    """Whether a result's excitation follows the excited rotor's angle (an ``[excitation]
-    reference = "angle"``, or the rotor's own engine: a registered rotor class with
-    ``own_engine``, a driveline) rather than the time at the nominal speed, from its
-    ``meta["model"]``."""
-    model = meta.get("model") or {}
-    if (model.get("excitation") or {}).get("reference") == "angle":
-        return True
-    rotor = ROTOR_CLASSES.get((model.get("rotor") or {}).get("type"))
-    return rotor is not None and rotor.own_engine
 
 
 def reference_channel(channels) -> str:

@@ -8,6 +8,8 @@ are read and written by :mod:`cpva_mbs.modelfile`).
 * :mod:`~cpva_mbs.model.drive` -- :class:`Drive`, a mean drive torque and a speed-proportional load;
 * :mod:`~cpva_mbs.model.transient` -- :class:`TransientTorque`, a piecewise-linear torque over time;
 * :mod:`~cpva_mbs.model.checks` -- the value checks the constructors and the reader share;
+* :mod:`~cpva_mbs.model.labels` -- the names groups and pendula are built and stored under, and
+  their lookup in a model (:class:`~cpva_mbs.model.labels.Pendulum`);
 * :mod:`~cpva_mbs.model.reader` -- :class:`Section`, typed access to one TOML table;
 """
 from cpva_mbs.model.amplitudes import AmplitudeTable

@@ -15,7 +15,7 @@ from dataclasses import dataclass, field, fields, is_dataclass, replace
 from typing import TYPE_CHECKING, Any
 
 from cpva_mbs.core.errors import ModelError
-from cpva_mbs.model import checks
+from cpva_mbs.model import checks, labels
 from cpva_mbs.model.amplitudes import AmplitudeTable
 from cpva_mbs.model.drive import Drive, drive_problem
 from cpva_mbs.model.run_up import RunUp, run_up_problem
@@ -500,8 +500,15 @@ class Model:
 
     def group_label(self, g: int) -> str:
         """The label absorber group ``g`` is built with: its swing channels and links are named
-        ``<label>.<k>...`` (``"roller_slot[0]"``)."""
-        return f"{self.absorbers[g].morphology}[{g}]"
+        ``<label>.<k>...`` (``"roller_slot[0]"``; :mod:`cpva_mbs.model.labels`)."""
+        return labels.group_label(self.absorbers[g].morphology, g)
+
+    @property
+    def follows_angle(self) -> bool:
+        """Whether the excitation follows the excited rotor's angle (``[excitation] reference =
+        "angle"``, or a rotor that fires its own engine, ``Rotor.own_engine``: a driveline)
+        rather than the time at the nominal speed."""
+        return self.excitation.reference == "angle" or self.rotor.own_engine
 
     def to_dict(self) -> dict[str, Any]:
         """The model as the content of a model file (docs/model-files.md): the tables as dicts,

@@ -8,6 +8,7 @@ and the field's dotted path in every message. :func:`save_model` writes a model 
 """
 from __future__ import annotations
 
+import math
 import tomllib
 from pathlib import Path
 from typing import Any, Mapping
@@ -44,7 +45,7 @@ DEFAULT_ROTOR_TYPE = "rigid"
 
 def rotor_class(table: Mapping[str, Any] | None) -> type[Rotor] | None:
     """The class registered for a stored ``[rotor]`` table's ``type`` (default
-    :data:`DEFAULT_ROTOR_TYPE`; e.g. ``Result.meta["model"]["rotor"]``), or None when no class
+    :data:`DEFAULT_ROTOR_TYPE`; e.g. a model file's ``[rotor]``), or None when no class
     is registered under it."""
     return ROTORS.get((table or {}).get("type", DEFAULT_ROTOR_TYPE))
 
@@ -69,9 +70,15 @@ def load_model(path: str | Path) -> Model:
     return model_from_dict(data, source=str(path))
 
 
-def model_from_dict(data: dict, *, source: str | None = None) -> Model:
+def model_from_dict(data: dict, *, source: str | None = None, validate: bool = True) -> Model:
     """Build a :class:`Model` from the content of a model file (parsed TOML, or
-    :meth:`Model.to_dict`). ``source`` names the file in messages and becomes ``Model.path``."""
+    :meth:`Model.to_dict`). ``source`` names the file in messages and becomes ``Model.path``.
+
+    ``validate=False`` checks each part on its own (every table's fields, as the constructors
+    do) but not the parts against each other (:meth:`Model.validate`, the steady window, a
+    run-up's, a drive's and a transient's rotor): what a stored result's model needs, which
+    may have been built in code and run without them (:func:`cpva_mbs.run.results.load_result`).
+    """
     root = Section(data, "", source)
 
     meta_sec = root.section("meta", required=False)
@@ -79,7 +86,7 @@ def model_from_dict(data: dict, *, source: str | None = None) -> Model:
     rotor = read_rotor(root.section("rotor"))
     exc_sec = root.section("excitation", required=False)
     excitation = read_excitation(exc_sec) if exc_sec is not None else Excitation(ramp_time=DEFAULT_RAMP_TIME)
-    found = transient_problem(excitation.transient, rotor)
+    found = transient_problem(excitation.transient, rotor) if validate else None
     if found is not None:
         raise ModelError(found[1], source=source, field=found[0])
     absorbers = tuple(read_absorber(sec) for sec in root.sections("absorbers"))
@@ -87,7 +94,7 @@ def model_from_dict(data: dict, *, source: str | None = None) -> Model:
     run_up = read_run_up(run_sec) if run_sec is not None else None
     drive_sec = root.section("drive", required=False)
     drive = read_drive(drive_sec) if drive_sec is not None else None
-    if drive is not None:
+    if drive is not None and validate:
         found = drive_problem(drive, rotor)
         if found is not None:
             raise drive_sec.error(None, found[1])
@@ -97,10 +104,13 @@ def model_from_dict(data: dict, *, source: str | None = None) -> Model:
     simulation = (read_simulation(sim_sec, default_end) if sim_sec is not None
                   else SimulationSpec(end_time=default_end))
     ana_sec = root.section("analysis", required=False)
-    analysis = read_analysis(ana_sec, rotor, simulation.end_time) if ana_sec is not None else AnalysisSpec()
+    within = simulation.end_time if validate else math.inf  # the window and phases against the run's end
+    analysis = read_analysis(ana_sec, rotor, within) if ana_sec is not None else AnalysisSpec()
 
     root.done()
     model = Model(rotor, excitation, absorbers, simulation, analysis, meta, source, run_up, drive)
+    if not validate:
+        return model
     if run_up is not None:
         found = run_up_problem(run_up, rotor, excitation.reference, excitation.orders, simulation.end_time,
                                sum(group.locked_inertia() for group in absorbers))

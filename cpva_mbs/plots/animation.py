@@ -28,7 +28,6 @@ from __future__ import annotations
 
 import math
 import os
-import re
 import tempfile
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, Mapping
@@ -38,6 +37,7 @@ import numpy as np
 from cpva_mbs.contact.states import IMPACT
 from cpva_mbs.core.errors import LimitError, ModelError
 from cpva_mbs.core.options import NO_LIMITS_ENV, limits_enabled
+from cpva_mbs.model.labels import groups, pendula, pendulum_label
 
 if TYPE_CHECKING:
     from cpva_mbs.model.spec import Model
@@ -57,8 +57,6 @@ DEFAULT_DPI = 80
 STRIP_POINTS = 2000
 """Points per curve of the strip (a min/max envelope of the stored samples)."""
 IMPACT_MARKER = {"marker": "*", "markersize": 20, "color": "red", "markeredgecolor": "darkred", "zorder": 20}
-
-_LABEL = re.compile(r"^(?P<morphology>.+)\[(?P<group>\d+)\]\.(?P<index>\d+)$")
 
 
 # -- frame times -------------------------------------------------------------------------
@@ -217,14 +215,16 @@ def _any_between(ts: np.ndarray, flags: np.ndarray, lo: np.ndarray, hi: np.ndarr
 
 def pose(model: Model, labels: list[str], swings: np.ndarray) -> dict[int, list[float]]:
     """The drawing's state ``{group index: swing of each pendulum}`` (the group's swing
-    coordinate: rad, m of arc length for roller-path pendula) from one row of
-    swings labelled ``"<morphology>[<group>].<k>"``; a group simulated by one representative
-    (fewer labels than pendula) gives every pendulum the representative's swing."""
+    coordinate: rad, m of arc length for roller-path pendula) from one row of swings labelled
+    with pendula of ``model`` (:func:`cpva_mbs.model.labels.pendula`; other labels are left
+    out); a group simulated by one representative (fewer labels than pendula) gives every
+    pendulum the representative's swing."""
+    known = pendula(model)
     out: dict[int, dict[int, float]] = {}
     for label, value in zip(labels, swings):
-        m = _LABEL.match(label)
-        if m:
-            out.setdefault(int(m["group"]), {})[int(m["index"])] = float(value)
+        pendulum = known.get(label)
+        if pendulum is not None:
+            out.setdefault(pendulum.group, {})[pendulum.index] = float(value)
     state: dict[int, list[float]] = {}
     for g, group in enumerate(model.absorbers):
         given = out.get(g, {})
@@ -238,14 +238,16 @@ def pose(model: Model, labels: list[str], swings: np.ndarray) -> dict[int, list[
 
 
 def replicas(model: Model, tag: str, stored) -> list[str]:
-    """``tag`` and, for a roller of pendulum 0 of a group simulated by one representative (no
-    other pendulum of the group among the ``stored`` tags), the same roller of every other
-    pendulum of the group."""
-    m = re.match(r"^(?P<head>.+\[(?P<group>\d+)\])\.0\.(?P<roller>[^.]+)$", tag)
-    if not m or int(m["group"]) >= len(model.absorbers):
-        return [tag]
-    others = [f"{m['head']}.{k}.{m['roller']}" for k in range(1, model.absorbers[int(m["group"])].count)]
-    return [tag] + [o for o in others if o not in stored]
+    """``tag`` and, for a roller of pendulum 0 of a group simulated by one representative
+    (``"<pendulum 0's label>.<roller>"``; no other pendulum of the group among the ``stored``
+    tags), the same roller of every other pendulum of the group."""
+    for label, group in groups(model).items():
+        first = pendulum_label(label, 0) + "."
+        roller = tag[len(first):]
+        if tag.startswith(first) and roller and "." not in roller:
+            others = [f"{pendulum_label(label, k)}.{roller}" for k in range(1, group.absorber.count)]
+            return [tag] + [o for o in others if o not in stored]
+    return [tag]
 
 
 def roller_codes(model: Model, states: Mapping[str, np.ndarray], index: int) -> dict[str, int]:
@@ -454,11 +456,19 @@ def animation_frame(result: Result, model: Model | None, index: int, *, start: f
 
 
 def _model_of(result: Result, model: Model | None) -> Model:
+    """``model``, else the one the result was simulated from (``Result.model``).
+
+    Raises
+    ------
+    ModelError
+        When neither is given.
+    """
     if model is not None:
         return model
-    from cpva_mbs.modelfile.loader import model_from_dict
-
-    return model_from_dict(result.meta["model"], source=str(result.meta.get("model_path") or "result"))
+    if result.model is None:
+        raise ModelError("the result holds no model to draw (Result.model is None: a result built without one, or a "
+                         "file whose stored model does not load); pass the model", field="model")
+    return result.model
 
 
 def check_format(path: Path) -> str:
@@ -492,7 +502,7 @@ def animate(result: Result, model: Model | None, path: str | Path, *, start: flo
     result : Result
         Full or compact (what the command line and studies store).
     model : Model or None
-        The model that ran (``None``: rebuilt from ``result.meta["model"]``).
+        The model that ran (``None``: the result's own, ``Result.model``).
     path : path
         Output file; written atomically (a temporary file beside it, then a rename).
     start, end : float, optional

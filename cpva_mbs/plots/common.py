@@ -4,8 +4,8 @@ periods, the engine-order axis with Hz on top, human names for pendula, titles.
 Every figure of the package starts from :func:`new_axes` or :func:`new_figure` (pyplot
 figures: ``plt.show()`` and ``plt.close()`` know them; the caller picks the backend, e.g. Agg
 for files). Nothing here recomputes physics: envelopes are minima and maxima of the samples,
-pendulum names come from a result's stored model fields (the tuning order from the design
-functions). All helpers draw into given Matplotlib axes and work headless (Agg).
+pendulum names come from the model a result was simulated from (``Result.model``; the tuning
+order from the design functions). All helpers draw into given Matplotlib axes and work headless (Agg).
 """
 from __future__ import annotations
 
@@ -13,17 +13,20 @@ import math
 import re
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Mapping, Sequence
+from typing import TYPE_CHECKING, Any, Mapping, Sequence
 
 import numpy as np
 
 from cpva_mbs.modelfile.loader import morphology_class
 from cpva_mbs.core.units import RAD_S_TO_RPM
+from cpva_mbs.model.labels import pendula
+
+if TYPE_CHECKING:
+    from cpva_mbs.components.morphologies.base import AbsorberGroup
+    from cpva_mbs.model.spec import Model
 
 ZOOM_PERIODS = 4
 """Excitation base periods shown in the zoom panel of a long history."""
-
-_SWING_NAME = re.compile(r"^(?P<morphology>[A-Za-z_]+)\[(?P<group>\d+)\]\.(?P<index>\d+)$")
 
 
 # -- figures and axes ------------------------------------------------------------------------
@@ -239,18 +242,13 @@ class PendulumTrace:
         return f"{self.label}\n{self.note}" if self.note else self.label
 
 
-def group_order(absorber: Mapping[str, Any]) -> float | None:
-    """Small-swing tuning order of a group from its stored model fields (``Model.to_dict``),
-    as its class computes it (:meth:`~cpva_mbs.components.morphologies.AbsorberGroup.legend_order`: PM
+def group_order(group: AbsorberGroup) -> float | None:
+    """Small-swing tuning order of ``group`` as its class gives figure legends
+    (:meth:`~cpva_mbs.components.morphologies.AbsorberGroup.legend_order` of its table: PM
     sqrt(pivot_radius/length), T the four-bar's linear order, ``None`` with link mass, CS the
-    rolling pendulum's, rollers included); ``None`` when it cannot be computed or no class is
-    registered under its morphology.
-
-    A morphology reads every form a result file may hold of its table (T and CS: the model
-    file table, ``chord_angle_deg``, ..., and the older flat ``geometry.*`` keys)."""
+    rolling pendulum's, rollers included); ``None`` when it cannot be computed."""
     try:
-        cls = morphology_class(absorber.get("morphology"))
-        return cls.legend_order(absorber) if cls is not None else None
+        return type(group).legend_order(group.to_dict())
     except (KeyError, TypeError, ValueError, ZeroDivisionError):
         return None
 
@@ -263,7 +261,7 @@ def _numbers(values: Sequence[int]) -> str:
     return ", ".join(str(v) for v in values)
 
 
-def pendulum_traces(labels: Sequence[str], swing: np.ndarray, absorbers: Sequence[Mapping[str, Any]] = (),
+def pendulum_traces(labels: Sequence[str], swing: np.ndarray, model: Model | None = None,
                     *, rtol: float = 1e-6) -> list[PendulumTrace]:
     """The curves of a swing plot: identical pendula (same group, motion equal within ``rtol``
     of the group's largest swing) drawn once, a group simulated as one representative named
@@ -275,31 +273,32 @@ def pendulum_traces(labels: Sequence[str], swing: np.ndarray, absorbers: Sequenc
         ``Result.pendulum_labels`` (``"<morphology>[<group>].<k>"``).
     swing : ndarray, shape (n, len(labels))
         Swing angles, rad.
-    absorbers : sequence of dict
-        The model's groups as stored in ``Result.meta["model"]["absorbers"]`` (count, fields).
+    model : Model or None
+        The model the labels are of (``Result.model``): each label's group and index
+        (:func:`cpva_mbs.model.labels.pendula`), its count and design. A label it does not
+        have (or every label, without a model) is a curve of its own, named by the label.
     rtol : float
         Relative tolerance of "identical".
     """
     swing = np.asarray(swing, float)
-    parsed = [_SWING_NAME.match(str(name)) for name in labels]
+    known = pendula(model) if model is not None else {}
+    found = [known.get(str(name)) for name in labels]
     groups: dict[int, list[int]] = {}
     traces: list[PendulumTrace] = []
-    for col, m in enumerate(parsed):
-        if m is None:
+    for col, pendulum in enumerate(found):
+        if pendulum is None:
             traces.append(PendulumTrace(str(labels[col]), (col,)))
         else:
-            groups.setdefault(int(m["group"]), []).append(col)
-    counts = [int(a.get("count", 0) or 0) for a in absorbers]
+            groups.setdefault(pendulum.group, []).append(col)
+    absorbers = model.absorbers if model is not None else ()
     several_groups = len(groups) > 1 or len(absorbers) > 1
     for g in sorted(groups):
         cols = groups[g]
-        info = absorbers[g] if g < len(absorbers) else {}
-        morphology = info.get("morphology") or parsed[cols[0]]["morphology"]
-        short = short_name(morphology)
-        count = counts[g] if g < len(counts) and counts[g] else len(cols)
-        known = g < len(counts) and all(counts[:g + 1])
-        first = sum(counts[:g]) if known else cols[0]  # pendula before this group
-        order = group_order(info) if info else None
+        group = absorbers[g]
+        short = type(group).display_name()
+        count = group.count
+        first = sum(a.count for a in absorbers[:g])  # pendula before this group
+        order = group_order(group)
         order_text = f", order {order:.4g}" if order is not None else ""
         where = f"{short} group {g}" if several_groups else short
         if len(cols) == 1 and count > 1:
@@ -319,7 +318,7 @@ def pendulum_traces(labels: Sequence[str], swing: np.ndarray, absorbers: Sequenc
             else:
                 classes.append([col])
         for cls in classes:
-            numbers = [(first + int(parsed[c]["index"]) if known else c) + 1 for c in cls]
+            numbers = [first + found[c].index + 1 for c in cls]
             note = f"{len(cls)} identical pendula ({_numbers(numbers)}), drawn once" if len(cls) > 1 else ""
             traces.append(PendulumTrace(f"pendulum {numbers[0]} ({where}{order_text})", tuple(cls), note, g))
     return traces

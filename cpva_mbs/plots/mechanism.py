@@ -23,13 +23,13 @@ stores one swing).
 from __future__ import annotations
 
 import math
-import re
 import weakref
 from typing import Any, Mapping, Sequence
 
 import numpy as np
 
 from cpva_mbs.contact.states import CONTACT_STATES, IMPACT, LIFTED, ROLLING, SLIDING
+from cpva_mbs.model.labels import pendulum_label
 from cpva_mbs.plots.common import new_axes
 from cpva_mbs.mechanics.shapes import ROLES, Shape
 
@@ -67,7 +67,6 @@ shape turned by the rotor's angle."""
 ROTOR_MARGIN = 1.08
 """The rotor outline's radius over the absorbers' outermost point in the central pose."""
 
-_SWING_NAME = re.compile(r"^(?P<morphology>.+)\[(?P<group>\d+)\]\.(?P<index>\d+)$")
 _MM = 1e3
 
 
@@ -134,11 +133,11 @@ def _group_shapes(model, state) -> list[tuple[Shape, str | None]]:
         label = model.group_label(g)
         representative = not getattr(group, "simulate_each", True)
         for k, swing in enumerate(swings):
-            prefix = f"{label}.{k}."
+            prefix = pendulum_label(label, k) + "."
             for shape in group.mechanism_shapes(swing, k, label):
                 fallback = None
                 if representative and k > 0 and shape.tag.startswith(prefix):
-                    fallback = f"{label}.0." + shape.tag[len(prefix):]
+                    fallback = pendulum_label(label, 0) + "." + shape.tag[len(prefix):]
                 out.append((shape, fallback))
     return out
 
@@ -305,25 +304,28 @@ def plot_mechanism(model, state=None, *, ax: Any = None, frame: str = "rotor", r
 
 def pose_from_result(result, index: int) -> dict[int, list[float]]:
     """The pose of a stored result at sample ``index`` of ``result.time``:
-    ``{group index: [swing of each stored pendulum]}`` from its ``"swing"`` channels
-    (``"<morphology>[<group>].<k>"``, in the group's swing coordinate). A group simulated as
-    one representative stores one swing, which :func:`plot_mechanism` gives all its pendula.
+    ``{group index: [swing of each stored pendulum]}`` from its ``"swing"`` channels, each a
+    pendulum of the result's model (``Result.pendula``), in the group's swing coordinate. A
+    group simulated as one representative stores one swing, which :func:`plot_mechanism` gives
+    all its pendula.
 
     Raises
     ------
     ValueError
-        ``index`` not a sample of the result, or a swing channel whose name is not
-        ``<morphology>[<group>].<k>``.
+        ``index`` not a sample of the result, or a swing channel that is no pendulum of the
+        result's model (or a result without a model).
     """
     n = len(result.time)
     if isinstance(index, bool) or not isinstance(index, (int, np.integer)) or not -n <= index < n:
         raise ValueError(f"index: expected a sample index -{n} .. {n - 1} of the result, got {index!r}")
+    known = result.pendula
     out: dict[int, dict[int, float]] = {}
     for name in result.roles.get("swing", []):
-        match = _SWING_NAME.match(name)
-        if match is None:
-            raise ValueError(f"result: swing channel {name!r} is not named <morphology>[<group>].<pendulum>")
+        pendulum = known.get(name)
+        if pendulum is None:
+            whose = "the result's model" if result.model is not None else "a result without a model (Result.model None)"
+            raise ValueError(f"result: swing channel {name!r} is no pendulum of {whose}")
         terms = result.channels[name]["terms"]  # the channel's value at this sample only
         value = float(sum(float(c) * result.q[int(index), int(i)] for i, c in terms))
-        out.setdefault(int(match["group"]), {})[int(match["index"])] = value
+        out.setdefault(pendulum.group, {})[pendulum.index] = value
     return {g: [swings[k] for k in sorted(swings)] for g, swings in sorted(out.items())}

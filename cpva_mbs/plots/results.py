@@ -3,8 +3,9 @@ from __future__ import annotations
 
 from typing import Any
 
-from cpva_mbs.plots.common import (ZOOM_PERIODS, base_period, limit_name, mark_window, model_title, new_figure,
-                                   pendulum_traces, plot_envelope, plot_zoom, short_name, swing_unit, zoom_start)
+from cpva_mbs.model.labels import groups
+from cpva_mbs.plots.common import (ZOOM_PERIODS, base_period, mark_window, model_title, new_figure, pendulum_traces,
+                                   plot_envelope, plot_zoom, zoom_start)
 from cpva_mbs.run.results import Result
 
 
@@ -34,8 +35,7 @@ def plot_swing(result: Result, *, zoom_periods: int = ZOOM_PERIODS, window: tupl
     fig = new_figure((8.5, 6.4), layout="constrained")
     ax_e, ax_z = fig.subplots(2, 1, gridspec_kw={"height_ratios": [1.25, 1.0]})
     title = model_title(result.meta)
-    traces = pendulum_traces(result.pendulum_labels, result.swing,
-                             (result.meta.get("model") or {}).get("absorbers") or ())
+    traces = pendulum_traces(result.pendulum_labels, result.swing, result.model)
     swing = result.swing
     time = result.time
     period = _base_period(result.meta)
@@ -76,14 +76,15 @@ def _draw_limits(ax: Any, result: Result, traces: list, colors: dict[str, str]) 
     """Dashed lines at +-each group's swing limit (rad) on ``ax``, labelled once per group
     (a group whose swing is no angle, a roller path's arc length in m, has none on this axis)."""
     limits = result.meta.get("swing_limits") or {}
+    known = groups(result.model) if result.model is not None else {}
     for label, limit in limits.items():
-        morphology, _, index = str(label).partition("[")
-        if limit is None or swing_unit(morphology) != "rad" or not index.rstrip("]").isdigit():
+        found = known.get(label)  # the model's group of that label
+        if limit is None or found is None or found.absorber.swing_unit != "rad":
             continue
-        g = int(index.rstrip("]"))
+        g, cls = found.index, type(found.absorber)
         color = next((colors[t.label] for t in traces if t.group == g), "k")
-        what = limit_name(morphology)
-        name = f"{short_name(morphology)} group {g}"
+        what = cls.limit_name
+        name = f"{cls.display_name()} group {g}"
         for sign in (1.0, -1.0):
             line = ax.axhline(sign * float(limit), ls="--", lw=1.0, color=color,
                               label=f"{name}: {what} ±{float(limit):.4g} rad" if sign > 0 else None)

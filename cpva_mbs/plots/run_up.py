@@ -10,8 +10,8 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from cpva_mbs.modelfile.loader import morphology_class
-from cpva_mbs.plots.common import limit_name, new_axes, swing_unit
+from cpva_mbs.components.morphologies.base import AbsorberGroup
+from cpva_mbs.plots.common import new_axes
 
 if TYPE_CHECKING:
     from cpva_mbs.analysis.run_up import RunUpOrderMap, RunUpOrders
@@ -133,15 +133,15 @@ def plot_run_up_swing(orders: RunUpOrders, ax: Any = None) -> Any:
     ax = new_axes(ax, (7, 4))
     groups = orders.group_swing_max or ({"all pendula": orders.swing_max} if len(orders.swing_max) else {})
     for group, peak in groups.items():
-        morphology, _, index = group.partition("[")
-        cls = morphology_class(morphology)
-        name = f"{cls.short_name} group {index.rstrip(']')}" if cls is not None and cls.short_name else group
+        found = orders.groups.get(group)  # the model's group of that label (RunUpOrders.groups)
+        cls = type(found.absorber) if found is not None else AbsorberGroup
+        name = f"{cls.short_name} group {found.index}" if found is not None and cls.short_name else group
         line, = ax.plot(orders.speed_rpm, peak, label=f"{name}: max |swing|")
         line.set_gid(f"swing:{group}")
         limit = orders.swing_limits.get(group)
         if limit is not None:
             ref = ax.axhline(limit, ls="--", color=line.get_color(), lw=1.0,
-                             label=f"{name}: {limit_name(morphology)} {limit:.3g} {swing_unit(morphology)}")
+                             label=f"{name}: {cls.limit_name} {limit:.3g} {cls.swing_unit}")
             ref.set_gid(f"limit:{group}")
     ax.set_ylim(bottom=0.0)
     ax.set_xlabel(SPEED_LABEL)

@@ -8,7 +8,6 @@ import math
 import os
 import sys
 import warnings
-from dataclasses import replace
 from pathlib import Path
 import numpy as np
 
@@ -37,8 +36,7 @@ def history_key(model: Model, full_history: bool = False) -> str | None:
     from cpva_mbs.run.results import SAMPLES_PER_TOP_ORDER
 
     # an excitation that follows the rotor's angle keeps its window raw ("compact-2")
-    angle = model.excitation.reference == "angle" or model.rotor.own_engine
-    return (f"compact-{2 if angle else 1}:{model.steady_from()!r}:{default_band_max_order(model)!r}:"
+    return (f"compact-{2 if model.follows_angle else 1}:{model.steady_from()!r}:{default_band_max_order(model)!r}:"
             f"{SAMPLES_PER_TOP_ORDER}")
 
 
@@ -182,7 +180,7 @@ def _simulate_once(model: Model, *, end_time, step, solver, progress, hybrid: bo
     # each group's swing period error from the fixed step (measured on the test oscillator)
     # the largest swing each group can reach (slot end, four-bar range; None: unbounded), by
     # the label its swing channels start with
-    result.meta["swing_limits"] = {f"{g.morphology}[{i}]": g.swing_limit() for i, g in enumerate(model.absorbers)}
+    result.meta["swing_limits"] = {model.group_label(g): group.swing_limit() for g, group in enumerate(model.absorbers)}
     result.meta["numerical_detuning"] = [
         period_error(solver, step * model.speed * g.highest_frequency_order()) for g in model.absorbers
     ]
@@ -329,4 +327,5 @@ def _to_result(model: Model, tree: TreeSystem, raw) -> Result:
         roles={k: list(v) for k, v in tree.groups.items()},
         meta=meta,
         extra={**{f"state:{name}": np.asarray(v) for name, v in raw.states.items()}, **raw.diagnostics},
+        model=model,
     )

@@ -158,28 +158,30 @@ def test_a_toy_morphology_loads_from_a_model_dict_and_round_trips(toy):
 def test_the_toys_declared_properties_reach_the_figures_events_and_linear_model(toy):
     from cpva_mbs.analysis.linear.whole_model import linear_system
     from cpva_mbs.analysis.run_up import RunUpOrders, limit_events
+    from cpva_mbs.model.labels import groups
     from cpva_mbs.modelfile import model_from_dict
     from cpva_mbs.plots.common import limit_name, pendulum_traces, short_name
     from cpva_mbs.plots.run_up import plot_run_up_swing
 
-    table = _toy_model_dict()["absorbers"][0]
+    model = model_from_dict(_toy_model_dict())
     assert short_name("toy_pendulum[0]") == "TOY" and limit_name(TOY) == "toy stop"
     # the legend's name and tuning order (the point mass's sqrt(r'/rho), inherited)
     swing = np.column_stack([np.sin(np.linspace(0, 6, 50)), 2.0 * np.sin(np.linspace(0, 6, 50))])
-    traces = pendulum_traces(["toy_pendulum[0].0", "toy_pendulum[0].1"], swing, [table])
+    traces = pendulum_traces(["toy_pendulum[0].0", "toy_pendulum[0].1"], swing, model)
     assert [t.label for t in traces] == [f"pendulum {k} (TOY, order {math.sqrt(PIVOT / LENGTH):.4g})" for k in (1, 2)]
     # a run-up event of the toy's declared kind, in its words
     time, speed = np.linspace(1.0, 10.0, 10), np.linspace(600.0, 1500.0, 10)
-    (event,) = limit_events(time, speed, {"toy_pendulum[0]": 0.1 * np.arange(10)}, {"toy_pendulum[0]": TOY_LIMIT})
+    (event,) = limit_events(time, speed, {"toy_pendulum[0]": 0.1 * np.arange(10)}, {"toy_pendulum[0]": TOY_LIMIT},
+                            groups(model))
     assert event.kind == "slot_end" and event.time == time[5]
     assert event.message.startswith("toy_pendulum[0] reaches its toy stop (max |swing| 0.5 rad >= 0.5 rad)")
     # the run-up figure's limit line
     orders = RunUpOrders(speed, time, (1.5,), np.ones((10, 1)), 0.1 * np.arange(10), 8.0, "toy", None,
-                         {"toy_pendulum[0]": 0.1 * np.arange(10)}, {"toy_pendulum[0]": TOY_LIMIT})
+                         {"toy_pendulum[0]": 0.1 * np.arange(10)}, {"toy_pendulum[0]": TOY_LIMIT}, groups(model))
     ax = plot_run_up_swing(orders)
     assert "TOY group 0: toy stop 0.5 rad" in [t.get_text() for t in ax.get_legend().get_texts()]
     # the linear model's coordinate descriptions
-    system = linear_system(model_from_dict(_toy_model_dict()))
+    system = linear_system(model)
     described = [d for d in system.dof_descriptions if "toy_pendulum group 0" in d]
     assert len(described) == 2 and all("toy rod angle relative to the carrier" in d and ", rad (" in d
                                        for d in described)

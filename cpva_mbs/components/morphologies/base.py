@@ -249,7 +249,7 @@ class AbsorberGroup(ABC):
     @classmethod
     def legend_order(cls, table: Mapping[str, Any]) -> float | None:
         """Small-swing tuning order that figure legends give for a group stored as ``table``
-        (its ``[[absorbers]]`` table in ``Result.meta["model"]``, or a morphology's older stored
+        (its ``[[absorbers]]`` table, :meth:`to_dict`, or a morphology's older stored
         form), or None when it cannot be computed (this default)."""
         return None
 

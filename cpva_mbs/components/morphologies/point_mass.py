@@ -17,6 +17,7 @@ from cpva_mbs.design.tuning import point_mass_length_for_order
 from cpva_mbs.mechanics import Channel, Link, TreeSystem
 from cpva_mbs.model import checks
 from cpva_mbs.model.checks import assign
+from cpva_mbs.model.labels import pendulum_label
 from cpva_mbs.model.linear import LinearPendulum
 from cpva_mbs.model.reader import Section
 from cpva_mbs.components.morphologies.base import BOB_RADIUS, PIVOT_RADIUS, AbsorberGroup, DesignSummary
@@ -111,7 +112,7 @@ class PointMassGroup(AbsorberGroup):
             ex, ey = -math.sin(angle), math.cos(angle)
             index = tree.add_link(
                 Link(
-                    name=f"{label}.{k}",
+                    name=pendulum_label(label, k),
                     parent=mount,
                     joint="revolute_z",
                     joint_position=(self.pivot_radius * ex, self.pivot_radius * ey),
@@ -122,7 +123,7 @@ class PointMassGroup(AbsorberGroup):
                     q0=self.initial_swing,
                 )
             )
-            tree.add_channel(f"{label}.{k}", Channel(((index, 1.0),)), role="swing")
+            tree.add_channel(pendulum_label(label, k), Channel(((index, 1.0),)), role="swing")
 
     def mechanism_shapes(self, swing: float, pendulum: int, label: str) -> list[Shape]:
         """Pendulum ``pendulum`` at swing angle ``swing`` (rad, the rod's angle relative to the
@@ -132,8 +133,8 @@ class PointMassGroup(AbsorberGroup):
         phi = self.check_pose(swing, pendulum)
         pivot = np.array([0.0, self.pivot_radius])
         bob = pivot + self.length * np.array([-math.sin(phi), math.cos(phi)])
-        shapes = [polyline([pivot, bob], "link", f"{label}.{pendulum}"),
-                  circle(bob, BOB_RADIUS * self.length, "body", f"{label}.{pendulum}"),
+        shapes = [polyline([pivot, bob], "link", pendulum_label(label, pendulum)),
+                  circle(bob, BOB_RADIUS * self.length, "body", pendulum_label(label, pendulum)),
                   circle(pivot, PIVOT_RADIUS * self.length, "pivot")]
         return place(shapes, self.pendulum_angles()[int(pendulum)])
 

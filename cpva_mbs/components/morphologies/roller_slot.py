@@ -55,6 +55,7 @@ from cpva_mbs.model import checks
 from cpva_mbs.model.checks import assign
 from cpva_mbs.model.linear import LinearBody
 from cpva_mbs.model.reader import Section
+from cpva_mbs.model.labels import pendulum_label
 from cpva_mbs.components.morphologies.base import AbsorberGroup, DesignSummary
 from cpva_mbs.mechanics.shapes import Shape
 from cpva_mbs.components.morphologies.slot_contact import (
@@ -381,15 +382,15 @@ class RollerSlotGroup(RollingThenPenalty, AbsorberGroup):
             scale = 1.0
         if self.contact_model == "rolling":
             for k, _angle in enumerate(angles):
-                self._build_rolling(tree, mount, f"{label}.{k}", scale)
+                self._build_rolling(tree, mount, pendulum_label(label, k), scale)
             return
         delta0, _ = self.static_loads(carrier_speed(tree, mount))
         if self.contact_model == "events":
             for k, _angle in enumerate(angles):
-                self.build_event_pendulum(tree, mount, f"{label}.{k}", scale, delta0)
+                self.build_event_pendulum(tree, mount, pendulum_label(label, k), scale, delta0)
             return
         for k, angle in enumerate(angles):
-            self._build_one(tree, mount, f"{label}.{k}", angle, scale, delta0)
+            self._build_one(tree, mount, pendulum_label(label, k), angle, scale, delta0)
 
     # -- the contact-event model (cpva_mbs.contact.roller_events) ---------------------------
 
@@ -696,7 +697,7 @@ class RollerSlotGroup(RollingThenPenalty, AbsorberGroup):
         plate on the pins A, B with centroid G) and its pins."""
         beta = self.check_pose(swing, pendulum)
         a, b, g = self.roller_centres(beta)
-        return self.roller_pendulum_shapes(a, b, g, f"{label}.{pendulum}", pendulum)
+        return self.roller_pendulum_shapes(a, b, g, pendulum_label(label, pendulum), pendulum)
 
     # -- interface -------------------------------------------------------------------------
     def t_group(self) -> TrapezoidalGroup:

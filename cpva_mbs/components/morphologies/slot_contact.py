@@ -14,6 +14,7 @@ from cpva_mbs.contact.friction import FrictionParameters
 from cpva_mbs.contact.normal import ContactParameters
 from cpva_mbs.model import checks
 from cpva_mbs.model.reader import Section
+from cpva_mbs.model.labels import pendulum_label
 from cpva_mbs.core.options import GA_PERIOD_ERROR_FACTOR
 from cpva_mbs.mechanics.shapes import circle, place, plate, polygon, polyline
 from cpva_mbs.contact.states import ROLLING as CONTACT_ROLLING
@@ -319,7 +320,7 @@ class RollingThenPenalty:
     def pendulum_names(self, label: str) -> list[str]:
         """Names of the simulated pendula (their swing channels) of this group built as
         ``label``: one representative, or each with ``simulate_each``."""
-        return [f"{label}.{k}" for k in range(self.count if self.simulate_each else 1)]
+        return [pendulum_label(label, k) for k in range(self.count if self.simulate_each else 1)]
 
     def attempts(self) -> tuple:
         """``"auto"``: the rolling model, then the penalty model; otherwise this group."""

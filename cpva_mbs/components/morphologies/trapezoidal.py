@@ -26,6 +26,7 @@ from cpva_mbs.design.trapezoidal import (
 from cpva_mbs.core.errors import ModelError
 from cpva_mbs.mechanics import Channel, InertiaPolynomials, Link, PoseBody, TreeSystem
 from cpva_mbs.model import checks
+from cpva_mbs.model.labels import pendulum_label
 from cpva_mbs.model.checks import assign
 from cpva_mbs.model.linear import LinearBody
 from cpva_mbs.model.reader import Section
@@ -224,9 +225,10 @@ class TrapezoidalGroup(AbsorberGroup):
         for k, _angle in enumerate(angles):
             # The inertia functions are invariant under the pendulum's angular position, so the
             # placeholder joint sits on the axis; positions for plots come from design.pose().
+            name = pendulum_label(label, k)
             index = tree.add_link(
                 Link(
-                    name=f"{label}.{k}",
+                    name=name,
                     parent=mount,
                     joint="revolute_z",
                     joint_position=(0.0, 0.0),
@@ -238,11 +240,11 @@ class TrapezoidalGroup(AbsorberGroup):
                 )
             )
             # leaving the range is the absorber saturating (kind "limit": no other model to hand over to)
-            limit = {"kind": "limit", "pendulum": f"{label}.{k}", "condition": "swing_limit",
-                     "message": (f"{label}.{k}: the swing reaches the four-bar's usable range ({{value:.4g}} rad, "
+            limit = {"kind": "limit", "pendulum": name, "condition": "swing_limit",
+                     "message": (f"{name}: the swing reaches the four-bar's usable range ({{value:.4g}} rad, "
                                  f"range {lo:.4g} to {hi:.4g} rad) at t = {{time:.6g}} s: the absorber saturates")}
-            tree.add_body(PoseBody(f"{label}.{k}", carrier, index, polys, (lo, hi), limit))
-            tree.add_channel(f"{label}.{k}", Channel(((index, 1.0),)), role="swing")
+            tree.add_body(PoseBody(name, carrier, index, polys, (lo, hi), limit))
+            tree.add_channel(name, Channel(((index, 1.0),)), role="swing")
 
     def mechanism_shapes(self, swing: float, pendulum: int, label: str) -> list[Shape]:
         """Pendulum ``pendulum`` at swing ``swing`` (beta, rad: link A0A's rotation), placed at
@@ -257,7 +259,7 @@ class TrapezoidalGroup(AbsorberGroup):
             ``swing`` beyond the four-bar's range (its first toggles,
             :func:`cpva_mbs.design.trapezoidal.swing_limits`).
         """
-        return place(trapezoid_shapes(self.geometry, self.check_pose(swing, pendulum), f"{label}.{pendulum}"),
+        return place(trapezoid_shapes(self.geometry, self.check_pose(swing, pendulum), pendulum_label(label, pendulum)),
                      self.pendulum_angles()[int(pendulum)])
 
     def linear_order_from_inertia(self) -> float:

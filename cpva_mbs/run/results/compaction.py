@@ -45,7 +45,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from cpva_mbs.core.signals import base_order, follows_angle, line_spectrum, steady_window
+from cpva_mbs.core.signals import base_order, line_spectrum, steady_window
 
 if TYPE_CHECKING:
     from cpva_mbs.run.results.result import Result
@@ -117,7 +117,7 @@ def compact_result(result: Result, *, samples_per_top_order: int = SAMPLES_PER_T
     # an excitation that follows the rotor's angle may be analysed in that angle (order
     # tracking over whole base periods of the angle from steady_from on): the window then
     # keeps every raw sample, angles included
-    in_angle = follows_angle(meta)
+    in_angle = result.model is not None and result.model.follows_angle
     if window is not None and p_target < p_full and not in_angle:
         built = _band_limited(result, t, acc, window, period, base, p_target)
         if built is not None:
@@ -219,7 +219,7 @@ def _assemble(result: Result, t: np.ndarray, times: np.ndarray, split: int, firs
     channels = {name: {**{k: v for k, v in result.channels[name].items() if k != "terms"},
                        "terms": [[j, 1.0]], "derivatives": [0, 1, 2] if name == "rotor" else [0]}
                 for j, name in enumerate(names)}
-    extra_time, extra = _extrema_blocks(t, result.extra, period, window, _ramp_time(result.meta))
+    extra_time, extra = _extrema_blocks(t, result.extra, period, window, _ramp_time(result))
     history = {
         "kind": "compact",
         "raw_samples": int(len(t)),
@@ -354,11 +354,9 @@ def _track(result: Result, t: np.ndarray, first: int, period: float, transient: 
     return {"start": float(t[0]), "step": step, "channels": list(names), "values": values.tolist()}
 
 
-def _ramp_time(meta: dict) -> float | None:
-    try:
-        return float(meta["model"]["excitation"]["ramp_time"])
-    except (KeyError, TypeError, ValueError):
-        return None
+def _ramp_time(result: Result) -> float | None:
+    """The excitation ramp's time of the result's model, s; None without a model."""
+    return float(result.model.excitation.ramp_time) if result.model is not None else None
 
 
 def _extrema_blocks(t: np.ndarray, extra: dict, period: float, window, ramp: float | None):

@@ -1,6 +1,7 @@
-"""The :class:`Result` data class: a simulation's time histories and metadata, the accessors
-that read its channels, and its export to pandas. Its file is :mod:`cpva_mbs.run.results.result_io`,
-its compact form :mod:`cpva_mbs.run.results.compaction`."""
+"""The :class:`Result` data class: a simulation's time histories and metadata, the model it
+was simulated from, the accessors that read its channels and pendula, and its export to pandas.
+Its file is :mod:`cpva_mbs.run.results.result_io`, its compact form
+:mod:`cpva_mbs.run.results.compaction`."""
 from __future__ import annotations
 
 from dataclasses import dataclass, field
@@ -9,11 +10,14 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from cpva_mbs.model.labels import Pendulum, pendula
 from cpva_mbs.run.results.compaction import SAMPLES_PER_TOP_ORDER, compact_result
-from cpva_mbs.run.results.result_io import read_result, write_result
+from cpva_mbs.run.results.result_io import read_result, stored_model, write_result
 
 if TYPE_CHECKING:
     import pandas
+
+    from cpva_mbs.model.spec import Model
 
 
 @dataclass
@@ -40,12 +44,18 @@ class Result:
         Morphology diagnostics (e.g. contact forces), by name, sampled at ``extra_time``.
     meta : dict
         ``status`` (``"complete"`` or ``"failed"``), ``message``, ``wall_time_s``, ``solver``,
-        ``step``, ``model`` (the model's fields), ``model_path``, ``title``, versions;
-        ``history`` (``{"kind": "full"}``, or for a compact result how it was sampled).
+        ``step``, ``model`` (the model's fields, :meth:`Model.to_dict`: the file's record of
+        :attr:`model`), ``model_path``, ``title``, versions; ``history`` (``{"kind": "full"}``,
+        or for a compact result how it was sampled).
     extra_time : ndarray or None
         Sample times of ``extra`` (s) when they are not ``time``: in a compact result two per
         block, the block's first and last raw sample time, holding the block's minimum and
         maximum in the order they occurred.
+    model : Model or None
+        The model simulated (with hand-overs between contact models: the one whose layout the
+        result has, each such group on its penalty model); :meth:`load` rebuilds it from the
+        file's ``meta["model"]``. None for a result built without one. Not written to the file
+        as such, not compared, not shown in the repr.
     """
 
     time: np.ndarray
@@ -58,6 +68,7 @@ class Result:
     meta: dict
     extra: dict = field(default_factory=dict)
     extra_time: np.ndarray | None = None
+    model: Model | None = field(default=None, repr=False, compare=False)
 
     # -- channels ------------------------------------------------------------------------
     def channel(self, name: str, derivative: int = 0) -> np.ndarray:
@@ -95,8 +106,32 @@ class Result:
 
     @property
     def pendulum_labels(self) -> list[str]:
-        """``"<morphology>[<group>].<k>"`` for every pendulum, in model order."""
+        """The label of every pendulum whose swing is stored (``"<morphology>[<group>].<k>"``,
+        :mod:`cpva_mbs.model.labels`; a group simulated by one representative stores its
+        pendulum 0), in model order."""
         return list(self.roles.get("swing", []))
+
+    @property
+    def pendula(self) -> dict[str, Pendulum]:
+        """Every pendulum of :attr:`model` by its label (:func:`cpva_mbs.model.labels.pendula`:
+        group index, index in the group, the group), in model order, stored or not; empty
+        without a model."""
+        return pendula(self.model) if self.model is not None else {}
+
+    def pendulum(self, label: str) -> Pendulum:
+        """The pendulum of :attr:`model` labelled ``label`` (``"point_mass[0].1"``).
+
+        Raises
+        ------
+        KeyError
+            When :attr:`model` has no pendulum of that label, or the result holds no model.
+        """
+        found = self.pendula.get(str(label))
+        if found is None:
+            if self.model is None:
+                raise KeyError(f"no pendulum {label!r}: the result holds no model (Result.model is None)")
+            raise KeyError(f"no pendulum {label!r} in the result's model; its pendula: {', '.join(self.pendula)}")
+        return found
 
     @property
     def swing(self) -> np.ndarray:
@@ -218,8 +253,10 @@ class Result:
 
     @classmethod
     def load(cls, path: str | Path) -> "Result":
-        """Read a result written by :meth:`save`."""
-        return cls(**read_result(path))
+        """Read a result written by :meth:`save`, with its :attr:`model` rebuilt from the file's
+        ``meta["model"]`` (:func:`~cpva_mbs.run.results.result_io.stored_model`)."""
+        fields = read_result(path)
+        return cls(**fields, model=stored_model(fields["meta"], path))
 
 
 def load_result(path: str | Path) -> Result:

@@ -5,20 +5,26 @@ reads.
 The file holds ``time`` (s), ``q``, ``q_t``, ``q_tt`` (a compact result writes only the stored
 derivative columns, ``stored_columns``), ``extra_time`` when the diagnostics have their own
 axis, every diagnostic as ``extra__<name>``, a compact result's history arrays (contact-state
-changes, track values) and a JSON ``header`` with everything else.
+changes, track values) and a JSON ``header`` with everything else: ``meta["model"]`` is the
+file's record of the model simulated, which :func:`stored_model` rebuilds on reading (the one
+reader of it).
 """
 from __future__ import annotations
 
 import json
+import logging
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, Mapping
 
 import numpy as np
 
 from cpva_mbs.core.fileio import atomic_savez, json_default
 
 if TYPE_CHECKING:
+    from cpva_mbs.model.spec import Model
     from cpva_mbs.run.results.result import Result
+
+logger = logging.getLogger(__name__)
 
 FORMAT_VERSION = 2
 """2: compact histories (``meta["history"]``), an optional ``extra_time``; version-1 files
@@ -92,6 +98,30 @@ def read_result(path: str | Path) -> dict[str, Any]:
             extra=extra,
             extra_time=np.array(data["extra_time"]) if header.get("extra_time") else None,
         )
+
+
+def stored_model(meta: Mapping[str, Any], path: str | Path) -> Model | None:
+    """The model a result file records (``meta["model"]``: the model's fields as
+    :meth:`~cpva_mbs.model.Model.to_dict` gives them), rebuilt by
+    :func:`cpva_mbs.modelfile.model_from_dict` (its ``path``: ``meta["model_path"]``), each
+    part checked on its own but not against the others (``validate=False``: a model built in
+    code may run without meeting :meth:`~cpva_mbs.model.Model.validate`).
+
+    None when the file records no model, or one this version does not read (a table in an
+    older form): the histories and ``meta`` load all the same, and a warning names the file
+    (``path``) and the reason.
+    """
+    table = meta.get("model")
+    if not table:
+        return None
+    from cpva_mbs.modelfile.loader import model_from_dict
+
+    source = meta.get("model_path")
+    try:
+        return model_from_dict(table, source=str(source) if source else None, validate=False)
+    except (ValueError, TypeError, KeyError) as exc:  # ModelError is a ValueError
+        logger.warning("%s: the model it records (meta['model']) does not load, Result.model is None: %s", path, exc)
+        return None
 
 
 def _history_arrays_out(meta: dict) -> tuple[dict, dict]:

@@ -13,8 +13,10 @@ import pytest
 from cpva_mbs.analysis.run_up import (RunUpEvent, jump_events, limit_events, mean_speed_at, run_up_events,
                                       run_up_order_map, run_up_orders, stop_event, threshold_events)
 from cpva_mbs.core.units import RAD_S_TO_RPM
+from cpva_mbs.model.labels import groups as groups_of
 
 from tests.helpers.chirp import Chirp
+from tests.helpers.group_models import group_model
 
 
 def _sweep(n=60, lo=600.0, hi=1200.0):
@@ -101,7 +103,8 @@ def test_the_swing_reaches_its_limit_at_the_closed_form_speed():
     first = int(np.flatnonzero(speed <= 1000.0 / math.sqrt(2.0))[0])
     groups = {"roller_slot[0]": swing, "trapezoidal[1]": 0.5 * swing, "point_mass[2]": 3.0 * swing}
     limits = {"roller_slot[0]": 0.2, "trapezoidal[1]": 0.1, "point_mass[2]": None}
-    events = limit_events(time, speed, groups, limits)
+    absorbers = groups_of(group_model("roller_slot", "trapezoidal", "point_mass"))
+    events = limit_events(time, speed, groups, limits, absorbers)
     assert [(e.kind, e.group) for e in events] == [("slot_end", "roller_slot[0]"), ("swing_limit", "trapezoidal[1]")]
     for e in events:
         assert e.speed_rpm == speed[first] and e.time == time[first] and e.value == pytest.approx(swing[first] * (
@@ -115,7 +118,8 @@ def test_a_roller_path_reaching_its_travel_is_reported_in_metres_of_arc():
     time, speed = np.linspace(1.0, 10.0, 10), np.linspace(600.0, 1500.0, 10)
     travel = 1e-3 * np.arange(10)
     (path, slot) = limit_events(time, speed, {"roller_path[0]": travel, "roller_slot[1]": 50.0 * travel},
-                                {"roller_path[0]": 0.006, "roller_slot[1]": 0.3})
+                                {"roller_path[0]": 0.006, "roller_slot[1]": 0.3},
+                                groups_of(group_model("roller_path", "roller_slot")))
     assert (path.kind, path.group, path.time, path.value) == ("swing_limit", "roller_path[0]", time[6], travel[6])
     assert path.message == ("roller_path[0] reaches its swing limit (max |swing| 0.006 m >= 0.006 m) at 1200 rpm, "
                             "t = 7.000 s")
@@ -129,11 +133,15 @@ def test_lift_off_and_slide_start_where_the_diagnostics_cross_their_thresholds()
     sampling: 0.02 rpm)."""
     t = np.arange(0.0, 10.0, 1e-3)
     speed_time, speed = t, 600.0 + 20.0 * t
+    absorbers = groups_of(group_model("roller_slot"))
     (lift,) = threshold_events("lift_off", t, {"roller_slot[0].0.A": 50.0 - 10.0 * t}, below=0.0,
-                               speed_time=speed_time, speed_rpm=speed)
+                               speed_time=speed_time, speed_rpm=speed, absorbers=absorbers)
     assert lift.time == pytest.approx(5.0, abs=1e-3) and lift.speed_rpm == pytest.approx(700.0, abs=0.02)
     assert lift.value == pytest.approx(50.0 - 10.0 * t[-1]) and lift.group == "roller_slot[0]"
     assert lift.pendulum == "roller_slot[0].0.A"
+    # the group is the model's whose label starts the roller's name: none without the model's groups
+    assert threshold_events("lift_off", t, {"roller_slot[0].0.A": 50.0 - 10.0 * t}, below=0.0,
+                            speed_time=speed_time, speed_rpm=speed)[0].group is None
     (slide,) = threshold_events("slide", t, {"roller_slot[0].0.B": 0.125 * t}, above=1.0,
                                 speed_time=speed_time, speed_rpm=speed)
     assert slide.time == pytest.approx(8.0, abs=1e-3) and slide.speed_rpm == pytest.approx(760.0, abs=0.02)
@@ -149,10 +157,15 @@ def test_lift_off_and_slide_start_where_the_diagnostics_cross_their_thresholds()
 def test_the_stop_of_a_run_is_an_event_of_its_kind():
     rolling = {"kind": "rolling", "pendulum": "roller_slot[0].0", "roller": "A", "condition": "slot_travel",
                "message": "roller A reaches its slot end"}
-    stop = stop_event(rolling, 5.9, 812.0, {"roller_slot[0]": 0.12})
+    absorbers = groups_of(group_model("roller_slot", "trapezoidal"))
+    stop = stop_event(rolling, 5.9, 812.0, {"roller_slot[0]": 0.12}, absorbers)
     assert (stop.kind, stop.group, stop.value, stop.stopped_run) == ("slot_end", "roller_slot[0]", 0.12, True)
     four_bar = {"kind": "limit", "pendulum": "trapezoidal[1].0", "condition": "swing_limit", "message": "range"}
-    assert stop_event(four_bar, 1.0, 900.0).kind == "swing_limit"
+    assert (stop_event(four_bar, 1.0, 900.0, absorbers=absorbers).kind, stop.kind) == ("swing_limit", "slot_end")
+    # a roller group's swing limit is its slot end, by the class of the model's group of that label
+    slot_at_limit = {**rolling, "condition": "swing_limit"}
+    assert stop_event(slot_at_limit, 1.0, 900.0, absorbers=absorbers).kind == "slot_end"
+    assert stop_event(slot_at_limit, 1.0, 900.0).kind == "swing_limit"  # no groups given: the base class's
     lift = stop_event({**rolling, "condition": "normal_force", "roller": "B"}, 2.0, 700.0)
     assert (lift.kind, lift.pendulum) == ("lift_off", "roller_slot[0].0.B")
     assert stop_event({**rolling, "condition": "friction_use"}, 2.0, 700.0).kind == "slide"
@@ -291,7 +304,8 @@ def test_swing_events_judge_every_angle_group_and_skip_arc_lengths():
     swing = np.column_stack([ramp, -ramp, np.full_like(t, QUARTER_TURN_RAD), 5.0 * t])
     groups = {"trapezoidal[0]": [0], "roller_slot[1]": [1], "point_mass[2]": [2], "roller_path[3]": [3]}
     names = ["trapezoidal[0].0", "roller_slot[1].0", "point_mass[2].0", "roller_path[3].0"]
-    events = swing_events(t, swing, groups, names, speed_time=t, speed_rpm=600.0 + 100.0 * t)
+    absorbers = groups_of(group_model("trapezoidal", "roller_slot", "point_mass", "roller_path"))
+    events = swing_events(t, swing, groups, names, speed_time=t, speed_rpm=600.0 + 100.0 * t, absorbers=absorbers)
     got = {(e.group, e.kind): e for e in events}
     assert set(got) == {(g, k) for g in ("trapezoidal[0]", "roller_slot[1]") for k in ("past_90_deg", "turn_over")}
     first = np.flatnonzero(ramp > math.pi)[0]

@@ -10,8 +10,10 @@ import numpy as np
 import pytest
 
 from cpva_mbs.analysis.unison import AMPLITUDE_TOLERANCE, PHASE_TOLERANCE_DEG, complex_lines, unison, unison_if_any
+from cpva_mbs.components.morphologies import PointMassGroup
 from cpva_mbs.run.results import Result
 from cpva_mbs.core.signals import line_spectrum
+from tests.helpers.group_models import group_model
 
 SPEED = 2 * math.pi * 10.0  # rad/s: 10 rev/s
 
@@ -22,14 +24,16 @@ def _table(length=0.03, offset=0.0, swing0=0.0):
 
 
 def _result(swings, tables, orders=(1.0,), t_end=4.0, dt=1e-3, steady_from=2.0):
-    """A result whose channel ``point_mass[g].0`` is ``swings[g](t)``, g = group index."""
+    """A result whose channel ``point_mass[g].0`` is ``swings[g](t)``, g = group index, of a
+    model whose group g is read from ``tables[g]``."""
     t = np.arange(0.0, t_end + dt / 2, dt)
     q = np.column_stack([np.zeros_like(t)] + [f(t) for f in swings])
     names = ["rotor"] + [f"point_mass[{g}].0" for g in range(len(swings))]
     channels = {n: {"terms": [[k, 1.0]], "unit": "rad"} for k, n in enumerate(names)}
     meta = {"speed": SPEED, "excitation_orders": list(orders), "steady_from": steady_from, "title": "synthetic",
-            "status": "complete", "model": {"absorbers": tables}}
-    return Result(t, q, np.zeros_like(q), np.zeros_like(q), names, channels, {"swing": names[1:]}, meta)
+            "status": "complete"}
+    model = group_model(*(PointMassGroup.from_table(table) for table in tables), orders=orders)
+    return Result(t, q, np.zeros_like(q), np.zeros_like(q), names, channels, {"swing": names[1:]}, meta, model=model)
 
 
 def _wave(amplitude, phase, order=1.0, extra=0.0):

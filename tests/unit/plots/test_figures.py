@@ -15,6 +15,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 
 from cpva_mbs.analysis import attenuation, spectrum_of  # noqa: E402
 from cpva_mbs.run.results import Result  # noqa: E402
+from tests.helpers.group_models import group_model  # noqa: E402
 
 SPEED = 875.0 * math.pi / 30  # rad/s
 PERIOD = 2 * math.pi / SPEED  # s, order 1
@@ -27,7 +28,8 @@ def _close_figures():
 
 
 def _result(acc, t, *, swing=None, labels=(), absorbers=(), orders=(1.0,), title="synthetic rotor", band=4.0):
-    """A Result whose rotor acceleration is ``acc`` (rad/s^2) and whose swing columns are ``swing``."""
+    """A Result whose rotor acceleration is ``acc`` (rad/s^2) and whose swing columns are
+    ``swing``, of a model whose groups are ``absorbers`` (AbsorberGroup objects)."""
     n = len(t)
     swing = np.zeros((n, 0)) if swing is None else np.asarray(swing, float)
     q = np.column_stack([SPEED * t, swing])  # the rotor turns at the nominal speed
@@ -35,9 +37,9 @@ def _result(acc, t, *, swing=None, labels=(), absorbers=(), orders=(1.0,), title
     names = ["rotor", *labels]
     channels = {name: {"terms": [[k, 1.0]], "unit": "rad"} for k, name in enumerate(names)}
     meta = {"speed": SPEED, "excitation_orders": list(orders), "steady_from": 0.6 * t[-1], "band_max_order": band,
-            "bins": "harmonics", "title": title, "status": "complete",
-            "model": {"absorbers": [dict(a) for a in absorbers]}}
-    return Result(t, q, np.zeros_like(q), q_tt, names, channels, {"swing": list(labels)}, meta)
+            "bins": "harmonics", "title": title, "status": "complete"}
+    model = group_model(*absorbers, orders=orders)
+    return Result(t, q, np.zeros_like(q), q_tt, names, channels, {"swing": list(labels)}, meta, model=model)
 
 
 def _pair(duration=12.0, dt=1e-3):
@@ -164,6 +166,7 @@ def test_table_lists_every_harmonic_of_the_band():
 
 
 def test_swing_plot_names_the_pendula_and_draws_identical_ones_once():
+    from cpva_mbs.components.morphologies import PointMassGroup, TrapezoidalGroup
     from cpva_mbs.design.trapezoidal import linear_order, paper_table2
     from cpva_mbs.plots import plot_swing
 
@@ -172,11 +175,8 @@ def test_swing_plot_names_the_pendula_and_draws_identical_ones_once():
     pm = 0.09 * np.sin(SPEED * t) * np.minimum(t, 1.0)
     tz = 0.05 * np.sin(2 * SPEED * t)
     geom = paper_table2()["convergent_order2"]
-    absorbers = [
-        {"morphology": "point_mass", "count": 2, "pivot_radius": 0.04, "length": 0.01},  # order sqrt(4) = 2
-        {"morphology": "trapezoidal", "count": 3, "link_mass": 0.0,
-         **{f"geometry.{k}": v for k, v in dataclasses.asdict(geom).items()}},
-    ]
+    absorbers = [PointMassGroup(count=2, mass=0.5, pivot_radius=0.04, length=0.01),  # order sqrt(4) = 2
+                 TrapezoidalGroup(count=3, geometry=geom, link_mass=0.0)]
     labels = ["point_mass[0].0", "point_mass[0].1", "trapezoidal[1].0"]
     run = _result(np.zeros_like(t), t, swing=np.column_stack([pm, pm, tz]), labels=labels, absorbers=absorbers,
                   title="two groups")
@@ -342,19 +342,22 @@ def test_design_figures_are_titled_for_their_morphology(models_dir, tmp_path, mo
 
 
 @pytest.mark.parametrize("name", ["t_conv_order1", "cs_conv_order1", "pm_order1"])
-def test_group_order_reads_the_model_table_a_result_stores(models_dir, name):
-    """Swing legends name each group's order from the result's stored model (``Model.to_dict``,
-    through JSON as a result file holds it): the same order the group's own design gives."""
-    import json
-
+def test_group_order_of_a_stored_results_model_is_its_designs(models_dir, name, tmp_path):
+    """Swing legends name each group's order from the result's model (``Result.model``, rebuilt
+    from the file's record when a result is loaded): the same order the group's own design
+    gives."""
     import cpva_mbs as cm
     from cpva_mbs.design.trapezoidal import linear_order
     from cpva_mbs.plots.common import group_order
 
     model = cm.load_model(models_dir / "cirelli_morphologies" / f"{name}.toml")
     (group,) = model.absorbers
-    stored = json.loads(json.dumps(model.to_dict()))["absorbers"][0]
+    t = np.linspace(0.0, 1.0, 11)
+    run = dataclasses.replace(_result(np.zeros_like(t), t), model=model,
+                              meta={"model": model.to_dict(), "status": "complete"})
+    (stored,) = cm.load_result(run.save(tmp_path / "r.npz")).model.absorbers
     expected = {"trapezoidal": lambda: linear_order(group.geometry),
                 "roller_slot": lambda: group.predicted_linear_order(),
                 "point_mass": lambda: math.sqrt(group.pivot_radius / group.length)}[group.morphology]()
     assert group_order(stored) == pytest.approx(expected, rel=1e-12)
+    assert group_order(group) == pytest.approx(expected, rel=1e-12)

@@ -128,18 +128,19 @@ def test_bad_arguments_are_named(kwargs, message):
         plot_mechanism(cm.load_model(CS), **kwargs)
 
 
-def _synthetic_result(names: list[str], q: np.ndarray) -> Result:
+def _synthetic_result(names: list[str], q: np.ndarray, model=None) -> Result:
     channels = {n: {"terms": [[j, 1.0]], "unit": "rad"} for j, n in enumerate(names)}
     zeros = np.zeros_like(q)
-    return Result(np.arange(len(q), dtype=float), q, zeros, zeros, list(names), channels, {"swing": list(names)}, {})
+    return Result(np.arange(len(q), dtype=float), q, zeros, zeros, list(names), channels, {"swing": list(names)}, {},
+                  model=model)
 
 
 def test_pose_of_a_representative_result_sets_every_pendulum():
     q = np.array([[0.0], [0.05], [-0.12]])
-    result = _synthetic_result(["roller_slot[0].0"], q)
+    model = cm.load_model(CS)
+    result = _synthetic_result(["roller_slot[0].0"], q, model)
     assert pose_from_result(result, 2) == {0: [-0.12]}
     assert pose_from_result(result, -1) == {0: [-0.12]}
-    model = cm.load_model(CS)
     shapes = model_shapes(model, pose_from_result(result, 2))
     expected = model_shapes(model, {0: [-0.12] * 8})
     rollers = [s.centre for s in shapes if s.role == "roller"]
@@ -147,6 +148,11 @@ def test_pose_of_a_representative_result_sets_every_pendulum():
     for bad in (3, -4, 1.5, True):
         with pytest.raises(ValueError, match=r"index: expected a sample index -3 .. 2 of the result"):
             pose_from_result(result, bad)
+    # a swing channel is a pendulum of the result's model, looked up, never read from its name
+    with pytest.raises(ValueError, match=r"swing channel 'roller_slot\[1\]\.0' is no pendulum of the result's model"):
+        pose_from_result(_synthetic_result(["roller_slot[1].0"], q, model), 0)
+    with pytest.raises(ValueError, match=r"no pendulum of a result without a model"):
+        pose_from_result(_synthetic_result(["roller_slot[0].0"], q), 0)
 
 
 @pytest.mark.exudyn

@@ -12,7 +12,9 @@ import matplotlib.pyplot as plt  # noqa: E402
 from matplotlib.colors import LogNorm  # noqa: E402
 
 from cpva_mbs.analysis.run_up import RunUpOrderMap, RunUpOrders  # noqa: E402
+from cpva_mbs.model.labels import groups  # noqa: E402
 from cpva_mbs.plots.run_up import plot_run_up_order_map, plot_run_up_swing  # noqa: E402
+from tests.helpers.group_models import group_model  # noqa: E402
 
 SPEED = np.linspace(700.0, 1500.0, 12)  # rpm
 TIME = np.linspace(2.5, 29.5, 12)  # s
@@ -32,7 +34,8 @@ def _orders(baseline: bool = True) -> RunUpOrders:
     swings = {"roller_slot[0]": 0.17 * (700.0 / SPEED) ** 2, "point_mass[1]": 0.05 * (700.0 / SPEED) ** 2,
               "trapezoidal[2]": 0.3 * (700.0 / SPEED) ** 2}
     return RunUpOrders(SPEED, TIME, (1.0, 2.0), amplitude, swings["trapezoidal[2]"], 8.0, "a run-up", base, swings,
-                       {"roller_slot[0]": 0.3, "point_mass[1]": None, "trapezoidal[2]": 0.25})
+                       {"roller_slot[0]": 0.3, "point_mass[1]": None, "trapezoidal[2]": 0.25},
+                       groups(group_model("roller_slot", "point_mass", "trapezoidal")))
 
 
 def test_order_lines_are_the_amplitudes_with_and_without_absorbers():
@@ -102,7 +105,8 @@ def test_a_roller_path_limit_is_labelled_in_metres_of_arc():
     travel = 0.004 * (700.0 / SPEED) ** 2  # m of arc
     swings = {"roller_path[0]": travel, "trapezoidal[1]": 0.3 * (700.0 / SPEED) ** 2}
     orders = RunUpOrders(SPEED, TIME, (1.0,), np.ones((12, 1)), swings["trapezoidal[1]"], 8.0, "a run-up", None,
-                         swings, {"roller_path[0]": 0.012, "trapezoidal[1]": 0.25})
+                         swings, {"roller_path[0]": 0.012, "trapezoidal[1]": 0.25},
+                         groups(group_model("roller_path", "trapezoidal")))
     ax = plot_run_up_swing(orders)
     labels = [t.get_text() for t in ax.get_legend().get_texts()]
     assert "roller_path[0]: swing limit 0.012 m" in labels and "T group 1: swing limit 0.25 rad" in labels

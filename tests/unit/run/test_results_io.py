@@ -19,6 +19,7 @@ from cpva_mbs.model import AnalysisSpec, Excitation, Model, SimulationSpec
 from cpva_mbs.components.morphologies import PointMassGroup
 from cpva_mbs.run.results import Result
 from cpva_mbs.components.rotors import RigidRotor
+from tests.helpers.group_models import group_model
 
 
 def small_model(**sim):
@@ -124,12 +125,13 @@ def synthetic(step: float, *, end: float = 6.0, steady_from: float = 3.0, absorb
         pen[np.searchsorted(t, RAMP, side="right")] = 1e-7  # smallest after the ramp: the next sample
         extra = {f"{ROLLER}.penetration": pen, f"{ROLLER}.normal_force": 100.0 + 10.0 * np.sin(w),
                  f"{ROLLER}.slip_velocity": 1e-6 * np.sin(7.0 * w), "state:clock": t.copy()}
+    model = group_model(*([("point_mass", 1)] if absorbers else []), orders=(1.0,), ramp_time=RAMP)
     meta = {"status": "complete", "title": "synthetic", "speed": SPEED, "excitation_orders": [1.0],
             "steady_from": steady_from, "band_max_order": 4.0, "bins": "harmonics",
-            "model": {"excitation": {"ramp_time": RAMP}}}
+            "model": json.loads(json.dumps(model.to_dict()))}
     return Result(time=t, q=np.column_stack(columns[0]), q_t=np.column_stack(columns[1]),
                   q_tt=np.column_stack(columns[2]), coordinate_names=list(channels), channels=channels,
-                  roles=roles, meta=meta, extra=extra)
+                  roles=roles, meta=meta, extra=extra, model=model)
 
 
 FINE, COARSE = 2.5e-4, 2.5e-3  # s: 274 and 27 raw samples per base period
