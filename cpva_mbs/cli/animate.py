@@ -81,11 +81,12 @@ def check_output(path: Path, flag: str = "--out") -> None:
 def run(args: argparse.Namespace) -> int:
     """Run the subcommand; returns the exit code (errors propagate to :func:`cpva_mbs.cli.main`)."""
     import cpva_mbs as cm
-    from cpva_mbs.plots.animation import FRAMES
+    from cpva_mbs.plots.animation import FRAMES, check_dpi
 
     source = Path(args.source)
     if args.frame not in FRAMES:
         raise ModelError(f"expected one of {', '.join(FRAMES)}, got {args.frame!r}", field="--frame")
+    check_dpi(args.dpi, "--dpi")  # before a model file is simulated
     if not source.exists():
         raise ModelError(f"{source}: no such file (expected a result .npz or a model .toml)", field="RESULT_OR_MODEL")
     if source.suffix.lower() not in (".npz", ".toml"):

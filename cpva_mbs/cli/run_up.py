@@ -123,8 +123,10 @@ def run(args: argparse.Namespace) -> int:
                        "--out")  # before the run: a refused folder costs no simulation
     progress = False if args.quiet else None
     stopped: SimulationError | None = None
+    failed = out / FILES["partial"]  # the run up to a stop, a failure or Ctrl-C
+    failed.unlink(missing_ok=True)
     try:
-        result = cm.simulate(model, full_history=True, progress=progress)
+        result = cm.simulate(model, full_history=True, progress=progress, failed_result_path=failed)
     except SimulationError as exc:
         if exc.partial is None:
             raise

@@ -535,8 +535,7 @@ def animate(result: Result, model: Model | None, path: str | Path, *, start: flo
     name = {"frame": "frame", "dpi": "dpi", **(flags or {})}
     if frame not in FRAMES:
         raise ModelError(f"expected one of {', '.join(FRAMES)}, got {frame!r}", field=name["frame"])
-    if not (isinstance(dpi, (int, float)) and math.isfinite(dpi) and 10 <= dpi <= 600):
-        raise ModelError(f"expected a number from 10 to 600, got {dpi!r}", field=name["dpi"])
+    check_dpi(dpi, name["dpi"])
     path = Path(path)
     suffix = check_format(path)
     times = frame_times(result, start=start, end=end, speed=speed, fps=fps, limits=limits, flags=flags)
@@ -550,6 +549,12 @@ def animate(result: Result, model: Model | None, path: str | Path, *, start: flo
     finally:
         renderer.close()
     return path
+
+
+def check_dpi(dpi: float, field: str = "dpi") -> None:
+    """Refuse a frame resolution outside 10-600 pixels per inch (a ModelError naming ``field``)."""
+    if not (isinstance(dpi, (int, float)) and math.isfinite(dpi) and 10 <= dpi <= 600):
+        raise ModelError(f"expected a number from 10 to 600, got {dpi!r}", field=field)
 
 
 def _write_gif(path: Path, frames, fps: float) -> None:

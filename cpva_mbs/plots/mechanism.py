@@ -131,7 +131,7 @@ def _group_shapes(model, state) -> list[tuple[Shape, str | None]]:
     out: list[tuple[Shape, str | None]] = [(s, None) for s in model.rotor.mechanism_shapes(rotor_radius(model))]
     for g, (group, swings) in enumerate(zip(model.absorbers, _swings(model, state))):
         label = model.group_label(g)
-        representative = not getattr(group, "simulate_each", True)
+        representative = not group.simulate_each
         for k, swing in enumerate(swings):
             prefix = pendulum_label(label, k) + "."
             for shape in group.mechanism_shapes(swing, k, label):

@@ -135,7 +135,7 @@ def plot_run_up_swing(orders: RunUpOrders, ax: Any = None) -> Any:
     for group, peak in groups.items():
         found = orders.groups.get(group)  # the model's group of that label (RunUpOrders.groups)
         cls = type(found.absorber) if found is not None else AbsorberGroup
-        name = f"{cls.short_name} group {found.index}" if found is not None and cls.short_name else group
+        name = f"{cls.display_name()} group {found.index}" if found is not None and cls.short_name else group
         line, = ax.plot(orders.speed_rpm, peak, label=f"{name}: max |swing|")
         line.set_gid(f"swing:{group}")
         limit = orders.swing_limits.get(group)

@@ -92,12 +92,12 @@ def simulate(
         ``failed_result_path`` as for a failure.
     """
     check_run(model, step=step, end_time=end_time, solver=solver, limits=limits, step_flag="step")
-    if any(getattr(group, "contact_model", None) in ("auto", "events") for group in model.absorbers):
+    if any(group.contact_model in ("auto", "events") for group in model.absorbers):
         result, raw = _simulate_once(model, end_time=end_time, step=step, solver=solver, progress=progress,
                                      hybrid=True)
     else:
         result, raw = _simulate_once(model, end_time=end_time, step=step, solver=solver, progress=progress)
-        result.meta["contact_models"] = [getattr(g, "contact_model", None) for g in model.absorbers]
+        result.meta["contact_models"] = [g.contact_model for g in model.absorbers]
         result.meta["handover"] = None
         result.meta["handovers"] = []
     if not full_history:
@@ -209,7 +209,7 @@ def _hybrid_meta(result: Result, model: Model, ran: Model, log: dict) -> None:
             m = seg["models"].get(label)
             if m is not None and m not in used:
                 used.append(m)
-        models.append("+".join(used) if used else getattr(group, "contact_model", None))
+        models.append("+".join(used) if used else group.contact_model)
         worst = 0.0
         for seg in log["segments"]:
             worst = max(worst, period_error(seg["solver"], seg["step_s"] * model.speed * group.highest_frequency_order()))

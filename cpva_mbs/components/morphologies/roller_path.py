@@ -103,6 +103,7 @@ from cpva_mbs.mechanics import Channel, InertiaPolynomials, Link, PinJoint, Pose
 from cpva_mbs.model import checks
 from cpva_mbs.model.checks import assign
 from cpva_mbs.model.linear import LinearBody
+from cpva_mbs.model.labels import pendulum_label
 from cpva_mbs.model.reader import Section
 from cpva_mbs.components.morphologies.base import AbsorberGroup, DesignSummary
 from cpva_mbs.components.morphologies.slot_contact import (
@@ -716,7 +717,7 @@ class RollerPathGroup(RollingThenPenalty, AbsorberGroup):
         paths (:meth:`pose_points`), the body (a plate on the roller centres with centroid G)."""
         s = self.check_pose(swing, pendulum)
         a, b, g = self.pose_points(s)
-        return self.roller_pendulum_shapes(a, b, g, f"{label}.{pendulum}", pendulum)
+        return self.roller_pendulum_shapes(a, b, g, pendulum_label(label, pendulum), pendulum)
 
     # -- building ------------------------------------------------------------------------
     def build(self, tree: TreeSystem, mount: int, label: str) -> None:
@@ -731,9 +732,9 @@ class RollerPathGroup(RollingThenPenalty, AbsorberGroup):
             delta0, _ = self.static_loads(carrier_speed(tree, mount))
             for k, angle in enumerate(angles):
                 if self.contact_model == "events":
-                    self.build_event_pendulum(tree, mount, f"{label}.{k}", scale, delta0)
+                    self.build_event_pendulum(tree, mount, pendulum_label(label, k), scale, delta0)
                 else:
-                    self._build_penalty(tree, mount, f"{label}.{k}", angle, scale, delta0)
+                    self._build_penalty(tree, mount, pendulum_label(label, k), angle, scale, delta0)
             return
         base = self.rolling_inertia()
         inertia = InertiaPolynomials(base.lo, base.hi,
@@ -741,7 +742,7 @@ class RollerPathGroup(RollingThenPenalty, AbsorberGroup):
                                      base.max_error)
         carrier = tree.channels["rotor"].terms
         for k, _angle in enumerate(angles):  # A, B, C do not depend on the pendulum's angle
-            name = f"{label}.{k}"
+            name = pendulum_label(label, k)
             index = tree.add_link(Link(name=name, parent=mount, joint="revolute_z", joint_position=(0.0, 0.0),
                                        mass=0.0, com=(0.0, 0.0), inertia=0.0, q0=self.initial_swing,
                                        damping=scale * self.damping))

@@ -106,6 +106,7 @@ def test_a_model_is_simulated_compact_once_then_read_from_the_cache(stubs, run_c
 
 @pytest.mark.parametrize("extra, flag, words", [
     (["--frame", "sideways"], "--frame", "expected one of rotor, ground, got 'sideways'"),
+    (["--dpi", "5"], "--dpi", "expected a number from 10 to 600, got 5.0"),
     (["--start", "50"], "--start", "50.0 s is outside the run (0 to 40 s)"),
     (["--end", "-1"], "--end", "-1.0 s is outside the run (0 to 40 s)"),
     (["--start", "2", "--end", "1"], "--end", "the window 2 to 1 s is empty: expected end > start"),

@@ -84,7 +84,9 @@ def test_the_orders_of_the_run_and_its_baseline_per_window(runs, run_cli, tmp_pa
     (out / FILES["partial"]).write_bytes(b"the stop of an earlier run")
     code, stdout, stderr = run_cli("run-up", PM_RUN_UP, "--out", out, "--quiet")
     assert code == ExitCode.OK, stderr
-    assert runs.calls == [("run", {"full_history": True, "progress": False}),
+    # the run up to a stop, a failure or Ctrl-C would be kept as the partial result
+    assert runs.calls == [("run", {"full_history": True, "progress": False,
+                                   "failed_result_path": out / FILES["partial"]}),
                           ("baseline", {"cache": False, "full_history": True, "progress": False})]
     assert sorted(p.name for p in out.iterdir()) == sorted(["run_up_orders.csv", "events.json", *FIGURES])
     header, table = _csv(out / "run_up_orders.csv")
@@ -115,7 +117,8 @@ def test_the_orders_of_the_run_and_its_baseline_per_window(runs, run_cli, tmp_pa
 def test_no_baseline_and_revolutions(runs, run_cli, tmp_path):
     code, _, stderr = run_cli("run-up", PM_RUN_UP, "--out", tmp_path, "--no-baseline", "--revolutions", "4")
     assert code == ExitCode.OK, stderr
-    assert runs.calls == [("run", {"full_history": True, "progress": None})]
+    assert runs.calls == [("run", {"full_history": True, "progress": None,
+                                   "failed_result_path": tmp_path / FILES["partial"]})]
     header, table = _csv(tmp_path / "run_up_orders.csv")
     assert "order_1_without_absorbers_rad_s2" not in header
     np.testing.assert_allclose(table["time_s"], _windows(2.0, END, revolutions=4.0), atol=1e-9)
