@@ -241,6 +241,7 @@ def _write_early_stop(out: Path, args, model, result, stopped: SimulationError, 
     stop as its event and the partial result (each atomically); the CSV and figures of an
     earlier run in ``out`` are removed, as they do not belong to this one."""
     from cpva_mbs.analysis.run_up import mean_speed_at, stop_event
+    from cpva_mbs.model.labels import groups
 
     time = np.asarray(result.time, float)
     at = float(stopped.time) if stopped.time is not None else (float(time[-1]) if len(time) else math.nan)
@@ -249,7 +250,7 @@ def _write_early_stop(out: Path, args, model, result, stopped: SimulationError, 
     else:
         speed = float(model.run_up.start_rpm)
     limits = dict(result.meta.get("swing_limits") or {})
-    event = stop_event(stopped.violation or result.meta.get("violation"), at, speed, limits)
+    event = stop_event(stopped.violation or result.meta.get("violation"), at, speed, limits, groups(model))
     for name in ("csv", "orders_figure", "order_map_figure", "swing_figure"):
         (out / FILES[name]).unlink(missing_ok=True)
     partial = result.save(out / FILES["partial"])
