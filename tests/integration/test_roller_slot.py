@@ -240,7 +240,7 @@ def test_hertz_fit_for_the_paper_roller(cs_model):
 
     low, high = local_exponent(fit.load_min), local_exponent(fit.load_max)
     assert 1.0 < low < params.exponent < high, ("the fitted exponent lies outside the closed form's local slopes "
-                                                f"at the span's ends", low, params.exponent, high)
+                                                "at the span's ends", low, params.exponent, high)
 
     paper = cs_model.absorbers[0].contact
     assert paper.stiffness == pytest.approx(2.4e5 * 1000.0**1.08, rel=1e-12) and paper.exponent == 1.08
