@@ -10,6 +10,7 @@ from cpva_mbs.mechanics.tree import (  # noqa: F401
     Link,
     NO_SINE_TORQUE,
     PinJoint,
+    MomentPolynomials,
     PoseBody,
     SineTorque,
     TreeSystem,

@@ -192,6 +192,55 @@ class InertiaPolynomials:
         return -a2 / (2.0 * self.coefficients[2][0])
 
 
+@dataclass(frozen=True)
+class MomentPolynomials:
+    """The first mass moment of a one-coordinate body in its carrier's frame as power series
+    in its coordinate s: ``S(s) = sum m p(s)`` over its rigid elements (p: an element's
+    centre of mass in the carrier frame, measured from the rotor axis), kg m.
+    ``coefficients = (x series, y series)``, lowest order first, valid on [lo, hi]. Gravity
+    needs it: the body's potential in a uniform field g (ground frame) is ``-g . R(theta) S(s)``
+    with theta the carrier's absolute angle (:mod:`cpva_mbs.mechanics.gravity`)."""
+
+    lo: float
+    hi: float
+    coefficients: tuple[tuple[float, ...], tuple[float, ...]]
+    max_error: float = 0.0
+
+    @classmethod
+    def fit(cls, function, lo: float, hi: float, *, tolerance: float = 1e-10,
+            max_degree: int = 40) -> "MomentPolynomials":
+        """Chebyshev interpolation of ``function(s) -> (Sx, Sy)`` (kg m, vectorised over s) on
+        [lo, hi], converted to powers of s; the error is relative to the largest |S| there."""
+        import numpy as np
+
+        from cpva_mbs.core.xmath import power_series_fit
+
+        if not (hi > lo and max(abs(lo), abs(hi)) <= 1.5):
+            raise ValueError(f"fit interval must be inside [-1.5, 1.5] (powers of s), got [{lo}, {hi}]")
+
+        def both(s):  # one common scale: a component that is identically zero fits as zero
+            values = np.asarray(function(s), float)
+            return values / max(float(np.abs(values).max()), 1e-300)
+
+        grid = np.linspace(lo, hi, 201)
+        scale = max(float(np.abs(np.asarray(function(grid), float)).max()), 1e-300)
+        series, error = power_series_fit(both, lo, hi, tolerance, max_degree, "first mass moment",
+                                         check_points=801)
+        return cls(lo, hi, tuple(tuple(c * scale for c in row) for row in series), error)  # type: ignore[arg-type]
+
+    def values(self, xm, s):
+        """``(Sx, Sy)`` at s (float, array or backend expression), kg m."""
+        return horner(list(self.coefficients[0]), s), horner(list(self.coefficients[1]), s)
+
+    def derivatives(self, xm, s):
+        """``(dSx/ds, dSy/ds)`` at s, kg m per unit of s."""
+        out = []
+        for row in self.coefficients:
+            d = [k * c for k, c in enumerate(row)][1:] or [0.0]
+            out.append(horner(d, s))
+        return out[0], out[1]
+
+
 _ELIMINATED: dict = {}
 """The fitted :class:`EliminatedBody` of each body's polynomials (and the fit's settings)."""
 
@@ -323,6 +372,10 @@ class PoseBody:
     """When set, leaving :attr:`limits` is reported as this violation of the body model's
     validity (``kind``, ``message`` with ``{time}`` and ``{value}``, ...; see
     :attr:`TreeSystem.motion_checks`), e.g. a rolling roller past its slot end."""
+    first_moment: "MomentPolynomials | None" = None
+    """The body's first mass moment in the carrier frame (:class:`MomentPolynomials`), which
+    gravity acts through; None for a body that has not described it (a model with gravity
+    refuses it)."""
 
     def forces(self, xm, t, q, q_t):
         """Velocity-dependent generalised forces (see class docstring)."""
@@ -492,6 +545,11 @@ class TreeSystem:
     """``pendulum name -> [kernel(xm, t, q, q_t), ...]``: a detailed contact model's test that a
     simpler one would hold again (> 0 when it would), per pendulum; see
     :mod:`cpva_mbs.run.handover`."""
+    gravity: tuple[float, float] | None = None
+    """The uniform gravitational acceleration in the ground frame ``(g_x, g_y)``, m/s^2, or None
+    (weightless). The model's assembly sets it before the rotor and the absorbers build, so
+    that a component whose bodies are not tree links or pose bodies (the contact-event
+    pendula) can add its own weight; :mod:`cpva_mbs.mechanics.gravity` adds the rest."""
     channels: dict[str, Channel] = field(default_factory=dict)
     groups: dict[str, list[str]] = field(default_factory=dict)
     """Channel names collected under a role, e.g. ``{"swing": ["pm[0].0", ...]}``."""
