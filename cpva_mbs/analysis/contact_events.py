@@ -371,7 +371,7 @@ def _roller_events(name: str, t: np.ndarray, sig: dict[str, np.ndarray], a: floa
     for kind, mask, gap, force in (("cap", cap, "cap_penetration", "cap_force"),
                                    ("landing", outer, "penetration", "normal_force")):
         if mask is not None:
-            impacts += _impacts(name, kind, t, mask, _rate(t, sig, gap), sig.get(force), a, b)
+            impacts += _impacts(name, kind, t, mask, approach_rate(t, sig, gap), sig.get(force), a, b)
     impacts.sort(key=lambda i: (i.start_s, i.kind))
     codes, derived = _sample_states(sig, outer, cap)
     states = _state_intervals(t, codes, a, b)
@@ -403,7 +403,7 @@ def _contact(sig: dict[str, np.ndarray], gap: str, force: str) -> np.ndarray | N
     return None
 
 
-def _rate(t: np.ndarray, sig: dict[str, np.ndarray], gap: str) -> np.ndarray | None:
+def approach_rate(t: np.ndarray, sig: dict[str, np.ndarray], gap: str) -> np.ndarray | None:
     """Penetration rate (m/s): stored, else the gradient of the penetration, else None."""
     if f"{gap}_rate" in sig:
         return sig[f"{gap}_rate"]

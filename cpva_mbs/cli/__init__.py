@@ -1,6 +1,6 @@
 """The ``cpva-mbs`` command (also ``python -m cpva_mbs``).
 
-One module per subcommand -- :mod:`~cpva_mbs.cli.simulate`, :mod:`~cpva_mbs.cli.contact`,
+One module per subcommand -- :mod:`~cpva_mbs.cli.simulate`, :mod:`~cpva_mbs.cli.contact`, :mod:`~cpva_mbs.cli.rattle`,
 :mod:`~cpva_mbs.cli.animate`, :mod:`~cpva_mbs.cli.design`, :mod:`~cpva_mbs.cli.linear`,
 :mod:`~cpva_mbs.cli.run_up`, :mod:`~cpva_mbs.cli.startup`, :mod:`~cpva_mbs.cli.study`,
 :mod:`~cpva_mbs.cli.optimize` -- each with ``add_parser(subparsers)`` and ``run(args) -> int``; :mod:`~cpva_mbs.cli.app` parses and

@@ -12,11 +12,11 @@ from collections.abc import Iterator
 from pathlib import Path
 from types import ModuleType
 
-from cpva_mbs.cli import animate, contact, design, linear, optimize, run_up, simulate, startup, study
+from cpva_mbs.cli import animate, contact, design, linear, optimize, rattle, run_up, simulate, startup, study
 from cpva_mbs.cli.exit_codes import ExitCode
 from cpva_mbs.core.errors import CpvaError, ModelError, SimulationError, SimulationInterrupted
 
-COMMANDS: dict[str, ModuleType] = {module.NAME: module for module in (simulate, linear, design, study, startup, run_up, optimize, contact, animate)}
+COMMANDS: dict[str, ModuleType] = {module.NAME: module for module in (simulate, linear, design, study, startup, run_up, optimize, contact, rattle, animate)}
 """Subcommand name -> its module (``add_parser(subparsers)``, ``run(args) -> int``), in the
 order ``--help`` lists them."""
 
