@@ -218,12 +218,12 @@ class MomentPolynomials:
         if not (hi > lo and max(abs(lo), abs(hi)) <= 1.5):
             raise ValueError(f"fit interval must be inside [-1.5, 1.5] (powers of s), got [{lo}, {hi}]")
 
-        def both(s):  # one common scale: a component that is identically zero fits as zero
-            values = np.asarray(function(s), float)
-            return values / max(float(np.abs(values).max()), 1e-300)
-
         grid = np.linspace(lo, hi, 201)
         scale = max(float(np.abs(np.asarray(function(grid), float)).max()), 1e-300)
+
+        def both(s):  # one fixed common scale: a component that is identically zero fits as zero
+            return np.asarray(function(s), float) / scale
+
         series, error = power_series_fit(both, lo, hi, tolerance, max_degree, "first mass moment",
                                          check_points=801)
         return cls(lo, hi, tuple(tuple(c * scale for c in row) for row in series), error)  # type: ignore[arg-type]

@@ -182,6 +182,14 @@ class AbsorberGroup(ABC):
         the absorber (docs/theory.md §10)."""
         return None
 
+    def swing_stops(self) -> tuple[float, float] | None:
+        """``(lower, upper)`` positions of the group's end stops on its swing coordinate (the
+        unit of :attr:`swing_unit`, as in ``Result.swing``), for figures and reports that draw
+        or name them; None when nothing stops the swing elastically (this default). A point-mass
+        or trapezoidal group with a ``stops`` table returns its stop angles; a roller group may
+        return its slot ends."""
+        return None
+
     preferred_solver: ClassVar[str | None] = None
     """Solver this morphology needs by default (None: the global default)."""
 

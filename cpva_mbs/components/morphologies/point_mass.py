@@ -3,7 +3,8 @@
 Pivot at radius r' (``pivot_radius``), mass m at distance rho (``length``) from the pivot,
 swing angle phi relative to the rotor. Equation of motion (docs/theory.md §2):
 ``rho (theta'' + phi'') + r' theta'' cos(phi) + r' theta'^2 sin(phi) = -c phi' / (m rho)``.
-Linear tuning order ``n = sqrt(r'/rho)``.
+Linear tuning order ``n = sqrt(r'/rho)``. Optional elastic end stops on phi
+(:mod:`cpva_mbs.contact.stops`, the ``[absorbers.stops]`` table).
 """
 from __future__ import annotations
 
@@ -13,6 +14,8 @@ from typing import Any, ClassVar, Mapping
 
 import numpy as np
 
+from cpva_mbs.contact.stops import EndStops, contact_step, read_stops, stop_kernels
+from cpva_mbs.core.errors import ModelError
 from cpva_mbs.design.tuning import point_mass_length_for_order
 from cpva_mbs.mechanics import Channel, Link, TreeSystem
 from cpva_mbs.model import checks
@@ -44,6 +47,10 @@ class PointMassGroup(AbsorberGroup):
         Angular position of the first pendulum in the rotor frame, rad.
     initial_swing : float
         Swing angle of every pendulum at t = 0, rad (free-vibration studies).
+    stops : EndStops or None
+        Elastic end stops on the swing angle (:class:`cpva_mbs.contact.stops.EndStops`, stop
+        angles within (-pi, pi) rad), or None: the swing is unbounded (the pendulum may turn
+        over its pivot).
     """
 
     morphology: ClassVar[str] = "point_mass"
@@ -57,6 +64,7 @@ class PointMassGroup(AbsorberGroup):
     bearing_damping: float = 0.0
     angle_offset: float = 0.0
     initial_swing: float = 0.0
+    stops: EndStops | None = None
 
     def __post_init__(self) -> None:
         # the reader's checks, in its order and words (fields as the model file names them)
@@ -69,6 +77,15 @@ class PointMassGroup(AbsorberGroup):
         assign(self, "angle_offset", checks.number(self.angle_offset, "angle_offset_deg", unit="deg"))
         assign(self, "initial_swing", checks.number(self.initial_swing, "initial_swing", minimum=-math.pi / 2,
                                                     maximum=math.pi / 2, unit="rad"))
+        if self.stops is not None:
+            stops = checks.instance(self.stops, EndStops, "stops")
+            if not (-math.pi < stops.lower and stops.upper < math.pi):
+                raise ModelError(f"expected stops within (-180, 180) deg (one at the upside-down pose or past it "
+                                 f"cannot keep the pendulum from turning over), got [{math.degrees(stops.lower):.6g}, "
+                                 f"{math.degrees(stops.upper):.6g}] deg", field="stops.angles_deg")
+            if not stops.lower < self.initial_swing < stops.upper:
+                raise ModelError(f"expected a swing between the stops ({stops.lower:.6g}, {stops.upper:.6g}) rad, got "
+                                 f"{self.initial_swing!r}", field="initial_swing")
 
     @classmethod
     def from_section(cls, sec: Section) -> "PointMassGroup":
@@ -86,8 +103,9 @@ class PointMassGroup(AbsorberGroup):
         damping = sec.number("bearing_damping", 0.0, nonnegative=True, unit="N m s/rad")
         offset_deg = sec.number("angle_offset_deg", 0.0, unit="deg")
         swing0 = sec.number("initial_swing", 0.0, minimum=-math.pi / 2, maximum=math.pi / 2, unit="rad")
+        stops = read_stops(sec, None, length, "a point-mass pendulum has no swing limit of its own")
         sec.done(extra_allowed=("morphology",))
-        return sec.construct(cls, count, mass, pivot_radius, length, damping, math.radians(offset_deg), swing0)
+        return sec.construct(cls, count, mass, pivot_radius, length, damping, math.radians(offset_deg), swing0, stops)
 
     @classmethod
     def legend_order(cls, table: Mapping[str, Any]) -> float:
@@ -95,10 +113,35 @@ class PointMassGroup(AbsorberGroup):
         return math.sqrt(float(table["pivot_radius"]) / float(table["length"]))
 
     def to_dict(self) -> dict:
-        """The group's ``[[absorbers]]`` table (``length``, not a ``tuning_order``)."""
-        return {"morphology": self.morphology, "count": self.count, "mass": self.mass,
-                "pivot_radius": self.pivot_radius, "length": self.length, "bearing_damping": self.bearing_damping,
-                "angle_offset_deg": checks.to_degrees(self.angle_offset), "initial_swing": self.initial_swing}
+        """The group's ``[[absorbers]]`` table (``length``, not a ``tuning_order``; a ``stops``
+        table only with stops)."""
+        out = {"morphology": self.morphology, "count": self.count, "mass": self.mass,
+               "pivot_radius": self.pivot_radius, "length": self.length, "bearing_damping": self.bearing_damping,
+               "angle_offset_deg": checks.to_degrees(self.angle_offset), "initial_swing": self.initial_swing}
+        if self.stops is not None:
+            out["stops"] = self.stops.to_dict(checks.to_degrees)
+        return out
+
+    @property
+    def contact_model(self) -> str | None:
+        """``"stops"`` with end stops (their strikes are contacts that ``cpva-mbs contact``
+        reports), else None."""
+        return "stops" if self.stops is not None else None
+
+    def swing_limit(self) -> float | None:
+        """With stops the nearer stop's |angle| (rad), else None (nothing stops the swing)."""
+        return min(-self.stops.lower, self.stops.upper) if self.stops is not None else None
+
+    def swing_stops(self) -> tuple[float, float] | None:
+        """The stops' angles ``(lower, upper)``, rad, or None without stops."""
+        return (self.stops.lower, self.stops.upper) if self.stops is not None else None
+
+    def max_step(self, speed: float, excitation_orders=()) -> float | None:
+        """With stops the step that resolves a strike (:func:`cpva_mbs.contact.stops.contact_step`
+        for the pendulum's inertia m rho^2 about its pivot), s; else None."""
+        if self.stops is None:
+            return None
+        return contact_step(self.mass * self.length**2, self.stops)
 
     @property
     def linear_order(self) -> float:
@@ -124,6 +167,8 @@ class PointMassGroup(AbsorberGroup):
                 )
             )
             tree.add_channel(pendulum_label(label, k), Channel(((index, 1.0),)), role="swing")
+            if self.stops is not None:
+                add_stops(tree, pendulum_label(label, k), index, self.stops)
 
     def mechanism_shapes(self, swing: float, pendulum: int, label: str) -> list[Shape]:
         """Pendulum ``pendulum`` at swing angle ``swing`` (rad, the rod's angle relative to the
@@ -159,3 +204,17 @@ class PointMassGroup(AbsorberGroup):
             equivalent_length=self.length,
             equivalent_mass=self.mass,
         )
+
+
+def add_stops(tree: TreeSystem, name: str, coordinate: int, stops: EndStops, scale: float = 1.0) -> None:
+    """The end stops of pendulum ``name`` on its swing coordinate ``coordinate``: their force
+    (times ``scale``, the real pendula it stands for), their signals ``<name>.stop.<signal>``
+    (:data:`cpva_mbs.contact.stops.SIGNALS`, per real pendulum: what the contact-events
+    analysis reads as an end cap's) and a check that fails the run at a penetration beyond
+    ``max_penetration``."""
+    force, signals, check = stop_kernels(stops, coordinate, scale)
+    tree.add_force(force)
+    for key, kernel in signals.items():
+        tree.diagnostics[f"{name}.stop.{key}"] = kernel
+    tree.checks.append((f"{name}.stop: penetration {{value:.3g}} m beyond max_penetration = {stops.max_penetration:g} m "
+                        f"at t = {{time:.6g}} s (the stop is too soft to stop the pendulum)", check))

@@ -6,6 +6,8 @@ coordinate beta (rotation of link A0A from the central pose), and its kinetic en
 ``1/2 A w^2 + B w beta' + 1/2 C beta'^2`` (w: rotor rate) enters Lagrange's equations through
 Chebyshev fits of A, B, C over the mechanism's swing range (relative error < 1e-10). The links
 are massless (ideal) unless ``link_mass`` is given: then each is a uniform rod of that mass.
+Optional elastic end stops on beta (:mod:`cpva_mbs.contact.stops`, the ``[absorbers.stops]``
+table).
 """
 from __future__ import annotations
 
@@ -23,14 +25,16 @@ from cpva_mbs.design.trapezoidal import (
     pose_derivatives,
     swing_limits,
 )
+from cpva_mbs.contact.stops import EndStops, contact_step, read_stops
 from cpva_mbs.core.errors import ModelError
-from cpva_mbs.mechanics import Channel, InertiaPolynomials, Link, PoseBody, TreeSystem
+from cpva_mbs.mechanics import Channel, InertiaPolynomials, Link, MomentPolynomials, PoseBody, TreeSystem
 from cpva_mbs.model import checks
 from cpva_mbs.model.labels import pendulum_label
 from cpva_mbs.model.checks import assign
 from cpva_mbs.model.linear import LinearBody
 from cpva_mbs.model.reader import Section
 from cpva_mbs.components.morphologies.base import PIVOT_RADIUS, AbsorberGroup, DesignSummary
+from cpva_mbs.components.morphologies.point_mass import add_stops
 from cpva_mbs.mechanics.shapes import Shape, circle, place, plate, polyline
 
 FIT_FRACTION = 0.6
@@ -39,6 +43,9 @@ the coupler's angular rate diverges, which would need ever higher polynomial deg
 0.9 for the paper's rows, 22 at 0.6); no pendulum is designed to swing there."""
 FIT_LIMIT = 0.8
 """|beta| bound of the fit, rad (the paper's cases swing by about 0.1 rad)."""
+STOP_FRACTION = 0.95
+"""Default end stops: at this fraction of :meth:`TrapezoidalGroup.swing_range` each way, so
+that a strike's penetration stays inside the fitted range (the run fails beyond it)."""
 
 
 def inertia_functions(geom: TrapezoidGeometry, link_mass: float = 0.0):
@@ -72,6 +79,23 @@ def inertia_functions(geom: TrapezoidGeometry, link_mass: float = 0.0):
                 b = b + link_mass * (com[..., 0] * dcom[..., 1] - com[..., 1] * dcom[..., 0]) + rod * rate
                 c = c + link_mass * (dcom**2).sum(-1) + rod * rate**2
         return np.stack([a, b, c])
+
+    return f
+
+
+def first_moment_function(geom: TrapezoidGeometry, link_mass: float = 0.0):
+    """``f(beta) -> (Sx, Sy)``: the first mass moment ``m_G G + m_l (mid A0A + mid B0B)`` of one
+    T pendulum in its own frame (radial line +y, origin on the rotor axis), kg m, vectorised
+    over beta (rad); the body and the links at the poses of :func:`inertia_functions`."""
+    a0 = np.array([-geom.half_chord, geom.chord_distance])
+    b0 = np.array([geom.half_chord, geom.chord_distance])
+
+    def f(beta):
+        p = pose(geom, np.asarray(beta, float), strict=False)
+        total = geom.mass * p.G
+        if link_mass > 0:
+            total = total + link_mass * 0.5 * ((a0 + p.A) + (b0 + p.B))
+        return np.moveaxis(total, -1, 0)
 
     return f
 
@@ -110,6 +134,9 @@ class TrapezoidalGroup(AbsorberGroup):
         inertia functions are ``count`` times one pendulum's: identical pendula started
         alike move alike (the rotor is their only coupling), so this is exact for that
         synchronous motion and keeps the eliminated ODE small (run/exudyn/reduced.py).
+    stops : EndStops or None
+        Elastic end stops on beta (:class:`cpva_mbs.contact.stops.EndStops`), strictly inside
+        :meth:`swing_range`; None: none (leaving the range fails the run).
     """
 
     morphology: ClassVar[str] = "trapezoidal"
@@ -123,6 +150,7 @@ class TrapezoidalGroup(AbsorberGroup):
     angle_offset: float = 0.0
     initial_swing: float = 0.0
     simulate_each: bool = False
+    stops: EndStops | None = None
     _cache: dict = field(default_factory=dict, init=False, repr=False, compare=False, hash=False)
 
     def __post_init__(self) -> None:
@@ -139,6 +167,15 @@ class TrapezoidalGroup(AbsorberGroup):
         lo, hi = self.swing_range()
         if not lo < swing0 < hi:
             raise ModelError(f"expected a value inside the swing range ({lo:.4g}, {hi:.4g}) rad", field="initial_swing")
+        if self.stops is not None:
+            stops = checks.instance(self.stops, EndStops, "stops")
+            if not (lo < stops.lower and stops.upper < hi):
+                raise ModelError(f"expected stops inside the four-bar's usable range ({math.degrees(lo):.6g}, "
+                                 f"{math.degrees(hi):.6g}) deg, got [{math.degrees(stops.lower):.6g}, "
+                                 f"{math.degrees(stops.upper):.6g}] deg", field="stops.angles_deg")
+            if not stops.lower < swing0 < stops.upper:
+                raise ModelError(f"expected a swing between the stops ({stops.lower:.6g}, {stops.upper:.6g}) rad, got "
+                                 f"{swing0!r}", field="initial_swing")
 
     @classmethod
     def from_section(cls, sec: Section) -> "TrapezoidalGroup":
@@ -171,8 +208,12 @@ class TrapezoidalGroup(AbsorberGroup):
         offset_deg = sec.number("angle_offset_deg", 0.0, unit="deg")
         swing0 = sec.number("initial_swing", 0.0, unit="rad")
         each = sec.boolean("simulate_each", False)
+        stops = None
+        if sec.has("stops"):  # default stops at STOP_FRACTION of the range, struck by joint A
+            lo, hi = default_swing_range(geometry)
+            stops = read_stops(sec, (STOP_FRACTION * lo, STOP_FRACTION * hi), geometry.link_length)
         sec.done(extra_allowed=("morphology",))
-        return sec.construct(cls, count, geometry, damping, link_mass, math.radians(offset_deg), swing0, each)
+        return sec.construct(cls, count, geometry, damping, link_mass, math.radians(offset_deg), swing0, each, stops)
 
     @classmethod
     def legend_order(cls, table: Mapping[str, Any]) -> float | None:
@@ -195,15 +236,64 @@ class TrapezoidalGroup(AbsorberGroup):
     def swing_range(self) -> tuple[float, float]:
         """Range of beta (rad) over which the simulation is valid (fitted)."""
         if "swing_range" not in self._cache:  # a root search; the constructor's check needs it too
-            lo, hi = swing_limits(self.geometry)
-            self._cache["swing_range"] = (max(FIT_FRACTION * lo, -FIT_LIMIT), min(FIT_FRACTION * hi, FIT_LIMIT))
+            self._cache["swing_range"] = default_swing_range(self.geometry)
         return self._cache["swing_range"]
 
     def swing_limit(self) -> float:
         """The smaller end of :meth:`swing_range`, rad: beyond it the four-bar nears a toggle
-        (the simulated model stops there)."""
+        (the simulated model stops there); with stops the nearer stop's |beta|."""
+        if self.stops is not None:
+            return min(-self.stops.lower, self.stops.upper)
         lo, hi = self.swing_range()
         return min(-lo, hi)
+
+    def swing_stops(self) -> tuple[float, float] | None:
+        """The stops' positions ``(lower, upper)`` on beta, rad, or None without stops."""
+        return (self.stops.lower, self.stops.upper) if self.stops is not None else None
+
+    @property
+    def contact_model(self) -> str | None:
+        """``"stops"`` with end stops (their strikes are contacts that ``cpva-mbs contact``
+        reports), else None."""
+        return "stops" if self.stops is not None else None
+
+    def max_step(self, speed: float, excitation_orders=()) -> float | None:
+        """With stops the step that resolves a strike (:func:`cpva_mbs.contact.stops.contact_step`
+        for one pendulum's inertia on beta at the stops, the smaller C(beta)), s; else None."""
+        if self.stops is None:
+            return None
+        p = self.inertia_polynomials()
+        inertia = min(p.values(self.stops.lower)[2], p.values(self.stops.upper)[2])
+        return contact_step(inertia, self.stops)
+
+    def moment_polynomials(self) -> MomentPolynomials:
+        """Chebyshev fit of one pendulum's first mass moment (:func:`first_moment_function`) in
+        its own frame over :meth:`swing_range`, kg m (computed once per group)."""
+        if "moment" not in self._cache:
+            from cpva_mbs.core.xmath import power_series_fit
+
+            lo, hi = self.swing_range()
+            function = first_moment_function(self.geometry, self.link_mass)
+            # one fixed scale for every evaluation (the largest |S| on a grid), so that the fit's
+            # nodes and its check points are measured alike; the error is relative to it
+            scale = float(np.abs(function(np.linspace(lo, hi, 201))).max())
+            series, error = power_series_fit(lambda beta: function(beta) / scale, lo, hi, 1e-10, 40,
+                                             "first mass moment", check_points=801)
+            self._cache["moment"] = MomentPolynomials(lo, hi, tuple(tuple(c * scale for c in row) for row in series),
+                                                      error)
+        return self._cache["moment"]
+
+    def first_moment(self, angle: float, scale: float = 1.0) -> MomentPolynomials:
+        """The first mass moment (kg m) of a pendulum at angular position ``angle`` (rad) in the
+        rotor frame: :meth:`moment_polynomials` rotated by ``angle``, times ``scale`` (the
+        pendula a representative stands for, all at that position)."""
+        local = self.moment_polynomials()
+        ca, sa = math.cos(angle), math.sin(angle)
+        width = max(len(row) for row in local.coefficients)
+        sx, sy = (np.pad(np.asarray(row, float), (0, width - len(row))) for row in local.coefficients)
+        return MomentPolynomials(local.lo, local.hi, (tuple((scale * (ca * sx - sa * sy)).tolist()),
+                                                      tuple((scale * (sa * sx + ca * sy)).tolist())),
+                                 local.max_error)
 
     def inertia_polynomials(self) -> InertiaPolynomials:
         """Chebyshev fit of A, B, C over :meth:`swing_range` (computed once per group)."""
@@ -221,8 +311,9 @@ class TrapezoidalGroup(AbsorberGroup):
             angles = angles[:1]
             polys = InertiaPolynomials(polys.lo, polys.hi, tuple(tuple(self.count * c for c in row)
                                                                  for row in polys.coefficients), polys.max_error)
-        damping = self.bearing_damping * (1 if self.simulate_each else self.count)
-        for k, _angle in enumerate(angles):
+        scale = 1 if self.simulate_each else self.count
+        damping = self.bearing_damping * scale
+        for k, angle in enumerate(angles):
             # The inertia functions are invariant under the pendulum's angular position, so the
             # placeholder joint sits on the axis; positions for plots come from design.pose().
             name = pendulum_label(label, k)
@@ -240,11 +331,15 @@ class TrapezoidalGroup(AbsorberGroup):
                 )
             )
             # leaving the range is the absorber saturating (kind "limit": no other model to hand over to)
+            through = " through its end stop (too soft to stop it)" if self.stops is not None else ""
             limit = {"kind": "limit", "pendulum": name, "condition": "swing_limit",
-                     "message": (f"{name}: the swing reaches the four-bar's usable range ({{value:.4g}} rad, "
+                     "message": (f"{name}: the swing reaches the four-bar's usable range{through} ({{value:.4g}} rad, "
                                  f"range {lo:.4g} to {hi:.4g} rad) at t = {{time:.6g}} s: the absorber saturates")}
-            tree.add_body(PoseBody(name, carrier, index, polys, (lo, hi), limit))
+            tree.add_body(PoseBody(name, carrier, index, polys, (lo, hi), limit,
+                                   first_moment=self.first_moment(angle, scale)))
             tree.add_channel(name, Channel(((index, 1.0),)), role="swing")
+            if self.stops is not None:
+                add_stops(tree, name, index, self.stops, scale)
 
     def mechanism_shapes(self, swing: float, pendulum: int, label: str) -> list[Shape]:
         """Pendulum ``pendulum`` at swing ``swing`` (beta, rad: link A0A's rotation), placed at
@@ -304,11 +399,23 @@ class TrapezoidalGroup(AbsorberGroup):
         )
 
     def to_dict(self) -> dict:
-        """The group's ``[[absorbers]]`` table (the geometry's fields, angles in degrees)."""
-        return {"morphology": self.morphology, "count": self.count, **trapezoid_fields(self.geometry),
-                "bearing_damping": self.bearing_damping, "link_mass": self.link_mass,
-                "angle_offset_deg": checks.to_degrees(self.angle_offset), "initial_swing": self.initial_swing,
-                "simulate_each": self.simulate_each}
+        """The group's ``[[absorbers]]`` table (the geometry's fields, angles in degrees; a
+        ``stops`` table only with stops)."""
+        out = {"morphology": self.morphology, "count": self.count, **trapezoid_fields(self.geometry),
+               "bearing_damping": self.bearing_damping, "link_mass": self.link_mass,
+               "angle_offset_deg": checks.to_degrees(self.angle_offset), "initial_swing": self.initial_swing,
+               "simulate_each": self.simulate_each}
+        if self.stops is not None:
+            out["stops"] = self.stops.to_dict(checks.to_degrees)
+        return out
+
+
+def default_swing_range(geometry: TrapezoidGeometry) -> tuple[float, float]:
+    """The range of beta (rad) a group simulates: :data:`FIT_FRACTION` of the way to the
+    four-bar's toggles (:func:`cpva_mbs.design.trapezoidal.swing_limits`), within
+    +-:data:`FIT_LIMIT`."""
+    lo, hi = swing_limits(geometry)
+    return max(FIT_FRACTION * lo, -FIT_LIMIT), min(FIT_FRACTION * hi, FIT_LIMIT)
 
 
 def stored_geometry(table: Mapping[str, Any]) -> TrapezoidGeometry | None:
