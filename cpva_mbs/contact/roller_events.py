@@ -35,7 +35,16 @@ rate ``w`` and acceleration ``w'``::
     a w' + b . u''            = f_w                   (the pendulum's share of the carrier)
 
 solved as ``u'' = u0 - u1 w'`` (two right-hand sides of one small KKT system), so that the
-carrier sees ``D = a - b . u1`` and ``H = f_w - b . u0`` (:func:`pendulum_terms`). SI units.
+carrier sees ``D = a - b . u1`` and ``H = f_w - b . u0`` (:func:`loaded_pendulum_terms`).
+
+Gravity: the parameters carry the field ``g`` (ground frame, m/s^2) turned by minus the
+pendulum's angular position (:func:`with_gravity`); at the carrier's absolute angle ``theta``
+the pendulum frame sees ``g_p = R(-theta) g`` (:func:`frame_gravity`), and the weight of the
+body and both rollers, the potential ``V = -sum m_i g_p . p_i``, adds ``sum m_i J_i^T g_p`` to
+``f`` and ``sum m_i (J p_i) . g_p = -dV/dtheta`` to ``f_w`` (the points' convective
+accelerations less ``g_p``). External generalised forces on ``u`` (``q_ext``: the tree's force
+kernels on these coordinates) add to ``f``. A zero field and zero forces leave every float as
+in a weightless pendulum. SI units.
 """
 from __future__ import annotations
 
@@ -52,8 +61,8 @@ polar edges (roller_path, :func:`path_pendulum_terms`)."""
 
 # parameter vector of one pendulum (:func:`pendulum_parameters`)
 (P_MG, P_IG, P_MR, P_IR, P_R, P_LK, P_CLR, P_A0X, P_A0Y, P_B0X, P_B0Y, P_BX, P_BY, P_GX, P_GY, P_K, P_M1, P_C,
- P_M2, P_M3, P_MUS, P_MUD, P_CAPA_LO, P_CAPA_HI, P_CAPB_LO, P_CAPB_HI, P_BAUMGARTE) = range(27)
-N_PARAMETERS = 27
+ P_M2, P_M3, P_MUS, P_MUD, P_CAPA_LO, P_CAPA_HI, P_CAPB_LO, P_CAPB_HI, P_BAUMGARTE, P_GRAVITY_X, P_GRAVITY_Y) = range(29)
+N_PARAMETERS = 29
 AUX = 10
 """Per roller, what :func:`pendulum_terms` writes into ``aux``: outer penetration (m), its
 rate (m/s), normal force (N), slip (m/s), friction force (N, along the edge's tangent; for a
@@ -64,10 +73,11 @@ impulse per unit slip, the other roller free), cap penetration (m), cap force (N
 
 def pendulum_parameters(*, body_mass, body_inertia, roller_mass, roller_inertia, roller_radius, link_length,
                         clearance, a0, b0, arm_b, arm_g, contact, friction, cap_angles_a, cap_angles_b,
-                        baumgarte: float) -> np.ndarray:
+                        baumgarte: float, gravity=(0.0, 0.0)) -> np.ndarray:
     """The parameter vector of one pendulum (SI; angles of the cap centres as polar angles about
     the slot centres, rad; ``baumgarte`` 1/s, the rate at which a rolling roller's slip drift is
-    pulled back)."""
+    pulled back; ``gravity`` m/s^2, the gravitational acceleration in the pendulum frame when
+    the carrier's absolute angle is zero, :func:`pendulum_gravity`)."""
     p = np.zeros(N_PARAMETERS)
     p[P_MG], p[P_IG], p[P_MR], p[P_IR] = body_mass, body_inertia, roller_mass, roller_inertia
     p[P_R], p[P_LK], p[P_CLR] = roller_radius, link_length, clearance
@@ -81,7 +91,42 @@ def pendulum_parameters(*, body_mass, body_inertia, roller_mass, roller_inertia,
     p[P_CAPA_LO], p[P_CAPA_HI] = cap_angles_a
     p[P_CAPB_LO], p[P_CAPB_HI] = cap_angles_b
     p[P_BAUMGARTE] = baumgarte
+    p[P_GRAVITY_X], p[P_GRAVITY_Y] = gravity
     return p
+
+
+def pendulum_gravity(gravity, angle: float) -> tuple[float, float]:
+    """The gravitational acceleration (m/s^2) in the frame of a pendulum at angular position
+    ``angle`` (rad, counter-clockwise on its carrier) when the carrier's absolute angle is zero:
+    the ground-frame ``gravity`` ``(g_x, g_y)`` turned by ``-angle`` (``(0, 0)`` for None). The
+    kernels turn it by minus the carrier's absolute angle (:func:`frame_gravity`)."""
+    if gravity is None:
+        return 0.0, 0.0
+    gx, gy = float(gravity[0]), float(gravity[1])
+    if gx == 0.0 and gy == 0.0:
+        return 0.0, 0.0
+    c, s = math.cos(angle), math.sin(angle)
+    return c * gx + s * gy, -s * gx + c * gy
+
+
+def with_gravity(p, gravity, angle: float) -> np.ndarray:
+    """A copy of the parameter vector ``p`` (circular or curved slots) with the weight of a
+    pendulum at angular position ``angle`` (rad) in the ground-frame field ``gravity``
+    (m/s^2, or None: weightless) (:func:`pendulum_gravity`)."""
+    out = np.array(p, float)
+    out[P_GRAVITY_X], out[P_GRAVITY_Y] = pendulum_gravity(gravity, angle)
+    return out
+
+
+@register_jitable
+def frame_gravity(p, theta):
+    """``(g_x, g_y)`` (m/s^2): the gravitational acceleration in the pendulum frame at the
+    carrier's absolute angle ``theta`` (rad), ``R(-theta)`` times the parameters' vector."""
+    gx, gy = p[P_GRAVITY_X], p[P_GRAVITY_Y]
+    if gx == 0.0 and gy == 0.0:
+        return 0.0, 0.0
+    c, s = math.cos(theta), math.sin(theta)
+    return c * gx + s * gy, -s * gx + c * gy
 
 
 @register_jitable
@@ -120,12 +165,16 @@ def _cap(rho, rho_t, phi, phi_t, lo, hi, radius, half_width):
 
 
 @register_jitable
-def _inertia(u, du, w, p):
+def _inertia(u, du, w, gx, gy, p):
     """The pendulum's inertia in its coordinates ``u`` (rates ``du``) on a carrier turning at
-    ``w``: the points (roller A, roller B, the body's centre of mass; pendulum frame), their
-    relative velocities, their Jacobian columns for gamma and their relative convective
-    accelerations, the relative mass matrix ``C``, the coupling ``b``, the convective forces
-    ``f`` on ``u``, the carrier's inertia ``a`` and its convective torque ``f_w``."""
+    ``w``, in the gravitational field ``(gx, gy)`` (m/s^2, pendulum frame): the points (roller
+    A, roller B, the body's centre of mass; pendulum frame), their relative velocities, their
+    Jacobian columns for gamma and their relative convective accelerations, the relative mass
+    matrix ``C``, the coupling ``b``, the convective and gravity forces ``f`` on ``u``, the
+    carrier's inertia ``a`` and its convective and gravity torque ``f_w``. Gravity enters as
+    a uniform acceleration of the frame: each point's absolute convective acceleration less
+    ``g``, so that ``f += sum m J_i^T g`` and ``f_w += sum m (J p_i) . g``, the derivatives
+    of minus the potential ``-sum m g . p_i``."""
     x, y, gam = u[0], u[1], u[2]
     dx, dy, dgam = du[0], du[1], du[2]
     cg, sg = math.cos(gam), math.sin(gam)
@@ -156,6 +205,7 @@ def _inertia(u, du, w, p):
     f = np.zeros(5)
     a = 0.0
     f_w = 0.0
+    weighed = gx != 0.0 or gy != 0.0
     for i in range(3):
         m = masses[i]
         px, py = pts[i, 0], pts[i, 1]
@@ -163,6 +213,9 @@ def _inertia(u, du, w, p):
         # absolute convective acceleration: kappa + 2 w J v - w^2 p
         hx = kap[i, 0] - 2.0 * w * vel[i, 1] - w * w * px
         hy = kap[i, 1] + 2.0 * w * vel[i, 0] - w * w * py
+        if weighed:  # a uniform field: the frame accelerating at -g
+            hx -= gx
+            hy -= gy
         a += m * (px * px + py * py)
         cols_x = (1.0, 0.0, jg[i, 0])
         cols_y = (0.0, 1.0, jg[i, 1])
@@ -305,11 +358,33 @@ def _store_roller(aux, j, delta, rate, fn, slip, ft, cap, fc):
 
 @register_jitable
 def pendulum_terms(u, du, w, p, modes, out_u0, out_u1, aux):
+    """One weightless pendulum's share of the equations (module docstring), without external
+    forces on its coordinates: :func:`loaded_pendulum_terms` at ``theta = 0`` with zero
+    parameter gravity and no ``q_ext``."""
+    return loaded_pendulum_terms(u, du, w, 0.0, np.zeros(5), p, modes, out_u0, out_u1, aux)
+
+
+@register_jitable
+def _add_external(f, q_ext):
+    """``f += q_ext`` (5; entries that are zero are skipped, so that a pendulum without
+    external forces keeps the very same floats)."""
+    for r in range(5):
+        if q_ext[r] != 0.0:
+            f[r] += q_ext[r]
+
+
+@register_jitable
+def loaded_pendulum_terms(u, du, w, theta, q_ext, p, modes, out_u0, out_u1, aux):
     """One pendulum's share of the equations (module docstring): writes ``u0``, ``u1`` (5 each:
     ``u'' = u0 - u1 w'``) and ``aux`` (2 x :data:`AUX`, per roller A, B) and returns
     ``(D, H)`` (kg m^2 and N m), the carrier's extra inertia and the pendulum's convective
-    torque on it. ``modes``: the two rollers' tangential modes."""
-    pts, vel, jg, kap, big_c, vec_b, f, a, f_w = _inertia(u, du, w, p)
+    and gravity torque on it. ``modes``: the two rollers' tangential modes; ``theta`` (rad):
+    the carrier's absolute angle, which turns the parameters' gravity into the pendulum frame
+    (:func:`frame_gravity`); ``q_ext`` (5; N, N, N m, N m, N m): external generalised forces
+    on ``u`` (of one real pendulum), added to ``f``."""
+    gx, gy = frame_gravity(p, theta)
+    pts, vel, jg, kap, big_c, vec_b, f, a, f_w = _inertia(u, du, w, gx, gy, p)
+    _add_external(f, q_ext)
     # contacts of the two rollers
     r_roll, lk, clr = p[P_R], p[P_LK], p[P_CLR]
     k, m1, c, m2, m3 = p[P_K], p[P_M1], p[P_C], p[P_M2], p[P_M3]
@@ -572,11 +647,21 @@ def _path_cap(rho, rho_t, phi, phi_t, lo, hi, r_lo, r_hi, half_width):
 
 @register_jitable
 def path_pendulum_terms(u, du, w, p, modes, out_u0, out_u1, aux):
-    """:func:`cpva_mbs.contact.roller_events.pendulum_terms` for curved slots (module
+    """:func:`loaded_path_pendulum_terms` of a weightless pendulum without external forces
+    (``theta = 0``, zero parameter gravity, no ``q_ext``)."""
+    return loaded_path_pendulum_terms(u, du, w, 0.0, np.zeros(5), p, modes, out_u0, out_u1, aux)
+
+
+@register_jitable
+def loaded_path_pendulum_terms(u, du, w, theta, q_ext, p, modes, out_u0, out_u1, aux):
+    """:func:`cpva_mbs.contact.roller_events.loaded_pendulum_terms` for curved slots (module
     docstring): writes ``u0``, ``u1`` (``u'' = u0 - u1 w'``) and ``aux`` (2 x :data:`AUX`; the
     penetration and its rate along the edge's normal, the slip and friction along its tangent)
-    and returns ``(D, H)`` (kg m^2, N m)."""
-    pts, vel, jg, kap, big_c, vec_b, f, a, f_w = _inertia(u, du, w, p)
+    and returns ``(D, H)`` (kg m^2, N m); ``theta`` (rad) the carrier's absolute angle,
+    ``q_ext`` the external generalised forces on ``u``."""
+    gx, gy = frame_gravity(p, theta)
+    pts, vel, jg, kap, big_c, vec_b, f, a, f_w = _inertia(u, du, w, gx, gy, p)
+    _add_external(f, q_ext)
     r_roll, clr = p[P_R], p[P_CLR]
     k, m1, c, m2, m3 = p[P_K], p[P_M1], p[P_C], p[P_M2], p[P_M3]
     rows = np.zeros((2, 5))
@@ -670,18 +755,21 @@ def path_slip_row(u, p, j):
 
 
 @register_jitable
-def kind_terms(kind, u, du, w, p, modes, out_u0, out_u1, aux):
-    """:func:`path_pendulum_terms` for ``kind`` :data:`CURVED`, else :func:`pendulum_terms`."""
+def kind_terms(kind, u, du, w, theta, q_ext, p, modes, out_u0, out_u1, aux):
+    """:func:`loaded_path_pendulum_terms` for ``kind`` :data:`CURVED`, else
+    :func:`loaded_pendulum_terms`."""
     if kind == CURVED:
-        return path_pendulum_terms(u, du, w, p, modes, out_u0, out_u1, aux)
-    return pendulum_terms(u, du, w, p, modes, out_u0, out_u1, aux)
+        return loaded_path_pendulum_terms(u, du, w, theta, q_ext, p, modes, out_u0, out_u1, aux)
+    return loaded_pendulum_terms(u, du, w, theta, q_ext, p, modes, out_u0, out_u1, aux)
 
 
-def step_modes(q, v, a, carrier, coords, p, kind, step, modes, aux, u, du, u0, u1, new):  # pragma: no cover
+def step_modes(q, v, a, carrier, coords, p, kind, step, modes, aux, u, du, u0, u1, new, q_ext):  # pragma: no cover
     """The start-of-step update of one event pendulum (compiled by the adapter's step hook):
     its terms at the step's start state (the tree's coordinates ``q``, rates ``v`` and
-    accelerations ``a``; its ``coords`` in them; ``carrier`` the carrier's rate row) into
-    ``aux``, and its rollers' next modes (:func:`next_modes`) into ``modes``. ``u``, ``du``,
+    accelerations ``a``; its ``coords`` in them; ``carrier`` the carrier's row: its absolute
+    angle ``carrier . q``, which gravity acts through, and rate ``carrier . v``; ``q_ext`` (5)
+    the external generalised forces on its coordinates there) into ``aux``, and its rollers'
+    next modes (:func:`next_modes`) into ``modes``. ``u``, ``du``,
     ``u0``, ``u1``, ``new``: work arrays (5, 5, 5, 5, 2). When a roller starts to roll, its
     slip is zeroed by the smallest impulse in the pendulum's kinetic metric (the carrier,
     ~1e6 times the rollers' spin inertia, held): du - C^-1 A^T (A C^-1 A^T)^-1 A du over the
@@ -690,13 +778,15 @@ def step_modes(q, v, a, carrier, coords, p, kind, step, modes, aux, u, du, u0, u
     changed."""
     w = 0.0
     w_t = 0.0
+    theta = 0.0
     for i in range(q.shape[0]):
         w += carrier[i] * v[i]
         w_t += carrier[i] * a[i]
+        theta += carrier[i] * q[i]
     for r in range(5):
         u[r] = q[coords[r]]
         du[r] = v[coords[r]]
-    kind_terms(kind, u, du, w, p, modes, u0, u1, aux)
+    kind_terms(kind, u, du, w, theta, q_ext, p, modes, u0, u1, aux)
     flags = next_modes(modes, aux, w_t, step, p[P_MUS], p[P_MUD], new)
     for j in range(2):
         if new[j] != modes[j]:
@@ -716,15 +806,17 @@ def step_modes(q, v, a, carrier, coords, p, kind, step, modes, aux, u, du, u0, u
         cinv_at = np.linalg.solve(mass_matrix(u, p), np.ascontiguousarray(rows.T))
         lam = np.linalg.solve(rows @ cinv_at, rows @ du)
         du -= cinv_at @ lam
-        kind_terms(kind, u, du, w, p, modes, u0, u1, aux)
+        kind_terms(kind, u, du, w, theta, q_ext, p, modes, u0, u1, aux)
     return flags
 
 
-def sample_signals(q, q_t, w, w_t, modes, p, kind, out):  # pragma: no cover
+def sample_signals(q, q_t, theta, w, w_t, modes, q_ext, p, kind, out):  # pragma: no cover
     """The per-roller contact signals of one event pendulum on stored samples (compiled by
-    the adapter): ``q``, ``q_t`` its coordinates and rates (samples x 5), ``w``, ``w_t`` the
-    carrier's rate and acceleration (rad/s, rad/s^2), ``modes`` (samples x 2) the modes in
-    force; into ``out`` (samples x 2 x 7): penetration (m), its rate (m/s), normal force (N),
+    the adapter): ``q``, ``q_t`` its coordinates and rates (samples x 5), ``theta``, ``w``,
+    ``w_t`` the carrier's absolute angle, rate and acceleration (rad, rad/s, rad/s^2; the angle
+    turns gravity into the pendulum frame), ``modes`` (samples x 2) the modes in force,
+    ``q_ext`` (samples x 5) the external generalised forces on its coordinates; into ``out``
+    (samples x 2 x 7): penetration (m), its rate (m/s), normal force (N),
     slip velocity (m/s), tangential force (N; a rolling roller's the constraint's, at the
     carrier's acceleration), cap penetration (m) and cap force (N)."""
     u0, u1, aux = np.empty(5), np.empty(5), np.empty(2 * AUX)
@@ -734,7 +826,7 @@ def sample_signals(q, q_t, w, w_t, modes, p, kind, out):  # pragma: no cover
         for r in range(5):
             u[r], du[r] = q[i, r], q_t[i, r]
         mode[0], mode[1] = modes[i, 0], modes[i, 1]
-        kind_terms(kind, u, du, w[i], p, mode, u0, u1, aux)
+        kind_terms(kind, u, du, w[i], theta[i], q_ext[i], p, mode, u0, u1, aux)
         for j in range(2):
             b = j * AUX
             friction = -(aux[b + 5] - aux[b + 6] * w_t[i]) if mode[j] == ROLLING else aux[b + 4]
@@ -765,10 +857,11 @@ def carrier_accelerations(t, q, v, forces, damping, exc, coords, table, carrier,
     pose-body loops these are) with the event pendula (``ev_*``: coordinates, parameters, modes,
     scale, and their ``aux`` written here; ``ev_kind``: :data:`CIRCULAR` or :data:`CURVED`
     slots, each body's parameters padded to the longest) joining the carrier's elimination
-    through :func:`pendulum_terms` or :func:`path_pendulum_terms`; the generalised forces are
-    ``forces`` (the tree's Python force kernels), minus the links' viscous ``damping`` times
-    the rates, plus ``exc``, a packed :class:`cpva_mbs.mechanics.SineTorque` at time ``t`` (s;
-    none when ``exc[0] < 0``). It lives beside the pendulum's equations so that Numba's disk cache,
+    through :func:`loaded_pendulum_terms` or :func:`loaded_path_pendulum_terms` (their weight
+    at the carrier's absolute angle ``carrier . q``); the generalised forces are ``forces``
+    (the tree's Python force kernels), minus the links' viscous ``damping`` times the rates,
+    plus ``exc``, a packed :class:`cpva_mbs.mechanics.SineTorque` at time ``t`` (s; none when
+    ``exc[0] < 0``); those on an event pendulum's coordinates enter its own equations. It lives beside the pendulum's equations so that Numba's disk cache,
     which follows the file a compiled function is defined in, is renewed when they change."""
     external = np.empty(q.shape[0])
     for i in range(q.shape[0]):
@@ -777,8 +870,10 @@ def carrier_accelerations(t, q, v, forces, damping, exc, coords, table, carrier,
         external[int(exc[0])] += sine_torque(t, q, exc)
     n_bodies, degree = coords.shape[0], table.shape[1]
     w = 0.0
+    theta = 0.0
     for i in range(q.shape[0]):
         w += carrier[i] * v[i]
+        theta += carrier[i] * q[i]
     h_sum = 0.0
     d_sum = 0.0
     keep = np.empty((n_bodies, 4))
@@ -800,13 +895,16 @@ def carrier_accelerations(t, q, v, forces, damping, exc, coords, table, carrier,
     n_events = ev_coords.shape[0]
     ev_u0 = np.empty((n_events, 5))
     ev_u1 = np.empty((n_events, 5))
+    ue = np.empty(5)
+    due = np.empty(5)
+    qe = np.empty(5)
     for e in range(n_events):
-        ue = np.empty(5)
-        due = np.empty(5)
         for r in range(5):
             ue[r] = q[ev_coords[e, r]]
             due[r] = v[ev_coords[e, r]]
-        d_e, h_e = kind_terms(ev_kind[e], ue, due, w, ev_params[e], ev_modes[e], ev_u0[e], ev_u1[e], ev_aux[e])
+            qe[r] = external[ev_coords[e, r]]
+        d_e, h_e = kind_terms(ev_kind[e], ue, due, w, theta, qe, ev_params[e], ev_modes[e], ev_u0[e], ev_u1[e],
+                              ev_aux[e])
         d_sum += ev_scale[e] * d_e
         h_sum += ev_scale[e] * h_e
     m = axial.shape[0]

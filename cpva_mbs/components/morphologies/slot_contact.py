@@ -191,22 +191,43 @@ class RollingThenPenalty:
     """1/s: a rolling roller's slip drift decays at this rate (the constraint is held on the
     accelerations; ~20 explicit steps)."""
 
-    def build_event_pendulum(self, tree, mount: int, name: str, scale: float, delta0: float) -> None:
+    def build_event_pendulum(self, tree, mount: int, name: str, scale: float, delta0: float,
+                             angle: float | None = None) -> None:
         """One contact-event pendulum (:class:`cpva_mbs.mechanics.EventBody`): five massless
         coordinates on the carrier, started where the penalty model starts
         (:meth:`event_start`), the group's ``event_parameters`` and ``EVENT_KIND``; a
         penetration beyond ``max_penetration`` into an outer edge fails the run; the swing
         channel is link A's travel linearised about the central pose (exact in the results of
-        ``simulate``, which keep the penalty model's layout)."""
+        ``simulate``, which keep the penalty model's layout).
+
+        With ``tree.gravity`` (m/s^2, ground frame) the parameters carry the pendulum's weight
+        at its angular position ``angle`` (rad; None: that of the pendulum the name's index
+        ``"<group>.<k>"`` gives, :meth:`pendulum_angles`), through
+        :func:`cpva_mbs.contact.roller_events.with_gravity`. A pendulum that stands for others
+        (``scale`` != 1) cannot: each feels its weight at its own angle, so gravity needs
+        ``simulate_each = true`` (a :class:`~cpva_mbs.core.errors.ModelError` otherwise)."""
+        from cpva_mbs.contact.roller_events import with_gravity
         from cpva_mbs.mechanics import Channel, EventBody, Link
 
+        parameters = self.event_parameters()
+        gravity = tree.gravity
+        if gravity is not None and (gravity[0] != 0.0 or gravity[1] != 0.0):
+            if scale != 1.0:
+                from cpva_mbs.core.errors import ModelError
+
+                raise ModelError(f"expected true with gravity and contact_model = 'events' (each of the "
+                                 f"{self.count} pendula feels its weight at its own angle), got false",
+                                 field=f"{name.rpartition('.')[0] or name}.simulate_each")
+            if angle is None:
+                angle = self.pendulum_angles()[int(name.rpartition(".")[2])]
+            parameters = with_gravity(parameters, gravity, angle)
         start = self.penalty_to_events(name, self.event_start(name, delta0))
         index = []
         for suffix in self.EVENT_LINKS:
             q0, v0 = start[f"{name}.{suffix}"]
             index.append(tree.add_link(Link(f"{name}.{suffix}", mount, "revolute_z", (0.0, 0.0), 0.0, (0.0, 0.0), 0.0,
                                             q0=q0, v0=v0)))
-        body = EventBody(name, tree.channels["rotor"].terms, tuple(index), self.event_parameters(), scale,
+        body = EventBody(name, tree.channels["rotor"].terms, tuple(index), parameters, scale,
                          np.zeros(2, np.int64), kind=self.EVENT_KIND)
         tree.event_bodies.append(body)
         for roller in "AB":

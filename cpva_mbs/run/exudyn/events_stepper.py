@@ -18,7 +18,14 @@ class EventStepper:
     projection that zeroes the slip of a roller that starts to roll (a tangential impulse on
     the pendulum's own coordinates; the carrier, ~1e6 times the rollers' spin inertia, is
     held). Keeps the modes' history for the stored run; ``forget`` drops the right-hand
-    side's memo of its last call when a mode or a rate changes."""
+    side's memo of its last call when a mode or a rate changes.
+
+    The bodies' weight (their parameters' gravity, :func:`cpva_mbs.contact.roller_events.with_gravity`)
+    acts at the carrier's absolute angle here as in the right-hand side. The tree's force
+    kernels that act on an event body's coordinates (found once, from the indices each kernel
+    returns at the initial state) are evaluated here too, at every step's start and on the
+    stored samples, so that the modes and the recovered contact forces see the same external
+    forces as the equations of motion."""
 
     def __init__(self, tree: TreeSystem, step: float, forget: Callable[[], None]):
         from cpva_mbs.contact import roller_events as ev
@@ -34,6 +41,9 @@ class EventStepper:
         self.carrier = carrier
         self.coords = [np.array(b.coordinates, np.int64) for b in self.bodies]
         self.work = tuple(np.empty(5) for _ in range(4)) + (np.empty(2, np.int64),)
+        self.kernels = _kernels_on(tree, {i for b in self.bodies for i in b.coordinates})
+        self.no_forces = np.zeros(5)
+        self.size = tree.size
         self.history: list = []  # (t, [modes of every body]) in force from t on
         self.forget = forget  # the right-hand side's memo of its last call, dropped on a change
 
@@ -42,10 +52,12 @@ class EventStepper:
         (``q``, ``v``, ``a``: the tree's coordinates, rates and accelerations, float arrays)."""
         changes = None
         changed = not self.history
+        external = self._forces(t, q, v) if self.kernels else None
         for body, idx in zip(self.bodies, self.coords):
             p = body.parameters
+            q_ext = self.no_forces if external is None else np.ascontiguousarray(external[idx])
             flags = self.step_modes(q, v, a, self.carrier, idx, p, body.kind, self.step, body.modes, body.aux,
-                                    *self.work)
+                                    *self.work, q_ext)
             if flags:
                 self.forget()
             changed = changed or flags & 4
@@ -74,16 +86,19 @@ class EventStepper:
         1 sliding, 2 apart, 3 on the end cap) and mode (0 rolling, +-1 sliding with the slip's sign,
         2 lifted)."""
         modes = self.modes_at(t)
+        theta = q @ self.carrier
         w = q_t @ self.carrier
         w_t = q_tt @ self.carrier
+        external = self._sample_forces(t, q, q_t)
         out = {}
         for k, body in enumerate(self.bodies):
             idx = list(body.coordinates)
             values = np.empty((len(t), 2, 7))
             p = body.parameters
             self.sample_signals(np.ascontiguousarray(q[:, idx]), np.ascontiguousarray(q_t[:, idx]),
-                                np.ascontiguousarray(w, float), np.ascontiguousarray(w_t, float),
-                                np.ascontiguousarray(modes[:, k]), p, body.kind, values)
+                                np.ascontiguousarray(theta, float), np.ascontiguousarray(w, float),
+                                np.ascontiguousarray(w_t, float), np.ascontiguousarray(modes[:, k]),
+                                np.ascontiguousarray(external[:, idx]), p, body.kind, values)
             for j, tag in enumerate("AB"):
                 name = f"{body.name}.{tag}"
                 pen, rate, fn, slip, ft, cap, fc = (values[:, j, c] for c in range(7))
@@ -98,3 +113,43 @@ class EventStepper:
                             f"{name}.friction_use": use, f"{name}.cap_penetration": cap, f"{name}.cap_force": fc,
                             f"{name}.contact_state": state, f"{name}.mode": mode_j.astype(float)})
         return out
+
+    def _forces(self, t: float, q: np.ndarray, v: np.ndarray) -> np.ndarray:
+        """The generalised forces (N, N m) of the kernels on the event coordinates at one state
+        (plain-Python backend, the right-hand side's)."""
+        from cpva_mbs.core.xmath import PYMATH
+
+        out = np.zeros(self.size)
+        ql, vl = q.tolist(), v.tolist()
+        for kernel in self.kernels:
+            for index, value in kernel(PYMATH, t, ql, vl):
+                out[index] += value
+        return out
+
+    def _sample_forces(self, t, q, q_t) -> np.ndarray:
+        """The same on the stored samples (samples x coordinates; NumPy backend on columns)."""
+        out = np.zeros((len(t), self.size))
+        if not self.kernels:
+            return out
+        from cpva_mbs.core.xmath import NUMPY
+
+        cols, cols_t = [q[:, i] for i in range(q.shape[1])], [q_t[:, i] for i in range(q_t.shape[1])]
+        with np.errstate(all="ignore"):
+            for kernel in self.kernels:
+                for index, value in kernel(NUMPY, t, cols, cols_t):
+                    out[:, index] += np.broadcast_to(np.asarray(value, float), (len(t),))
+        return out
+
+
+def _kernels_on(tree: TreeSystem, coordinates: set) -> list:
+    """The tree's force kernels that return a generalised force on one of ``coordinates``
+    (probed once at the initial state with the plain-Python backend)."""
+    from cpva_mbs.core.xmath import PYMATH
+
+    q0 = [float(link.q0) for link in tree.links]
+    v0 = [float(link.v0) for link in tree.links]
+    found = []
+    for kernel in tree.forces:
+        if any(index in coordinates for index, _ in kernel(PYMATH, 0.0, q0, v0)):
+            found.append(kernel)
+    return found

@@ -263,7 +263,10 @@ class CompiledAccelerations:
     the bodies' own power series (:class:`~cpva_mbs.mechanics.InertiaPolynomials`, Horner,
     exact), and the elimination's functions (D, beta, ...) are formed from them at every call,
     so there is no second fit. The force kernels (excitation, springs, damping) run on the
-    plain-Python backend. Units as :func:`accelerations`.
+    plain-Python backend; with event pendula, those on a pendulum's five coordinates enter
+    its own equations, and the pendula's weight (their parameters' gravity) is formed in the
+    compiled kernel at the carrier's absolute angle
+    (:func:`cpva_mbs.contact.roller_events.carrier_accelerations`). Units as :func:`accelerations`.
     """
 
     def __init__(self, tree: TreeSystem):
