@@ -144,14 +144,13 @@ def _phases(result, phases: list[tuple[str, float, float]] | str) -> list[tuple[
         return None
     if phases != "auto":
         return phases
-    from cpva_mbs.analysis import startup
+    from cpva_mbs.analysis.startup import startup_phases
 
-    detect = getattr(startup, "startup_phases", None)
-    given = ((result.meta.get("model") or {}).get("analysis") or {}).get("phases") is not None
-    if detect is None or not ("state:starter_engaged" in result.extra or given):
+    given = result.model is not None and result.model.analysis.phases is not None
+    if not ("state:starter_engaged" in result.extra or given):
         return None
     try:
-        return list(detect(result))
+        return list(startup_phases(result))
     except (KeyError, ValueError) as exc:
         print(f"cpva-mbs: note: no start-up phases ({exc}); one phase 'all'", file=sys.stderr)
         return None

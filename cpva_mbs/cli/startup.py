@@ -2,6 +2,8 @@
 ``driveline`` model (:func:`cpva_mbs.workflows.startup.simulate_startup`), print the phase metrics (the
 start-up paper's a_A1max ... gamma, max DMF angle, speed fluctuation) and write the figures
 (speeds, DMF angle, 2nd-order acceleration vs time and vs speed, like the paper's Figs 7-17).
+A model with a key-off (``[rotor.stop]``) adds the stop phase and prints its line: time to rest,
+compression pulses passed, rock-back, max DMF angle and speed fluctuation.
 """
 from __future__ import annotations
 
@@ -21,7 +23,7 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     from cpva_mbs.modelfile.registry import ROTORS
 
     types = " or ".join(f'"{name}"' for name, cls in ROTORS.items() if cls.start_up)  # Rotor.start_up
-    p = subparsers.add_parser(NAME, help="engine start-up of a driveline model: phases A/B/C and their metrics")
+    p = subparsers.add_parser(NAME, help="engine start-up of a driveline model: phases A/B/C (and the stop after a key-off) and their metrics")
     p.add_argument("model", help=f"model file (TOML) with [rotor] type = {types}")
     p.add_argument("--out", type=Path, default=None, help="output folder (default: results/<model name>_startup)")
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout instead of the table")
@@ -58,7 +60,9 @@ def _phase_line(report) -> str:
     source = report.extra.get("phases_source", "detected" if p.detected else "given")
     how = {"model file": "from the model file's [analysis] phases", "given": "from --phases",
            "detected": "detected"}.get(source, source)
-    line = f"phases ({how}): A 0-{p.a_end:.3g} s, B {p.a_end:.3g}-{p.c_start:.3g} s, C {p.c_start:.3g}-{p.end:.3g} s"
+    line = f"phases ({how}): A 0-{p.a_end:.3g} s, B {p.a_end:.3g}-{p.c_start:.3g} s, C {p.c_start:.3g}-{p.c_end:.3g} s"
+    if p.key_off is not None:
+        line += f", stop {p.key_off:.3g}-{p.end:.3g} s (key-off)"
     found = report.extra.get("detected_phases") or {}
     if source != "detected" and "a_end" in found:
         line += (f"; detected: starter released at {found['a_end']:.3f} s, idle settled within 1 % from "
@@ -80,6 +84,11 @@ def run(args: argparse.Namespace) -> int:
     model = cm.load_model(args.model)
     end_time = args.end_time or model.simulation.end_time
     phases = _phases(args.phases, end_time)
+    key_off = getattr(model.rotor, "key_off_time", None)
+    if not isinstance(phases, (str, type(None))) and key_off is not None and key_off < end_time \
+            and not phases.c_start < key_off:
+        raise ValueError(f"--phases: phase C starts at {phases.c_start:g} s, not before the key-off "
+                         f"(rotor.stop.key_off_time = {key_off:g} s)")
     from cpva_mbs.run.guards import writable_dir
 
     out = writable_dir(args.out or default_out_dir(args.model, "startup"), "--out")  # before the run
@@ -105,6 +114,8 @@ def run(args: argparse.Namespace) -> int:
         print(model.meta.title)
         print(_phase_line(report))
         print(report.table())
+        if report.stop is not None:
+            print(report.stop_line())
         print("paper metrics: " + ", ".join(f"{k} = {v:.4g}" for k, v in report.paper_metrics().items()))
         swing = report.extra.get("absorbers") or {}
         if swing:

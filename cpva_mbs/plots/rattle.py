@@ -110,17 +110,14 @@ def swing_stops(report: RattleReport,
                 stops: Mapping[str, tuple[float | None, float | None]] | None = None) -> dict[str, tuple[float | None, float | None]]:
     """The stops drawn for each pendulum, in its swing channel's unit: ``stops`` where given
     (``{pendulum: (lo, hi)}``, either may be None), else its group's ``swing_stops()`` (the
-    result's model, :func:`cpva_mbs.model.labels.pendula`) when the group has that method: a
-    ``(lo, hi)`` pair for every pendulum of the group, or one pair per pendulum; a group
-    without it, or returning None, has no stops drawn."""
+    result's model, :func:`cpva_mbs.model.labels.pendula`): a ``(lo, hi)`` pair for every
+    pendulum of the group, or one pair per pendulum; a group whose ``swing_stops()`` is None
+    has no stops drawn."""
     out: dict[str, tuple[float | None, float | None]] = {}
-    model = getattr(report.result, "model", None)
+    model = report.result.model if report.result is not None else None
     if model is not None:
         for label, p in pendula(model).items():
-            method = getattr(p.absorber, "swing_stops", None)
-            if method is None:
-                continue
-            value = method()
+            value = p.absorber.swing_stops()
             pair = _pair(value)
             if pair is None and value is not None and len(value) == p.absorber.count:
                 pair = _pair(value[p.index])

@@ -76,8 +76,9 @@ def run_hybrid(model, *, end_time: float, step: float | None, progress=None):
     for g in managed:
         if detailed[g] == "events" and not model.rotor.contact_events:
             which = "event_model" if g in auto else "contact_model"
-            raise ModelError(f"the contact-event model runs with the rotor in one explicit ODE, on a rigid or DMF "
-                             f"rotor only, not on a {model.rotor.type!r} rotor: give {which} = 'penalty'",
+            raise ModelError(f"the contact-event model runs with the rotor in one explicit ODE, on a rotor whose "
+                             f"links all turn about its axis (rigid, DMF, driveline), not on a {model.rotor.type!r} "
+                             f"rotor: give {which} = 'penalty'",
                              source=model.path, field=f"absorbers[{g}].{which}")
     variant = {g: {m: model.absorbers[g].with_contact_model(m) for m in {"rolling", "penalty", detailed[g]}}
                for g in managed}

@@ -80,6 +80,11 @@ def model_phases(model: Model, end_time: float | None = None) -> tuple[float, fl
         raise ModelError(f"phase C starts at {bounds[1]:g} s, not before the end of the run ({end:g} s): "
                          "simulate longer, or give --phases A_END:C_START (or --phases detect)",
                          source=model.path, field="analysis.phases")
+    key_off = model.rotor.key_off()
+    if key_off is not None and key_off < end and not bounds[1] < key_off:
+        raise ModelError(f"phase C starts at {bounds[1]:g} s, not before the key-off (rotor.stop.key_off_time = "
+                         f"{key_off:g} s): give a later key-off, or --phases A_END:C_START (or --phases detect)",
+                         source=model.path, field="analysis.phases")
     return bounds
 
 
@@ -112,7 +117,10 @@ def simulate_startup(
     Raises
     ------
     ModelError
-        If the rotor is not a driveline, or the model's phases do not fit in the run.
+        If the rotor is not a driveline, or the model's phases do not fit in the run (phase C
+        must start before the end of the run and before a key-off).
+    ValueError
+        Given phases whose C starts at or after the key-off.
     SimulationError
         If the integration fails.
     """
@@ -123,6 +131,12 @@ def simulate_startup(
         raise ValueError(f"phases: expected a Phases, {DETECT!r} or None, got {phases!r}")
     if phases is None:
         model_phases(model, end_time)  # refused before the run, not after it
+    elif isinstance(phases, Phases):
+        key_off = model.rotor.key_off()
+        end = model.simulation.end_time if end_time is None else end_time
+        if key_off is not None and key_off < end and not phases.c_start < key_off:
+            raise ValueError(f"phases: phase C starts at {phases.c_start:g} s, not before the key-off "
+                             f"(rotor.stop.key_off_time = {key_off:g} s)")
     default_step, solver = startup_settings(model)
     result = simulate(model, end_time=end_time, step=step if step is not None else default_step, solver=solver,
                       progress=progress, failed_result_path=failed_result_path)
@@ -149,6 +163,10 @@ def startup_report(model: Model, result: Result, *, phases: Phases | str | None 
     ------
     ValueError
         When the phases are to be detected and detection fails.
+
+    A driveline with a key-off (``[rotor.stop] key_off_time``) gets the stop phase from the
+    key-off to the end of the run: the report's ``stop`` (:class:`~cpva_mbs.analysis.startup.StopMetrics`),
+    with phase C ending at the key-off.
     """
     from cpva_mbs.analysis.startup import detect_result_phases
 
@@ -180,7 +198,8 @@ def absorber_summary(result: Result, phases: Phases) -> dict[str, Any]:
     Returns
     -------
     dict
-        Empty without pendula; else ``pendula`` (labels), per phase ``"A"``, ``"B"``, ``"C"``:
+        Empty without pendula; else ``pendula`` (labels), per phase ``"A"``, ``"B"``, ``"C"``
+        (and ``"stop"`` after a key-off):
         ``max_swing_rad`` -- max |swing| of each pendulum with the swing wrapped to
         (-pi, pi] (rad; a pendulum without swing limits may turn over its pivot while the
         rotor is slow and its centrifugal stiffness small), ``turns_over_pivot`` -- how many
@@ -197,7 +216,8 @@ def absorber_summary(result: Result, phases: Phases) -> dict[str, Any]:
     wrapped = np.angle(np.exp(1j * swing))
     over = np.abs(np.diff(wrapped, axis=0)) > math.pi  # a wrap: the swing passed +-pi
     out: dict[str, Any] = {"pendula": labels, "max_swing_rad": {}, "turns_over_pivot": {}}
-    for name in "ABC":
+    names = ("A", "B", "C") + (("stop",) if phases.key_off is not None else ())
+    for name in names:
         lo, hi = phases.bounds(name)
         sel = (result.time >= lo) & (result.time <= hi)
         out["max_swing_rad"][name] = [float(np.abs(wrapped[sel, k]).max()) for k in range(swing.shape[1])]

@@ -146,13 +146,21 @@ def test_lift_off_time_matches_the_penalty_model(models_dir):
         assert lifted["events"][key].lifted_time_s > 0.01  # off the edge for most of the 30 ms after the reversal
 
 
-def test_event_model_refuses_a_driveline_rotor_by_name(models_dir):
-    """The event model runs in one explicit ODE with the rotor: a driveline (crank shafts,
-    clutch) is refused before anything runs, naming the file and the field to change."""
-    driveline = cm.load_model(models_dir / "zeng_dmf_startup" / "startup_cpva.toml")
-    roller = cm.load_model(models_dir / "cirelli_morphologies" / "cs_conv_order1.toml").absorbers[0]
-    model = replace(driveline, absorbers=(dataclasses.replace(roller, count=2),))
+def test_event_model_refuses_a_rotor_without_the_capability_by_name(models_dir):
+    """The event model runs in one explicit ODE with the rotor: a rotor whose class does not
+    declare ``contact_events`` (a plug-in's, here a rigid rotor that withholds it) is refused
+    before anything runs, naming the file, the field to change and the alternative."""
+    from typing import ClassVar
+
+    from cpva_mbs.components.rotors.rigid import RigidRotor
+
+    class WithoutEvents(RigidRotor):
+        contact_events: ClassVar[bool] = False
+
+    model = cm.load_model(models_dir / "contact_events" / "saturation.toml")
+    model = replace(model, rotor=WithoutEvents(**{f.name: getattr(model.rotor, f.name)
+                                                  for f in dataclasses.fields(model.rotor)}))
     with pytest.raises(cm.errors.ModelError) as info:
         cm.simulate(model.with_end_time(0.01), progress=False)
-    assert info.value.field == "absorbers[0].event_model" and "startup_cpva.toml" in str(info.value)
+    assert info.value.field == "absorbers[0].event_model" and "saturation.toml" in str(info.value)
     assert "penalty" in str(info.value)

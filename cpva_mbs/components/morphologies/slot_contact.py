@@ -378,8 +378,9 @@ class RollingThenPenalty:
     def max_step(self, speed: float, excitation_orders=()) -> float | None:
         """Penalty model: the step (s) whose numerical detuning (n Omega h)^2/12, n the
         :meth:`highest_frequency_order` at the rotor speed ``speed`` (rad/s), equals
-        :meth:`numerical_detuning_budget`. Rolling model: None (the swing's resolution)."""
-        if self.contact_model != "penalty":
+        :meth:`numerical_detuning_budget`. Rolling model, or a rotor at rest (no swing
+        frequency to resolve): None."""
+        if self.contact_model != "penalty" or speed <= 0.0:
             return None
         budget = self.numerical_detuning_budget(excitation_orders)
         # generalized-alpha at its default spectral radius: period error GA_PERIOD_ERROR_FACTOR (omega h)^2/12

@@ -164,6 +164,15 @@ class Rotor(ABC):
         and its double), or None without an engine of its own (this default)."""
         return None
 
+    def key_off(self) -> float | None:
+        """The time its own engine is switched off (s: fuel cut, governor off; the run-down
+        follows), or None: no engine of its own, or one that runs to the end (this default)."""
+        return None
+
+    def engine_cylinders(self) -> int | None:
+        """The cylinder count of its own engine, or None without one (this default)."""
+        return None
+
     @property
     def omega0(self) -> float | None:
         """Natural frequency of the rotor's two flywheels on their spring, rad/s (a DMF's), or

@@ -123,6 +123,11 @@ class DrivelineRotor(Rotor):
         Speed of every inertia at t = 0, rpm.
     initial_crank_angle_deg : float
         Crank angle at t = 0 (0 = cylinder 1 at its firing TDC), deg.
+    key_off_time : float or None
+        Engine stop (the ``[rotor.stop]`` table): from this time on (s) the fuel is cut, the
+        governor is off (its integrator frozen) and the starter stays out of mesh; the
+        cylinders keep compressing and expanding (motored) and the chain runs down to rest.
+        None: the engine runs to the end.
     """
 
     type: ClassVar[str] = "driveline"
@@ -131,6 +136,11 @@ class DrivelineRotor(Rotor):
     governs_run_up: ClassVar[bool] = True
     start_up: ClassVar[bool] = True
     own_initial_speed: ClassVar[bool] = True
+    contact_events: ClassVar[bool] = True
+    """Every link of the built chain is a root joint on the axis (the bodies and the governor's
+    virtual coordinates), and the absorbers ride on one carrier, the DMF secondary: the
+    roller groups' contact-event model runs on it (the eliminated ODE of
+    :mod:`cpva_mbs.run.exudyn`)."""
     run_up_samples_per_revolution: ClassVar[int] = 256
     """Angle resolution of a run-up's order tracking on a driveline: its crank-train modes ring
     far above the firing orders and alias into them at the default 64 samples per revolution
@@ -150,7 +160,7 @@ class DrivelineRotor(Rotor):
     governor: IdleGovernor | None = field(default_factory=IdleGovernor)
     initial_speed_rpm: float = 0.0
     initial_crank_angle_deg: float = 0.0
-
+    key_off_time: float | None = None
 
     def __post_init__(self) -> None:
         # the reader's checks, in its order and words (fields as the model file names them),
@@ -193,6 +203,8 @@ class DrivelineRotor(Rotor):
                                                         unit="rpm"))
         assign(self, "initial_crank_angle_deg", checks.number(self.initial_crank_angle_deg, "initial_crank_angle_deg",
                                                               unit="deg"))
+        assign(self, "key_off_time", checks.optional_number(self.key_off_time, "stop.key_off_time", minimum=0.0,
+                                                            unit="s"))
 
     def _check_ring_gear(self, n: int) -> None:
         """Check ``ring_gear`` (default: the DMF primary) is an inertia number 1..n."""
@@ -416,6 +428,14 @@ class DrivelineRotor(Rotor):
             return None
         return (self.engine.cylinders / 2.0, float(self.engine.cylinders))
 
+    def key_off(self) -> float | None:
+        """``key_off_time`` (s; ``[rotor.stop]``), or None."""
+        return self.key_off_time
+
+    def engine_cylinders(self) -> int | None:
+        """The engine's cylinder count, or None without ``[rotor.engine]``."""
+        return self.engine.cylinders if self.engine is not None else None
+
     def with_added_inertia(self, inertia: float) -> "DrivelineRotor":
         """The same driveline with ``inertia`` (kg m^2) added to the DMF secondary."""
         values = list(self.inertias)
@@ -438,4 +458,6 @@ class DrivelineRotor(Rotor):
             out["engine"] = {"cylinder_inertias": list(self.cylinder_inertias), **self.engine.to_dict()}
         if self.governor is not None:
             out["governor"] = self.governor.to_dict()
+        if self.key_off_time is not None:
+            out["stop"] = {"key_off_time": self.key_off_time}
         return out

@@ -1,7 +1,7 @@
 """The ``[rotor] type = "driveline"`` table read into a
 :class:`~cpva_mbs.components.rotors.driveline.DrivelineRotor` (docs/model-files.md): the chain's lists,
-the arc spring, and the optional ``starter``, ``engine`` and ``governor`` tables, each value
-checked in the reader's words (field, expected, got).
+the arc spring, and the optional ``starter``, ``engine``, ``governor`` and ``stop`` tables, each
+value checked in the reader's words (field, expected, got).
 """
 from __future__ import annotations
 
@@ -54,9 +54,10 @@ def read_driveline(cls: type["DrivelineRotor"], sec: Section) -> "DrivelineRotor
     starter = _read_starter(sec.section("starter", required=False))
     engine, cylinders = _read_engine_table(sec, n)
     governor = _read_governor(sec.section("governor", required=False), engine is not None)
+    key_off = _read_stop(sec.section("stop", required=False))
     sec.done(extra_allowed=("type",))
     return sec.construct(cls, inertias, stiffness, dmf_pair, spring, speed, shaft_damping, ground_damping,
-                         cylinders, ring, starter, engine, governor, initial_speed, initial_angle)
+                         cylinders, ring, starter, engine, governor, initial_speed, initial_angle, key_off)
 
 
 def _read_shafts(sec: Section, n: int) -> tuple[tuple[float, ...], int]:
@@ -196,3 +197,13 @@ def _read_governor(sec: Section | None, has_engine: bool) -> IdleGovernor | None
     )
     sec.done()
     return sec.construct(IdleGovernor, *values)
+
+
+def _read_stop(sec: Section | None) -> float | None:
+    """The ``[rotor.stop]`` table's ``key_off_time`` (s, >= 0, required in the table), or
+    None without the table (the engine runs to the end)."""
+    if sec is None:
+        return None
+    key_off = sec.number("key_off_time", nonnegative=True, unit="s")
+    sec.done()
+    return key_off

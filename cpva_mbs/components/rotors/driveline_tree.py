@@ -4,6 +4,16 @@ the per-step states (DMF hysteresis anchor, starter engagement, ignition), the g
 virtual coordinates and one force kernel, :class:`DrivelineForces`, for the shafts, the DMF,
 the starter, the cylinders and the governor (the module docstring of
 :mod:`cpva_mbs.components.rotors.driveline` describes each). SI units throughout.
+
+Engine stop (the rotor's ``key_off_time``): the kernel multiplies the fuel command, the
+starter torque and the governor integrator's rate by ``running(t)``, 1 before the key-off
+and 0 from it on (an expression of the time, exact at every solver stage). After the key-off
+the cylinders are motored: compression and expansion of the trapped charge and the gas
+exchange at the intake and exhaust pressures, as functions of the crank angle alone
+(:mod:`cpva_mbs.powertrain.engine_torque`), so a crank that swings back on its last
+compression re-expands the same charge along the same curve; the reciprocating inertia's
+torque holds for either direction of rotation. Without a key-off the kernel is the same
+expressions as an engine that runs to the end.
 """
 from __future__ import annotations
 
@@ -165,6 +175,18 @@ class DrivelineForces:
         self.integral = self.clock = self.filtered = None
         self.filter_time = 0.0
         self.fuel: IdleFuel | RunUpFuel = IdleFuel(1.0)
+        self.key_off = rotor.key_off_time
+
+    def running(self, xm, t):
+        """1 before the key-off (s) and 0 from it on; None without a key-off (the engine runs)."""
+        if self.key_off is None:
+            return None
+        return xm.where(t < self.key_off, xm.real(1.0), xm.real(0.0))
+
+    def _gated(self, xm, t, value):
+        """``value`` times :meth:`running` (``value`` itself without a key-off)."""
+        running = self.running(xm, t)
+        return value if running is None else running * value
 
     # what the governor reads
     def since_firing(self, q_t):
@@ -178,10 +200,10 @@ class DrivelineForces:
     def fuel_command(self, xm, t, q_t):
         """The fuel command: the governor's, zero until ignition (ignition alone without one)."""
         if self.governor is None:
-            return self.ignition.current
-        return self.ignition.current * self.governor.command(xm, self.measured(q_t), q_t[self.integral],
-                                                             self.fuel.fuel_feedforward(xm, t), self.since_firing(q_t),
-                                                             self.fuel.target(xm, t))
+            return self._gated(xm, t, self.ignition.current)
+        return self._gated(xm, t, self.ignition.current * self.governor.command(
+            xm, self.measured(q_t), q_t[self.integral], self.fuel.fuel_feedforward(xm, t), self.since_firing(q_t),
+            self.fuel.target(xm, t)))
 
     # the torques
     def dmf_torque(self, xm, t, q, q_t):
@@ -191,7 +213,7 @@ class DrivelineForces:
 
     def starter_torque(self, xm, t, q, q_t):
         """The starter's torque on the ring gear, N m (diagnostic too)."""
-        return self.starter.torque(xm, q_t[self.ring], self.engaged.current)
+        return self._gated(xm, t, self.starter.torque(xm, q_t[self.ring], self.engaged.current))
 
     def fuel_diagnostic(self, xm, t, q, q_t):
         """Diagnostic: the fuel command."""
@@ -229,7 +251,7 @@ class DrivelineForces:
             rate = self.governor.integrator_rate(xm, self.measured(q_t), q_t[self.integral],
                                                  self.fuel.fuel_feedforward(xm, t), self.since_firing(q_t),
                                                  self.fuel.target(xm, t))
-            out.append((self.integral, self.ignition.current * rate))
+            out.append((self.integral, self._gated(xm, t, self.ignition.current * rate)))
         if self.filtered is not None:
             out.append((self.filtered, (q_t[self.ring] - q_t[self.filtered]) * (1.0 / self.filter_time)))
         if self.clock is not None:

@@ -93,8 +93,13 @@ def test_auto_phases_are_the_start_up_phases_of_a_run_with_a_starter(monkeypatch
 def test_auto_phases_with_the_model_file_s_phases_and_a_key_off(run_cli, tmp_path):
     """:func:`cpva_mbs.analysis.startup.startup_phases` itself: [analysis] phases = [0.1, 0.6] s
     and a key-off at 0.7 s give start 0-0.6, idle 0.6-0.7 and stop 0.7-1 s."""
+    import dataclasses
+
     result = built_result()
-    result.meta["model"] = {"analysis": {"phases": [0.1, 0.6]}, "rotor": {"stop": {"key_off_time": 0.7}}}
+    model = cm.load_model(MODELS / "zeng_dmf_startup" / "startup_stop_baseline.toml")
+    model = dataclasses.replace(model, rotor=dataclasses.replace(model.rotor, key_off_time=0.7),
+                                analysis=dataclasses.replace(model.analysis, phases=(0.1, 0.6)))
+    result.meta["model"] = model.to_dict()
     path = tmp_path / "keyoff.npz"
     result.save(path)
     code, _, stderr = run_cli("rattle", path, "--json", tmp_path / "r.json")

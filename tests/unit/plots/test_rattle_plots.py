@@ -61,7 +61,7 @@ def test_swing_curves_and_stop_lines():
     result.model = SimpleNamespace(absorbers=[
         SimpleNamespace(morphology="point_mass", count=3, swing_stops=lambda: (-1.0, 1.2)),
         SimpleNamespace(morphology="trapezoidal", count=1, swing_stops=lambda: [(-0.5, 0.4)]),
-        SimpleNamespace(morphology="roller_slot", count=1)])
+        SimpleNamespace(morphology="roller_slot", count=1, swing_stops=lambda: None)])
     report = rattle(result)
     drawn = swing_stops(report, {STUCK: (None, 0.05)})
     assert drawn[STOP] == (-1.0, 1.2) and drawn[FREE] == (-1.0, 1.2)  # the group's pair
