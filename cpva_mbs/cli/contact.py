@@ -1,8 +1,8 @@
-"""``cpva-mbs contact MODEL``: run a roller model and report its contact events per roller
-(impacts and landings, the largest impact speed, peak force, sliding and lifted time) and
-every hand-over between contact models; writes the result, ``events.json`` and a timeline.
-A model without engine orders is fine here (a torque transient alone): no attenuation is
-computed."""
+"""``cpva-mbs contact MODEL``: run a model with roller groups or end stops and report its
+contact events per contact, a roller or a pendulum's end stops (impacts and landings, the
+largest impact speed, peak force, sliding and lifted time), and every hand-over between
+contact models; writes the result, ``events.json`` and a timeline. A model without engine
+orders is fine here (a torque transient alone): no attenuation is computed."""
 from __future__ import annotations
 
 import argparse
@@ -20,8 +20,10 @@ NAME = "contact"
 
 def add_parser(subparsers) -> argparse.ArgumentParser:
     """Add the ``contact`` subcommand to an argparse subparser collection."""
-    p = subparsers.add_parser(NAME, help="run a roller model; report its contact events and hand-overs")
-    p.add_argument("model", help="model file (TOML) with roller_slot or roller_path groups")
+    p = subparsers.add_parser(NAME, help="run a model with rollers or end stops; report its contact events and "
+                                         "hand-overs")
+    p.add_argument("model", help="model file (TOML) with roller_slot or roller_path groups or [absorbers.stops] "
+                                 "end stops")
     p.add_argument("--out", type=Path, default=None, help="output folder (default: results/<model name>)")
     p.add_argument("--end-time", type=float, default=None, help="override simulation.end_time, s")
     p.add_argument("--step", type=float, default=None, help="override the output step (the rolling model's), s")
@@ -44,7 +46,8 @@ def run(args: argparse.Namespace) -> int:
         raise ModelError(f"expected a time >= 0 s, got {args.start!r}", field="--from")
     model = cm.load_model(args.model)
     if not any(g.contact_model is not None for g in model.absorbers):
-        raise ModelError("the model has no roller group (roller_slot, roller_path): no contact to report",
+        raise ModelError("the model has no roller group (roller_slot, roller_path) and no end stops "
+                         "([absorbers.stops]): no contact to report",
                          source=str(args.model))
     if args.end_time is not None:
         model = model.with_end_time(args.end_time)

@@ -18,6 +18,7 @@ from cpva_mbs.core.errors import ModelError
 from cpva_mbs.model import checks, labels
 from cpva_mbs.model.amplitudes import AmplitudeTable
 from cpva_mbs.model.drive import Drive, drive_problem
+from cpva_mbs.model.gravity import Gravity
 from cpva_mbs.model.run_up import RunUp, run_up_problem
 from cpva_mbs.model.transient import TransientTorque, transient_problem
 from cpva_mbs.core.options import BASELINES, BINS, EXCITATION_REFERENCES, ROTOR_CLASSES, SOLVERS
@@ -323,6 +324,11 @@ class Model:
         ``[drive]``: a mean drive torque on the excited body and a speed-proportional load on
         the output body (:mod:`cpva_mbs.model.drive`); rigid and DMF rotors. With a
         ``run_up`` the coupling carries the difference. None (default): neither.
+    gravity : Gravity or None
+        ``[gravity]``: a uniform field in the ground frame acting on every body
+        (:mod:`cpva_mbs.model.gravity`, :mod:`cpva_mbs.mechanics.gravity`); with it every
+        group simulates each pendulum (``with_every_pendulum()``: a group's ``simulate_each``
+        reads True). None (default): weightless.
     """
 
     rotor: Rotor
@@ -333,7 +339,8 @@ class Model:
     meta: Meta = field(default_factory=Meta)
     path: str | None = field(default=None, compare=False)
     run_up: RunUp | None = None
-    drive: Drive | None = None  # the last field: positional construction stays as it was
+    drive: Drive | None = None
+    gravity: Gravity | None = None  # the last field: positional construction stays as it was
 
     def __post_init__(self) -> None:
         if not isinstance(self.absorbers, (list, tuple)):
@@ -347,6 +354,12 @@ class Model:
             checks.instance(self.run_up, RunUp, "run_up")
         if self.drive is not None:
             checks.instance(self.drive, Drive, "drive")
+        if self.gravity is not None:
+            checks.instance(self.gravity, Gravity, "gravity")
+            # the field makes pendula at different angles move differently: none may stand for
+            # the others, so every group simulates each pendulum (its trees, the hand-over's
+            # bookkeeping and the results then agree on the pendula)
+            _set(self, "absorbers", tuple(group.with_every_pendulum() for group in self.absorbers))
 
     def validate(self) -> "Model":
         """Check the relations between the parts; return ``self``.
@@ -530,6 +543,8 @@ class Model:
             table["run_up"] = self.run_up.to_dict()
         if self.drive is not None:  # likewise
             table["drive"] = self.drive.to_dict()
+        if self.gravity is not None:  # likewise
+            table["gravity"] = self.gravity.to_dict()
         return table
 
     def content_hash(self, *, include_analysis: bool = False) -> str:

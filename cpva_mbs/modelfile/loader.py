@@ -17,6 +17,7 @@ from cpva_mbs.core.errors import ModelError
 from cpva_mbs.core.fileio import write_text
 from cpva_mbs.model.amplitudes import AmplitudeTable
 from cpva_mbs.model.drive import Drive, drive_problem
+from cpva_mbs.model.gravity import DEFAULT_DIRECTION_DEG, STANDARD_GRAVITY, Gravity
 from cpva_mbs.model.reader import Section, read_toml
 from cpva_mbs.model.run_up import RunUp, run_up_problem
 from cpva_mbs.model.spec import (
@@ -36,7 +37,8 @@ from cpva_mbs.core.options import BASELINES, BINS, EXCITATION_REFERENCES, SOLVER
 from cpva_mbs.components.rotors.base import Rotor
 
 __all__ = ["SOLVERS", "load_model", "model_from_dict", "save_model", "read_rotor", "read_absorber", "read_meta",
-           "read_excitation", "read_transient", "read_simulation", "read_analysis", "read_drive", "model_to_toml",
+           "read_excitation", "read_transient", "read_simulation", "read_analysis", "read_drive", "read_gravity",
+           "model_to_toml",
            "DEFAULT_ROTOR_TYPE", "rotor_class", "morphology_class"]
 
 DEFAULT_ROTOR_TYPE = "rigid"
@@ -98,6 +100,8 @@ def model_from_dict(data: dict, *, source: str | None = None, validate: bool = T
         found = drive_problem(drive, rotor)
         if found is not None:
             raise drive_sec.error(None, found[1])
+    gravity_sec = root.section("gravity", required=False)
+    gravity = read_gravity(gravity_sec) if gravity_sec is not None else None
     # a run-up's end time defaults to the end of its ramp (hold + duration)
     default_end = run_up.end_time if run_up is not None else 40.0
     sim_sec = root.section("simulation", required=False)
@@ -108,7 +112,7 @@ def model_from_dict(data: dict, *, source: str | None = None, validate: bool = T
     analysis = read_analysis(ana_sec, rotor, within) if ana_sec is not None else AnalysisSpec()
 
     root.done()
-    model = Model(rotor, excitation, absorbers, simulation, analysis, meta, source, run_up, drive)
+    model = Model(rotor, excitation, absorbers, simulation, analysis, meta, source, run_up, drive, gravity)
     if not validate:
         return model
     if run_up is not None:
@@ -226,6 +230,16 @@ def read_drive(sec: Section) -> Drive:
     drag = sec.number("drag", 0.0, nonnegative=True, unit="N m s/rad")
     sec.done()
     return sec.construct(Drive, mean_torque, drag)
+
+
+def read_gravity(sec: Section) -> Gravity:
+    """``[gravity]`` (:class:`cpva_mbs.model.gravity.Gravity`): ``acceleration`` (m/s^2, >= 0,
+    default 9.80665) and ``direction_deg`` (degrees from the ground frame's +x axis, default
+    -90: straight down)."""
+    acceleration = sec.number("acceleration", STANDARD_GRAVITY, nonnegative=True, unit="m/s^2")
+    direction = sec.number("direction_deg", DEFAULT_DIRECTION_DEG, unit="deg")
+    sec.done()
+    return sec.construct(Gravity, acceleration, direction)
 
 
 def read_analysis(sec: Section, rotor: Rotor, end_time: float) -> AnalysisSpec:

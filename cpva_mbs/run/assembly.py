@@ -7,6 +7,7 @@ from __future__ import annotations
 from cpva_mbs.core.errors import ModelError
 from cpva_mbs.core.units import rad_s_to_rpm
 from cpva_mbs.mechanics import SineTorque, TreeSystem
+from cpva_mbs.mechanics.gravity import add_gravity
 from cpva_mbs.model.drive import drive_problem
 from cpva_mbs.model.build_context import BuildContext
 from cpva_mbs.model.run_up import run_up_problem
@@ -15,8 +16,17 @@ from cpva_mbs.model.transient import transient_problem
 
 
 def build_tree(model: Model) -> TreeSystem:
-    """The solver-neutral tree of this model (rotor, excitation, absorbers)."""
+    """The solver-neutral tree of this model (rotor, excitation, absorbers, gravity).
+
+    With ``[gravity]`` the field is set on the tree before anything builds (a component may
+    add its own weight), every group simulates each pendulum on its own coordinates (the
+    field makes pendula at different angles move differently: no representative), and the
+    weight of every link and pose body is added last (:func:`cpva_mbs.mechanics.gravity.add_gravity`).
+    Without it nothing of gravity enters the tree.
+    """
     tree = TreeSystem()
+    if model.gravity is not None:
+        tree.gravity = model.gravity.vector
     context = BuildContext()
     if model.run_up is not None:  # a rotor whose own governor drives it builds it in (governs_run_up)
         context = BuildContext(model.run_up, sum(group.locked_inertia() for group in model.absorbers))
@@ -42,11 +52,15 @@ def build_tree(model: Model) -> TreeSystem:
     if excitation.transient is not None:
         _add_transient(model, tree, excited)
     for g, group in enumerate(model.absorbers):
+        if model.gravity is not None:
+            group = group.with_every_pendulum()
         group.build(tree, mount.mount, label=model.group_label(g))
     if model.run_up is not None:
         _add_run_up_coupling(model, tree, excited)
     if model.drive is not None:
         _add_drive(model, tree, excited)
+    if model.gravity is not None:
+        add_gravity(tree)
     return tree
 
 

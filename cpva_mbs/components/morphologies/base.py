@@ -186,8 +186,9 @@ class AbsorberGroup(ABC):
         """``(lower, upper)`` positions of the group's end stops on its swing coordinate (the
         unit of :attr:`swing_unit`, as in ``Result.swing``), for figures and reports that draw
         or name them; None when nothing stops the swing elastically (this default). A point-mass
-        or trapezoidal group with a ``stops`` table returns its stop angles; a roller group may
-        return its slot ends."""
+        or trapezoidal group with a ``stops`` table returns its stop angles (rad); the roller
+        groups return their slot ends (roller_slot: rad of link rotation; roller_path: m of arc
+        length, ``-+max_travel``)."""
         return None
 
     preferred_solver: ClassVar[str | None] = None

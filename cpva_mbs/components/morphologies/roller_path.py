@@ -99,7 +99,7 @@ from cpva_mbs.contact.friction import FrictionParameters, coulomb_force, frictio
 from cpva_mbs.contact.normal import ContactParameters, normal_force
 from cpva_mbs.design.slots.denman import DENMAN_SHAPES, DenmanPath, denman_lambda
 from cpva_mbs.core.errors import ModelError
-from cpva_mbs.mechanics import Channel, InertiaPolynomials, Link, PinJoint, PoseBody, TreeSystem
+from cpva_mbs.mechanics import Channel, InertiaPolynomials, Link, MomentPolynomials, PinJoint, PoseBody, TreeSystem
 from cpva_mbs.model import checks
 from cpva_mbs.model.checks import assign
 from cpva_mbs.model.linear import LinearBody
@@ -506,6 +506,11 @@ class RollerPathGroup(RollingThenPenalty, AbsorberGroup):
         """``max_travel`` (m of arc length: this group's swing coordinate is ``s``)."""
         return self.max_travel
 
+    def swing_stops(self) -> tuple[float, float]:
+        """The slot ends ``(-max_travel, max_travel)``, m of arc length ``s``: where the rollers'
+        centres reach the centres of the end caps, the stops of the travel."""
+        return -self.max_travel, self.max_travel
+
     def locked_inertia(self) -> float:
         return self.count * float(self.inertia_functions()(0.0)[0])
 
@@ -741,15 +746,30 @@ class RollerPathGroup(RollingThenPenalty, AbsorberGroup):
                                      tuple(tuple(scale * c for c in row) for row in base.coefficients),
                                      base.max_error)
         carrier = tree.channels["rotor"].terms
-        for k, _angle in enumerate(angles):  # A, B, C do not depend on the pendulum's angle
+        # the first mass moment m_G (p - d e_r) + m_r (p + h e_t) + m_r (p - h e_t) = M p - m_G d e_r
+        # (kg m, radial line +y, p the path point at arc length s; what gravity acts through),
+        # rotated to each pendulum's angle
+        if "moment" not in self._cache:
+            path, big_m, offset = self.path(), self.moving_mass, self.mass * self.mass_offset
+            self._cache["moment"] = MomentPolynomials.fit(
+                lambda s: np.moveaxis(big_m * path.point(s) - np.array([0.0, offset]), -1, 0), base.lo, base.hi)
+        local = self._cache["moment"]
+        width = max(len(row) for row in local.coefficients)
+        sx, sy = (np.pad(np.asarray(row, float), (0, width - len(row))) for row in local.coefficients)
+        for k, angle in enumerate(angles):  # A, B, C do not depend on the pendulum's angle
             name = pendulum_label(label, k)
+            ca, sa = math.cos(angle), math.sin(angle)
+            first_moment = MomentPolynomials(local.lo, local.hi, (tuple((scale * (ca * sx - sa * sy)).tolist()),
+                                                                  tuple((scale * (sa * sx + ca * sy)).tolist())),
+                                             local.max_error)
             index = tree.add_link(Link(name=name, parent=mount, joint="revolute_z", joint_position=(0.0, 0.0),
                                        mass=0.0, com=(0.0, 0.0), inertia=0.0, q0=self.initial_swing,
                                        damping=scale * self.damping))
             beyond = {"kind": "rolling", "pendulum": name, "roller": "both", "condition": "slot_travel",
                       "message": (f"{name}: the rollers pass their slot ends (swing {{value:.4g}} m of arc beyond "
                                   f"the fit's +-{base.hi:.4g} m) at t = {{time:.6g}} s")}
-            tree.add_body(PoseBody(name, carrier, index, inertia, (base.lo, base.hi), beyond))
+            tree.add_body(PoseBody(name, carrier, index, inertia, (base.lo, base.hi), beyond,
+                                   first_moment=first_moment))
             tree.add_channel(name, Channel(((index, 1.0),)), role="swing")
             _PathRollingContact(self, name, index, carrier).register(tree)
 

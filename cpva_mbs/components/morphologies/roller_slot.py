@@ -50,7 +50,8 @@ from cpva_mbs.contact.normal import ContactParameters, normal_force
 from cpva_mbs.contact.states import IMPACT, LIFTED, ROLLING, SLIDING
 from cpva_mbs.design.trapezoidal import TrapezoidGeometry, pose, swing_limits
 from cpva_mbs.core.errors import ModelError
-from cpva_mbs.mechanics import Channel, DiscreteState, InertiaPolynomials, Link, PinJoint, PoseBody, TreeSystem
+from cpva_mbs.mechanics import (Channel, DiscreteState, InertiaPolynomials, Link, MomentPolynomials, PinJoint,
+                                PoseBody, TreeSystem)
 from cpva_mbs.model import checks
 from cpva_mbs.model.checks import assign
 from cpva_mbs.model.linear import LinearBody
@@ -258,6 +259,11 @@ class RollerSlotGroup(RollingThenPenalty, AbsorberGroup):
         lo, hi = self.swing_range()
         return min(-lo, hi)
 
+    def swing_stops(self) -> tuple[float, float]:
+        """The slot ends ``(lower, upper)``, rad of link rotation (:meth:`swing_range`): where
+        roller A's centre reaches the centre of an end cap, the stops of the travel."""
+        return self.swing_range()
+
     def central_pose(self):
         p = pose(self.geometry, 0.0)
         return p.A, p.B, p.G
@@ -381,8 +387,8 @@ class RollerSlotGroup(RollingThenPenalty, AbsorberGroup):
         else:
             scale = 1.0
         if self.contact_model == "rolling":
-            for k, _angle in enumerate(angles):
-                self._build_rolling(tree, mount, pendulum_label(label, k), scale)
+            for k, angle in enumerate(angles):
+                self._build_rolling(tree, mount, pendulum_label(label, k), scale, angle)
             return
         delta0, _ = self.static_loads(carrier_speed(tree, mount))
         if self.contact_model == "events":
@@ -443,10 +449,27 @@ class RollerSlotGroup(RollingThenPenalty, AbsorberGroup):
     EVENT_KIND = 0
     """Circular slots (:data:`cpva_mbs.contact.roller_events.CIRCULAR`)."""
 
-    def _build_rolling(self, tree: TreeSystem, mount: int, name: str, scale: float) -> None:
-        """One rolling pendulum (or a representative of ``scale`` synchronous ones): a
-        :class:`PoseBody` with the rolling inertia functions, its contact forces recovered
-        from the motion after the run."""
+    def _build_rolling(self, tree: TreeSystem, mount: int, name: str, scale: float, angle: float = 0.0) -> None:
+        """One rolling pendulum (or a representative of ``scale`` synchronous ones) at angle
+        ``angle`` (rad, rotor frame): a :class:`PoseBody` with the rolling inertia functions and
+        its first mass moment ``S = m_G G + m_r (A + B)`` in the rotor frame (kg m: body and
+        rollers at the poses of the inertia functions, what gravity acts through), its contact
+        forces recovered from the motion after the run."""
+        if "moment" not in self._cache:  # the pendulum frame's S(beta), fitted once per group
+            g, m_r = self.geometry, self.roller_mass
+
+            def moment(beta):
+                p = pose(g, beta, strict=False)
+                return np.moveaxis(g.mass * p.G + m_r * (p.A + p.B), -1, 0)
+
+            self._cache["moment"] = MomentPolynomials.fit(moment, *self.rolling_range())
+        local = self._cache["moment"]
+        ca, sa = math.cos(angle), math.sin(angle)
+        width = max(len(row) for row in local.coefficients)
+        sx, sy = (np.pad(np.asarray(row, float), (0, width - len(row))) for row in local.coefficients)
+        first_moment = MomentPolynomials(local.lo, local.hi, (tuple((scale * (ca * sx - sa * sy)).tolist()),
+                                                              tuple((scale * (sa * sx + ca * sy)).tolist())),
+                                         local.max_error)
         base = self.rolling_inertia()
         inertia = InertiaPolynomials(base.lo, base.hi, tuple(tuple(scale * c for c in row) for row in base.coefficients),
                                      base.max_error)
@@ -457,7 +480,7 @@ class RollerSlotGroup(RollingThenPenalty, AbsorberGroup):
                   "message": (f"{name}: roller A passes its slot end (swing {{value:.4g}} rad beyond the slot's "
                               f"+-{self.swing_range()[1]:.4g} rad) at t = {{time:.6g}} s: ideal rolling does not hold "
                               "(contact_model = 'auto', 'events' or 'penalty' simulates it)")}
-        tree.add_body(PoseBody(name, carrier, index, inertia, (base.lo, base.hi), beyond))
+        tree.add_body(PoseBody(name, carrier, index, inertia, (base.lo, base.hi), beyond, first_moment=first_moment))
         tree.add_channel(name, Channel(((index, 1.0),)), role="swing")
         _RollingContact(self, name, index, carrier).register(tree)
 

@@ -6,6 +6,7 @@ options (exit 2, one line naming the flag, nothing run) and a failed run (exit 3
 from __future__ import annotations
 
 import json
+import math
 
 import numpy as np
 import pytest
@@ -16,7 +17,7 @@ from cpva_mbs.cli.exit_codes import ExitCode
 from cpva_mbs.core.errors import SimulationError
 from cpva_mbs.run.results import load_result
 
-from .conftest import MODELS, one_error_line, synthetic_result
+from .conftest import MODELS, PM1, one_error_line, synthetic_result
 
 SLIP = MODELS / "contact_events" / "slip.toml"
 """Roller-in-slot model at 150 rpm (a base period of 0.4 s), end time 0.3 s, no engine orders."""
@@ -150,3 +151,33 @@ def test_a_failed_run_exits_3_without_results(monkeypatch, run_cli, tmp_path):
     assert one_error_line(stderr) == ("cpva-mbs: simulation failed: roller through its slot at t = 0.2 s (partial "
                                       f"result saved to {tmp_path / 'slip_failed.npz'})")
     assert sorted(p.name for p in tmp_path.iterdir()) == ["slip_failed.npz"]
+
+
+def test_a_model_without_rollers_or_end_stops_exits_2_naming_it(calls, run_cli, tmp_path):
+    code, stdout, stderr = run_cli("contact", PM1, "--out", tmp_path / "out", "--quiet")
+    assert code == ExitCode.BAD_INPUT and stdout == ""
+    assert one_error_line(stderr) == (f"cpva-mbs: error: {PM1}: the model has no roller group (roller_slot, "
+                                      "roller_path) and no end stops ([absorbers.stops]): no contact to report")
+    assert calls == [] and not (tmp_path / "out").exists()
+
+
+def test_a_model_with_end_stops_only_is_run(monkeypatch, run_cli, tmp_path):
+    """Point masses with ``[absorbers.stops]`` and no roller: the check lets the run start (here a
+    run that fails, exit 3, so that nothing but the check is involved)."""
+    text = PM1.read_text()
+    head, tail = text.split("[simulation]", 1)
+    stopped = tmp_path / "pm_stops.toml"
+    stopped.write_text(f'{head}\n[absorbers.stops]\nangles_deg = [-60.0, 60.0]\n\n[simulation]{tail}')
+    seen = []
+
+    def fail(model, **kwargs):
+        seen.append(model)
+        raise SimulationError("stopped here", time=0.0)
+
+    monkeypatch.setattr(cm, "simulate", fail)
+    code, _, stderr = run_cli("contact", stopped, "--out", tmp_path / "out", "--quiet")
+    assert code == ExitCode.SIMULATION_FAILED
+    assert one_error_line(stderr) == "cpva-mbs: simulation failed: stopped here"
+    (model,) = seen
+    assert [g.contact_model for g in model.absorbers] == ["stops"]
+    assert model.absorbers[0].swing_stops() == (math.radians(-60.0), math.radians(60.0))

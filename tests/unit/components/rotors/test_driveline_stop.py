@@ -51,7 +51,10 @@ def test_the_shipped_stop_files_are_the_start_ups_with_a_key_off_after_idle():
         rotor = model_from_dict(raw, source=name).rotor
         assert rotor.key_off_time == raw["rotor"]["stop"]["key_off_time"]
         assert model_from_dict(start, source=name).rotor == replace(rotor, key_off_time=None)
-        assert raw.get("absorbers") == start.get("absorbers") and raw["analysis"] == start["analysis"]
+        # the same absorbers; the stop file's pendula have the end stops of a real absorber
+        assert [{k: v for k, v in g.items() if k != "stops"} for g in raw.get("absorbers", [])] == \
+            start.get("absorbers", [])
+        assert raw["analysis"] == start["analysis"]
         # the paper's phases end before the key-off, which comes before the end of the run
         assert raw["analysis"]["phases"][1] < rotor.key_off_time < raw["simulation"]["end_time"]
 
