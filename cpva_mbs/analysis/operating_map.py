@@ -5,7 +5,9 @@ fraction of full load) for each design. :class:`OperatingMap` gathers what those
 (%Att and its order-wise parts, docs/theory.md §9; the largest swing; whether the run stopped
 at the swing limit, docs/theory.md §10; the rollers' friction use and normal force; the
 window's mean speed, its departure from the nominal speed and whether the orders were read
-in time or in the rotor's angle, docs/theory.md "Orders in the rotor's angle") into
+in time or in the rotor's angle, docs/theory.md "Orders in the rotor's angle"; the rattle
+over the window: impact count, impacts per second and the largest impact velocity,
+:mod:`cpva_mbs.analysis.rattle`) into
 arrays on the grid, and answers the questions of the map: below which speed a design's
 attenuation drops under a level, up to which speed it saturates. Nothing is simulated or
 recomputed here: the arrays are the runs' own numbers; the derived quantities are ratios,
@@ -25,7 +27,7 @@ import numpy as np
 from cpva_mbs.core.fileio import atomic_open
 from cpva_mbs.core.units import RAD_TO_DEG
 
-__all__ = ["OperatingMap", "STATUSES", "quantity_label"]
+__all__ = ["OperatingMap", "RATTLE_QUANTITIES", "STATUSES", "quantity_label"]
 
 STATUSES = ("complete", "saturated", "failed", "missing")
 """Known point statuses: the run finished (``"complete"``), it stopped when a swing reached the
@@ -38,6 +40,11 @@ _ROW_KEY = {"percent": "percent", "max_swing": "max_swing", "max_friction_use": 
             "min_normal_force": "min_normal_force_n"}
 _SPEED_ARRAYS = ("mean_speed_rpm", "speed_departure")
 """Optional per-point arrays read from the rows' keys of the same name (NaN when absent)."""
+_RATTLE_ARRAYS = ("impacts", "impacts_per_s", "max_impact_velocity_m_s")
+"""Optional per-point rattle arrays over the analysis window, read from the rows' keys of the
+same name (NaN when absent: the run's history does not give its impacts)."""
+RATTLE_QUANTITIES = ("impacts", "impacts_per_s", "max_impact_velocity", "max_impact_velocity_m_s")
+"""The :meth:`OperatingMap.quantity` names of the rattle arrays."""
 ORDERS_IN = ("time", "angle")
 """Where a point's orders were read (:attr:`OperatingMap.orders_in`): at the nominal speed's
 frequencies, or in the rotor's angle (the case's ``analysis_reference``)."""
@@ -63,7 +70,9 @@ def quantity_label(name: str) -> str:
     return {"swing_ratio": "largest swing / swing limit [-]", "max_swing": "largest swing [rad]",
             "max_swing_deg": "largest swing [deg]", "max_friction_use": "friction use |F_t|/(mu_s F_n) [-]",
             "min_normal_force": "smallest normal force [N]", "min_normal_force_n": "smallest normal force [N]",
-            "saturated": "saturated [1 = yes]"}.get(name, name)
+            "saturated": "saturated [1 = yes]", "impacts": "impacts in the window [-]",
+            "impacts_per_s": "impacts per second [1/s]", "max_impact_velocity": "largest impact velocity [m/s]",
+            "max_impact_velocity_m_s": "largest impact velocity [m/s]"}.get(name, name)
 
 
 def is_percent(name: str) -> bool:
@@ -114,6 +123,14 @@ class OperatingMap:
     orders_in : ndarray of str or None
         ``"time"`` or ``"angle"`` (:data:`ORDERS_IN`): where the point's orders were read
         (the case's ``analysis_reference``); ``""`` where not known.
+    impacts : ndarray or None
+        Impacts of the design's pendula (summed) over the analysis window [-]; NaN where the
+        run's history does not give them (no contact diagnostics, or not computed).
+    impacts_per_s : ndarray or None
+        ``impacts`` over the window's duration, 1/s; NaN where not known.
+    max_impact_velocity_m_s : ndarray or None
+        Largest impact velocity over the window, m/s; NaN where not known or without impacts
+        (``impacts`` 0).
     """
 
     speed_rpm: np.ndarray
@@ -131,6 +148,9 @@ class OperatingMap:
     mean_speed_rpm: np.ndarray | None = None
     speed_departure: np.ndarray | None = None
     orders_in: np.ndarray | None = None
+    impacts: np.ndarray | None = None
+    impacts_per_s: np.ndarray | None = None
+    max_impact_velocity_m_s: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         self.speed_rpm = np.asarray(self.speed_rpm, float)
@@ -165,7 +185,7 @@ class OperatingMap:
         self.percent_reason = np.asarray(self.percent_reason, str)
         if self.percent_reason.shape != shape:
             raise ValueError(f"OperatingMap.percent_reason: expected shape {shape}, got {self.percent_reason.shape}")
-        for name in _SPEED_ARRAYS:
+        for name in (*_SPEED_ARRAYS, *_RATTLE_ARRAYS):
             value = np.full(shape, np.nan) if getattr(self, name) is None else np.asarray(getattr(self, name), float)
             if value.shape != shape:
                 raise ValueError(f"OperatingMap.{name}: expected shape {shape}, got {value.shape}")
@@ -193,8 +213,9 @@ class OperatingMap:
             (rad), ``"swing_limit"`` (rad, None without a limit), ``"status"`` (default
             ``"complete"``), ``"max_friction_use"`` [-], ``"min_normal_force_n"`` (N),
             ``"percent_reason"`` (why the %Att is undefined), ``"mean_speed_rpm"`` (rpm),
-            ``"speed_departure"`` [-], ``"orders_in"`` (``"time"`` or ``"angle"``). A missing
-            key or None is NaN (``""`` for the strings).
+            ``"speed_departure"`` [-], ``"orders_in"`` (``"time"`` or ``"angle"``),
+            ``"impacts"`` [-], ``"impacts_per_s"`` (1/s), ``"max_impact_velocity_m_s"`` (m/s).
+            A missing key or None is NaN (``""`` for the strings).
         title : str
         groups : sequence of str or None
             Design labels in their order (default: as they first appear in ``rows``); a design
@@ -234,7 +255,7 @@ class OperatingMap:
         arrays = {name: np.full(shape, np.nan) for name in _ARRAYS}
         status = np.full(shape, "missing", dtype=object)
         reasons = np.full(shape, "", dtype=object)
-        speeds_at = {name: np.full(shape, np.nan) for name in _SPEED_ARRAYS}
+        speeds_at = {name: np.full(shape, np.nan) for name in (*_SPEED_ARRAYS, *_RATTLE_ARRAYS)}
         orders_in = np.full(shape, "", dtype=object)
         labels = list(dict.fromkeys(str(o) for _, row in parsed for o in (row.get("orderwise_percent") or {})))
         orderwise = {label: np.full(shape, np.nan) for label in labels}
@@ -258,7 +279,7 @@ class OperatingMap:
                 orderwise[str(label)][at] = _number(value, f"row {k} orderwise_percent[{label!r}]")
             status[at] = str(row.get("status") or "complete")
             reasons[at] = str(row.get("percent_reason") or "")
-            for name in _SPEED_ARRAYS:
+            for name in (*_SPEED_ARRAYS, *_RATTLE_ARRAYS):
                 speeds_at[name][at] = _number(row.get(name), f"row {k} {name!r}")
             where = str(row.get("orders_in") or "")
             if where not in ("", *ORDERS_IN):
@@ -277,7 +298,8 @@ class OperatingMap:
         return cls(speeds, loads, groups, arrays["percent"], orderwise, arrays["max_swing"], swing_limit,
                    status.astype(str), arrays["max_friction_use"], arrays["min_normal_force"], title,
                    reasons.astype(str), speeds_at["mean_speed_rpm"], speeds_at["speed_departure"],
-                   orders_in.astype(str))
+                   orders_in.astype(str), speeds_at["impacts"], speeds_at["impacts_per_s"],
+                   speeds_at["max_impact_velocity_m_s"])
 
     @classmethod
     def from_csv(cls, path: str | Path, title: str = "") -> "OperatingMap":
@@ -291,6 +313,7 @@ class OperatingMap:
                      "min_normal_force_n": r["min_normal_force_n"], "percent_reason": r.get("percent_reason"),
                      "mean_speed_rpm": r.get("mean_speed_rpm"), "speed_departure": r.get("speed_departure"),
                      "orders_in": r.get("orders_in"),
+                     **{name: r.get(name) for name in _RATTLE_ARRAYS},
                      "orderwise_percent": {label: r[name] for label, name in orders}} for r in reader]
         return cls.from_rows(rows, title)
 
@@ -317,7 +340,12 @@ class OperatingMap:
     def undefined(self, quantity: str = "percent") -> np.ndarray:
         """Boolean (groups, n_load, n_speed): the run completed and did not saturate, but its
         ``quantity`` is NaN (e.g. %Att over zero excitation: 0/0, :attr:`percent_reason`).
-        Such a point is shown as undefined and never counts as passing a level."""
+        Such a point is shown as undefined and never counts as passing a level. For a rattle
+        quantity (:data:`RATTLE_QUANTITIES`): the run completed (its swing may have reached the
+        slot end) and its impacts are not known (a point without impacts is defined: it has
+        no impact velocity because nothing struck)."""
+        if quantity in RATTLE_QUANTITIES:
+            return (self.status == "complete") & np.isnan(self.impacts)
         return (self.status == "complete") & ~self.saturated & np.isnan(self.quantity(quantity))
 
     def lowest(self, group: str, quantity: str = "percent") -> list[dict[str, Any]]:
@@ -365,7 +393,9 @@ class OperatingMap:
         ``"percent"`` (%), ``"order:<label>"`` (order-wise %, e.g. ``"order:1"``; the label
         may also be given as a number, ``"order:1.0"``), ``"swing_ratio"`` [-],
         ``"max_swing"`` (rad), ``"max_swing_deg"`` (deg), ``"max_friction_use"`` [-],
-        ``"min_normal_force"`` or ``"min_normal_force_n"`` (N), ``"saturated"`` (1.0 or 0.0).
+        ``"min_normal_force"`` or ``"min_normal_force_n"`` (N), ``"saturated"`` (1.0 or 0.0),
+        ``"impacts"`` [-], ``"impacts_per_s"`` (1/s), ``"max_impact_velocity"`` or
+        ``"max_impact_velocity_m_s"`` (m/s) over the analysis window.
         """
         if name.startswith("order:"):
             label = name.split(":", 1)[1].strip()
@@ -389,9 +419,14 @@ class OperatingMap:
             return self.swing_ratio
         if name == "saturated":
             return self.saturated.astype(float)
+        if name in ("impacts", "impacts_per_s", "max_impact_velocity_m_s"):
+            return getattr(self, name).copy()
+        if name == "max_impact_velocity":
+            return self.max_impact_velocity_m_s.copy()
         raise KeyError(f"unknown operating-map quantity {name!r}; expected 'percent', 'order:<label>' "
                        f"(orders {list(self.orderwise)}), 'swing_ratio', 'max_swing', 'max_swing_deg', "
-                       "'max_friction_use', 'min_normal_force' or 'saturated'")
+                       "'max_friction_use', 'min_normal_force', 'saturated', 'impacts', 'impacts_per_s' or "
+                       "'max_impact_velocity'")
 
     def drop_below(self, group: str, level: float = 80.0, quantity: str = "percent") -> np.ndarray:
         """Per load: the speed (rpm) below which ``quantity`` of design ``group`` is under
@@ -467,15 +502,21 @@ class OperatingMap:
                         "mean_speed_rpm": float(self.mean_speed_rpm[at]),
                         "speed_departure": float(self.speed_departure[at]),
                         "orders_in": str(self.orders_in[at]) or None,
+                        **{name: float(getattr(self, name)[at]) for name in _RATTLE_ARRAYS},
                     })
         return rows
 
+    @property
+    def has_rattle(self) -> bool:
+        """Whether any point's rattle is known (:attr:`impacts` finite somewhere)."""
+        return bool(np.isfinite(self.impacts).any())
+
     def csv_header(self) -> list[str]:
-        """Columns of :meth:`to_csv`."""
+        """Columns of :meth:`to_csv` (the rattle columns when :attr:`has_rattle`)."""
         return ["group", "speed_rpm", "load", "status", "saturated", "percent",
                 *[f"order_{label}_percent" for label in self.orderwise], "max_swing_rad", "swing_limit_rad",
                 "swing_ratio", "max_friction_use", "min_normal_force_n", "percent_reason", "mean_speed_rpm",
-                "speed_departure", "orders_in"]
+                "speed_departure", "orders_in", *(_RATTLE_ARRAYS if self.has_rattle else ())]
 
     def to_csv(self, path: str | Path) -> Path:
         """Write one row per (group, load, speed) (columns :meth:`csv_header`), atomically.
@@ -487,11 +528,15 @@ class OperatingMap:
         saturated point's ``max_swing_rad`` is the largest swing of its run up to the stop.
         ``mean_speed_rpm`` (rpm), ``speed_departure`` [-] and ``orders_in`` (``time`` or
         ``angle``) are the run's own (:attr:`mean_speed_rpm`, :attr:`speed_departure`,
-        :attr:`orders_in`), empty where the run did not complete."""
+        :attr:`orders_in`), empty where the run did not complete. ``impacts`` [-],
+        ``impacts_per_s`` (1/s) and ``max_impact_velocity_m_s`` (m/s), written when some
+        point's rattle is known (:attr:`has_rattle`), are the rattle over the analysis window,
+        empty where not known (and the velocity where nothing struck)."""
         def cell(value: float) -> str:
             return repr(float(value)) if not math.isnan(value) else ""
 
         ratio, saturated = self.swing_ratio, self.saturated
+        rattle = _RATTLE_ARRAYS if self.has_rattle else ()
         path = Path(path)
         with atomic_open(path, "w") as fh:
             writer = csv.writer(fh, lineterminator="\n")
@@ -506,7 +551,8 @@ class OperatingMap:
                             *[cell(v[at]) for v in self.orderwise.values()], cell(self.max_swing[at]),
                             cell(self.swing_limit[g]), cell(ratio[at]), cell(self.max_friction_use[at]),
                             cell(self.min_normal_force[at]), str(self.percent_reason[at]),
-                            cell(self.mean_speed_rpm[at]), cell(self.speed_departure[at]), str(self.orders_in[at])])
+                            cell(self.mean_speed_rpm[at]), cell(self.speed_departure[at]), str(self.orders_in[at]),
+                            *[cell(getattr(self, name)[at]) for name in rattle]])
         return path
 
     def summary_table(self, level: float = 80.0, quantity: str = "percent") -> str:

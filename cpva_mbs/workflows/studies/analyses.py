@@ -12,6 +12,12 @@ The study's planner, workers and run loop (:mod:`cpva_mbs.workflows.studies.plan
 :meth:`~CaseAnalysis.summarise`, :meth:`~CaseAnalysis.failure_status`,
 :meth:`~CaseAnalysis.complete_reused`, :meth:`~CaseAnalysis.headline`), so they never ask
 which kind of study they run.
+
+Both kinds add the rattle metrics (:mod:`cpva_mbs.workflows.studies.rattle_report`) of a run
+that stores contact diagnostics: an attenuation case over the whole run and its steady window,
+a start-up per phase (start, idle, stop). They are computed from the full history, in the
+worker: a kind that stores compact results computes them before compacting
+(:meth:`CaseAnalysis.simulate`).
 """
 from __future__ import annotations
 
@@ -24,6 +30,7 @@ from cpva_mbs.core.fileio import atomic_savez
 from cpva_mbs.run.assembly import build_tree
 from cpva_mbs.workflows.pipeline import check_model, evaluate_case, preflight
 from cpva_mbs.workflows.startup import check_startup_model, startup_report, startup_settings
+from cpva_mbs.workflows.studies.rattle_report import RATTLE_META, case_rattle, compute_rattle, rattle_values
 from cpva_mbs.workflows.studies.spec import SATURATING_CONDITIONS
 
 if TYPE_CHECKING:
@@ -107,14 +114,46 @@ class CaseAnalysis:
         case's end time (for :meth:`estimate`); ``None``: this kind needs none."""
         return None
 
+    def rattle_phases(self, model, result) -> list[tuple[str, float, float]]:
+        """The phases (``(name, start s, end s)``) of the case's rattle metrics: the whole
+        run (``"all"``) and its steady window (``"window"``,
+        :func:`~cpva_mbs.workflows.studies.rattle_report.window_phases`)."""
+        from cpva_mbs.workflows.studies.rattle_report import window_phases
+
+        return window_phases(model, result)
+
     def simulate(self, model, failed_path: Path, full_history: bool = False):
         """Run the case (compact unless ``full_history`` or the kind keeps full results); a
-        failure raises :class:`cpva_mbs.SimulationError`."""
+        failure raises :class:`cpva_mbs.SimulationError`.
+
+        A compact result is compacted here from the full run, after its rattle metrics
+        (:meth:`rattle_phases`; only for a run with contact diagnostics) are stored in its
+        ``meta["rattle"]``: the compact history holds no impacts. A failure's partial result
+        is saved compact, as :func:`cpva_mbs.run.simulate.simulate` saves it."""
+        from cpva_mbs.core.errors import SimulationError, SimulationInterrupted
         from cpva_mbs.run.simulate import simulate
 
         step, solver = self.settings(model)
-        return simulate(model, step=step, solver=solver, progress=False, failed_result_path=failed_path,
-                        full_history=full_history or not self.compact_results)
+        full = full_history or not self.compact_results
+        if full:
+            return simulate(model, step=step, solver=solver, progress=False, failed_result_path=failed_path,
+                            full_history=True)
+        try:
+            result = simulate(model, step=step, solver=solver, progress=False, full_history=True)
+        except (SimulationError, SimulationInterrupted) as exc:
+            partial = exc.partial.compact() if exc.partial is not None else None
+            where = ""
+            if partial is not None:
+                partial.save(failed_path)
+                where = f" (partial result saved to {failed_path})"
+            if isinstance(exc, SimulationInterrupted):
+                raise SimulationInterrupted(f"{exc}{where}", partial=partial, time=exc.time,
+                                            path=str(failed_path) if partial is not None else None) from None
+            raise SimulationError(f"{exc}{where}", partial=partial, time=exc.time, violation=exc.violation) from None
+        rattle = compute_rattle(result, self.rattle_phases(model, result))
+        if rattle is not None:
+            result.meta[RATTLE_META] = rattle
+        return result.compact()
 
     def estimate(self, model) -> float:
         """Relative cost: steps x coordinates, x5 for the implicit solver (Newton iterations;
@@ -231,6 +270,10 @@ class AttenuationAnalysis(CaseAnalysis):
             summary["contact_summary"] = outcome.contact
         if outcome.unison is not None:
             summary["unison"] = outcome.unison.to_dict()
+        rattle = case_rattle(result, lambda: self.rattle_phases(model, result))
+        if rattle is not None:
+            summary[RATTLE_META] = rattle
+            summary["values_out"] = rattle_values(rattle)
         step, step0 = _decimate(len(att.time)), _decimate(len(att.time_without))
         top = att.band[1] * 1.25
         sw, so = att.spectrum_with, att.spectrum_without
@@ -269,6 +312,14 @@ class StartupAnalysis(CaseAnalysis):
         step, _ = self.settings(model)
         return model.simulation.end_time / step * build_tree(model).size
 
+    def rattle_phases(self, model, result, phases=None) -> list[tuple[str, float, float]]:
+        """The start-up's phases as data (s): ``"start"``, ``"idle"`` and, after a key-off,
+        ``"stop"`` (:func:`cpva_mbs.analysis.startup.startup_phases`; ``phases``: the
+        :class:`~cpva_mbs.analysis.startup.Phases` the summary uses)."""
+        from cpva_mbs.analysis.startup import startup_phases
+
+        return startup_phases(result, phases)
+
     def summarise(self, model, result, baseline, curves_path: Path, options: dict | None = None) -> dict[str, Any]:
         """``options["phases"] = [a_end, c_start]`` (s) fixes the phase bounds (the paper's
         "about 0-0.4 s", "0.4-3 s", "after 3 s"); default: the model file's ``[analysis]
@@ -284,6 +335,10 @@ class StartupAnalysis(CaseAnalysis):
             flat[f"max_dmf_angle_{name}_pi"] = m.max_dmf_angle / np.pi
             flat[f"speed_pp_primary_{name}_rpm"] = m.speed_fluctuation_rpm[0]
             flat[f"speed_pp_secondary_{name}_rpm"] = m.speed_fluctuation_rpm[1]
+        rattle = case_rattle(result, lambda: self.rattle_phases(model, result, report.phases))
+        if rattle is not None:
+            summary[RATTLE_META] = rattle
+            flat.update(rattle_values(rattle))
         summary["values_out"] = flat
         step = _decimate(len(report.time))
         arrays = {"time": report.time[::step], "dmf_angle": report.dmf_angle[::step],

@@ -1,6 +1,7 @@
 """The operating map of a ``[map]`` study from its case summaries (:func:`map_rows`) and its
 report sections (:func:`map_blocks`): per design and load the speed where the attenuation
-drops below 80 % and where the absorber saturates, the contour maps, ``map.csv``."""
+drops below 80 % and where the absorber saturates, the contour maps, ``map.csv``; with
+contact diagnostics, each point's rattle over its window and the rattle map."""
 from __future__ import annotations
 
 import math
@@ -8,6 +9,7 @@ import math
 import numpy as np
 
 from cpva_mbs.workflows.studies.cells import fixed
+from cpva_mbs.workflows.studies.rattle_report import RATTLE_META, plot_rattle_map
 from cpva_mbs.workflows.studies.render import Block, ReportFiles
 from cpva_mbs.workflows.studies.spec import MAP_LOAD_FIELD, MAP_SPEED_FIELD, slug
 from cpva_mbs.workflows.studies.speed_warnings import capitalised, speed_warning_text, speed_warnings
@@ -26,6 +28,13 @@ def _swing_limit(case) -> float | None:
     return min(found) if found else None
 
 
+def _rattle_cells(s: dict) -> dict:
+    """A point's rattle over its analysis window (the summary's ``"rattle"`` totals of phase
+    ``"window"``): None where its history gives no impacts."""
+    totals = ((s.get(RATTLE_META) or {}).get("totals") or {}).get("window") or {}
+    return {key: totals.get(key) for key in ("impacts", "impacts_per_s", "max_impact_velocity_m_s")}
+
+
 def _map_row(case, s: dict) -> dict:
     """The map's row of ``case`` from its summary ``s``."""
     status = s.get("status", "missing")
@@ -42,6 +51,7 @@ def _map_row(case, s: dict) -> dict:
         **{key: s.get(field) if complete else None for key, field in (
             ("percent_reason", "attenuation_percent_reason"), ("mean_speed_rpm", "mean_speed_rpm"),
             ("speed_departure", "speed_departure"), ("orders_in", "analysis_reference"))},
+        **(_rattle_cells(s) if complete else {}),
     }
 
 
@@ -183,6 +193,28 @@ def _figures(omap, files: ReportFiles) -> list[Block]:
                          name, caption) for quantity, name, caption in plots]
 
 
+RATTLE_MAP_NOTE = (
+    "Rattle map: the largest impact velocity of the design's pendula over each point's analysis "
+    "window (colour, m/s; impacts: end-cap and end-stop strikes and roller landings after a "
+    "lift-off). Open green circles: complete points without impacts; grey squares: points whose "
+    "history gives no impacts (no contact diagnostics); red x: the swing reached the design's "
+    "limit (with at_limit = \"simulate\" a roller slot runs on into its end caps, and the point "
+    "keeps its colour). The impact count and impacts per second are in map.csv (impacts, "
+    "impacts_per_s, max_impact_velocity_m_s).")
+
+
+def _rattle_figure(omap, files: ReportFiles) -> list[Block]:
+    """``figures/map_rattle.png`` (:func:`~cpva_mbs.workflows.studies.rattle_report.plot_rattle_map`)
+    and its note, when some point's rattle is known."""
+    if not omap.has_rattle:
+        return []
+    blocks: list[Block] = [("p", RATTLE_MAP_NOTE)]
+    if files.figures:
+        blocks.append(files.figure("map_rattle", plot_rattle_map(omap), "map_rattle",
+                                   "largest impact velocity over speed and load (rattle)"))
+    return blocks
+
+
 def map_blocks(run, table, files: ReportFiles) -> list[Block]:
     """Report sections of an operating map: per design the speed where the attenuation drops
     below 80 % and where the absorber saturates, the points whose speed warning fired (how many,
@@ -196,4 +228,5 @@ def map_blocks(run, table, files: ReportFiles) -> list[Block]:
     blocks.append(("p", MAP_NOTE))
     if files.figures:
         blocks += _figures(omap, files)
+    blocks += _rattle_figure(omap, files)
     return blocks

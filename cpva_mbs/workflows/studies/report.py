@@ -5,8 +5,9 @@ Everything here reads the files :func:`cpva_mbs.workflows.studies.runner.run_stu
 summaries and their decimated curves); nothing recomputes physics. The sections of each kind
 of study are in :mod:`~cpva_mbs.workflows.studies.attenuation_report`,
 :mod:`~cpva_mbs.workflows.studies.map_report`, :mod:`~cpva_mbs.workflows.studies.monte_carlo_report` and
-:mod:`~cpva_mbs.workflows.studies.paper_tables` (start-up); :mod:`~cpva_mbs.workflows.studies.render` writes the
-blocks as files.
+:mod:`~cpva_mbs.workflows.studies.paper_tables` (start-up); every kind's "Rattle" section is
+:mod:`~cpva_mbs.workflows.studies.rattle_report`; :mod:`~cpva_mbs.workflows.studies.render` writes
+the blocks as files.
 """
 from __future__ import annotations
 
@@ -19,6 +20,7 @@ from cpva_mbs.workflows.studies.cells import percent_of_one
 from cpva_mbs.workflows.studies.map_report import map_blocks
 from cpva_mbs.workflows.studies.monte_carlo_report import monte_carlo_blocks
 from cpva_mbs.workflows.studies.paper_tables import startup_blocks
+from cpva_mbs.workflows.studies.rattle_report import rattle_blocks
 from cpva_mbs.workflows.studies.render import Block, ReportFiles, html_page, markdown
 from cpva_mbs.workflows.studies.table import StudyTable
 from cpva_mbs.core.version import __version__
@@ -101,6 +103,7 @@ def write_report(run, *, figures: bool = True) -> dict[str, Path]:
     files.add("csv", table.to_csv(files.out / "summary.csv"))
     blocks = _header(run, table)
     blocks += _kind_sections(run.study)(run, table, files)
+    blocks += rattle_blocks(run, table, files)
     blocks += _sweep_blocks(run, table, files)
     blocks += _trouble_blocks(run, table)
     files.text("markdown", "report.md", markdown(blocks, files.out))
