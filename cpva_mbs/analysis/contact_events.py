@@ -1,6 +1,7 @@
-"""Contact events of roller pendula: impacts, their speeds and impulses, sliding and lift-off.
+"""Contact events of roller pendula and end stops: impacts, their speeds and impulses,
+sliding and lift-off.
 
-Reads the per-roller diagnostics a penalty-contact run stores in ``Result.extra``, one value
+Reads the per-contact diagnostics a penalty-contact run stores in ``Result.extra``, one value
 per sample of ``Result.diagnostics_time``. For a roller ``R`` (e.g. ``"roller_slot[0].0.A"``):
 
 ==============================  =====  ==========================================================
@@ -14,7 +15,12 @@ per sample of ``Result.diagnostics_time``. For a roller ``R`` (e.g. ``"roller_sl
 ``R.contact_state``             --     0 rolling, 1 sliding, 2 lifted, 3 impact (end-cap contact)
 ==============================  =====  ==========================================================
 
-A roller is any prefix ``R`` of a key ``R.<signal>`` above; any signal may be missing.
+A roller is any prefix ``R`` of a key ``R.<signal>`` above; any signal may be missing. A
+pendulum's end stops (``"<pendulum>.stop"``, :mod:`cpva_mbs.contact.stops`) store the cap
+signals and ``contact_state`` only, and are read as a roller's end cap: their strikes are cap
+impacts. A contact without an outer edge's signals (``penetration``, ``penetration_rate``,
+``normal_force``, ``slip_velocity``), as an end stop, has no sliding or lifted state: its
+sliding and lifted times are NaN (``n/a``, JSON ``null``).
 
 Definitions
 -----------
@@ -98,6 +104,7 @@ CAP_OUT_OF_REACH = -1.0
 gap, so never used to estimate a rate."""
 
 _UNKNOWN = STATES.index("unknown")
+_EDGE_SIGNALS = ("penetration", "penetration_rate", "normal_force", "slip_velocity")
 
 
 @dataclass(frozen=True)
@@ -160,7 +167,7 @@ class RollerEvents:
         Largest of ``normal_force`` and ``cap_force`` over the window, N (NaN: no force stored).
     sliding_time_s, lifted_time_s : float
         Total length of the sliding and lifted state intervals, s (NaN: not told by the
-        stored signals).
+        stored signals, or no outer edge, as for an end stop).
     states : tuple of (str, float, float)
         ``(state name, start s, end s)`` intervals in time order, clipped to the window.
     states_derived : bool
@@ -234,19 +241,20 @@ class ContactEvents:
                 "rollers": {name: r.to_dict() for name, r in self.rollers.items()}}
 
     def table(self) -> str:
-        """A text table, one row per roller: impacts, max impact velocity [m/s], peak force [N],
-        sliding [s], lifted [s] (``n/a``: undefined, e.g. no impact)."""
-        width = max([len("roller")] + [len(n) for n in self.rollers])
-        head = (f"{'roller':<{width}} {'impacts':>7} {'max impact velocity [m/s]':>25} {'peak force [N]':>14} "
+        """A text table, one row per contact (a roller or a pendulum's end stops): impacts, max
+        impact velocity [m/s], peak force [N], sliding [s], lifted [s] (``n/a``: undefined,
+        e.g. no impact, or the sliding and lifted time of an end stop)."""
+        width = max([len("contact")] + [len(n) for n in self.rollers])
+        head = (f"{'contact':<{width}} {'impacts':>7} {'max impact velocity [m/s]':>25} {'peak force [N]':>14} "
                 f"{'sliding [s]':>11} {'lifted [s]':>10}")
         title = f"{self.title}: " if self.title else ""
-        lines = [f"{title}roller contact events, {self.window[0]:.6g}-{self.window[1]:.6g} s", head]
+        lines = [f"{title}contact events, {self.window[0]:.6g}-{self.window[1]:.6g} s", head]
         for name, r in self.rollers.items():
             lines.append(f"{name:<{width}} {r.impact_count:>7d} {_format_or_na(r.max_impact_velocity_m_s, '.4g'):>25} "
                          f"{_format_or_na(r.peak_force_n, '.4g'):>14} {_format_or_na(r.sliding_time_s, '.4g'):>11} "
                          f"{_format_or_na(r.lifted_time_s, '.4g'):>10}")
         if not self.rollers:
-            lines.append("(no rollers)")
+            lines.append("(no contacts)")
         derived = [n for n, r in self.rollers.items() if r.states_derived]
         if derived:
             lines.append(f"note: no contact_state stored for {len(derived)} roller(s): states derived from the "
@@ -374,6 +382,7 @@ def _roller_events(name: str, t: np.ndarray, sig: dict[str, np.ndarray], a: floa
             impacts += _impacts(name, kind, t, mask, approach_rate(t, sig, gap), sig.get(force), a, b)
     impacts.sort(key=lambda i: (i.start_s, i.kind))
     codes, derived = _sample_states(sig, outer, cap)
+    edge = any(k in sig for k in _EDGE_SIGNALS)  # none: an end stop, no edge to slide on or lift off
     states = _state_intervals(t, codes, a, b)
     length = {s: 0.0 for s in STATES}
     for state, s, e in states:
@@ -387,8 +396,8 @@ def _roller_events(name: str, t: np.ndarray, sig: dict[str, np.ndarray], a: floa
         impact_count=len(impacts),
         max_impact_velocity_m_s=_finite_max([i.velocity_m_s for i in impacts]),
         peak_force_n=_finite_max(np.concatenate(forces)) if forces else float("nan"),
-        sliding_time_s=float("nan") if derived else length["sliding"],
-        lifted_time_s=float("nan") if derived and outer is None else length["lifted"],
+        sliding_time_s=float("nan") if derived or not edge else length["sliding"],
+        lifted_time_s=float("nan") if (derived and outer is None) or not edge else length["lifted"],
         states=tuple(states),
         states_derived=derived,
     )

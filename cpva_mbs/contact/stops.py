@@ -21,11 +21,11 @@ Two laws:
 
 * ``"choi"``: the Choi law with the package's steel contact values by default, those of the
   roller end caps (:meth:`ContactParameters.paper`);
-* ``"elastomer"``: the Hunt-Crossley law ``F = k d^n (1 + 3 (1 - e^2)/4 d'/v_ref)`` of a rubber
-  or polyurethane bumper, i.e. the Choi law with ``m1 = m3 = n``, ``m2 = 1`` and
-  ``c = 3 k (1 - e^2) / (4 v_ref)``; e is the restitution at the impact speed ``v_ref``
-  (Lankarani and Nikravesh's estimate, exact as e -> 1: the actual restitution of a strike
-  follows from :func:`~cpva_mbs.contact.impact.impact_response`).
+* ``"elastomer"``: the Hunt-Crossley law ``F = k d^n (1 + chi d')`` of a rubber or
+  polyurethane bumper, i.e. the Choi law with ``m1 = m3 = n``, ``m2 = 1`` and ``c = chi k``.
+  The file gives the restitution e at the impact speed ``v_ref``; ``chi = a(e) / v_ref`` with
+  ``a(e)`` from the law's exact restitution (:func:`elastomer_damping_factor`), so a strike at
+  ``v_ref`` restitutes e for every 0 < e <= 1, every k, n and mass.
 
 Kernels take a math backend ``xm`` (:mod:`cpva_mbs.core.xmath`): they run on NumPy and Python
 floats and record as Exudyn expressions. SI units (rad, m, s, N).
@@ -44,7 +44,7 @@ if TYPE_CHECKING:
     from cpva_mbs.model.reader import Section
 
 __all__ = ["LAWS", "STEPS_PER_CONTACT_PERIOD", "REFERENCE_SPEED", "SIGNALS", "EndStops", "elastomer_contact",
-           "read_stops", "stop_quantities", "stop_force", "stop_kernels", "contact_step", "effective_mass"]
+           "elastomer_damping_factor", "read_stops", "stop_quantities", "stop_force", "stop_kernels", "contact_step", "effective_mass"]
 
 LAWS = ("choi", "elastomer")
 """The ``law`` names a ``stops`` table accepts."""
@@ -76,9 +76,67 @@ DEFAULT_MAX_PENETRATION = 0.1
 of its radius (5.7 deg of swing) stops nothing, the run fails instead."""
 
 
+def _restitution_gap(a: float, restitution: float) -> float:
+    """``(a (1 + e) - ln(1 + a) + ln(1 - a e)) / a^2`` (dimensionless): zero where a strike of
+    damping factor ``a = chi v`` restitutes e, > 0 below that a, -> -inf as ``a -> 1/e``.
+
+    The power series ``sum_{k>=2} ((-1)^k - e^k) a^(k-2) / k`` for ``a < 1/2`` (the closed
+    form cancels there to ``(1 - e^2)/2``); the closed form above it."""
+    e = restitution
+    if a < 0.5:
+        total, power = 0.0, 1.0
+        for k in range(2, 64):  # terms below 2^-61 of the first
+            total += ((-1.0) ** k - e**k) * power / k
+            power *= a
+        return total
+    return (a * (1.0 + e) - math.log1p(a) + math.log1p(-a * e)) / (a * a)
+
+
+def elastomer_damping_factor(restitution: float) -> float:
+    """The damping factor ``a = chi v`` (dimensionless) at which a strike at speed v on the
+    Hunt-Crossley law ``F = k d^n (1 + chi d')`` restitutes ``restitution``.
+
+    Parameters
+    ----------
+    restitution : float
+        e, in (0, 1].
+
+    Returns
+    -------
+    float
+        a >= 0 (0 for e = 1), with ``chi = a / v`` (s/m).
+
+    Notes
+    -----
+    The impact ``m d'' = -k d^n (1 + chi d')`` keeps ``m Phi(d') + k d^(n+1)/(n+1)`` with
+    ``Phi(u) = u/chi - ln(1 + chi u)/chi^2``, and the force stays > 0 in contact (``d' > -1/chi``).
+    From ``d = 0, d' = v`` to ``d = 0, d' = -e v`` it gives ``a - ln(1 + a) = -a e - ln(1 - a e)``
+    exactly, whatever k, n and m: e depends on ``chi v`` alone. Its root in ``(0, 1/e)`` is
+    found by bisection to machine precision. Near e = 1, ``a = 3 (1 - e^2)/4`` to first order
+    (Lankarani and Nikravesh); at e = 0.5 that estimate restitutes 0.725.
+
+    Raises
+    ------
+    ValueError
+        ``restitution`` not in (0, 1].
+    """
+    from scipy.optimize import brentq
+
+    e = float(restitution)
+    if not 0.0 < e <= 1.0:
+        raise ValueError(f"restitution must be in (0, 1], got {restitution!r}")
+    if e == 1.0:
+        return 0.0
+    upper = (1.0 - 2.0**-52) / e
+    if _restitution_gap(upper, e) >= 0.0:  # e so small that a = 1/e to double precision
+        return upper
+    return float(brentq(_restitution_gap, 0.0, upper, args=(e,), xtol=1e-300, rtol=4.0 * 2.0**-52, maxiter=400))
+
+
 def elastomer_contact(stiffness: float, exponent: float, restitution: float,
                       reference_speed: float) -> ContactParameters:
-    """The Hunt-Crossley law of an elastomer stop as :class:`ContactParameters`.
+    """The Hunt-Crossley law of an elastomer stop as :class:`ContactParameters`: a strike at
+    ``reference_speed`` restitutes ``restitution``.
 
     Parameters
     ----------
@@ -87,16 +145,17 @@ def elastomer_contact(stiffness: float, exponent: float, restitution: float,
     exponent : float
         n (1: linear, 1.5: Hertzian), dimensionless.
     restitution : float
-        e at ``reference_speed``, in [0, 1].
+        e at ``reference_speed``, in (0, 1].
     reference_speed : float
         v_ref, m/s.
 
     Returns
     -------
     ContactParameters
-        ``k``, ``m1 = n``, ``c = 3 k (1 - e^2) / (4 v_ref)`` (N s/m^(1+n)), ``m2 = 1``, ``m3 = n``.
+        ``k``, ``m1 = n``, ``c = a(e) k / v_ref`` (N s/m^(1+n); a from
+        :func:`elastomer_damping_factor`), ``m2 = 1``, ``m3 = n``.
     """
-    damping = 0.75 * stiffness * (1.0 - restitution * restitution) / reference_speed
+    damping = elastomer_damping_factor(restitution) * stiffness / reference_speed
     return ContactParameters(stiffness, exponent, damping, 1.0, exponent)
 
 
@@ -224,7 +283,7 @@ def read_stops(sec: "Section", default_angles: tuple[float, float] | None, defau
     else:
         stiffness = s.number("stiffness", positive=True, unit="N/m^exponent")
         exponent = s.number("exponent", 1.0, positive=True)
-        restitution = s.number("restitution", minimum=0.0, maximum=1.0)
+        restitution = s.number("restitution", positive=True, maximum=1.0)
         reference_speed = s.number("reference_speed", 1.0, positive=True, unit="m/s")
         contact = elastomer_contact(stiffness, exponent, restitution, reference_speed)
     max_penetration = s.number("max_penetration", DEFAULT_MAX_PENETRATION * radius, positive=True, unit="m")

@@ -373,5 +373,45 @@ def test_the_timeline_draws_the_analysis_intervals_and_onsets_headless():
     fig2, given = plt.subplots()
     assert events.plot(given) is fig2
     empty = contact_events_from_arrays(np.arange(3) * H, {})
-    assert empty.rollers == {} and "(no rollers)" in empty.table()
+    assert empty.rollers == {} and "(no contacts)" in empty.table()
     empty.plot().canvas.draw()
+
+
+# -- end stops -----------------------------------------------------------------------------------
+STOP = "point_mass[0].0.stop"
+
+
+def _stop_and_roller():
+    """The cap train as a pendulum's end stops store it (cap signals and contact_state, no
+    outer edge), beside the lifting roller of :func:`_two_rollers`."""
+    t, cap = _cap_train()
+    stop = {f"{STOP}.{k}": cap[f"{R}.{k}"] for k in ("cap_force", "cap_penetration", "cap_penetration_rate")}
+    stop[f"{STOP}.contact_state"] = np.where(cap[f"{R}.cap_penetration"] > 0, 3.0, 0.0)
+    _, other = _two_rollers()
+    lands_at = np.full(t.shape, 1e-6)
+    lands_at[20000:20500] = -1e-6
+    roller = {f"{other}.penetration": lands_at, f"{other}.normal_force": KN * np.maximum(lands_at, 0.0),
+              f"{other}.contact_state": np.where(lands_at <= 0, 2.0, 0.0)}
+    return contact_events_from_arrays(t, {**stop, **roller}, title="toy"), other
+
+
+def test_an_end_stop_strikes_like_a_cap_and_has_no_sliding_or_lifted_time():
+    events, other = _stop_and_roller()
+    stop, cap = events.rollers[STOP], contact_events_from_arrays(*_cap_train()).rollers[R]
+    assert [i.to_dict() for i in stop.impacts] == [i.to_dict() for i in cap.impacts]  # the same strikes
+    assert math.isnan(stop.sliding_time_s) and math.isnan(stop.lifted_time_s)
+    assert events.rollers[other].lifted_time_s == pytest.approx(0.01, abs=1e-9)  # a roller keeps its states
+    out = json.loads(json.dumps(events.to_dict(), allow_nan=False))
+    assert out["rollers"][STOP]["sliding_time_s"] is None and out["rollers"][STOP]["lifted_time_s"] is None
+    assert out["rollers"][other]["sliding_time_s"] == 0.0
+
+
+def test_the_table_says_contact_events_and_prints_n_a_for_a_stop():
+    events, other = _stop_and_roller()
+    lines = events.table().splitlines()
+    assert lines[0] == f"toy: contact events, 0-{events.window[1]:.6g} s"
+    assert lines[1].split()[:2] == ["contact", "impacts"]
+    rows = {line.split()[0]: line.split()[1:] for line in lines[2:]}
+    assert set(rows) == {STOP, other}
+    assert rows[STOP][0] == "3" and rows[STOP][-2:] == ["n/a", "n/a"]  # sliding, lifted
+    assert rows[other][-2:] == ["0", "0.01"]

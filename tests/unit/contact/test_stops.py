@@ -2,7 +2,7 @@
 
 References: the Choi law and the Hunt-Crossley law typed out here by hand, the geometry of a
 stop (penetration = r_c x the swing beyond it), the linear oscillator's period for the step,
-and the first-order Hunt-Crossley restitution for the elastomer's damping. Pure: no Exudyn.
+and the first-order Hunt-Crossley damping (Lankarani-Nikravesh) of the elastomer near e = 1. Pure: no Exudyn.
 """
 from __future__ import annotations
 
@@ -90,14 +90,17 @@ def test_elastomer_is_hunt_crossley_and_meets_its_restitution():
     k, n, e, v = 2.0e6, 1.5, 0.98, 1.2
     p = elastomer_contact(k, n, e, v)
     d, rate = 1e-3, 0.4
-    alpha = 3.0 * (1.0 - e * e) / (4.0 * v)
-    assert _choi(d, rate, p) == pytest.approx(k * d**n * (1.0 + alpha * rate), rel=1e-12)
-    # Hunt-Crossley to first order in alpha v_in: e = 1 - (2/3) alpha v_in, at v_ref (1 + e^2)/2;
-    # the second-order terms are O((alpha v)^2) = 8.8e-4 here. So the file's restitution is met
-    # to within a tenth of 1 - e (the Lankarani-Nikravesh estimate, exact as e -> 1).
-    got = impact_response(v, 0.5, p).restitution
-    assert got == pytest.approx(0.5 * (1.0 + e * e), abs=(alpha * v) ** 2)
-    assert got == pytest.approx(e, abs=0.1 * (1.0 - e))
+    chi = p.damping / k  # s/m
+    assert (p.exponent, p.damping_exponent, p.indentation_exponent) == (n, 1.0, n)
+    assert _choi(d, rate, p) == pytest.approx(k * d**n * (1.0 + chi * rate), rel=1e-12)
+    # near e = 1 the damping factor is Lankarani-Nikravesh's chi v = 3 (1 - e^2)/4 to leading
+    # order (relative error 1.5 (1 - e) + ...), and 3 (1 - e^2) / (2 (1 + e^3)) from the
+    # restitution's expansion to third order in chi v (relative error O((1 - e)^2): measured
+    # 0.87 (1 - e)^2 here)
+    assert chi * v == pytest.approx(0.75 * (1.0 - e * e), rel=2.0 * (1.0 - e))
+    assert chi * v == pytest.approx(1.5 * (1.0 - e * e) / (1.0 + e**3), rel=2.0 * (1.0 - e) ** 2)
+    # and the strike at v_ref restitutes e (test_stop_restitution.py: the whole range)
+    assert impact_response(v, 0.5, p).restitution == pytest.approx(e, abs=1e-8)
     assert elastomer_contact(k, n, 1.0, v).damping == 0.0
 
 
