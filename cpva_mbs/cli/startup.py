@@ -3,7 +3,10 @@
 start-up paper's a_A1max ... gamma, max DMF angle, speed fluctuation) and write the figures
 (speeds, DMF angle, 2nd-order acceleration vs time and vs speed, like the paper's Figs 7-17).
 A model with a key-off (``[rotor.stop]``) adds the stop phase and prints its line: time to rest,
-compression pulses passed, rock-back, max DMF angle and speed fluctuation.
+compression pulses passed, rock-back, max DMF angle and speed fluctuation. A run with end stops
+or roller contacts prints the rattle metrics per pendulum and phase (start, idle, stop), writes
+them to the JSON (``"rattle"``) and adds the impact raster and the swing-with-stops figures; a
+run whose pendula have no contact diagnostics says so in one line (``"rattle_note"``).
 """
 from __future__ import annotations
 
@@ -106,8 +109,9 @@ def run(args: argparse.Namespace) -> int:
         import matplotlib.pyplot as plt
 
         for fig in report.plot(out):
+            figures.append(str(out / f"{fig.get_label()}.png"))
             plt.close(fig)
-        figures = sorted(str(p) for p in out.glob("startup_*.png"))
+        figures.sort()
     if args.json:
         print(json.dumps(strict_json({**report.to_dict(), "out": str(out), "figures": figures}), allow_nan=False))
     else:
@@ -126,5 +130,8 @@ def run(args: argparse.Namespace) -> int:
             contact = swing.get("contact_max")
             print("end stop / contact: " + (", ".join(f"{k} max {v:.3g}" for k, v in contact.items()) if contact
                                             else "none (the morphology has no swing limit)"))
+        rattle = report.rattle_table()
+        if rattle:
+            print(rattle)
         print(f"written to {out}/")
     return ExitCode.OK

@@ -3,6 +3,8 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
+import re
 import sys
 from pathlib import Path
 
@@ -175,27 +177,74 @@ def _map_table(run_) -> str:
     return "\n".join(lines)
 
 
+_IMPACTS = re.compile(r"^impacts_(?!per_s_)(.+)$")
+"""A case's flat impact count of one phase (``impacts_<phase>``,
+:data:`cpva_mbs.workflows.studies.rattle_report.FLAT_KEYS`)."""
+
+
+def rattle_headline(summary: dict) -> tuple[int | None, float | None] | None:
+    """A case's rattle headline: its impact count and largest impact velocity (m/s) over its
+    phases, from the summary's ``"rattle"`` totals, else its ``values_out``
+    (``impacts_<phase>``, ``max_impact_velocity_<phase>_m_s``).
+
+    The count is the sum over the phases, the velocity the largest; a case whose phases
+    include ``"all"`` (the whole run, which the other phases overlap) takes that phase's.
+    None for a case without rattle metrics (no contact diagnostics); ``(None, None)`` for
+    undefined ones; a velocity None when no impact has a known velocity.
+    """
+    rattle = summary.get("rattle")
+    if rattle is not None:
+        totals = rattle.get("totals") if isinstance(rattle, dict) else None
+        if not totals:
+            return None, None
+        phases = {name: (t.get("impacts"), t.get("max_impact_velocity_m_s")) for name, t in totals.items()}
+    else:
+        out = summary.get("values_out") or {}
+        phases = {m[1]: (out[key], out.get(f"max_impact_velocity_{m[1]}_m_s"))
+                  for key in out if (m := _IMPACTS.match(key))}
+        if not phases:
+            return None
+    if "all" in phases:
+        phases = {"all": phases["all"]}
+    counts = [c for c, _ in phases.values()]
+    speeds = [v for _, v in phases.values() if isinstance(v, (int, float)) and math.isfinite(v)]
+    count = None if any(not isinstance(c, (int, float)) or not math.isfinite(c) for c in counts) else int(sum(counts))
+    return count, (max(speeds) if speeds else None)
+
+
+def _rattle_cells(summary: dict) -> str:
+    """The two rattle columns of a case (``n/a``: undefined or not monitored)."""
+    head = rattle_headline(summary) or (None, None)
+    count, speed = head
+    return f"{count if count is not None else 'n/a':>7} {format(speed, '.4g') if speed is not None else 'n/a':>13}"
+
+
 def _table(run_) -> str:
     """The case table printed after a study: %Att and order-wise values, the start-up metrics,
-    or a Monte-Carlo study's yield, quantiles and ranking."""
+    or a Monte-Carlo study's yield, quantiles and ranking. When some complete case has rattle
+    metrics, every case gets their headline (:func:`rattle_headline`): impacts and the largest
+    impact velocity (m/s), ``n/a`` where undefined."""
     if run_.study.operating_map is not None:
         return _map_table(run_)
     if getattr(run_.study, "monte_carlo", None) is not None:  # the yield, quantiles and ranking, not every sample
         from cpva_mbs.workflows.studies.monte_carlo_report import monte_carlo_text
 
         return monte_carlo_text(run_)
+    rattle = any(s.get("status") == "complete" and rattle_headline(s) is not None for s in run_.summaries.values())
+    rattle_head = f" {'impacts':>7} {'v max [m/s]':>13}" if rattle else ""
     if run_.study.analysis == "startup":
         keys = ("a_A1max", "a_A2max", "a_B1max_O2", "a_B2max_O2", "a_C1ave_O2", "a_C2ave_O2",
                 "max_dmf_angle_B_pi", "speed_pp_primary_C_rpm")
-        lines = [f"{'case':<28} " + " ".join(f"{k:>18}" for k in keys)]
+        lines = [f"{'case':<28} " + " ".join(f"{k:>18}" for k in keys) + rattle_head]
         for name, s in run_.summaries.items():
             if s.get("status") != "complete":
                 lines.append(f"{name:<28} {s.get('status', '?')}: {s.get('error', '')}")
                 continue
             out = s.get("values_out", {})
-            lines.append(f"{name:<28} " + " ".join(f"{out.get(k, float('nan')):18.4g}" for k in keys))
+            lines.append(f"{name:<28} " + " ".join(f"{_number(out.get(k)):>18}" for k in keys)
+                         + (f" {_rattle_cells(s)}" if rattle else ""))
         return "\n".join(lines)
-    lines = [f"{'case':<28} {'%Att':>7} {'paper':>6}  order-wise"]
+    lines = [f"{'case':<28} {'%Att':>7} {'paper':>6}{rattle_head}  order-wise"]
     for name, s in run_.summaries.items():
         if s.get("status") != "complete":
             lines.append(f"{name:<28} {s.get('status', '?'):>7}  {s.get('error', '')}")
@@ -209,5 +258,13 @@ def _table(run_) -> str:
             mark += f"  (warning: mean speed {s.get('mean_speed_rpm', float('nan')):.2f} rpm off the nominal)"
         value = s.get("attenuation_percent")
         shown = f"{value:7.2f}" if isinstance(value, (int, float)) else f"{'undef.':>7}"
-        lines.append(f"{name:<28} {shown} {paper if paper is not None else '':>6}  {ow}{mark}")
+        cells = f" {_rattle_cells(s)}" if rattle else ""
+        lines.append(f"{name:<28} {shown} {paper if paper is not None else '':>6}{cells}  {ow}{mark}")
     return "\n".join(lines)
+
+
+def _number(value) -> str:
+    """A start-up table cell: 4 significant digits, ``n/a`` when missing or undefined."""
+    if isinstance(value, (int, float)) and math.isfinite(value):
+        return format(value, ".4g")
+    return "n/a"

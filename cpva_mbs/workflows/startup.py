@@ -1,22 +1,31 @@
 """Run an engine start-up (a ``driveline`` model) and analyse it in one call.
 
 :func:`simulate_startup` is the whole chain (``cpva-mbs startup``): :func:`check_startup_model`
--> :func:`startup_settings` -> :func:`~cpva_mbs.run.simulate.simulate` -> :func:`startup_report`.
+-> :func:`startup_settings` -> :func:`~cpva_mbs.run.simulate.simulate` -> :func:`startup_report`,
+which adds the rattle metrics of the pendula per phase (start, idle, stop) to a run with end
+stops or roller contacts (:class:`StartupRunReport`).
 A start-up study (:mod:`cpva_mbs.workflows.studies.analyses`) runs the same stages, the simulation in one
 worker task and the report in another.
 """
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass, fields
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from cpva_mbs.analysis.rattle import RattleReport
 from cpva_mbs.analysis.startup import Phases, StartupReport, analyse_startup
 from cpva_mbs.core.errors import ModelError
 from cpva_mbs.model.spec import Model
 from cpva_mbs.run.results import Result
+
+NOT_MONITORED = "no end stops or roller contacts: impacts not monitored"
+"""The rattle note of a run whose pendula have no contact diagnostics."""
+COMPACT_RESULT = "the result is compact and keeps no impacts: rattle not known (simulate with the full history)"
+"""The rattle note of a compact result with contact diagnostics."""
 
 STARTUP_SOLVER = "rk44"
 """Explicit solver of a start-up: the chain's crankshaft modes (~2.6 kHz) bound the step, and
@@ -96,8 +105,8 @@ def simulate_startup(
     phases: Phases | str | None = None,
     progress: bool | None = None,
     failed_result_path: str | Path | None = None,
-) -> tuple[Result, StartupReport]:
-    """Simulate a start-up and compute its phase metrics.
+) -> tuple[Result, StartupRunReport]:
+    """Simulate a start-up and compute its phase metrics and rattle metrics (:func:`startup_report`).
 
     Parameters
     ----------
@@ -143,7 +152,8 @@ def simulate_startup(
     return result, startup_report(model, result, phases=phases)
 
 
-def startup_report(model: Model, result: Result, *, phases: Phases | str | None = None) -> StartupReport:
+def startup_report(model: Model, result: Result, *, phases: Phases | str | None = None,
+                   rattle: bool = True) -> StartupRunReport:
     """The phase metrics of a start-up run of ``model``.
 
     Parameters
@@ -152,12 +162,16 @@ def startup_report(model: Model, result: Result, *, phases: Phases | str | None 
         As for :func:`simulate_startup`: given bounds, else the model file's ``[analysis]
         phases``, else (or with ``"detect"``) detected from the starter's disengagement and
         the idle settling.
+    rattle : bool
+        Compute the rattle metrics (:func:`startup_rattle`); False leaves ``rattle`` None and
+        ``rattle_note`` empty.
 
     Returns
     -------
-    StartupReport
+    StartupRunReport
         With ``extra`` holding ``phases_source``, ``detected_phases``, ``absorbers``
-        (:func:`absorber_summary`) and ``wall_time_s`` (the run's, s).
+        (:func:`absorber_summary`) and ``wall_time_s`` (the run's, s), and the rattle metrics
+        per pendulum and phase (``rattle``, or the ``rattle_note`` saying why there are none).
 
     Raises
     ------
@@ -184,12 +198,107 @@ def startup_report(model: Model, result: Result, *, phases: Phases | str | None 
         if detected is None:
             raise ValueError(found["error"])
         used, source = detected, "detected"
-    report = analyse_startup(result, phases=used)
+    base = analyse_startup(result, phases=used)
+    report = StartupRunReport(**{f.name: getattr(base, f.name) for f in fields(StartupReport)})
     report.extra["phases_source"] = source
     report.extra["detected_phases"] = found
     report.extra["absorbers"] = absorber_summary(result, report.phases)
     report.extra["wall_time_s"] = result.wall_time
+    if rattle:
+        report.rattle, report.rattle_note = startup_rattle(result, report.phases)
     return report
+
+
+def startup_rattle(result: Result, phases: Phases) -> tuple[RattleReport | None, str]:
+    """The rattle metrics of a start-up run per pendulum and phase, and a note.
+
+    Parameters
+    ----------
+    result : Result
+        A start-up run (full history).
+    phases : Phases
+        Its phase bounds (s); the rattle phases are ``"start"``, ``"idle"`` and, after a
+        key-off, ``"stop"`` (:func:`cpva_mbs.analysis.startup.startup_phases`).
+
+    Returns
+    -------
+    (RattleReport or None, str)
+        :func:`cpva_mbs.analysis.rattle.rattle` over those phases when the run stores contact
+        diagnostics (end stops or roller contacts), with an empty note; else None and the
+        reason (:data:`NOT_MONITORED` for a run with pendula; :data:`COMPACT_RESULT` for a
+        compact result, empty when it carries a study's rattle summary in ``meta["rattle"]``,
+        :mod:`cpva_mbs.workflows.studies.rattle_report`; empty without pendula).
+    """
+    from cpva_mbs.analysis.contact_events import roller_names
+    from cpva_mbs.analysis.rattle import rattle
+    from cpva_mbs.analysis.startup import startup_phases
+
+    if not roller_names(result.extra):
+        return None, NOT_MONITORED if result.pendulum_labels else ""
+    if result.is_compact:
+        return None, "" if result.meta.get("rattle") is not None else COMPACT_RESULT
+    return rattle(result, startup_phases(result, phases)), ""
+
+
+@dataclass
+class StartupRunReport(StartupReport):
+    """A start-up report (:class:`~cpva_mbs.analysis.startup.StartupReport`) with the
+    pendula's rattle metrics per phase.
+
+    Attributes
+    ----------
+    rattle : RattleReport or None
+        Per pendulum and phase (``"start"``, ``"idle"``, ``"stop"``) the impact count, impact
+        velocities (m/s), impulses (N s), energy lost (J), peak force (N), lifted and sliding
+        time (s) and speed band (rpm) of :func:`cpva_mbs.analysis.rattle.rattle`; None for a
+        run without contact diagnostics (impacts not monitored: no values, never zeros).
+    rattle_note : str
+        Why ``rattle`` is None (empty when it is not, or when the run has no pendula).
+    """
+
+    rattle: RattleReport | None = None
+    rattle_note: str = ""
+
+    def to_dict(self) -> dict[str, Any]:
+        """The start-up report's dict with ``"rattle"`` (:meth:`RattleReport.to_dict`, every
+        impact included) when the metrics exist, else ``"rattle_note"`` when it says why not."""
+        out = super().to_dict()
+        if self.rattle is not None:
+            out["rattle"] = self.rattle.to_dict()
+        elif self.rattle_note:
+            out["rattle_note"] = self.rattle_note
+        return out
+
+    def rattle_table(self) -> str:
+        """A compact text table of the rattle metrics, one row per pendulum and phase
+        (``n/a``: undefined), with a note for the pendula whose impacts are not monitored;
+        the note alone without metrics; empty without pendula."""
+        r = self.rattle
+        if r is None:
+            return f"rattle: {self.rattle_note}" if self.rattle_note else ""
+        width = max([len("pendulum")] + [len(p) for p in r.pendula])
+        cols = (("impacts", 7), ("v max [m/s]", 11), ("v rms [m/s]", 11), ("impulse [N s]", 13),
+                ("E lost [J]", 10), ("F peak [N]", 10), ("lifted [s]", 10), ("sliding [s]", 11),
+                ("speed band [rpm]", 16))
+        lines = ["rattle per pendulum and phase (end stops and roller contacts; n/a: undefined):",
+                 f"{'pendulum':<{width}} {'phase':<5} " + " ".join(f"{name:>{w}}" for name, w in cols)]
+        for p in r.pendula:
+            for name, _, _ in r.phases:
+                m = r.rows[(p, name)]
+                lo, hi = m.speed_band_rpm
+                band = f"{lo:.0f}-{hi:.0f}" if math.isfinite(lo) and math.isfinite(hi) else "n/a"
+                cells = (str(m.impact_count), _cell(m.max_impact_velocity_m_s), _cell(m.rms_impact_velocity_m_s),
+                         _cell(m.total_impulse_n_s), _cell(m.energy_lost_j), _cell(m.peak_force_n),
+                         _cell(m.lifted_time_s), _cell(m.sliding_time_s), band)
+                lines.append(f"{p:<{width}} {name:<5} " + " ".join(f"{c:>{w}}" for c, (_, w) in zip(cells, cols)))
+        if r.unmonitored:
+            lines.append(f"rattle: {', '.join(r.unmonitored)}: {NOT_MONITORED}")
+        return "\n".join(lines)
+
+
+def _cell(value: float) -> str:
+    """A table cell of 4 significant digits, ``n/a`` when undefined."""
+    return format(value, ".4g") if math.isfinite(value) else "n/a"
 
 
 def absorber_summary(result: Result, phases: Phases) -> dict[str, Any]:

@@ -328,7 +328,7 @@ class StartupAnalysis(CaseAnalysis):
 
         bounds = (options or {}).get("phases")  # the study's; else the model file's, else detected
         phases = Phases(float(bounds[0]), float(bounds[1]), float(result.time[-1]), detected=False) if bounds else None
-        report = startup_report(model, result, phases=phases)
+        report = startup_report(model, result, phases=phases, rattle=False)
         summary = {**report.to_dict(), **self._common(model, result)}
         flat = dict(report.paper_metrics())
         for name, m in report.metrics.items():
