@@ -24,7 +24,18 @@ from cpva_mbs.core.version import __version__  # noqa: E402,F401
 
 from cpva_mbs.core import errors  # noqa: E402,F401  (cm.errors.ModelError)
 from cpva_mbs.core.errors import CpvaError, LimitError, ModelError, SimulationError, SimulationInterrupted  # noqa: E402
-from cpva_mbs.model import AmplitudeTable, AnalysisSpec, Drive, Excitation, Meta, Model, RunUp, SimulationSpec, TransientTorque  # noqa: E402
+from cpva_mbs.model import (  # noqa: E402
+    AmplitudeTable,
+    AnalysisSpec,
+    Drive,
+    Excitation,
+    Gravity,
+    Meta,
+    Model,
+    RunUp,
+    SimulationSpec,
+    TransientTorque,
+)
 from cpva_mbs.modelfile import load_model, model_from_dict, replace_path, save_model  # noqa: E402
 from cpva_mbs.components.morphologies import PointMassGroup, RollerPathGroup, RollerSlotGroup, TrapezoidalGroup  # noqa: E402
 from cpva_mbs.components.rotors import ArcSpring, DMFRotor, DrivelineRotor, RigidRotor  # noqa: E402
@@ -54,6 +65,7 @@ __all__ = [
     "AnalysisSpec",
     "RunUp",
     "Drive",
+    "Gravity",
     "Meta",
     "RigidRotor",
     "DMFRotor",

@@ -13,6 +13,12 @@ and acceleration, swing and its rates) is known:
 * the body's moment about its centre of mass is then the one equation left over; it holds
   when the motion satisfies the equation of motion, so its residual checks the recovery.
 
+In a gravitational field every point's acceleration enters these equations less the field
+``g_p`` in the same frame (the weight of each body acts at its centre of mass, so it adds no
+moment about it): for a pendulum at angular position ``alpha`` on a carrier at absolute angle
+``theta`` in the ground-frame field ``g``, ``g_p = R(-(theta + alpha)) g``
+(:func:`pendulum_frame_gravity`).
+
 Accelerations are absolute, written in rotor-frame components: for a point ``p(beta)`` of the
 rotor frame, ``a = p'' b'^2 + p' b'' + 2 w J p' b' + w' J p - w^2 p`` (``J`` turns by +90 deg).
 SI units: m, kg, kg m^2, rad, s, N.
@@ -39,6 +45,26 @@ def point_acceleration(p, dp, ddp, w, w_t, b_t, b_tt):
     acceleration ``w_t`` (rad/s, rad/s^2), swing rate ``b_t`` and acceleration ``b_tt``."""
     w, w_t, b_t, b_tt = (np.asarray(x, float)[..., None] for x in (w, w_t, b_t, b_tt))
     return ddp * b_t**2 + dp * b_tt + 2.0 * w * _turn(dp) * b_t + w_t * _turn(p) - w**2 * p
+
+
+def pendulum_frame_gravity(gravity, theta, angle: float = 0.0):
+    """The field in the frame of a pendulum at angular position ``angle`` (rad) on a carrier at
+    absolute angle ``theta`` (rad, array): ``R(-(theta + angle)) g`` (m/s^2, shape
+    ``theta.shape + (2,)``) for the ground-frame field ``gravity`` ``(g_x, g_y)`` (m/s^2), or
+    None for None or a zero field."""
+    if gravity is None:
+        return None
+    gx, gy = float(gravity[0]), float(gravity[1])
+    if gx == 0.0 and gy == 0.0:
+        return None
+    phi = np.asarray(theta, float) + float(angle)
+    c, s = np.cos(phi), np.sin(phi)
+    return np.stack([c * gx + s * gy, -s * gx + c * gy], axis=-1)
+
+
+def _less_gravity(acceleration, gravity):
+    """``a - g_p`` (m/s^2): the acceleration the contact and joint forces supply."""
+    return acceleration if gravity is None else acceleration - np.asarray(gravity, float)
 
 
 @dataclass(frozen=True)
@@ -69,8 +95,22 @@ class RollingKinematics:
 
 def rolling_contact_forces(kin: RollingKinematics, w, w_t, b_t, b_tt, *, body_mass: float, body_inertia: float,
                            roller_mass: float, roller_inertia: float, roller_radius: float,
-                           link_length: float) -> dict:
+                           link_length: float, gravity=None) -> dict:
     """Contact forces on each roller of one pendulum (see the module docstring).
+
+    Parameters
+    ----------
+    kin : RollingKinematics
+    w, w_t : array
+        Rotor rate (rad/s) and acceleration (rad/s^2) at the samples.
+    b_t, b_tt : array
+        Swing rate (rad/s) and acceleration (rad/s^2).
+    body_mass, body_inertia, roller_mass, roller_inertia, roller_radius, link_length : float
+        One real pendulum's ``m_G`` (kg), ``I_G`` about G (kg m^2), each roller's ``m_r`` (kg),
+        ``I_r`` (kg m^2) and ``r`` (m), and the slot paths' radius ``l'`` (m).
+    gravity : array (..., 2) or None
+        The field in the pendulum frame at the samples, m/s^2
+        (:func:`pendulum_frame_gravity`); None: weightless.
 
     Returns
     -------
@@ -81,9 +121,9 @@ def rolling_contact_forces(kin: RollingKinematics, w, w_t, b_t, b_tt, *, body_ma
     """
     ratio = link_length / roller_radius
     g, a, b = kin.G, kin.A, kin.B
-    a_g = point_acceleration(*g, w, w_t, b_t, b_tt)
-    a_a = point_acceleration(*a, w, w_t, b_t, b_tt)
-    a_b = point_acceleration(*b, w, w_t, b_t, b_tt)
+    a_g = _less_gravity(point_acceleration(*g, w, w_t, b_t, b_tt), gravity)
+    a_a = _less_gravity(point_acceleration(*a, w, w_t, b_t, b_tt), gravity)
+    a_b = _less_gravity(point_acceleration(*b, w, w_t, b_t, b_tt), gravity)
     phb, dphb, ddphb = kin.link_b_rotation
     # roller spin: absolute rate w - (l'/r) * (its link's rate)
     alpha_a = w_t - ratio * b_tt
@@ -101,7 +141,7 @@ def rolling_contact_forces(kin: RollingKinematics, w, w_t, b_t, b_tt, *, body_ma
     f_a = -normal_a[..., None] * n_a + t_a[..., None] * tan_a
     f_b = -normal_b[..., None] * n_b + t_b[..., None] * tan_b
     # forces of the rollers on the body at its joints A and B: the contact force less what
-    # the roller's own translation takes
+    # the roller's own translation (and weight) takes
     r_a = f_a - roller_mass * a_a
     r_b = f_b - roller_mass * a_b
     rot, drot, ddrot = kin.body_rotation

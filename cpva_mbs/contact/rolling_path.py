@@ -31,8 +31,10 @@ the equation of motion itself (the rolling contacts do no work): its residual,
 on ``s``, vanishes for a motion that satisfies the equation of motion and checks the recovery.
 
 Accelerations are absolute, written in rotor-frame components
-(:func:`cpva_mbs.contact.rolling.point_acceleration`, here with ``beta = s``). SI units: m, kg,
-kg m^2, rad, s, N.
+(:func:`cpva_mbs.contact.rolling.point_acceleration`, here with ``beta = s``). In a
+gravitational field each enters less the field ``g_p`` in the pendulum frame
+(:func:`cpva_mbs.contact.rolling.pendulum_frame_gravity`; the weights act at the centres of
+mass). SI units: m, kg, kg m^2, rad, s, N.
 """
 from __future__ import annotations
 
@@ -40,7 +42,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from cpva_mbs.contact.rolling import _cross, _turn, point_acceleration
+from cpva_mbs.contact.rolling import _cross, _less_gravity, _turn, point_acceleration
 
 __all__ = ["PathRollingKinematics", "path_rolling_contact_forces"]
 
@@ -68,7 +70,7 @@ class PathRollingKinematics:
 
 def path_rolling_contact_forces(kin: PathRollingKinematics, w, w_t, s_t, s_tt, *, body_mass: float,
                                 body_inertia: float, roller_mass: float, roller_inertia: float,
-                                roller_radius: float, damping: float = 0.0) -> dict:
+                                roller_radius: float, damping: float = 0.0, gravity=None) -> dict:
     """Contact forces on each roller of one pendulum (see the module docstring).
 
     Parameters
@@ -84,6 +86,9 @@ def path_rolling_contact_forces(kin: PathRollingKinematics, w, w_t, s_t, s_tt, *
     damping : float
         The rolling model's viscous damping on ``s`` (N s/m, one pendulum): a generalised
         force of the model, not a contact force, that enters the residual.
+    gravity : array (..., 2) or None
+        The field in the pendulum frame at the samples, m/s^2
+        (:func:`cpva_mbs.contact.rolling.pendulum_frame_gravity`); None: weightless.
 
     Returns
     -------
@@ -95,9 +100,9 @@ def path_rolling_contact_forces(kin: PathRollingKinematics, w, w_t, s_t, s_tt, *
     g, a, b = kin.G, kin.A, kin.B
     n = np.asarray(kin.normal, float)
     t = _turn(n)
-    a_g = point_acceleration(*g, w, w_t, s_t, s_tt)
-    a_a = point_acceleration(*a, w, w_t, s_t, s_tt)
-    a_b = point_acceleration(*b, w, w_t, s_t, s_tt)
+    a_g = _less_gravity(point_acceleration(*g, w, w_t, s_t, s_tt), gravity)
+    a_a = _less_gravity(point_acceleration(*a, w, w_t, s_t, s_tt), gravity)
+    a_b = _less_gravity(point_acceleration(*b, w, w_t, s_t, s_tt), gravity)
     # roller spin: absolute rate w - s_t / r for both rollers
     alpha = np.asarray(w_t, float) - np.asarray(s_tt, float) / roller_radius
     tangential = roller_inertia * alpha / roller_radius

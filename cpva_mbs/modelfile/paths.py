@@ -9,6 +9,7 @@ model file spells them, units included::
     replace_path(model, "absorbers.1.angle_offset_deg", 45.0)
     replace_path(model, "rotor.inertias.6", 0.063)
     replace_path(model, "rotor.arc_spring.hysteresis_torque", [1.5, 7.5, 12.5, 35.0, 45.0])
+    replace_path(model, "gravity.acceleration", 0.0)           # with and without gravity
 
 The value is what the file would hold there (a number, a list, a string, or a whole table as
 a dict). The table that holds the field is written as its model file table
@@ -29,7 +30,15 @@ Rules beyond a plain assignment:
   ``roller_inertia`` the model holds, even where a file left it to default to 1/2 m r^2;
 * an attribute of a rotor or absorber object that its file table spells differently may be
   named as the object does: ``absorbers[0].angle_offset`` (rad), ``absorbers[0].geometry.mass``
-  (set with :func:`dataclasses.replace`, checked by the constructors).
+  (set with :func:`dataclasses.replace`, checked by the constructors);
+* a field of ``[drive]`` or ``[gravity]`` in a model without that table creates it with the
+  other fields at their defaults: ``gravity.acceleration`` on a weightless model gives it a
+  field of that magnitude straight down (``direction_deg`` = -90), ``gravity.direction_deg``
+  one of standard gravity (9.80665 m/s^2) along that direction, so that a sweep of
+  ``gravity.acceleration`` over 0 and 9.80665 runs a model without and with its weight (an
+  ``acceleration`` of 0 is weightless; each pendulum is then simulated on its own
+  coordinates, as with any ``[gravity]``). A whole ``gravity`` table is a dict or a
+  :class:`~cpva_mbs.model.gravity.Gravity`.
 """
 from __future__ import annotations
 
@@ -44,12 +53,14 @@ from cpva_mbs.modelfile.loader import (
     read_analysis,
     read_drive,
     read_excitation,
+    read_gravity,
     read_meta,
     read_rotor,
     read_run_up,
     read_simulation,
 )
 from cpva_mbs.model.drive import Drive
+from cpva_mbs.model.gravity import Gravity
 from cpva_mbs.model.reader import Section
 from cpva_mbs.model.run_up import RunUp
 from cpva_mbs.model.spec import AnalysisSpec, Excitation, Meta, Model, SimulationSpec
@@ -116,7 +127,7 @@ def split_path(path: str) -> list[str | int]:
     return parts
 
 
-TABLES = ("absorbers", "analysis", "drive", "excitation", "meta", "rotor", "run_up", "simulation")
+TABLES = ("absorbers", "analysis", "drive", "excitation", "gravity", "meta", "rotor", "run_up", "simulation")
 """The model's tables, the first component of every field path."""
 
 
@@ -126,13 +137,16 @@ def read_path(model: Model, path: str) -> Any:
     derived from its named ``shape``).
 
     A model without ``[drive]`` reads the defaults of one (:class:`~cpva_mbs.model.drive.Drive`),
-    as :func:`replace_path` sets a field of a missing ``[drive]`` on them.
+    as :func:`replace_path` sets a field of a missing ``[drive]`` on them. A model without
+    ``[gravity]`` is weightless and has no value there to read (its defaults, 9.80665 m/s^2,
+    are not what it holds): reading a path into it is refused.
 
     Raises
     ------
     ModelError
         For a path of bad syntax (:func:`split_path`), an entry number beyond its list or a
-        name the table does not have, naming what the model has there; ``field`` is ``path``.
+        name the table does not have, naming what the model has there; a path into
+        ``[gravity]`` or ``[run_up]`` of a model without it; ``field`` is ``path``.
     """
     parts = split_path(path)
     obj: Any = model
@@ -154,6 +168,9 @@ def read_path(model: Model, path: str) -> Any:
                 obj = Drive()  # the defaults replace_path starts from
             elif depth == 0 and token == "run_up" and model.run_up is None:
                 raise ModelError("the model has no [run_up]", field=str(path))
+            elif depth == 0 and token == "gravity" and model.gravity is None:
+                raise ModelError("the model has no [gravity] (it is weightless): no value to read there",
+                                 field=str(path))
             else:
                 derived = f"{token}_value"  # a file field the object holds derived (a roller path's lambda_value)
                 if getattr(obj, token, None) is None and hasattr(obj, derived):
@@ -225,14 +242,16 @@ def _replaced(model: Model, path: str, value: Any) -> Model:
     elif head == "drive":  # a model without one gets the defaults with this field set
         changes = {"drive": _table(model.drive if model.drive is not None else Drive(), head, rest, value,
                                    read_drive, Drive)}
+    elif head == "gravity":  # likewise: a weightless model gets the defaults with this field set
+        changes = {"gravity": _table(model.gravity if model.gravity is not None else Gravity(), head, rest, value,
+                                     read_gravity, Gravity)}
     elif head == "run_up":  # no defaults to start from: a model without one takes a whole table
         if model.run_up is None and rest:
             raise ModelError("the model has no [run_up]: set the whole table (start_rpm, end_rpm, duration, hold)",
                              field=str(path))
         changes = {"run_up": _table(model.run_up, head, rest, value, read_run_up, RunUp)}
     else:
-        raise ModelError("no such table in the model (it has: absorbers, analysis, drive, excitation, meta, "
-                         "rotor, run_up, simulation)", field=str(head))
+        raise ModelError(f"no such table in the model (it has: {', '.join(TABLES)})", field=str(head))
     return dataclasses.replace(model, **changes)
 
 

@@ -771,7 +771,7 @@ class RollerPathGroup(RollingThenPenalty, AbsorberGroup):
             tree.add_body(PoseBody(name, carrier, index, inertia, (base.lo, base.hi), beyond,
                                    first_moment=first_moment))
             tree.add_channel(name, Channel(((index, 1.0),)), role="swing")
-            _PathRollingContact(self, name, index, carrier).register(tree)
+            _PathRollingContact(self, name, index, carrier, angle, tree.gravity).register(tree)
 
     def _build_penalty(self, tree: TreeSystem, mount: int, name: str, angle: float, scale: float,
                        delta0: float) -> None:
@@ -1125,15 +1125,19 @@ class _PathRollingContact:
     (:func:`cpva_mbs.contact.rolling_path.path_rolling_contact_forces`, per real pendulum) and
     the conditions under which rolling holds, as roller_slot's rolling model: a roller lifting
     off (normal force <= 0), sliding (friction use >= 1), or the rollers reaching their slot
-    ends (``|s| >= max_travel``; both at once, ``roller`` "both")."""
+    ends (``|s| >= max_travel``; both at once, ``roller`` "both"). The field ``gravity`` (m/s^2,
+    ground frame, or None) enters turned into the frame of the pendulum at ``angle`` (rad) on
+    the carrier (:func:`cpva_mbs.contact.rolling.pendulum_frame_gravity`)."""
 
     CONDITIONS = (
         ("normal_force", "lifts off its slot edge (normal force {value:.4g} N <= 0)"),
         ("friction_use", "would slide (friction use |F_t|/(mu_s F_n) = {value:.4g} >= 1)"),
     )
 
-    def __init__(self, group: RollerPathGroup, name: str, index: int, carrier):
+    def __init__(self, group: RollerPathGroup, name: str, index: int, carrier, angle: float = 0.0,
+                 gravity: tuple[float, float] | None = None):
         self.group, self.name, self.index, self.carrier = group, name, index, carrier
+        self.angle, self.gravity = float(angle), gravity
 
     def register(self, tree: TreeSystem) -> None:
         tree.recoveries.append(self.recover)
@@ -1158,16 +1162,21 @@ class _PathRollingContact:
                                      path.normal(s))
 
     def recover(self, t, q, q_t, q_tt) -> dict:
+        from cpva_mbs.contact.rolling import pendulum_frame_gravity
         from cpva_mbs.contact.rolling_path import path_rolling_contact_forces
 
         g = self.group
         w = sum(c * q_t[i] for i, c in self.carrier)
         w_t = sum(c * q_tt[i] for i, c in self.carrier)
         s, s_t, s_tt = (np.asarray(x[self.index], float) for x in (q, q_t, q_tt))
+        field = None
+        if self.gravity is not None:
+            field = pendulum_frame_gravity(self.gravity, sum(c * np.asarray(q[i], float) for i, c in self.carrier),
+                                           self.angle)
         f = path_rolling_contact_forces(self.kinematics(s), w, w_t, s_t, s_tt, body_mass=g.mass,
                                         body_inertia=g.inertia, roller_mass=g.roller_mass,
                                         roller_inertia=g.roller_inertia, roller_radius=g.roller_radius,
-                                        damping=g.damping)
+                                        damping=g.damping, gravity=field)
         p, mu = g.contact, g.friction.static
         travel = np.abs(s) / g.max_travel
         out = {f"{self.name}.tangential_residual": f["tangential_residual"], f"{self.name}.slot_travel": travel}

@@ -482,7 +482,7 @@ class RollerSlotGroup(RollingThenPenalty, AbsorberGroup):
                               "(contact_model = 'auto', 'events' or 'penalty' simulates it)")}
         tree.add_body(PoseBody(name, carrier, index, inertia, (base.lo, base.hi), beyond, first_moment=first_moment))
         tree.add_channel(name, Channel(((index, 1.0),)), role="swing")
-        _RollingContact(self, name, index, carrier).register(tree)
+        _RollingContact(self, name, index, carrier, angle, tree.gravity).register(tree)
 
     def _build_one(self, tree: TreeSystem, mount: int, name: str, angle: float, scale: float, delta0: float) -> None:
         g = self.geometry
@@ -987,8 +987,10 @@ class _RollerContact:
 
 class _RollingContact:
     """The two rollers of one rolling pendulum: contact forces recovered from the motion
-    (:func:`cpva_mbs.contact.rolling.rolling_contact_forces`, per real pendulum) and the
-    conditions under which rolling holds."""
+    (:func:`cpva_mbs.contact.rolling.rolling_contact_forces`, per real pendulum, with the
+    field ``gravity`` (m/s^2, ground frame, or None) turned into the frame of the pendulum at
+    ``angle`` (rad) on the carrier, :func:`cpva_mbs.contact.rolling.pendulum_frame_gravity`)
+    and the conditions under which rolling holds."""
 
     CONDITIONS = (
         ("normal_force", "lifts off its slot edge (normal force {value:.4g} N <= 0)"),
@@ -996,8 +998,10 @@ class _RollingContact:
         ("slot_travel", "reaches its slot end (travel {value:.4g} of the way to the end cap)"),
     )
 
-    def __init__(self, group: RollerSlotGroup, name: str, index: int, carrier):
+    def __init__(self, group: RollerSlotGroup, name: str, index: int, carrier, angle: float = 0.0,
+                 gravity: tuple[float, float] | None = None):
         self.group, self.name, self.index, self.carrier = group, name, index, carrier
+        self.angle, self.gravity = float(angle), gravity
         (self.lo_a, self.hi_a), (self.lo_b, self.hi_b) = group.slot_ranges()
 
     def register(self, tree: TreeSystem) -> None:
@@ -1012,17 +1016,21 @@ class _RollingContact:
         return np.where(phi >= 0.0, phi / hi, phi / lo)
 
     def recover(self, t, q, q_t, q_tt) -> dict:
-        from cpva_mbs.contact.rolling import rolling_contact_forces
+        from cpva_mbs.contact.rolling import pendulum_frame_gravity, rolling_contact_forces
 
         g = self.group
         w = sum(c * q_t[i] for i, c in self.carrier)
         w_t = sum(c * q_tt[i] for i, c in self.carrier)
         beta, b_t, b_tt = q[self.index], q_t[self.index], q_tt[self.index]
+        field = None
+        if self.gravity is not None:
+            field = pendulum_frame_gravity(self.gravity, sum(c * np.asarray(q[i], float) for i, c in self.carrier),
+                                           self.angle)
         kin = g.rolling_kinematics(beta)
         geom = g.geometry
         f = rolling_contact_forces(kin, w, w_t, b_t, b_tt, body_mass=geom.mass, body_inertia=geom.inertia,
                                    roller_mass=g.roller_mass, roller_inertia=g.roller_inertia,
-                                   roller_radius=g.roller_radius, link_length=geom.link_length)
+                                   roller_radius=g.roller_radius, link_length=geom.link_length, gravity=field)
         p, mu = g.contact, g.friction.static
         out = {f"{self.name}.moment_residual": f["moment_residual"]}
         travel = {"A": self._travel(beta, self.lo_a, self.hi_a), "B": self._travel(kin.link_b_rotation[0], self.lo_b, self.hi_b)}
