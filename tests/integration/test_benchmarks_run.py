@@ -54,7 +54,10 @@ RATIOS = {
     # serial work / Monte-Carlo wall (speed-up), and the parallel efficiency
     "bench_monte_carlo": (lambda out: re.findall(rf"speed-up {NUM}x +parallel efficiency {NUM} %", out), 1),
     # serial work / study wall (speed-up), and the parallel efficiency
+    "bench_rattle_study": (lambda out: re.findall(rf"speed-up {NUM}x +parallel efficiency {NUM} %", out), 1),
     "bench_study": (lambda out: re.findall(rf"speed-up {NUM}x +parallel efficiency {NUM} %", out), 1),
+    # 8 CS pendula with contact events / the driveline without absorbers, start and stop
+    "bench_start_stop": (lambda out: re.findall(rf"wall ratio \(8 CS pendula / no absorber\) {NUM}", out), 2),
     # python mass matrix / eliminated ODE (6 cases), constraint model / cpva_mbs (2 lines)
     "bench_trapezoidal": (lambda out: re.findall(rf"ratio {NUM}x", out), 8),
 }
