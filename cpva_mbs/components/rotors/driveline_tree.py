@@ -257,6 +257,34 @@ class DrivelineForces:
         if self.clock is not None:
             out.append((self.clock, self.ignition.current))  # unit inertia: its rate is the time since firing
 
+    # the same kernel as data, for compiled code
+    def packed(self) -> tuple[np.ndarray, tuple]:
+        """``(params, states)``: the kernel's data as one float array and the discrete states
+        whose ``current`` values it reads, in order
+        (:func:`cpva_mbs.components.rotors.driveline_compiled.pack`)."""
+        from cpva_mbs.components.rotors.driveline_compiled import pack
+
+        return pack(self)
+
+    def coordinates(self) -> tuple[int, ...]:
+        """The coordinates the kernel writes, ascending: the bodies, the governor's virtual ones."""
+        out = {i for a, b, _, _ in self.couplings for i in (a, b)} | {self.secondary, self.primary}
+        if self.starter is not None:
+            out.add(self.ring)
+        if self.cylinders:
+            out |= {body for body, _ in self.cylinders}
+            out |= {i for i in (self.integral, self.filtered, self.clock) if i is not None}
+        return tuple(sorted(out))
+
+    def compiled(self) -> tuple:
+        """``(function, params, states)``: the pure function
+        :func:`~cpva_mbs.components.rotors.driveline_compiled.driveline_forces`
+        ``(t, q, q_t, params, current, out)``, for Numba, that adds the same generalised forces
+        into ``out``, with :meth:`packed` (``current``: the states' current values)."""
+        from cpva_mbs.components.rotors.driveline_compiled import driveline_forces
+
+        return (driveline_forces, *self.packed())
+
 
 # -- the per-step state updates ------------------------------------------------------------------
 def _anchor_update(secondary: int, primary: int, width: float, q, q_t, anchor):

@@ -28,6 +28,7 @@ from __future__ import annotations
 import numpy as np
 
 from cpva_mbs.mechanics import NO_SINE_TORQUE, SineTorque, TreeSystem
+from cpva_mbs.mechanics.gravity import BodyWeight
 
 
 def _body_coordinates(tree: TreeSystem) -> set[int]:
@@ -160,9 +161,44 @@ def accelerations(xm, tree: TreeSystem, t, q, q_t) -> list:
 
 
 
-def _eliminated_kernel(q, v, external, coords, table, carrier, axial, cr, m_inv, u, kappa, out):  # pragma: no cover
+def _eliminated_kernel(q, v, forces, damping, w_coords, w_index, w_coef, w_count, w_series, w_g,
+                       coords, table, carrier, axial, cr, m_inv, u, kappa, out):  # pragma: no cover
     """The eliminated ODE's accelerations (see :class:`CompiledAccelerations`) into ``out``;
-    scalar loops, compiled by Numba (coverage cannot see inside)."""
+    scalar loops, compiled by Numba (coverage cannot see inside).
+
+    The generalised forces are ``forces`` (the Python kernels', N m and N), plus the pose
+    bodies' weights, less the links' viscous ``damping * v``. Weight ``j``
+    (:class:`~cpva_mbs.mechanics.gravity.BodyWeight`, in its order of operations) acts on
+    coordinate ``w_coords[j]`` and on the carrier terms ``w_coef[j, t] * q[w_index[j, t]]``,
+    ``t < w_count[j]``, whose sum is the carrier's absolute angle; ``w_series[j, 0:4]`` are
+    ``S_x, S_y, S_x', S_y'`` (kg m, lowest power first, zero-padded) and ``w_g[j]`` the field
+    (m/s^2, ground frame)."""
+    external = forces.copy()
+    top = w_series.shape[2] - 1
+    for j in range(w_coords.shape[0]):
+        theta = 0.0
+        for t in range(w_count[j]):
+            ci = w_coef[j, t]
+            term = q[w_index[j, t]] if ci == 1.0 else (0.0 if ci == 0.0 else ci * q[w_index[j, t]])
+            theta = term if t == 0 else theta + term
+        cos_t, sin_t = np.cos(theta), np.sin(theta)
+        s = q[w_coords[j]]
+        sx, sy, dx, dy = w_series[j, 0, top], w_series[j, 1, top], w_series[j, 2, top], w_series[j, 3, top]
+        for p in range(top - 1, -1, -1):  # Horner, highest power first
+            sx = sx * s + w_series[j, 0, p]
+            sy = sy * s + w_series[j, 1, p]
+            dx = dx * s + w_series[j, 2, p]
+            dy = dy * s + w_series[j, 3, p]
+        gx, gy = w_g[j, 0], w_g[j, 1]
+        x, y = cos_t * sx - sin_t * sy, sin_t * sx + cos_t * sy  # the first moment in the ground frame, kg m
+        external[w_coords[j]] += gx * (cos_t * dx - sin_t * dy) + gy * (sin_t * dx + cos_t * dy)
+        q_theta = gy * x - gx * y
+        for t in range(w_count[j]):
+            ci = w_coef[j, t]
+            if ci != 0.0:
+                external[w_index[j, t]] += q_theta if ci == 1.0 else ci * q_theta
+    for i in range(external.shape[0]):
+        external[i] -= damping[i] * v[i]
     n_bodies, degree = coords.shape[0], table.shape[1]
     w = 0.0
     for i in range(q.shape[0]):
@@ -203,19 +239,36 @@ def _eliminated_kernel(q, v, external, coords, table, carrier, axial, cr, m_inv,
         out[k] = (0.5 * da * w * w - 0.5 * dc * v[k] * v[k] + external[k]) / c - beta * w_t
 
 
+def _packed_weights(weights: list) -> tuple:
+    """The :class:`~cpva_mbs.mechanics.gravity.BodyWeight` kernels as the arrays of
+    :func:`_eliminated_kernel`: ``(w_coords, w_index, w_coef, w_count, w_series, w_g)``; the
+    slopes ``S'`` with the kernel's own coefficients ``k a_k``."""
+    n = len(weights)
+    terms = max((len(w.carrier) for w in weights), default=1)
+    rows = [list(w.moment) + [[k * a for k, a in enumerate(r)][1:] or [0.0] for r in w.moment] for w in weights]
+    width = max((len(r) for row in rows for r in row), default=1)
+    coords = np.array([w.coordinate for w in weights], np.int64)
+    index = np.zeros((n, terms), np.int64)
+    coef = np.zeros((n, terms))
+    count = np.array([len(w.carrier) for w in weights], np.int64)
+    series = np.zeros((n, 4, width))
+    field = np.zeros((n, 2))
+    for j, w in enumerate(weights):
+        for t, (i, ci) in enumerate(w.carrier):
+            index[j, t], coef[j, t] = i, ci
+        for r, row in enumerate(rows[j]):
+            series[j, r, :len(row)] = row
+        field[j] = w.g
+    return coords, index, coef, count, series, field
+
+
 _COMPILED: list = []
 
 
 def _compiled_kernel():
     """:func:`_eliminated_kernel` compiled by Numba once per process (cached on disk)."""
     if not _COMPILED:
-        import numba
-
-        try:  # the compiled code is cached beside this file, or in the user's cache folder
-            compiled = numba.njit(cache=True)(_eliminated_kernel)
-        except RuntimeError:  # no writable cache location: compile in every process (~2 s)
-            compiled = numba.njit(cache=False)(_eliminated_kernel)
-        _COMPILED.append(compiled)
+        _COMPILED.append(_njit(_eliminated_kernel))
     return _COMPILED[0]
 
 
@@ -240,6 +293,14 @@ def _compiled_event_kernel():
     return _EVENT_KERNELS["accelerations"]
 
 
+def _compiled_force_kernel(function):
+    """A force kernel's pure function ``(t, q, q_t, params, current, out)`` compiled by Numba
+    (cached), for :meth:`CompiledAccelerations._forces`."""
+    if function not in _EVENT_KERNELS:
+        _EVENT_KERNELS[function] = _njit(function)
+    return _EVENT_KERNELS[function]
+
+
 def event_kernels():
     """``(step_modes, sample_signals)``: :func:`cpva_mbs.contact.roller_events.step_modes` and
     :func:`~cpva_mbs.contact.roller_events.sample_signals` compiled by Numba (cached), for the
@@ -262,8 +323,11 @@ class CompiledAccelerations:
     Numba-compiled loop (:func:`_eliminated_kernel`): A, B, C and their derivatives come from
     the bodies' own power series (:class:`~cpva_mbs.mechanics.InertiaPolynomials`, Horner,
     exact), and the elimination's functions (D, beta, ...) are formed from them at every call,
-    so there is no second fit. The force kernels (excitation, springs, damping) run on the
-    plain-Python backend; with event pendula, those on a pendulum's five coordinates enter
+    so there is no second fit. The pose bodies' weights
+    (:class:`~cpva_mbs.mechanics.gravity.BodyWeight` kernels: first-moment power series, the
+    carrier's absolute angle) are evaluated in the same compiled loop, in the kernel's own
+    order of operations. The other force kernels (excitation, springs, damping) run on the
+    plain-Python backend; with event pendula (whose kernel keeps every Python kernel), those on a pendulum's five coordinates enter
     its own equations, and the pendula's weight (their parameters' gravity) is formed in the
     compiled kernel at the carrier's absolute angle
     (:func:`cpva_mbs.contact.roller_events.carrier_accelerations`). Units as :func:`accelerations`.
@@ -326,6 +390,9 @@ class CompiledAccelerations:
                 self._kernels = tuple(k for k in self._kernels if k is not sines[0])
             self._args = (self._damping, self._exc) + self._args
         else:
+            weights = [k for k in self._kernels if isinstance(k, BodyWeight)]
+            self._kernels = tuple(k for k in self._kernels if not isinstance(k, BodyWeight))
+            self._args = (self._damping,) + _packed_weights(weights) + self._args
             self._kernel = _compiled_kernel()
 
     def __call__(self, t: float, q, q_t) -> np.ndarray:
@@ -337,8 +404,7 @@ class CompiledAccelerations:
         if self.events:
             self._kernel(float(t), q, v, self._forces(t, q, v), *self._args, out)
             return out
-        external = self._forces(t, q, v) - self._damping * v
-        self._kernel(q, v, external, *self._args, out)
+        self._kernel(q, v, self._forces(t, q, v), *self._args, out)
         return out
 
     def exudyn_function(self):
@@ -371,12 +437,47 @@ class CompiledAccelerations:
         self._memo[0] = None
 
     def _forces(self, t: float, q: np.ndarray, v: np.ndarray) -> np.ndarray:
-        """The Python force kernels' generalised forces (a shared zero vector when none)."""
+        """The force kernels' generalised forces (a shared zero vector when none): a kernel
+        with a compiled evaluation (``kernel.compiled()`` -> ``(function, params, states)``,
+        e.g. :meth:`~cpva_mbs.components.rotors.driveline_tree.DrivelineForces.compiled`) by
+        its function compiled by Numba, the others on the plain-Python backend."""
         if not self._kernels:
             return self._no_forces
         external = np.zeros(self._n)
-        ql, vl = q.tolist(), v.tolist()  # plain floats: the kernels' scalar arithmetic is cheaper
-        for kernel in self._kernels:
-            for index, value in kernel(self._xm, t, ql, vl):
-                external[index] += value
+        ql = vl = None
+        # -- compiled force kernels: those with a compiled evaluation (``kernel.compiled()``,
+        # e.g. the driveline's) run in Numba, one call each, the others in plain Python; in
+        # the kernels' order, so the sums are the same
+        for function, data, states, current in self._force_steps or self._prepare_force_steps():
+            if function is None:
+                if ql is None:  # plain floats: the kernels' scalar arithmetic is cheaper
+                    ql, vl = q.tolist(), v.tolist()
+                for index, value in data(self._xm, t, ql, vl):
+                    external[index] += value
+                continue
+            for k, state in enumerate(states):  # the discrete states change once per step
+                current[k] = state.current
+            function(float(t), q, v, data, current, external)
         return external
+
+    compiled_forces = True
+    """Evaluate the force kernels that offer a compiled evaluation in compiled code (False:
+    every kernel in plain Python, the reference the tests compare with)."""
+    _force_steps: list | None = None
+
+    def _prepare_force_steps(self) -> list:
+        """Per force kernel ``(compiled function or None, its packed data or the kernel, its
+        discrete states, their values' buffer)``, made at the first call."""
+        steps = []
+        for kernel in self._kernels:
+            offer = getattr(kernel, "compiled", None) if self.compiled_forces else None
+            packed = offer() if offer is not None else None
+            if packed is None:
+                steps.append((None, kernel, (), None))
+                continue
+            function, params, states = packed
+            steps.append((_compiled_force_kernel(function), np.asarray(params, float), tuple(states),
+                          np.zeros(max(len(states), 1))))
+        self._force_steps = steps
+        return steps
+    # -- end of the compiled force kernels
