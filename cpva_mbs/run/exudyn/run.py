@@ -76,10 +76,13 @@ def solve(
                    progress_interval=progress_interval, monitor=monitor, monitor_period=monitor_period)
     if hook.active:
         mbs.SetPreStepUserFunction(hook.__call__)
+    first = _start_accelerations(tree, handles, start_time) if solver in EXPLICIT else None
     ok, message, interrupted, wall = _integrate(mbs, settings, solver)
     end = settings.timeIntegration.endTime
-    samples, ok, message = _valid_samples(read_samples(mbs, handles, tree.size), ok, message, hook, end,
-                                          0.5 * (output_step or step), interrupted)
+    samples = read_samples(mbs, handles, tree.size)
+    if first is not None and len(samples[0]) and samples[0][0] == start_time:
+        samples[3][0] = first
+    samples, ok, message = _valid_samples(samples, ok, message, hook, end, 0.5 * (output_step or step), interrupted)
     violation: dict = {}
     samples, left = cut_at_limits(tree.bodies, samples, violation)
     if left is not None:
@@ -89,6 +92,30 @@ def solve(
                  steps=steps, output_step=output_step or step)
     del container  # release the C++ system before returning plain arrays
     return RawSolution(t, q, q_t, q_tt, ok, message, wall, info, history, diagnostics)
+
+
+def _start_accelerations(tree: TreeSystem, handles: dict, start_time: float):
+    """The accelerations at the run's start (rad/s^2 or m/s^2 per coordinate), from the
+    initial state, for a tree run as one eliminated ODE; None otherwise. Exudyn's explicit
+    solvers store zero accelerations at the first sample (they compute accelerations at the
+    end of each step), and what is recovered from the motion there (rolling contact forces,
+    the checks on them) needs the true ones: a run that starts mid-motion (a hand-over)
+    would otherwise see its carrier's acceleration as zero at that instant."""
+    if not handles.get("eliminated"):
+        return None
+    import numpy as np
+
+    from cpva_mbs.core.xmath import NUMPY
+    from cpva_mbs.run.exudyn.reduced import CompiledAccelerations, accelerations
+
+    q0 = np.array([link.q0 for link in tree.links], float)
+    v0 = np.array([link.v0 for link in tree.links], float)
+    rhs = handles["user_function"]
+    if isinstance(rhs, CompiledAccelerations):
+        out = np.array(rhs(start_time, q0, v0), float)
+        rhs.forget()
+        return out
+    return np.array([float(value) for value in accelerations(NUMPY, tree, start_time, q0, v0)], float)
 
 
 def _integrate(mbs, settings, solver: str) -> tuple[bool, str, bool, float]:
