@@ -314,9 +314,10 @@ def absorber_summary(result: Result, phases: Phases) -> dict[str, Any]:
         rotor is slow and its centrifugal stiffness small), ``turns_over_pivot`` -- how many
         times each pendulum passed its upside-down position (swing through +-pi);
         ``max_swing_deg`` -- the largest wrapped swing of the run, deg; ``contact_max`` --
-        the largest |value| of every diagnostic that reports contact or an end stop
-        (``end``, ``stop``, ``penetration``, ``normal`` in its name), absent when the
-        morphology has none.
+        the largest value of every diagnostic that reports contact or an end stop
+        (``end``, ``stop``, ``penetration``, ``normal`` in its name): of a penetration the
+        deepest one (m, 0 when never in contact: its negative values are gaps), of the others
+        the largest |value|; absent when the morphology has none.
     """
     labels = result.pendulum_labels
     if not labels:
@@ -332,9 +333,18 @@ def absorber_summary(result: Result, phases: Phases) -> dict[str, Any]:
         out["max_swing_rad"][name] = [float(np.abs(wrapped[sel, k]).max()) for k in range(swing.shape[1])]
         step = sel[1:] & sel[:-1]
         out["turns_over_pivot"][name] = [int(over[step, k].sum()) for k in range(swing.shape[1])]
-    contact = {k: float(np.nanmax(np.abs(v))) for k, v in result.extra.items()
+    contact = {k: _largest(k, v) for k, v in result.extra.items()
                if not k.startswith("state:") and any(w in k for w in ("end", "stop", "penetration", "normal"))}
     if contact:
         out["contact_max"] = contact
     out["max_swing_deg"] = math.degrees(max(max(v) for v in out["max_swing_rad"].values()))
     return out
+
+
+def _largest(name: str, values) -> float:
+    """The summary value of diagnostic ``name``: the deepest penetration (m, >= 0; a
+    penetration's negative values are gaps, not depths), else the largest |value|."""
+    values = np.asarray(values, float)
+    if name.endswith("penetration"):
+        return float(max(np.nanmax(values), 0.0))
+    return float(np.nanmax(np.abs(values)))
