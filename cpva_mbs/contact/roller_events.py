@@ -45,6 +45,11 @@ body and both rollers, the potential ``V = -sum m_i g_p . p_i``, adds ``sum m_i 
 accelerations less ``g_p``). External generalised forces on ``u`` (``q_ext``: the tree's force
 kernels on these coordinates) add to ``f``. A zero field and zero forces leave every float as
 in a weightless pendulum. SI units.
+
+The step hook's work (:func:`step_modes`: a pendulum's terms at the step's start, its rollers'
+next modes and the projection of a roller that starts to roll) runs for every pendulum of a
+tree in one compiled call (:func:`step_all_bodies`, on the pendula's arrays packed as rows), the
+same operations per pendulum as :func:`step_modes`.
 """
 from __future__ import annotations
 
@@ -808,6 +813,31 @@ def step_modes(q, v, a, carrier, coords, p, kind, step, modes, aux, u, du, u0, u
         du -= cinv_at @ lam
         kind_terms(kind, u, du, w, theta, q_ext, p, modes, u0, u1, aux)
     return flags
+
+
+register_jitable(step_modes)  # callable from compiled code too (the Python function is unchanged)
+
+
+def step_all_bodies(q, v, a, carrier, coords, params, kinds, step, modes, aux, q_ext, u, du, u0, u1, new,
+                    flags):  # pragma: no cover
+    """:func:`step_modes` of every event pendulum of a tree in one compiled call (compiled by
+    the adapter's step hook, :class:`cpva_mbs.run.exudyn.events_stepper.EventStepper`): body
+    ``e`` in the order of the rows, with its row of every 2-D argument (``coords`` (n x 5,
+    int64), ``params`` (n x width, each body's parameters zero-padded to the longest),
+    ``kinds`` (n, int64: :data:`CIRCULAR` or :data:`CURVED`), ``modes`` (n x 2, int64),
+    ``aux`` (n x 2 :data:`AUX`), ``q_ext`` (n x 5), the work arrays ``u``, ``du``, ``u0``,
+    ``u1`` (n x 5) and ``new`` (n x 2, int64)); ``q``, ``v``, ``a``, ``carrier`` and ``step``
+    (s) as there. Writes each body's flags into ``flags`` (n, int64) and returns their bitwise
+    or; ``du[e]`` holds body ``e``'s projected rates when ``flags[e] & 3``. The same
+    operations as one :func:`step_modes` call per body (the padding is never read), so the
+    same floats and modes."""
+    total = 0
+    for e in range(coords.shape[0]):
+        f = step_modes(q, v, a, carrier, coords[e], params[e], kinds[e], step, modes[e], aux[e], u[e], du[e], u0[e],
+                       u1[e], new[e], q_ext[e])
+        flags[e] = f
+        total |= f
+    return total
 
 
 def sample_signals(q, q_t, theta, w, w_t, modes, q_ext, p, kind, out):  # pragma: no cover

@@ -1,6 +1,16 @@
 """The contact-event pendula's work at the start of every step: their rollers' next modes and
 the rates after a roller starts to roll (:class:`EventStepper`), and their contact signals on
-the stored samples."""
+the stored samples.
+
+The step hook runs every step (~70,000 per simulated second at the event model's step), so its
+per-step cost is kept small: all event bodies are stepped by one compiled call
+(:func:`cpva_mbs.contact.roller_events.step_all_bodies`, the same operations as one
+:func:`~cpva_mbs.contact.roller_events.step_modes` per body) on 2-D arrays packed once at
+construction (coordinates, parameters, kinds, work arrays; the modes and ``aux`` are the
+right-hand side's own 2-D arrays, whose rows the bodies hold), the right-hand side's memo is
+dropped once per step at most, and the modes' history stores one copy of the modes array per
+change. Where the bodies' modes are not rows of one array, one compiled call per body does the
+same work."""
 from __future__ import annotations
 
 from typing import Callable
@@ -25,7 +35,14 @@ class EventStepper:
     kernels that act on an event body's coordinates (found once, from the indices each kernel
     returns at the initial state) are evaluated here too, at every step's start and on the
     stored samples, so that the modes and the recovered contact forces see the same external
-    forces as the equations of motion."""
+    forces as the equations of motion.
+
+    Each step is one compiled call for all bodies
+    (:func:`cpva_mbs.contact.roller_events.step_all_bodies`) when the bodies' ``modes`` and
+    ``aux`` are consecutive rows of one array each (as
+    :class:`~cpva_mbs.run.exudyn.reduced.CompiledAccelerations` binds them; ``all_bodies``),
+    else one :func:`~cpva_mbs.contact.roller_events.step_modes` call per body: the same
+    modes, rates and ``aux``."""
 
     def __init__(self, tree: TreeSystem, step: float, forget: Callable[[], None]):
         from cpva_mbs.contact import roller_events as ev
@@ -33,23 +50,66 @@ class EventStepper:
 
         self.ev = ev
         self.step_modes, self.sample_signals = event_kernels()
-        self.bodies = tree.event_bodies
+        self.bodies = bodies = tree.event_bodies
         self.step = step
         carrier = np.zeros(tree.size)
-        for i, c in self.bodies[0].carrier:
+        for i, c in bodies[0].carrier:
             carrier[i] += c
         self.carrier = carrier
-        self.coords = [np.array(b.coordinates, np.int64) for b in self.bodies]
+        self.coords = [np.array(b.coordinates, np.int64) for b in bodies]
         self.work = tuple(np.empty(5) for _ in range(4)) + (np.empty(2, np.int64),)
-        self.kernels = _kernels_on(tree, {i for b in self.bodies for i in b.coordinates})
+        self.kernels = _kernels_on(tree, {i for b in bodies for i in b.coordinates})
         self.no_forces = np.zeros(5)
         self.size = tree.size
-        self.history: list = []  # (t, [modes of every body]) in force from t on
+        self.history: list = []  # (t, modes of every body: bodies x 2 int64 array) in force from t on
         self.forget = forget  # the right-hand side's memo of its last call, dropped on a change
+        # every body at once: one compiled call per step on 2-D arrays packed here
+        n = len(bodies)
+        self.modes, self.aux = _shared_rows([b.modes for b in bodies]), _shared_rows([b.aux for b in bodies])
+        self.all_bodies = self.modes is not None and self.aux is not None
+        if self.all_bodies:
+            width = max(len(b.parameters) for b in bodies)
+            self.params = np.zeros((n, width))
+            for k, b in enumerate(bodies):
+                self.params[k, :len(b.parameters)] = b.parameters
+            self.coords_2d = np.array([b.coordinates for b in bodies], np.int64).reshape(n, 5)
+            self.kinds = np.array([b.kind for b in bodies], np.int64)
+            self.flags = np.zeros(n, np.int64)
+            self.q_ext = np.zeros((n, 5))
+            self.work_2d = tuple(np.empty((n, 5)) for _ in range(4)) + (np.empty((n, 2), np.int64),)
+            self.step_all = _step_all_kernel()
+            # the arguments before and after ``q_ext``, bound once
+            self.head = (self.carrier, self.coords_2d, self.params, self.kinds, float(step), self.modes, self.aux)
+            self.tail = self.work_2d + (self.flags,)
 
     def __call__(self, t: float, q: np.ndarray, v: np.ndarray, a: np.ndarray) -> dict | None:
         """``{coordinate: new rate}`` for the coordinates whose rates change now, or None
         (``q``, ``v``, ``a``: the tree's coordinates, rates and accelerations, float arrays)."""
+        if not self.all_bodies:
+            return self._call_per_body(t, q, v, a)
+        q_ext = self.q_ext
+        if self.kernels:
+            q_ext[:] = self._forces(t, q, v)[self.coords_2d]
+        flags = self.step_all(q, v, a, *self.head, q_ext, *self.tail)
+        if not flags:
+            if not self.history:
+                self.history.append((float(t), self.modes.copy()))
+            return None
+        self.forget()
+        changes = None
+        if flags & 3:  # the projected rates
+            changes = {}
+            rates = self.work_2d[1]
+            for k in np.flatnonzero(self.flags & 3).tolist():
+                for i, value in zip(self.coords[k].tolist(), rates[k].tolist()):
+                    changes[i] = value
+        if flags & 4 or not self.history:
+            self.history.append((float(t), self.modes.copy()))
+        return changes
+
+    def _call_per_body(self, t: float, q: np.ndarray, v: np.ndarray, a: np.ndarray) -> dict | None:
+        """:meth:`__call__` by one compiled :func:`~cpva_mbs.contact.roller_events.step_modes`
+        call per body (bodies whose modes are not rows of one array)."""
         changes = None
         changed = not self.history
         external = self._forces(t, q, v) if self.kernels else None
@@ -66,7 +126,7 @@ class EventStepper:
                 for i, value in zip(idx.tolist(), self.work[1].tolist()):
                     changes[i] = value
         if changed:
-            self.history.append((float(t), [tuple(int(m) for m in body.modes) for body in self.bodies]))
+            self.history.append((float(t), np.array([body.modes for body in self.bodies], np.int64)))
         return changes
 
     def modes_at(self, times: np.ndarray) -> np.ndarray:
@@ -139,6 +199,34 @@ class EventStepper:
                 for index, value in kernel(NUMPY, t, cols, cols_t):
                     out[:, index] += np.broadcast_to(np.asarray(value, float), (len(t),))
         return out
+
+
+_STEP_ALL: list = []
+
+
+def _step_all_kernel():
+    """:func:`cpva_mbs.contact.roller_events.step_all_bodies` compiled by Numba once per process
+    (cached on disk beside its module)."""
+    if not _STEP_ALL:
+        from cpva_mbs.contact.roller_events import step_all_bodies
+        from cpva_mbs.run.exudyn.reduced import _njit
+
+        _STEP_ALL.append(_njit(step_all_bodies))
+    return _STEP_ALL[0]
+
+
+def _shared_rows(rows: list) -> np.ndarray | None:
+    """The 2-D array whose consecutive rows ``rows`` (1-D arrays) are, or None when they are not
+    (the bodies' ``modes`` and ``aux``: the right-hand side's arrays,
+    :class:`~cpva_mbs.run.exudyn.reduced.CompiledAccelerations`)."""
+    base = rows[0].base if isinstance(rows[0], np.ndarray) else None
+    if not isinstance(base, np.ndarray) or base.ndim != 2 or base.shape[0] != len(rows) or not base.flags.c_contiguous:
+        return None
+    for k, row in enumerate(rows):
+        if (not isinstance(row, np.ndarray) or row.shape != base.shape[1:] or row.dtype != base.dtype
+                or row.ctypes.data != base[k].ctypes.data):
+            return None
+    return base
 
 
 def _kernels_on(tree: TreeSystem, coordinates: set) -> list:

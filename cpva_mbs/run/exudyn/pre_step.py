@@ -3,7 +3,10 @@ the contact-event pendula's modes and rates, the monitor that may stop the run, 
 plain-Python checks, the discrete states' updates, and the progress report.
 
 It runs every step (~70,000 per simulated second on the contact-event model): its state is
-in slots, and a part the run does not use costs one test per step.
+in slots, and a part the run does not use costs one test per step. The system's coordinates
+and rates are read once per step (and their plain lists made once, when a check, the
+monitor or a discrete state needs them); the rates are read again only after the
+contact-event pendula change some.
 """
 from __future__ import annotations
 
@@ -45,7 +48,7 @@ class PreStep:
     __slots__ = ("states", "symbols", "values", "history", "checks", "count", "stopped", "progress",
                  "progress_interval", "progress_next", "monitor", "period", "start_time", "monitor_due",
                  "monitor_stop", "get_q", "get_v", "get_a", "set_v", "ode2_index", "identity", "pick",
-                 "stepper")
+                 "stepper", "now")
 
     def __init__(
         self,
@@ -81,6 +84,7 @@ class PreStep:
         # original order from the split trees' vector
         self.pick = None if self.identity else operator.itemgetter(*self.ode2_index)
         self.stepper = EventStepper(tree, step, handles["user_function"].forget) if tree.event_bodies else None
+        self.now: list = [None, None, None]  # this step's system vectors q, v and their plain lists
 
     @property
     def active(self) -> bool:
@@ -91,14 +95,19 @@ class PreStep:
     def __call__(self, mbs_, t: float) -> bool:
         """The start of the step at ``t`` (s); False stops the run."""
         stepper = self.stepper
+        now = self.now
         if stepper is not None:
+            q_all, v_all = self.get_q(), self.get_v()
             if self.identity:
-                changes = stepper(t, self.get_q(), self.get_v(), self.get_a())
+                changes = stepper(t, q_all, v_all, self.get_a())
             else:
                 index = self.ode2_index
-                changes = stepper(t, self.get_q()[index], self.get_v()[index], self.get_a()[index])
+                changes = stepper(t, q_all[index], v_all[index], self.get_a()[index])
             if changes:
-                self._set_rates(changes)
+                self._set_rates(changes, v_all)
+            now[0], now[1], now[2] = q_all, v_all, None
+        else:
+            now[0] = now[1] = now[2] = None
         if t >= self.monitor_due and self._monitor_stops(t):
             return False
         if self.checks:
@@ -113,15 +122,24 @@ class PreStep:
         return True
 
     def _coordinates(self) -> tuple:
-        """The tree's coordinates and rates now (plain sequences in the original order)."""
-        q, v = self.get_q().tolist(), self.get_v().tolist()
-        if self.pick is None:
-            return q, v
-        return self.pick(q), self.pick(v)
+        """The tree's coordinates and rates now (plain sequences in the original order; made
+        once per step and shared by the checks, the monitor and the discrete states, which
+        only read them)."""
+        now = self.now
+        if now[2] is not None:
+            return now[2]
+        q_all, v_all = now[0], now[1]
+        if q_all is None:
+            q_all, v_all = self.get_q(), self.get_v()
+        q, v = q_all.tolist(), v_all.tolist()
+        if self.pick is not None:
+            q, v = self.pick(q), self.pick(v)
+        now[2] = (q, v)
+        return q, v
 
-    def _set_rates(self, changes: dict) -> None:
-        """Set the rates ``{coordinate: value}`` in the system's state."""
-        v_all = self.get_v()
+    def _set_rates(self, changes: dict, v_all) -> None:
+        """Set the rates ``{coordinate: value}`` in the system's state (``v_all``: the system's
+        rates read at this step's start, updated in place)."""
         ode2_index = self.ode2_index
         for i, value in changes.items():
             v_all[ode2_index[i]] = value
@@ -170,9 +188,7 @@ class PreStep:
 
     def _update_states(self, t: float) -> None:
         """Advance every discrete state at ``t`` (s) and record the row."""
-        q, q_t = self.get_q().tolist(), self.get_v().tolist()
-        if self.pick is not None:
-            q, q_t = self.pick(q), self.pick(q_t)
+        q, q_t = self._coordinates()
         values, symbols, row = self.values, self.symbols, []
         for s in self.states:
             value = s.update(q, q_t, values[s.name])
