@@ -1,6 +1,6 @@
 """Rattle through start and stop: the start-up driveline with 8 CS pendula on the DMF
-secondary (models/zeng_dmf_startup/startup_stop_cs.toml with the group doubled to 8 pendula of
-half the mass and inertia each, the same absorber inertia), gravity on, ``contact_model =
+secondary (models/zeng_dmf_startup/startup_stop_cs.toml: 8 of the morphology paper's order-2
+pendula, overtuned to order 2.1), gravity on, ``contact_model =
 "auto"``: rolling, handed over to the contact-event model wherever a roller slides, lifts off
 or strikes.
 
@@ -30,16 +30,6 @@ from cpva_mbs.core.errors import SimulationError
 
 TARGET_S = 30.0
 PENDULA = 8
-
-
-def eight_pendula(model):
-    """The file's CS group as 8 pendula of half the mass and inertia (same absorber inertia)."""
-    group = model.absorbers[0]
-    factor = group.count / PENDULA
-    geometry = dataclasses.replace(group.geometry, mass=group.geometry.mass * factor,
-                                   inertia=group.geometry.inertia * factor)
-    group = dataclasses.replace(group, count=PENDULA, geometry=geometry)
-    return dataclasses.replace(model, absorbers=(group,))
 
 
 def scenario(model, name: str, end: float):
@@ -77,7 +67,8 @@ def main() -> int:
     end = 0.05 if args.quick else 5.0
     print(f"start/stop rattle benchmark, {PENDULA} CS pendula, gravity, contact events, {end:g} s each, "
           f"one core, load {load_avg()} (target <= {TARGET_S:g} s wall each)")
-    cs = eight_pendula(cm.load_model(MODELS / "zeng_dmf_startup" / "startup_stop_cs.toml"))
+    cs = cm.load_model(MODELS / "zeng_dmf_startup" / "startup_stop_cs.toml")
+    assert cs.absorbers[0].count == PENDULA, "the shipped file's CS group"
     bare = cm.load_model(MODELS / "zeng_dmf_startup" / "startup_stop_baseline.toml")
     run(scenario(cs, "start", 0.002))  # warm-up: Numba's event kernels compile once per process
     for name in ("start", "stop"):
