@@ -174,7 +174,11 @@ def test_a_startup_case_gives_the_rattle_of_its_start_idle_and_stop(tmp_path):
 def test_the_shipped_rattle_map_simulates_the_strikes_at_low_speed():
     study = load_study(MODELS / "operating_range" / "study_rattle_map_cs.toml")
     grid = study.operating_map
-    assert grid.at_limit == "simulate" and max(grid.speed_rpm) <= 600.0 and len(study.cases) == 32
+    # two designs (weightless, and with gravity) on 8 speeds x 4 loads
+    assert grid.at_limit == "simulate" and max(grid.speed_rpm) <= 600.0 and len(study.cases) == 64
+    weights = {case.spec.gravity is not None for case in study.cases}
+    assert weights == {True, False}
+    assert {case.spec.gravity.acceleration for case in study.cases if case.spec.gravity is not None} == {9.80665}
     for case in study.cases:
         # at_limit = "simulate": the slots keep "auto", so a slot end hands over to the event model
         assert [g.contact_model for g in case.spec.absorbers] == ["auto"]
