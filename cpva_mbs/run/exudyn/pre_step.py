@@ -48,7 +48,7 @@ class PreStep:
     __slots__ = ("states", "symbols", "values", "history", "checks", "count", "stopped", "progress",
                  "progress_interval", "progress_next", "monitor", "period", "start_time", "monitor_due",
                  "monitor_stop", "get_q", "get_v", "get_a", "set_v", "ode2_index", "identity", "pick",
-                 "stepper", "now")
+                 "stepper", "now", "forget")
 
     def __init__(
         self,
@@ -84,6 +84,9 @@ class PreStep:
         # original order from the split trees' vector
         self.pick = None if self.identity else operator.itemgetter(*self.ode2_index)
         self.stepper = EventStepper(tree, step, handles["user_function"].forget) if tree.event_bodies else None
+        # a right-hand side that remembers its last call (the event model's) recomputes the
+        # step's first stage when a discrete state changes at the step's start
+        self.forget = handles["user_function"].forget if tree.event_bodies else None
         self.now: list = [None, None, None]  # this step's system vectors q, v and their plain lists
 
     @property
@@ -190,8 +193,10 @@ class PreStep:
         """Advance every discrete state at ``t`` (s) and record the row."""
         q, q_t = self._coordinates()
         values, symbols, row = self.values, self.symbols, []
+        changed = False
         for s in self.states:
             value = s.update(q, q_t, values[s.name])
+            changed = changed or value != values[s.name]
             values[s.name] = value
             if symbols:
                 symbols[s.name].SetValue(value)
@@ -199,3 +204,5 @@ class PreStep:
                 s.current = value
             row.append(value)
         self.history.append((t, row))
+        if changed and self.forget is not None:
+            self.forget()

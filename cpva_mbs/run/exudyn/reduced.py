@@ -436,6 +436,29 @@ class CompiledAccelerations:
         """Drop the remembered last call (:meth:`exudyn_function`)."""
         self._memo[0] = None
 
+    def kernel_and_arguments(self) -> tuple:
+        """``(kernel, args)``: the compiled kernel and its bound arrays, called as ``kernel(t,
+        q, v, forces, *args, out)`` with event pendula (``forces``: the force kernels'
+        generalised forces), for a compiled integrator
+        (:mod:`~cpva_mbs.run.exudyn.compiled_rk`)."""
+        return self._kernel, self._args
+
+    def force_steps(self) -> list:
+        """Per force kernel ``(compiled function or None, its packed data or the kernel, its
+        discrete states, their values' buffer)`` (:meth:`_forces`' plan)."""
+        return self._force_steps or self._prepare_force_steps()
+
+    def compiled_force_arguments(self) -> tuple:
+        """``(functions, data, buffers, states)``, tuples over the force kernels, all of
+        which have a compiled evaluation (:meth:`force_steps`): the compiled functions
+        ``f(t, q, v, data, buffer, out)``, their packed data, the buffers of their discrete
+        states' values and those states."""
+        steps = self.force_steps()
+        if any(function is None for function, *_ in steps):
+            raise ValueError("a force kernel has no compiled evaluation")
+        return (tuple(s[0] for s in steps), tuple(s[1] for s in steps), tuple(s[3] for s in steps),
+                tuple(s[2] for s in steps))
+
     def _forces(self, t: float, q: np.ndarray, v: np.ndarray) -> np.ndarray:
         """The force kernels' generalised forces (a shared zero vector when none): a kernel
         with a compiled evaluation (``kernel.compiled()`` -> ``(function, params, states)``,

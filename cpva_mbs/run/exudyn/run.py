@@ -9,6 +9,7 @@ from typing import Callable
 
 import exudyn
 
+from cpva_mbs.run.exudyn import compiled_rk
 from cpva_mbs.run.exudyn.assembly import build_system
 from cpva_mbs.run.exudyn.diagnostics import evaluate_run
 from cpva_mbs.run.exudyn.pre_step import PreStep
@@ -36,6 +37,7 @@ def solve(
     start_time: float = 0.0,
     monitor: Callable[[float, list, list], str | None] | None = None,
     monitor_period: float | None = None,
+    compiled_loop: bool = True,
 ) -> RawSolution:
     """Integrate ``tree`` from ``start_time`` (s, default 0; the links' ``q0``/``v0`` and the
     states' ``initial`` are the state there) to ``end_time`` (s) with a fixed ``step`` (s).
@@ -61,6 +63,11 @@ def solve(
     (a string) the run stops there: ``ok`` stays True, the
     samples end at that time and ``info["monitor_stop"]`` holds ``{"time", "reason"}``
     (how a contact model hands back to a cheaper one mid-run).
+
+    ``compiled_loop``: run the contact-event model (the eliminated ODE with event pendula,
+    RK44) by the compiled step of :mod:`~cpva_mbs.run.exudyn.compiled_rk` (the same steps,
+    stages, hook calls and rounding as Exudyn's RK44, 1.7x faster: 13 against 22 s wall per
+    simulated second of the start-up with 8 CS pendula); ``False`` keeps Exudyn's solver.
     """
     check_solver(solver)
     # Trees of 8+ coordinates are split for symbolic force functions; the trunk copies are
@@ -72,16 +79,23 @@ def solve(
     steps = int(round((end_time - start_time) / step))
     settings = run_settings(solver, start_time=start_time, step=step, steps=steps, output_step=output_step,
                             spectral_radius=spectral_radius, newton_tolerance=newton_tolerance)
-    hook = PreStep(tree, mbs.systemData, handles, step=step, start_time=start_time, progress=progress,
-                   progress_interval=progress_interval, monitor=monitor, monitor_period=monitor_period)
-    if hook.active:
-        mbs.SetPreStepUserFunction(hook.__call__)
-    first = _start_accelerations(tree, handles, start_time) if solver in EXPLICIT else None
-    ok, message, interrupted, wall = _integrate(mbs, settings, solver)
     end = settings.timeIntegration.endTime
-    samples = read_samples(mbs, handles, tree.size)
-    if first is not None and len(samples[0]) and samples[0][0] == start_time:
-        samples[3][0] = first
+    if compiled_loop and compiled_rk.runs_compiled(handles, solver):  # the contact-event model: one compiled call a step
+        state = compiled_rk.system_state(tree)
+        hook = PreStep(tree, state, handles, step=step, start_time=start_time, progress=progress,
+                       progress_interval=progress_interval, monitor=monitor, monitor_period=monitor_period)
+        samples, ok, message, interrupted, wall = compiled_rk.integrate(
+            tree, handles, hook, state, start_time=start_time, step=step, steps=steps, output_step=output_step)
+    else:
+        hook = PreStep(tree, mbs.systemData, handles, step=step, start_time=start_time, progress=progress,
+                       progress_interval=progress_interval, monitor=monitor, monitor_period=monitor_period)
+        if hook.active:
+            mbs.SetPreStepUserFunction(hook.__call__)
+        first = _start_accelerations(tree, handles, start_time) if solver in EXPLICIT else None
+        ok, message, interrupted, wall = _integrate(mbs, settings, solver)
+        samples = read_samples(mbs, handles, tree.size)
+        if first is not None and len(samples[0]) and samples[0][0] == start_time:
+            samples[3][0] = first
     samples, ok, message = _valid_samples(samples, ok, message, hook, end, 0.5 * (output_step or step), interrupted)
     violation: dict = {}
     samples, left = cut_at_limits(tree.bodies, samples, violation)
