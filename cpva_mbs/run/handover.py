@@ -295,9 +295,10 @@ def _to_canonical(raw: RawSolution, tree, canon_tree, names, managed, mode, pend
     q_t = np.column_stack([np.broadcast_to(columns[n][1], t.shape) for n in names])
     q_tt = np.column_stack([np.broadcast_to(columns[n][2], t.shape) for n in names])
     history = {s.name: np.asarray(states.get(s.name, np.full(len(t), s.initial)), float) for s in canon_tree.states}
-    diagnostics = evaluate_diagnostics(canon_tree, t, q, q_t, q_tt, history)
+    own = [key for key in raw.diagnostics if key in canon_tree.diagnostics]
+    diagnostics = evaluate_diagnostics(canon_tree, t, q, q_t, q_tt, history, skip=frozenset(own))
     for key, value in raw.diagnostics.items():
-        if key in diagnostics:
+        if key in diagnostics or key in own:
             diagnostics[key] = value
     return _Segment(t, (q, q_t, q_tt), history, diagnostics)
 

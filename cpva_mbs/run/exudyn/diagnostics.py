@@ -10,16 +10,17 @@ from cpva_mbs.core.xmath import NUMPY
 __all__ = ["evaluate_diagnostics", "evaluate_run"]
 
 
-def evaluate_diagnostics(tree: TreeSystem, t, q, q_t, q_tt, history: dict) -> dict:
+def evaluate_diagnostics(tree: TreeSystem, t, q, q_t, q_tt, history: dict, skip=frozenset()) -> dict:
     """``tree``'s diagnostics and recoveries (NumPy backend) on a stored history (arrays
     ``(samples, coordinates)``; ``history``: each discrete state's value per sample), without
-    its checks: ``{name: array}``."""
+    its checks: ``{name: array}``; the diagnostics named in ``skip`` are left out (a caller
+    that has them from elsewhere)."""
     if not len(t):
         return {}
     _set_states(tree, history, len(t))
     try:
         with np.errstate(all="ignore"):
-            return _signals(tree, t, _columns(q), _columns(q_t), _columns(q_tt))
+            return _signals(tree, t, _columns(q), _columns(q_t), _columns(q_tt), skip)
     finally:
         for s in tree.states:
             s.current = s.initial
@@ -60,10 +61,11 @@ def _set_states(tree: TreeSystem, history: dict, samples: int) -> None:
         s.current = history.get(s.name, np.full(samples, s.initial))
 
 
-def _signals(tree: TreeSystem, t, cols, cols_t, cols_tt) -> dict:
-    """``tree``'s diagnostics and recoveries on the stored columns: ``{name: array}``."""
+def _signals(tree: TreeSystem, t, cols, cols_t, cols_tt, skip=frozenset()) -> dict:
+    """``tree``'s diagnostics (but those named in ``skip``) and recoveries on the stored
+    columns: ``{name: array}``."""
     out = {name: np.broadcast_to(np.asarray(kernel(NUMPY, t, cols, cols_t), float), t.shape).copy()
-           for name, kernel in tree.diagnostics.items()}
+           for name, kernel in tree.diagnostics.items() if name not in skip}
     for recover in tree.recoveries:
         for name, value in recover(t, cols, cols_t, cols_tt).items():
             out[name] = np.broadcast_to(np.asarray(value, float), t.shape).copy()

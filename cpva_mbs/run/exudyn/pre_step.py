@@ -28,7 +28,7 @@ class PreStep:
     Called as ``hook(mbs, t)`` (``t``, s) at the start of every step; returns False to stop
     the run (a failed check, evaluated every 10th step, or the monitor). After the run,
     ``history`` holds the discrete states' ``(t, [values])`` rows (each in force from ``t``
-    on), ``stopped`` the message of a failed check, and ``monitor_stop`` ``{"time",
+    on; a row where a value changes), ``stopped`` the message of a failed check, and ``monitor_stop`` ``{"time",
     "reason"}`` when the monitor stopped the run.
 
     Parameters
@@ -190,7 +190,8 @@ class PreStep:
         return False
 
     def _update_states(self, t: float) -> None:
-        """Advance every discrete state at ``t`` (s) and record the row."""
+        """Advance every discrete state at ``t`` (s) and record the row when a value changed
+        (or it is the first: rows hold from their time on)."""
         q, q_t = self._coordinates()
         values, symbols, row = self.values, self.symbols, []
         changed = False
@@ -203,6 +204,7 @@ class PreStep:
             else:
                 s.current = value
             row.append(value)
-        self.history.append((t, row))
-        if changed and self.forget is not None:
-            self.forget()
+        if changed or not self.history:
+            self.history.append((t, row))
+            if changed and self.forget is not None:
+                self.forget()
