@@ -75,6 +75,23 @@ rolling roller at w' = 0, see the next two), ``lambda0``, ``lambda1`` (a rolling
 friction is ``-(lambda0 - lambda1 w')``), the slip's effective mass (kg: the tangential
 impulse per unit slip, the other roller free), cap penetration (m), cap force (N)."""
 
+# Scratch of one pendulum's terms: a WORK_ROWS x 5 array, each small vector or matrix of the
+# terms a block of its rows (first row below), indexed in place. The compiled kernels evaluate
+# the terms several times per solver stage, where allocating these arrays, or even taking
+# views of a buffer (a reference count each, in and out of every call), costs about as much
+# as the arithmetic.
+W_C, W_B, W_F = 0, 5, 6  # C (5 rows), b, f: consecutive, zeroed together
+W_SLIP = 7  # both rollers' slip rows (2 rows)
+W_ROWS, W_RHS_E = 9, 11  # rolling rows (2 rows) and their right-hand sides (columns 0, 1)
+W_LOW = 12  # _solve: Cholesky factor of C (5 rows)
+W_ZB, W_ZF, W_CINV, W_Y = 17, 18, 19, 21  # _solve: C^-1 times b, f, the slip rows (2 rows) and the
+# rolling rows (2 rows): rows b to the rolling rows solved in one pass
+W_U, W_DU, W_QE = 23, 24, 25  # the inputs u, du and q_ext
+W_U0, W_U1 = 26, 27  # the outputs u0 and u1
+WORK_ROWS = 28
+"""Rows (of 5 floats) of scratch that one pendulum's terms need (:func:`_terms`,
+:func:`_path_terms`)."""
+
 
 def pendulum_parameters(*, body_mass, body_inertia, roller_mass, roller_inertia, roller_radius, link_length,
                         clearance, a0, b0, arm_b, arm_g, contact, friction, cap_angles_a, cap_angles_b,
@@ -170,176 +187,166 @@ def _cap(rho, rho_t, phi, phi_t, lo, hi, radius, half_width):
 
 
 @register_jitable
-def _inertia(u, du, w, gx, gy, p):
-    """The pendulum's inertia in its coordinates ``u`` (rates ``du``) on a carrier turning at
-    ``w``, in the gravitational field ``(gx, gy)`` (m/s^2, pendulum frame): the points (roller
-    A, roller B, the body's centre of mass; pendulum frame), their relative velocities, their
-    Jacobian columns for gamma and their relative convective accelerations, the relative mass
-    matrix ``C``, the coupling ``b``, the convective and gravity forces ``f`` on ``u``, the
-    carrier's inertia ``a`` and its convective and gravity torque ``f_w``. Gravity enters as
-    a uniform acceleration of the frame: each point's absolute convective acceleration less
-    ``g``, so that ``f += sum m J_i^T g`` and ``f_w += sum m (J p_i) . g``, the derivatives
-    of minus the potential ``-sum m g . p_i``."""
-    x, y, gam = u[0], u[1], u[2]
-    dx, dy, dgam = du[0], du[1], du[2]
+def _inertia(w, gx, gy, p, work):
+    """The pendulum's inertia in its coordinates ``u`` (rates ``du``; the rows :data:`W_U` and
+    :data:`W_DU` of the scratch ``work``, :data:`WORK_ROWS` x 5) on a carrier turning at ``w``,
+    in the gravitational field ``(gx, gy)`` (m/s^2, pendulum frame): the relative mass matrix
+    ``C``, the coupling ``b`` and the convective and gravity forces ``f`` on ``u`` into the
+    rows :data:`W_C`, :data:`W_B` and :data:`W_F` of ``work``. Returns the carrier's inertia
+    ``a``, its convective and gravity torque ``f_w`` and, per point (roller A, roller B, the
+    body's centre of mass), the x and y components of their positions (pendulum frame),
+    relative velocities, Jacobian columns for gamma and relative convective accelerations
+    (tuples of 3). Gravity enters as a uniform acceleration of the frame: each point's absolute
+    convective acceleration less ``g``, so that ``f += sum m J_i^T g`` and
+    ``f_w += sum m (J p_i) . g``, the derivatives of minus the potential ``-sum m g . p_i``."""
+    x, y, gam = work[W_U, 0], work[W_U, 1], work[W_U, 2]
+    dx, dy, dgam = work[W_DU, 0], work[W_DU, 1], work[W_DU, 2]
     cg, sg = math.cos(gam), math.sin(gam)
     rbx, rby = cg * p[P_BX] - sg * p[P_BY], sg * p[P_BX] + cg * p[P_BY]
     rgx, rgy = cg * p[P_GX] - sg * p[P_GY], sg * p[P_GX] + cg * p[P_GY]
-    # points (pendulum frame), their relative velocities, Jacobian columns for gamma, and the
-    # relative convective accelerations
-    pts = np.empty((3, 2))
-    vel = np.empty((3, 2))
-    jg = np.empty((3, 2))  # d point / d gamma
-    kap = np.empty((3, 2))
-    masses = np.empty(3)
-    pts[0, 0], pts[0, 1] = x, y  # roller A
-    pts[1, 0], pts[1, 1] = x + rbx, y + rby  # roller B
-    pts[2, 0], pts[2, 1] = x + rgx, y + rgy  # body's centre of mass
-    jg[0, 0], jg[0, 1] = 0.0, 0.0
-    jg[1, 0], jg[1, 1] = -rby, rbx
-    jg[2, 0], jg[2, 1] = -rgy, rgx
-    for i in range(3):
-        vel[i, 0] = dx + dgam * jg[i, 0]
-        vel[i, 1] = dy + dgam * jg[i, 1]
-    kap[0, 0], kap[0, 1] = 0.0, 0.0
-    kap[1, 0], kap[1, 1] = -dgam * dgam * rbx, -dgam * dgam * rby
-    kap[2, 0], kap[2, 1] = -dgam * dgam * rgx, -dgam * dgam * rgy
-    masses[0], masses[1], masses[2] = p[P_MR], p[P_MR], p[P_MG]
-    big_c = np.zeros((5, 5))
-    vec_b = np.zeros(5)
-    f = np.zeros(5)
+    # points (pendulum frame: roller A, roller B, body's centre of mass), their relative
+    # velocities, Jacobian columns for gamma, and the relative convective accelerations
+    pts_x, pts_y = (x, x + rbx, x + rgx), (y, y + rby, y + rgy)
+    jg_x, jg_y = (0.0, -rby, -rgy), (0.0, rbx, rgx)  # d point / d gamma
+    vel_x = (dx + dgam * jg_x[0], dx + dgam * jg_x[1], dx + dgam * jg_x[2])
+    vel_y = (dy + dgam * jg_y[0], dy + dgam * jg_y[1], dy + dgam * jg_y[2])
+    kap_x = (0.0, -dgam * dgam * rbx, -dgam * dgam * rgx)
+    kap_y = (0.0, -dgam * dgam * rby, -dgam * dgam * rgy)
+    masses = (p[P_MR], p[P_MR], p[P_MG])
+    for r in range(W_C, W_F + 1):  # C, b and f accumulate
+        for s in range(5):
+            work[r, s] = 0.0
     a = 0.0
     f_w = 0.0
     weighed = gx != 0.0 or gy != 0.0
     for i in range(3):
         m = masses[i]
-        px, py = pts[i, 0], pts[i, 1]
+        px, py = pts_x[i], pts_y[i]
         jpx, jpy = -py, px  # J p: the point's velocity per unit carrier rate
         # absolute convective acceleration: kappa + 2 w J v - w^2 p
-        hx = kap[i, 0] - 2.0 * w * vel[i, 1] - w * w * px
-        hy = kap[i, 1] + 2.0 * w * vel[i, 0] - w * w * py
+        hx = kap_x[i] - 2.0 * w * vel_y[i] - w * w * px
+        hy = kap_y[i] + 2.0 * w * vel_x[i] - w * w * py
         if weighed:  # a uniform field: the frame accelerating at -g
             hx -= gx
             hy -= gy
         a += m * (px * px + py * py)
-        cols_x = (1.0, 0.0, jg[i, 0])
-        cols_y = (0.0, 1.0, jg[i, 1])
+        cols_x = (1.0, 0.0, jg_x[i])
+        cols_y = (0.0, 1.0, jg_y[i])
         for r in range(3):
-            vec_b[r] += m * (cols_x[r] * jpx + cols_y[r] * jpy)
-            f[r] -= m * (cols_x[r] * hx + cols_y[r] * hy)
+            work[W_B, r] += m * (cols_x[r] * jpx + cols_y[r] * jpy)
+            work[W_F, r] -= m * (cols_x[r] * hx + cols_y[r] * hy)
             for s in range(3):
-                big_c[r, s] += m * (cols_x[r] * cols_x[s] + cols_y[r] * cols_y[s])
+                work[W_C + r, s] += m * (cols_x[r] * cols_x[s] + cols_y[r] * cols_y[s])
         f_w -= m * (jpx * hx + jpy * hy)
     a += p[P_IG] + 2.0 * p[P_IR]
-    vec_b[2] += p[P_IG]
-    vec_b[3] += p[P_IR]
-    vec_b[4] += p[P_IR]
-    big_c[2, 2] += p[P_IG]
-    big_c[3, 3] += p[P_IR]
-    big_c[4, 4] += p[P_IR]
-    return pts, vel, jg, kap, big_c, vec_b, f, a, f_w
+    work[W_B, 2] += p[P_IG]
+    work[W_B, 3] += p[P_IR]
+    work[W_B, 4] += p[P_IR]
+    work[W_C + 2, 2] += p[P_IG]
+    work[W_C + 3, 3] += p[P_IR]
+    work[W_C + 4, 4] += p[P_IR]
+    return a, f_w, pts_x, pts_y, vel_x, vel_y, jg_x, jg_y, kap_x, kap_y
 
 
 @register_jitable
-def _cholesky(c, low):
-    """The lower Cholesky factor of the symmetric positive definite 5 x 5 ``c`` into ``low``."""
+def _cholesky(work):
+    """The lower Cholesky factor of the symmetric positive definite 5 x 5 ``C`` (rows
+    :data:`W_C` of ``work``) into the rows :data:`W_LOW`."""
     for i in range(5):
         for j in range(i + 1):
-            acc = c[i, j]
+            acc = work[W_C + i, j]
             for k in range(j):
-                acc -= low[i, k] * low[j, k]
+                acc -= work[W_LOW + i, k] * work[W_LOW + j, k]
             if i == j:
-                low[i, i] = math.sqrt(acc)
+                work[W_LOW + i, i] = math.sqrt(acc)
             else:
-                low[i, j] = acc / low[j, j]
+                work[W_LOW + i, j] = acc / work[W_LOW + j, j]
         for j in range(i + 1, 5):
-            low[i, j] = 0.0
+            work[W_LOW + i, j] = 0.0
 
 
 @register_jitable
-def _cholesky_solve(low, rhs, out):
-    """``out`` = C^-1 ``rhs`` (5) for C = low low^T (forward, then back substitution)."""
+def _cholesky_solve(work, rhs, out, count):
+    """Rows ``out`` to ``out + count - 1`` of ``work`` = C^-1 times its rows ``rhs`` to
+    ``rhs + count - 1``, for C = L L^T with L in the rows :data:`W_LOW` (forward, then back
+    substitution). The right-hand sides are interleaved, so that their chains of divisions
+    overlap; each one's operations are those of a solve on its own."""
     for i in range(5):
-        acc = rhs[i]
-        for k in range(i):
-            acc -= low[i, k] * out[k]
-        out[i] = acc / low[i, i]
+        for c in range(count):
+            acc = work[rhs + c, i]
+            for k in range(i):
+                acc -= work[W_LOW + i, k] * work[out + c, k]
+            work[out + c, i] = acc / work[W_LOW + i, i]
     for i in range(4, -1, -1):
-        acc = out[i]
-        for k in range(i + 1, 5):
-            acc -= low[k, i] * out[k]
-        out[i] = acc / low[i, i]
+        for c in range(count):
+            acc = work[out + c, i]
+            for k in range(i + 1, 5):
+                acc -= work[W_LOW + k, i] * work[out + c, k]
+            work[out + c, i] = acc / work[W_LOW + i, i]
 
 
 @register_jitable
-def _solve(big_c, vec_b, f, a, f_w, rows, rhs_e, active, n_rows, slip_rows, out_u0, out_u1, aux):
+def _solve(a, f_w, active_0, active_1, n_rows, aux, work):
     """The KKT system [C A^T; A 0] [u; l] = [r; e] of a pendulum with ``n_rows`` rolling rows
-    (``rows``, right-hand sides ``rhs_e``, their rollers ``active``) for the two right-hand sides
-    (f, e) and (b, 0), through the Schur complement of the (positive definite) mass matrix C:
-    S l = A C^-1 r - e with S = A C^-1 A^T, u = C^-1 (r - A^T l). Writes ``u0``, ``u1``, each
-    rolling roller's multipliers and both rollers' slip masses 1 / (A_j C^-1 A_j^T) (from
-    ``slip_rows``) into ``aux``; returns ``(D, H)``."""
-    low = np.empty((5, 5))
-    _cholesky(big_c, low)
-    z_f = np.empty(5)
-    z_b = np.empty(5)
-    _cholesky_solve(low, f, z_f)
-    _cholesky_solve(low, vec_b, z_b)
-    y = np.empty((2, 5))  # C^-1 A^T, a row per rolling row
-    for q in range(n_rows):
-        _cholesky_solve(low, rows[q], y[q])
+    (their rollers ``active_0``, ``active_1``) for the two right-hand sides (f, e) and (b, 0),
+    through the Schur complement of the (positive definite) mass matrix C:
+    S l = A C^-1 r - e with S = A C^-1 A^T, u = C^-1 (r - A^T l). ``C``, ``b``, ``f``, the
+    rolling rows ``A``, their right-hand sides ``e`` and both rollers' slip rows are the rows
+    :data:`W_C` to :data:`W_RHS_E` of the scratch ``work``, which also holds the factor and
+    solves. Writes ``u0`` and ``u1`` into its rows :data:`W_U0` and :data:`W_U1`, each rolling
+    roller's multipliers and both rollers' slip masses 1 / (A_j C^-1 A_j^T) into ``aux``;
+    returns ``(D, H)``."""
+    _cholesky(work)
+    _cholesky_solve(work, W_B, W_ZB, 4 + n_rows)  # b, f, the slip rows and the rolling rows (C^-1 A^T)
     # S (n_rows x n_rows, at most 2) and the multipliers of both right-hand sides
     s00 = s01 = s11 = 0.0
     g0f = g1f = g0b = g1b = 0.0
     for r in range(5):
         if n_rows > 0:
-            s00 += rows[0, r] * y[0, r]
-            g0f += rows[0, r] * z_f[r]
-            g0b += rows[0, r] * z_b[r]
+            s00 += work[W_ROWS, r] * work[W_Y, r]
+            g0f += work[W_ROWS, r] * work[W_ZF, r]
+            g0b += work[W_ROWS, r] * work[W_ZB, r]
         if n_rows > 1:
-            s01 += rows[0, r] * y[1, r]
-            s11 += rows[1, r] * y[1, r]
-            g1f += rows[1, r] * z_f[r]
-            g1b += rows[1, r] * z_b[r]
+            s01 += work[W_ROWS, r] * work[W_Y + 1, r]
+            s11 += work[W_ROWS + 1, r] * work[W_Y + 1, r]
+            g1f += work[W_ROWS + 1, r] * work[W_ZF, r]
+            g1b += work[W_ROWS + 1, r] * work[W_ZB, r]
     l0f = l1f = l0b = l1b = 0.0
     if n_rows == 1:
-        l0f = (g0f - rhs_e[0]) / s00
+        l0f = (g0f - work[W_RHS_E, 0]) / s00
         l0b = g0b / s00
     elif n_rows == 2:
         det = s00 * s11 - s01 * s01
-        e0, e1 = g0f - rhs_e[0], g1f - rhs_e[1]
+        e0, e1 = g0f - work[W_RHS_E, 0], g1f - work[W_RHS_E, 1]
         l0f, l1f = (s11 * e0 - s01 * e1) / det, (s00 * e1 - s01 * e0) / det
         l0b, l1b = (s11 * g0b - s01 * g1b) / det, (s00 * g1b - s01 * g0b) / det
     for r in range(5):
-        u0r, u1r = z_f[r], z_b[r]
+        u0r, u1r = work[W_ZF, r], work[W_ZB, r]
         if n_rows > 0:
-            u0r -= y[0, r] * l0f
-            u1r -= y[0, r] * l0b
+            u0r -= work[W_Y, r] * l0f
+            u1r -= work[W_Y, r] * l0b
         if n_rows > 1:
-            u0r -= y[1, r] * l1f
-            u1r -= y[1, r] * l1b
-        out_u0[r] = u0r
-        out_u1[r] = u1r
+            u0r -= work[W_Y + 1, r] * l1f
+            u1r -= work[W_Y + 1, r] * l1b
+        work[W_U0, r] = u0r
+        work[W_U1, r] = u1r
     for q in range(n_rows):
-        base = active[q] * AUX
+        base = (active_0 if q == 0 else active_1) * AUX
         lam_f, lam_b = (l0f, l0b) if q == 0 else (l1f, l1b)
         aux[base + 5] = lam_f
         aux[base + 6] = lam_b
         aux[base + 4] = -lam_f  # the friction at w' = 0; the full one: -(l0 - l1 w')
     # effective mass of each roller's slip, the other roller free
-    cinv_a = np.empty(5)
     for j in range(2):
-        row = slip_rows[j]
-        _cholesky_solve(low, row, cinv_a)
         acc = 0.0
         for r in range(5):
-            acc += row[r] * cinv_a[r]
+            acc += work[W_SLIP + j, r] * work[W_CINV + j, r]
         aux[j * AUX + 7] = 1.0 / acc
     d = a
     h = f_w
     for r in range(5):
-        d -= vec_b[r] * out_u1[r]
-        h -= vec_b[r] * out_u0[r]
+        d -= work[W_B, r] * work[W_U1, r]
+        h -= work[W_B, r] * work[W_U0, r]
     return d, h
 
 
@@ -370,12 +377,39 @@ def pendulum_terms(u, du, w, p, modes, out_u0, out_u1, aux):
 
 
 @register_jitable
-def _add_external(f, q_ext):
-    """``f += q_ext`` (5; entries that are zero are skipped, so that a pendulum without
-    external forces keeps the very same floats)."""
+def _loaded_inertia(w, theta, p, work):
+    """:func:`_inertia` in the parameters' gravity turned by the carrier's angle ``theta`` (rad)
+    into the pendulum frame, with the external forces ``q_ext`` added to ``f``."""
+    gx, gy = frame_gravity(p, theta)
+    out = _inertia(w, gx, gy, p, work)
+    _add_external(work)
+    return out
+
+
+@register_jitable
+def _add_external(work):
+    """``f += q_ext`` (the rows :data:`W_F` and :data:`W_QE` of ``work``; entries that are zero
+    are skipped, so that a pendulum without external forces keeps the very same floats)."""
     for r in range(5):
-        if q_ext[r] != 0.0:
-            f[r] += q_ext[r]
+        if work[W_QE, r] != 0.0:
+            work[W_F, r] += work[W_QE, r]
+
+
+@register_jitable
+def _load(work, u, du, q_ext):
+    """The rows :data:`W_U`, :data:`W_DU` and :data:`W_QE` of ``work``: ``u``, ``du``, ``q_ext``."""
+    for r in range(5):
+        work[W_U, r] = u[r]
+        work[W_DU, r] = du[r]
+        work[W_QE, r] = q_ext[r]
+
+
+@register_jitable
+def _unload(work, out_u0, out_u1):
+    """``out_u0``, ``out_u1``: the rows :data:`W_U0` and :data:`W_U1` of ``work``."""
+    for r in range(5):
+        out_u0[r] = work[W_U0, r]
+        out_u1[r] = work[W_U1, r]
 
 
 @register_jitable
@@ -387,27 +421,34 @@ def loaded_pendulum_terms(u, du, w, theta, q_ext, p, modes, out_u0, out_u1, aux)
     the carrier's absolute angle, which turns the parameters' gravity into the pendulum frame
     (:func:`frame_gravity`); ``q_ext`` (5; N, N, N m, N m, N m): external generalised forces
     on ``u`` (of one real pendulum), added to ``f``."""
-    gx, gy = frame_gravity(p, theta)
-    pts, vel, jg, kap, big_c, vec_b, f, a, f_w = _inertia(u, du, w, gx, gy, p)
-    _add_external(f, q_ext)
+    return _kind_terms(CIRCULAR, u, du, w, theta, q_ext, p, modes, out_u0, out_u1, aux, np.empty((WORK_ROWS, 5)))
+
+
+@register_jitable
+def _terms(w, theta, p, modes, aux, work):
+    """:func:`loaded_pendulum_terms` on the scratch ``work`` (:data:`WORK_ROWS` x 5), which holds
+    ``u``, ``du`` and ``q_ext`` (:func:`_load`) and receives ``u0`` and ``u1``
+    (:func:`_unload`); its other rows are overwritten."""
+    a, f_w, pts_x, pts_y, vel_x, vel_y, jg_x, jg_y, kap_x, kap_y = _loaded_inertia(w, theta, p, work)
     # contacts of the two rollers
     r_roll, lk, clr = p[P_R], p[P_LK], p[P_CLR]
     k, m1, c, m2, m3 = p[P_K], p[P_M1], p[P_C], p[P_M2], p[P_M3]
-    rows = np.zeros((2, 5))
-    rhs_e = np.zeros(2)
-    active = np.zeros(2, np.int64)
+    for r in range(W_ROWS, W_RHS_E + 1):  # rolling rows and their right-hand sides
+        for s in range(5):
+            work[r, s] = 0.0
+    active_0 = active_1 = 0
     n_rows = 0
     for j in range(2):
         i = j  # point index of roller j
         cx, cy = p[P_A0X + 2 * j], p[P_A0Y + 2 * j]
-        dxr, dyr = pts[i, 0] - cx, pts[i, 1] - cy
+        dxr, dyr = pts_x[i] - cx, pts_y[i] - cy
         rho = math.sqrt(dxr * dxr + dyr * dyr)
         nx, ny = dxr / rho, dyr / rho
         tx, ty = -ny, nx
-        vx, vy = vel[i, 0], vel[i, 1]
+        vx, vy = vel_x[i], vel_y[i]
         vn = nx * vx + ny * vy
         vt = tx * vx + ty * vy
-        spin = du[3 + j]
+        spin = work[W_DU, 3 + j]
         # the polar angle on the branch of the slot's caps (their angles may pass +-pi)
         lo, hi = p[P_CAPA_LO + 2 * j], p[P_CAPA_HI + 2 * j]
         mid = 0.5 * (lo + hi)
@@ -438,44 +479,87 @@ def loaded_pendulum_terms(u, du, w, theta, q_ext, p, modes, out_u0, out_u1, aux)
         fx = (-fn + fi - fc * ur) * nx + (ft + fti - fc * up) * tx
         fy = (-fn + fi - fc * ur) * ny + (ft + fti - fc * up) * ty
         moment = r_roll * (ft - fti)
-        cols_x = (1.0, 0.0, jg[i, 0])
-        cols_y = (0.0, 1.0, jg[i, 1])
+        cols_x = (1.0, 0.0, jg_x[i])
+        cols_y = (0.0, 1.0, jg_y[i])
         for r in range(3):
-            f[r] += cols_x[r] * fx + cols_y[r] * fy
-        f[3 + j] += moment
+            work[W_F, r] += cols_x[r] * fx + cols_y[r] * fy
+        work[W_F, 3 + j] += moment
         if mode == ROLLING:
             # slip = t . v + r spin = 0; d/dt: t . (P u'' + kappa) + t' . v + r spin'' = 0
             ndx, ndy = (vx - vn * nx) / rho, (vy - vn * ny) / rho
             tdx, tdy = -ndy, ndx
-            for r in range(3):
-                rows[n_rows, r] = tx * cols_x[r] + ty * cols_y[r]
-            rows[n_rows, 3 + j] = r_roll
-            rhs_e[n_rows] = -(tdx * vx + tdy * vy + tx * kap[i, 0] + ty * kap[i, 1]) - p[P_BAUMGARTE] * slip
-            active[n_rows] = j
+            _rolling_row(work, n_rows, j, tx, ty, cols_x, cols_y, r_roll,
+                         -(tdx * vx + tdy * vy + tx * kap_x[i] + ty * kap_y[i]) - p[P_BAUMGARTE] * slip)
+            if n_rows == 0:
+                active_0 = j
+            else:
+                active_1 = j
             n_rows += 1
         _store_roller(aux, j, delta, vn, fn, slip, ft, cap, fc)
-    slip_rows = np.empty((2, 5))
-    slip_rows[0], slip_rows[1] = slip_row(u, p, 0), slip_row(u, p, 1)
-    return _solve(big_c, vec_b, f, a, f_w, rows, rhs_e, active, n_rows, slip_rows, out_u0, out_u1, aux)
+    _slip_row(p, 0, work, W_SLIP)
+    _slip_row(p, 1, work, W_SLIP + 1)
+    return _solve(a, f_w, active_0, active_1, n_rows, aux, work)
+
+
+@register_jitable
+def _roller_point(p, j, work):
+    """Roller ``j``'s (0: A, 1: B) centre (m, pendulum frame) and its Jacobian column for gamma
+    (m/rad) at the pose of the row :data:`W_U` of ``work``."""
+    x, y, gam = work[W_U, 0], work[W_U, 1], work[W_U, 2]
+    if j == 0:
+        return x, y, 0.0, 0.0
+    cg, sg = math.cos(gam), math.sin(gam)
+    rbx, rby = cg * p[P_BX] - sg * p[P_BY], sg * p[P_BX] + cg * p[P_BY]
+    return x + rbx, y + rby, -rby, rbx
+
+
+@register_jitable
+def _rolling_row(work, n_rows, j, tx, ty, cols_x, cols_y, r_roll, rhs):
+    """Roller ``j``'s rolling constraint (its slip's rate, ``t . (P u'') + r_roll psi_j'' = rhs``)
+    as the row ``n_rows`` of the rolling rows of ``work``."""
+    for r in range(3):
+        work[W_ROWS + n_rows, r] = tx * cols_x[r] + ty * cols_y[r]
+    work[W_ROWS + n_rows, 3 + j] = r_roll
+    work[W_RHS_E, n_rows] = rhs
+
+
+@register_jitable
+def _slip_row_at(kind, u, p, j):
+    """:func:`slip_row` (``kind`` :data:`CIRCULAR`) or :func:`path_slip_row` (:data:`CURVED`)."""
+    work = np.empty((WORK_ROWS, 5))
+    for r in range(3):  # the pose (X, Y in m, gamma in rad)
+        work[W_U, r] = u[r]
+    if kind == CURVED:
+        _path_slip_row(p, j, work, W_SLIP)
+    else:
+        _slip_row(p, j, work, W_SLIP)
+    return work[W_SLIP].copy()
+
+
+@register_jitable
+def _write_slip_row(work, k, j, tx, ty, jgx, jgy, radius):
+    """Roller ``j``'s slip row into the row ``k`` of ``work``: its centre's velocity along the
+    unit tangent ``(tx, ty)`` (Jacobian column for gamma ``(jgx, jgy)``) plus ``radius psi_j'``."""
+    for r in range(5):
+        work[k, r] = 0.0
+    work[k, 0], work[k, 1], work[k, 2] = tx, ty, tx * jgx + ty * jgy
+    work[k, 3 + j] = radius
 
 
 @register_jitable
 def slip_row(u, p, j):
     """The slip row ``A`` (5) of roller ``j`` (0: A, 1: B) at pose ``u``: slip = A . u'."""
-    gam = u[2]
-    cg, sg = math.cos(gam), math.sin(gam)
-    if j == 0:
-        px, py, jgx, jgy = u[0], u[1], 0.0, 0.0
-    else:
-        rbx, rby = cg * p[P_BX] - sg * p[P_BY], sg * p[P_BX] + cg * p[P_BY]
-        px, py, jgx, jgy = u[0] + rbx, u[1] + rby, -rby, rbx
+    return _slip_row_at(CIRCULAR, u, p, j)
+
+
+@register_jitable
+def _slip_row(p, j, work, k):
+    """:func:`slip_row` at the pose ``u`` of the row :data:`W_U` of ``work``, into its row ``k``."""
+    px, py, jgx, jgy = _roller_point(p, j, work)
     dxr, dyr = px - p[P_A0X + 2 * j], py - p[P_A0Y + 2 * j]
     rho = math.sqrt(dxr * dxr + dyr * dyr)
     tx, ty = -dyr / rho, dxr / rho
-    row = np.zeros(5)
-    row[0], row[1], row[2] = tx, ty, tx * jgx + ty * jgy
-    row[3 + j] = p[P_R]
-    return row
+    _write_slip_row(work, k, j, tx, ty, jgx, jgy, p[P_R])
 
 
 @register_jitable
@@ -664,20 +748,26 @@ def loaded_path_pendulum_terms(u, du, w, theta, q_ext, p, modes, out_u0, out_u1,
     penetration and its rate along the edge's normal, the slip and friction along its tangent)
     and returns ``(D, H)`` (kg m^2, N m); ``theta`` (rad) the carrier's absolute angle,
     ``q_ext`` the external generalised forces on ``u``."""
-    gx, gy = frame_gravity(p, theta)
-    pts, vel, jg, kap, big_c, vec_b, f, a, f_w = _inertia(u, du, w, gx, gy, p)
-    _add_external(f, q_ext)
+    return _kind_terms(CURVED, u, du, w, theta, q_ext, p, modes, out_u0, out_u1, aux, np.empty((WORK_ROWS, 5)))
+
+
+@register_jitable
+def _path_terms(w, theta, p, modes, aux, work):
+    """:func:`loaded_path_pendulum_terms` on the scratch ``work`` (:data:`WORK_ROWS` x 5), as
+    :func:`_terms`."""
+    a, f_w, pts_x, pts_y, vel_x, vel_y, jg_x, jg_y, kap_x, kap_y = _loaded_inertia(w, theta, p, work)
     r_roll, clr = p[P_R], p[P_CLR]
     k, m1, c, m2, m3 = p[P_K], p[P_M1], p[P_C], p[P_M2], p[P_M3]
-    rows = np.zeros((2, 5))
-    rhs_e = np.zeros(2)
-    active = np.zeros(2, np.int64)
+    for r in range(W_ROWS, W_RHS_E + 1):  # rolling rows and their right-hand sides
+        for s in range(5):
+            work[r, s] = 0.0
+    active_0 = active_1 = 0
     n_rows = 0
     for j in range(2):
         i = j
-        rho, phi, erx, ery = _frame(pts[i, 0], pts[i, 1], p, j)
+        rho, phi, erx, ery = _frame(pts_x[i], pts_y[i], p, j)
         epx, epy = -ery, erx
-        vx, vy = vel[i, 0], vel[i, 1]
+        vx, vy = vel_x[i], vel_y[i]
         rho_t = erx * vx + ery * vy
         phi_t = (epx * vx + epy * vy) / rho
         big_r, slope, curv = edge_shape(p, phi)
@@ -688,7 +778,7 @@ def loaded_path_pendulum_terms(u, du, w, theta, q_ext, p, modes, out_u0, out_u1,
         nx, ny = wn * (erx - g * epx), wn * (ery - g * epy)
         tx, ty = -ny, nx  # = w (e_phi + g e_rho)
         vt = tx * vx + ty * vy
-        spin = du[3 + j]
+        spin = work[W_DU, 3 + j]
         lo, hi = p[P_CAPA_LO + 2 * j], p[P_CAPA_HI + 2 * j]
         on_edge = lo <= phi <= hi
         gap = rho - big_r
@@ -714,58 +804,65 @@ def loaded_path_pendulum_terms(u, du, w, theta, q_ext, p, modes, out_u0, out_u1,
         fx = (-fn + fi) * nx + (ft + fti) * tx - fc * (ur * erx + up * epx)
         fy = (-fn + fi) * ny + (ft + fti) * ty - fc * (ur * ery + up * epy)
         moment = r_roll * (ft - fti)
-        cols_x = (1.0, 0.0, jg[i, 0])
-        cols_y = (0.0, 1.0, jg[i, 1])
+        cols_x = (1.0, 0.0, jg_x[i])
+        cols_y = (0.0, 1.0, jg_y[i])
         for r in range(3):
-            f[r] += cols_x[r] * fx + cols_y[r] * fy
-        f[3 + j] += moment
+            work[W_F, r] += cols_x[r] * fx + cols_y[r] * fy
+        work[W_F, 3 + j] += moment
         if mode == ROLLING:
             # slip = t . v + r spin = 0; d/dt: t . (P u'' + kappa) + (dt/dphi) phi' . v + r spin'' = 0
             # dt/dphi = w' (e_phi + g e_rho) + w ((g' - 1) e_rho + g e_phi)
             dtx = w_phi * (epx + g * erx) + wn * ((g_phi - 1.0) * erx + g * epx)
             dty = w_phi * (epy + g * ery) + wn * ((g_phi - 1.0) * ery + g * epy)
-            for r in range(3):
-                rows[n_rows, r] = tx * cols_x[r] + ty * cols_y[r]
-            rows[n_rows, 3 + j] = r_roll
-            rhs_e[n_rows] = (-(phi_t * (dtx * vx + dty * vy) + tx * kap[i, 0] + ty * kap[i, 1])
-                             - p[P_BAUMGARTE] * slip)
-            active[n_rows] = j
+            _rolling_row(work, n_rows, j, tx, ty, cols_x, cols_y, r_roll,
+                         -(phi_t * (dtx * vx + dty * vy) + tx * kap_x[i] + ty * kap_y[i]) - p[P_BAUMGARTE] * slip)
+            if n_rows == 0:
+                active_0 = j
+            else:
+                active_1 = j
             n_rows += 1
         _store_roller(aux, j, delta, rate, fn, slip, ft, cap, fc)
-    slip_rows = np.empty((2, 5))
-    slip_rows[0], slip_rows[1] = path_slip_row(u, p, 0), path_slip_row(u, p, 1)
-    return _solve(big_c, vec_b, f, a, f_w, rows, rhs_e, active, n_rows, slip_rows, out_u0, out_u1, aux)
+    _path_slip_row(p, 0, work, W_SLIP)
+    _path_slip_row(p, 1, work, W_SLIP + 1)
+    return _solve(a, f_w, active_0, active_1, n_rows, aux, work)
 
 
 @register_jitable
 def path_slip_row(u, p, j):
     """The slip row ``A`` (5) of roller ``j`` (0: A, 1: B) at pose ``u``: slip = A . u', the
     roller centre's velocity along its edge's tangent plus ``r psi_j'``."""
-    gam = u[2]
-    cg, sg = math.cos(gam), math.sin(gam)
-    if j == 0:
-        px, py, jgx, jgy = u[0], u[1], 0.0, 0.0
-    else:
-        rbx, rby = cg * p[P_BX] - sg * p[P_BY], sg * p[P_BX] + cg * p[P_BY]
-        px, py, jgx, jgy = u[0] + rbx, u[1] + rby, -rby, rbx
+    return _slip_row_at(CURVED, u, p, j)
+
+
+@register_jitable
+def _path_slip_row(p, j, work, k):
+    """:func:`path_slip_row` at the pose ``u`` of the row :data:`W_U` of ``work``, into its row ``k``."""
+    px, py, jgx, jgy = _roller_point(p, j, work)
     rho, phi, erx, ery = _frame(px, py, p, j)
     big_r, slope, _ = edge_shape(p, phi)
     g = slope / big_r
     wn = 1.0 / math.sqrt(1.0 + g * g)
     tx, ty = wn * (-ery + g * erx), wn * (erx + g * ery)
-    row = np.zeros(5)
-    row[0], row[1], row[2] = tx, ty, tx * jgx + ty * jgy
-    row[3 + j] = p[P_R]
-    return row
+    _write_slip_row(work, k, j, tx, ty, jgx, jgy, p[P_R])
 
 
 @register_jitable
 def kind_terms(kind, u, du, w, theta, q_ext, p, modes, out_u0, out_u1, aux):
     """:func:`loaded_path_pendulum_terms` for ``kind`` :data:`CURVED`, else
     :func:`loaded_pendulum_terms`."""
+    return _kind_terms(kind, u, du, w, theta, q_ext, p, modes, out_u0, out_u1, aux, np.empty((WORK_ROWS, 5)))
+
+
+@register_jitable
+def _kind_terms(kind, u, du, w, theta, q_ext, p, modes, out_u0, out_u1, aux, work):
+    """:func:`kind_terms` on the scratch ``work`` (:data:`WORK_ROWS` x 5, any contents)."""
+    _load(work, u, du, q_ext)
     if kind == CURVED:
-        return loaded_path_pendulum_terms(u, du, w, theta, q_ext, p, modes, out_u0, out_u1, aux)
-    return loaded_pendulum_terms(u, du, w, theta, q_ext, p, modes, out_u0, out_u1, aux)
+        d, h = _path_terms(w, theta, p, modes, aux, work)
+    else:
+        d, h = _terms(w, theta, p, modes, aux, work)
+    _unload(work, out_u0, out_u1)
+    return d, h
 
 
 def step_modes(q, v, a, carrier, coords, p, kind, step, modes, aux, u, du, u0, u1, new, q_ext):  # pragma: no cover
@@ -781,6 +878,14 @@ def step_modes(q, v, a, carrier, coords, p, kind, step, modes, aux, u, du, u0, u
     slip rows ``A`` of every rolling roller; ``du`` then holds those rates and ``aux`` the
     terms at them. Returns the projection mask of :func:`next_modes` plus 4 when a mode
     changed."""
+    return _step_modes(q, v, a, carrier, coords, p, kind, step, modes, aux, u, du, u0, u1, new, q_ext,
+                       np.empty((WORK_ROWS, 5)))
+
+
+@register_jitable
+def _step_modes(q, v, a, carrier, coords, p, kind, step, modes, aux, u, du, u0, u1, new, q_ext,
+                work):  # pragma: no cover
+    """:func:`step_modes` on the scratch ``work`` (:data:`WORK_ROWS` x 5, any contents)."""
     w = 0.0
     w_t = 0.0
     theta = 0.0
@@ -791,7 +896,7 @@ def step_modes(q, v, a, carrier, coords, p, kind, step, modes, aux, u, du, u0, u
     for r in range(5):
         u[r] = q[coords[r]]
         du[r] = v[coords[r]]
-    kind_terms(kind, u, du, w, theta, q_ext, p, modes, u0, u1, aux)
+    _kind_terms(kind, u, du, w, theta, q_ext, p, modes, u0, u1, aux, work)
     flags = next_modes(modes, aux, w_t, step, p[P_MUS], p[P_MUD], new)
     for j in range(2):
         if new[j] != modes[j]:
@@ -811,7 +916,7 @@ def step_modes(q, v, a, carrier, coords, p, kind, step, modes, aux, u, du, u0, u
         cinv_at = np.linalg.solve(mass_matrix(u, p), np.ascontiguousarray(rows.T))
         lam = np.linalg.solve(rows @ cinv_at, rows @ du)
         du -= cinv_at @ lam
-        kind_terms(kind, u, du, w, theta, q_ext, p, modes, u0, u1, aux)
+        _kind_terms(kind, u, du, w, theta, q_ext, p, modes, u0, u1, aux, work)
     return flags
 
 
@@ -832,9 +937,10 @@ def step_all_bodies(q, v, a, carrier, coords, params, kinds, step, modes, aux, q
     operations as one :func:`step_modes` call per body (the padding is never read), so the
     same floats and modes."""
     total = 0
+    work = np.empty((WORK_ROWS, 5))  # shared by the bodies, one after the other
     for e in range(coords.shape[0]):
-        f = step_modes(q, v, a, carrier, coords[e], params[e], kinds[e], step, modes[e], aux[e], u[e], du[e], u0[e],
-                       u1[e], new[e], q_ext[e])
+        f = _step_modes(q, v, a, carrier, coords[e], params[e], kinds[e], step, modes[e], aux[e], u[e], du[e], u0[e],
+                        u1[e], new[e], q_ext[e], work)
         flags[e] = f
         total |= f
     return total
@@ -852,11 +958,12 @@ def sample_signals(q, q_t, theta, w, w_t, modes, q_ext, p, kind, out):  # pragma
     u0, u1, aux = np.empty(5), np.empty(5), np.empty(2 * AUX)
     u, du = np.empty(5), np.empty(5)
     mode = np.empty(2, np.int64)
+    work = np.empty((WORK_ROWS, 5))
     for i in range(q.shape[0]):
         for r in range(5):
             u[r], du[r] = q[i, r], q_t[i, r]
         mode[0], mode[1] = modes[i, 0], modes[i, 1]
-        kind_terms(kind, u, du, w[i], theta[i], q_ext[i], p, mode, u0, u1, aux)
+        _kind_terms(kind, u, du, w[i], theta[i], q_ext[i], p, mode, u0, u1, aux, work)
         for j in range(2):
             b = j * AUX
             friction = -(aux[b + 5] - aux[b + 6] * w_t[i]) if mode[j] == ROLLING else aux[b + 4]
@@ -893,12 +1000,24 @@ def carrier_accelerations(t, q, v, forces, damping, exc, coords, table, carrier,
     plus ``exc``, a packed :class:`cpva_mbs.mechanics.SineTorque` at time ``t`` (s; none when
     ``exc[0] < 0``); those on an event pendulum's coordinates enter its own equations. It lives beside the pendulum's equations so that Numba's disk cache,
     which follows the file a compiled function is defined in, is renewed when they change."""
-    external = np.empty(q.shape[0])
+    n_bodies, degree = coords.shape[0], table.shape[1]
+    n_events, m = ev_coords.shape[0], axial.shape[0]
+    # two scratch arrays for the whole call, cut into views: allocating each small array on
+    # every call (several per pendulum) would cost about as much as the arithmetic
+    n = q.shape[0]
+    flat = np.empty(n + m)
+    external = flat[:n]
+    g = flat[n:]
+    blocks = np.empty((WORK_ROWS + n_bodies + 2 * n_events, 5))
+    work = blocks[:WORK_ROWS]
+    keep = blocks[WORK_ROWS:WORK_ROWS + n_bodies]  # columns 0 to 3
+    at = WORK_ROWS + n_bodies
+    ev_u0 = blocks[at:at + n_events]
+    ev_u1 = blocks[at + n_events:at + 2 * n_events]
     for i in range(q.shape[0]):
         external[i] = forces[i] - damping[i] * v[i]
     if exc[0] >= 0.0:  # the excitation, compiled here rather than called from Python
         external[int(exc[0])] += sine_torque(t, q, exc)
-    n_bodies, degree = coords.shape[0], table.shape[1]
     w = 0.0
     theta = 0.0
     for i in range(q.shape[0]):
@@ -906,7 +1025,6 @@ def carrier_accelerations(t, q, v, forces, damping, exc, coords, table, carrier,
         theta += carrier[i] * q[i]
     h_sum = 0.0
     d_sum = 0.0
-    keep = np.empty((n_bodies, 4))
     for j in range(n_bodies):
         k = coords[j]
         s, sv = q[k], v[k]
@@ -922,23 +1040,20 @@ def carrier_accelerations(t, q, v, forces, damping, exc, coords, table, carrier,
         h_sum += (0.5 * beta * dc - db) * sv * sv - da * w * sv - 0.5 * beta * da * w * w - beta * external[k]
         d_sum += a - b * beta
         keep[j, 0], keep[j, 1], keep[j, 2], keep[j, 3] = c, beta, da, dc
-    n_events = ev_coords.shape[0]
-    ev_u0 = np.empty((n_events, 5))
-    ev_u1 = np.empty((n_events, 5))
-    ue = np.empty(5)
-    due = np.empty(5)
-    qe = np.empty(5)
     for e in range(n_events):
-        for r in range(5):
-            ue[r] = q[ev_coords[e, r]]
-            due[r] = v[ev_coords[e, r]]
-            qe[r] = external[ev_coords[e, r]]
-        d_e, h_e = kind_terms(ev_kind[e], ue, due, w, theta, qe, ev_params[e], ev_modes[e], ev_u0[e], ev_u1[e],
-                              ev_aux[e])
+        for r in range(5):  # _load
+            work[W_U, r] = q[ev_coords[e, r]]
+            work[W_DU, r] = v[ev_coords[e, r]]
+            work[W_QE, r] = external[ev_coords[e, r]]
+        if ev_kind[e] == CURVED:
+            d_e, h_e = _path_terms(w, theta, ev_params[e], ev_modes[e], ev_aux[e], work)
+        else:
+            d_e, h_e = _terms(w, theta, ev_params[e], ev_modes[e], ev_aux[e], work)
+        for r in range(5):  # _unload
+            ev_u0[e, r] = work[W_U0, r]
+            ev_u1[e, r] = work[W_U1, r]
         d_sum += ev_scale[e] * d_e
         h_sum += ev_scale[e] * h_e
-    m = axial.shape[0]
-    g = np.empty(m)
     ug = 0.0
     for jj in range(m):
         g[jj] = external[axial[jj]] + cr[jj] * h_sum
