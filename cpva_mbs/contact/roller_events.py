@@ -68,12 +68,13 @@ polar edges (roller_path, :func:`path_pendulum_terms`)."""
 (P_MG, P_IG, P_MR, P_IR, P_R, P_LK, P_CLR, P_A0X, P_A0Y, P_B0X, P_B0Y, P_BX, P_BY, P_GX, P_GY, P_K, P_M1, P_C,
  P_M2, P_M3, P_MUS, P_MUD, P_CAPA_LO, P_CAPA_HI, P_CAPB_LO, P_CAPB_HI, P_BAUMGARTE, P_GRAVITY_X, P_GRAVITY_Y) = range(29)
 N_PARAMETERS = 29
-AUX = 10
+AUX = 11
 """Per roller, what :func:`pendulum_terms` writes into ``aux``: outer penetration (m), its
 rate (m/s), normal force (N), slip (m/s), friction force (N, along the edge's tangent; for a
 rolling roller at w' = 0, see the next two), ``lambda0``, ``lambda1`` (a rolling roller's
 friction is ``-(lambda0 - lambda1 w')``), the slip's effective mass (kg: the tangential
-impulse per unit slip, the other roller free), cap penetration (m), cap force (N)."""
+impulse per unit slip, the other roller free), cap penetration (m), cap force (N), cap
+penetration rate (m/s)."""
 
 # Scratch of one pendulum's terms: a WORK_ROWS x 5 array, each small vector or matrix of the
 # terms a block of its rows (first row below), indexed in place. The compiled kernels evaluate
@@ -351,10 +352,10 @@ def _solve(a, f_w, active_0, active_1, n_rows, aux, work):
 
 
 @register_jitable
-def _store_roller(aux, j, delta, rate, fn, slip, ft, cap, fc):
+def _store_roller(aux, j, delta, rate, fn, slip, ft, cap, fc, cap_rate):
     """Roller ``j``'s block of ``aux`` (:data:`AUX` values) at the step's state: penetration,
     its rate, normal force, slip, tangential force, the multipliers and slip mass (zero until
-    :func:`_solve` sets them), cap penetration and cap force."""
+    :func:`_solve` sets them), cap penetration, cap force and the cap penetration's rate."""
     base = j * AUX
     aux[base + 0] = delta
     aux[base + 1] = rate
@@ -366,6 +367,7 @@ def _store_roller(aux, j, delta, rate, fn, slip, ft, cap, fc):
     aux[base + 7] = 0.0
     aux[base + 8] = cap
     aux[base + 9] = fc
+    aux[base + 10] = cap_rate
 
 
 @register_jitable
@@ -495,7 +497,7 @@ def _terms(w, theta, p, modes, aux, work):
             else:
                 active_1 = j
             n_rows += 1
-        _store_roller(aux, j, delta, vn, fn, slip, ft, cap, fc)
+        _store_roller(aux, j, delta, vn, fn, slip, ft, cap, fc, cap_rate)
     _slip_row(p, 0, work, W_SLIP)
     _slip_row(p, 1, work, W_SLIP + 1)
     return _solve(a, f_w, active_0, active_1, n_rows, aux, work)
@@ -821,7 +823,7 @@ def _path_terms(w, theta, p, modes, aux, work):
             else:
                 active_1 = j
             n_rows += 1
-        _store_roller(aux, j, delta, rate, fn, slip, ft, cap, fc)
+        _store_roller(aux, j, delta, rate, fn, slip, ft, cap, fc, cap_rate)
     _path_slip_row(p, 0, work, W_SLIP)
     _path_slip_row(p, 1, work, W_SLIP + 1)
     return _solve(a, f_w, active_0, active_1, n_rows, aux, work)
@@ -952,9 +954,10 @@ def sample_signals(q, q_t, theta, w, w_t, modes, q_ext, p, kind, out):  # pragma
     ``w_t`` the carrier's absolute angle, rate and acceleration (rad, rad/s, rad/s^2; the angle
     turns gravity into the pendulum frame), ``modes`` (samples x 2) the modes in force,
     ``q_ext`` (samples x 5) the external generalised forces on its coordinates; into ``out``
-    (samples x 2 x 7): penetration (m), its rate (m/s), normal force (N),
+    (samples x 2 x 8): penetration (m), its rate (m/s), normal force (N),
     slip velocity (m/s), tangential force (N; a rolling roller's the constraint's, at the
-    carrier's acceleration), cap penetration (m) and cap force (N)."""
+    carrier's acceleration), cap penetration (m), cap force (N) and the cap penetration's
+    rate (m/s)."""
     u0, u1, aux = np.empty(5), np.empty(5), np.empty(2 * AUX)
     u, du = np.empty(5), np.empty(5)
     mode = np.empty(2, np.int64)
@@ -968,7 +971,7 @@ def sample_signals(q, q_t, theta, w, w_t, modes, q_ext, p, kind, out):  # pragma
             b = j * AUX
             friction = -(aux[b + 5] - aux[b + 6] * w_t[i]) if mode[j] == ROLLING else aux[b + 4]
             out[i, j, 0], out[i, j, 1], out[i, j, 2], out[i, j, 3] = aux[b], aux[b + 1], aux[b + 2], aux[b + 3]
-            out[i, j, 4], out[i, j, 5], out[i, j, 6] = friction, aux[b + 8], aux[b + 9]
+            out[i, j, 4], out[i, j, 5], out[i, j, 6], out[i, j, 7] = friction, aux[b + 8], aux[b + 9], aux[b + 10]
 
 
 @register_jitable

@@ -831,12 +831,20 @@ class _RollerContact:
         initial = float(self.sigma(tree.links[i_phi].q0, tree.links[i_psi].q0))
         self.anchor = tree.add_state(DiscreteState(f"{self.name}.stiction_anchor", initial, update))
         tree.add_force(self.forces)
-        last: list = [None]  # (q, q_t, quantities): every signal of one evaluation from one computation
+        # (q, q_t, signals) of the last evaluation, of the kinematic signals and of all: every
+        # signal of one evaluation from one computation, the forces only when asked for
+        last: list = [None, None]
 
         def signal(xm, t, q, q_t, key):
-            if last[0] is None or last[0][0] is not q or last[0][1] is not q_t:
-                last[0] = (q, q_t, self.quantities(xm, q, q_t))
-            return last[0][2][key]
+            tier = 0 if key in self.KINEMATIC else 1
+            memo = last[tier]
+            if memo is None or memo[0] is not q or memo[1] is not q_t:
+                kin = last[0][2] if tier and last[0] is not None and last[0][0] is q and last[0][1] is q_t else None
+                memo = last[tier] = (q, q_t, self.kinematics(xm, q, q_t) if tier == 0 else
+                                     self.quantities(xm, q, q_t, kin))
+                if tier:
+                    last[0] = memo  # all signals hold the kinematic ones
+            return memo[2][key]
 
         for key in self.DIAGNOSTICS:
             tree.diagnostics[f"{self.name}.{key}"] = lambda xm, t, q, q_t, key=key: signal(xm, t, q, q_t, key)
@@ -905,15 +913,31 @@ class _RollerContact:
                    "stick", "contact_state")
     """The per-roller signals of :meth:`quantities`, stored as ``<roller>.<key>``."""
 
-    def quantities(self, xm, q, q_t):
+    KINEMATIC = ("penetration", "penetration_rate", "inner_penetration", "slip_velocity", "slot_travel", "stick")
+    """The signals of :meth:`kinematics`: those of :data:`DIAGNOSTICS` that need no force."""
+
+    def kinematics(self, xm, q, q_t):
+        """The :data:`KINEMATIC` signals of :meth:`quantities` alone: outer and inner
+        penetrations (m), the outer one's rate (m/s), outer slip (m/s), travel toward the
+        nearer slot end (1 = at its end) and ``stick`` (1 while |slip| is below the friction
+        law's transition velocity)."""
+        pen, pen_rate, slip = self.outer(xm, q, q_t)
+        stick = xm.abs(slip) < self.group.friction.transition_velocity
+        return {"penetration": pen, "penetration_rate": pen_rate, "inner_penetration": self.inner(xm, q, q_t),
+                "slip_velocity": slip, "slot_travel": self.travel(xm, q),
+                "stick": xm.where(stick, xm.real(1.0), xm.real(0.0))}
+
+    def quantities(self, xm, q, q_t, kinematic: dict | None = None):
         """Per real roller: penetrations (m) and their rates (m/s), outer and end-cap normal
         forces and the outer friction force (N), friction use |F_t|/(mu_s F_n), outer slip
         (m/s), travel toward the nearer slot end (1 = at its end), ``stick`` (1 while |slip|
         is below the friction law's transition velocity, where stiction acts) and
         ``contact_state`` (:data:`cpva_mbs.contact.states.CONTACT_STATES` codes: rolling,
-        sliding, lifted off the outer edge, impact = in an end cap)."""
+        sliding, lifted off the outer edge, impact = in an end cap). ``kinematic``: this
+        state's :meth:`kinematics`, when already computed."""
         g = self.group
-        pen, pen_rate, slip = self.outer(xm, q, q_t)
+        kin = self.kinematics(xm, q, q_t) if kinematic is None else kinematic
+        pen, pen_rate, slip = kin["penetration"], kin["penetration_rate"], kin["slip_velocity"]
         fo = self.on_edge(xm, q, normal_force(xm, pen, pen_rate, g.contact))
         width = g.friction.max_stiction_deformation
         creep = xm.minimum(xm.maximum(self.sigma(q[self.i_phi], q[self.i_psi]) - self.anchor.current,
@@ -922,14 +946,11 @@ class _RollerContact:
         cap, cap_rate = self.cap(xm, q, q_t)
         fc = normal_force(xm, cap, cap_rate, g.contact)
         stick = xm.abs(slip) < g.friction.transition_velocity
-        one, zero = xm.real(1.0), xm.real(0.0)
         state = xm.where(cap > 0.0, xm.real(float(IMPACT)),
                          xm.where(pen <= 0.0, xm.real(float(LIFTED)), xm.where(stick, xm.real(float(ROLLING)),
                                                                                xm.real(float(SLIDING)))))
         return {
-            "penetration": pen,
-            "penetration_rate": pen_rate,
-            "inner_penetration": self.inner(xm, q, q_t),
+            **kin,
             "cap_penetration": cap,
             "cap_penetration_rate": cap_rate,
             "normal_force": fo,
@@ -937,9 +958,6 @@ class _RollerContact:
             "tangential_force": ft,
             "friction_use": xm.where(fo > 0.0, xm.abs(ft) / (g.friction.static * xm.maximum(fo, xm.real(1e-300))),
                                      xm.real(math.inf)),
-            "slip_velocity": slip,
-            "slot_travel": self.travel(xm, q),
-            "stick": xm.where(stick, one, zero),
             "contact_state": state,
         }
 

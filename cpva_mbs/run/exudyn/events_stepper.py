@@ -142,9 +142,9 @@ class EventStepper:
         ``q_tt``: the tree's coordinates and their rates, samples x coordinates):
         ``{"<body>.<A|B>.<signal>": array}`` with the signals penetration (m),
         penetration_rate (m/s), normal_force (N), slip_velocity (m/s), tangential_force (N),
-        friction_use (-), cap_penetration (m), cap_force (N), contact_state (0 rolling,
-        1 sliding, 2 apart, 3 on the end cap) and mode (0 rolling, +-1 sliding with the slip's sign,
-        2 lifted)."""
+        friction_use (-), cap_penetration (m), cap_penetration_rate (m/s), cap_force (N),
+        contact_state (0 rolling, 1 sliding, 2 apart, 3 on the end cap) and mode (0 rolling, +-1
+        sliding with the slip's sign, 2 lifted)."""
         modes = self.modes_at(t)
         theta = q @ self.carrier
         w = q_t @ self.carrier
@@ -153,7 +153,7 @@ class EventStepper:
         out = {}
         for k, body in enumerate(self.bodies):
             idx = list(body.coordinates)
-            values = np.empty((len(t), 2, 7))
+            values = np.empty((len(t), 2, 8))
             p = body.parameters
             self.sample_signals(np.ascontiguousarray(q[:, idx]), np.ascontiguousarray(q_t[:, idx]),
                                 np.ascontiguousarray(theta, float), np.ascontiguousarray(w, float),
@@ -161,7 +161,7 @@ class EventStepper:
                                 np.ascontiguousarray(external[:, idx]), p, body.kind, values)
             for j, tag in enumerate("AB"):
                 name = f"{body.name}.{tag}"
-                pen, rate, fn, slip, ft, cap, fc = (values[:, j, c] for c in range(7))
+                pen, rate, fn, slip, ft, cap, fc, cap_rate = (values[:, j, c] for c in range(8))
                 mode_j = modes[:, k, j]
                 state = np.where(cap > 0.0, 3.0, np.where((pen <= 0.0) | (mode_j == self.ev.LIFTED), 2.0,
                                                            np.where(mode_j == self.ev.ROLLING, 0.0, 1.0)))
@@ -170,7 +170,8 @@ class EventStepper:
                     use = np.where(fn > 0.0, np.abs(ft) / (mu_s * np.maximum(fn, 1e-300)), np.inf)
                 out.update({f"{name}.penetration": pen, f"{name}.penetration_rate": rate, f"{name}.normal_force": fn,
                             f"{name}.slip_velocity": slip, f"{name}.tangential_force": ft,
-                            f"{name}.friction_use": use, f"{name}.cap_penetration": cap, f"{name}.cap_force": fc,
+                            f"{name}.friction_use": use, f"{name}.cap_penetration": cap,
+                            f"{name}.cap_penetration_rate": cap_rate, f"{name}.cap_force": fc,
                             f"{name}.contact_state": state, f"{name}.mode": mode_j.astype(float)})
         return out
 
