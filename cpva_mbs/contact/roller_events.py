@@ -881,13 +881,15 @@ def step_modes(q, v, a, carrier, coords, p, kind, step, modes, aux, u, du, u0, u
     terms at them. Returns the projection mask of :func:`next_modes` plus 4 when a mode
     changed."""
     return _step_modes(q, v, a, carrier, coords, p, kind, step, modes, aux, u, du, u0, u1, new, q_ext,
-                       np.empty((WORK_ROWS, 5)))
+                       np.empty((WORK_ROWS, 5)), False)
 
 
 @register_jitable
 def _step_modes(q, v, a, carrier, coords, p, kind, step, modes, aux, u, du, u0, u1, new, q_ext,
-                work):  # pragma: no cover
-    """:func:`step_modes` on the scratch ``work`` (:data:`WORK_ROWS` x 5, any contents)."""
+                work, fresh):  # pragma: no cover
+    """:func:`step_modes` on the scratch ``work`` (:data:`WORK_ROWS` x 5, any contents);
+    ``fresh``: ``aux`` already holds the terms at this state and these modes (the right-hand
+    side's last evaluation was here), which are then not evaluated again."""
     w = 0.0
     w_t = 0.0
     theta = 0.0
@@ -898,7 +900,8 @@ def _step_modes(q, v, a, carrier, coords, p, kind, step, modes, aux, u, du, u0, 
     for r in range(5):
         u[r] = q[coords[r]]
         du[r] = v[coords[r]]
-    _kind_terms(kind, u, du, w, theta, q_ext, p, modes, u0, u1, aux, work)
+    if not fresh:
+        _kind_terms(kind, u, du, w, theta, q_ext, p, modes, u0, u1, aux, work)
     flags = next_modes(modes, aux, w_t, step, p[P_MUS], p[P_MUD], new)
     for j in range(2):
         if new[j] != modes[j]:
@@ -926,7 +929,7 @@ register_jitable(step_modes)  # callable from compiled code too (the Python func
 
 
 def step_all_bodies(q, v, a, carrier, coords, params, kinds, step, modes, aux, q_ext, u, du, u0, u1, new,
-                    flags):  # pragma: no cover
+                    flags, fresh):  # pragma: no cover
     """:func:`step_modes` of every event pendulum of a tree in one compiled call (compiled by
     the adapter's step hook, :class:`cpva_mbs.run.exudyn.events_stepper.EventStepper`): body
     ``e`` in the order of the rows, with its row of every 2-D argument (``coords`` (n x 5,
@@ -937,12 +940,14 @@ def step_all_bodies(q, v, a, carrier, coords, params, kinds, step, modes, aux, q
     (s) as there. Writes each body's flags into ``flags`` (n, int64) and returns their bitwise
     or; ``du[e]`` holds body ``e``'s projected rates when ``flags[e] & 3``. The same
     operations as one :func:`step_modes` call per body (the padding is never read), so the
-    same floats and modes."""
+    same floats and modes. ``fresh`` (bool): ``aux`` holds every body's terms at this state
+    already (the right-hand side was last evaluated here, with ``q_ext`` its external forces
+    and these modes), so that only the modes are decided."""
     total = 0
     work = np.empty((WORK_ROWS, 5))  # shared by the bodies, one after the other
     for e in range(coords.shape[0]):
         f = _step_modes(q, v, a, carrier, coords[e], params[e], kinds[e], step, modes[e], aux[e], u[e], du[e], u0[e],
-                        u1[e], new[e], q_ext[e], work)
+                        u1[e], new[e], q_ext[e], work, fresh)
         flags[e] = f
         total |= f
     return total

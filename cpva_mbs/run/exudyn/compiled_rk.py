@@ -127,6 +127,8 @@ def integrate(tree, handles: dict, hook, state: _SystemState, *, start_time: flo
     try:
         _refresh(currents, owners)
         advance(float(start_time), 0.0, q, v, a, True, args, data, currents, forces, work)  # a at the start
+        if stepper is not None:  # that evaluation left the pendula's terms at this state
+            stepper.aux_fresh = True
         t_out[0], out[0, 0], out[1, 0], out[2, 0] = start_time, q, v, a
         count = 1
         a[:] = 0.0  # what Exudyn's solver shows the hook before its first step
@@ -143,6 +145,8 @@ def integrate(tree, handles: dict, hook, state: _SystemState, *, start_time: flo
             dirty[0] = False
             finite = advance(t, end - t if k == steps - 1 else step, q, v, a, fresh, args, data, currents, forces,
                              work)
+            if stepper is not None:  # the end-of-step evaluation left the pendula's terms there
+                stepper.aux_fresh = finite
             t = end
             if (k + 1) % every == 0 or not finite:
                 t_out[count], out[0, count], out[1, count], out[2, count] = t, q, v, a

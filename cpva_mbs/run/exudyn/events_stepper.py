@@ -81,6 +81,13 @@ class EventStepper:
             # the arguments before and after ``q_ext``, bound once
             self.head = (self.carrier, self.coords_2d, self.params, self.kinds, float(step), self.modes, self.aux)
             self.tail = self.work_2d + (self.flags,)
+        # The terms at a step's start are those the right-hand side's end-of-step evaluation
+        # left in ``aux`` (the same floats: same state, modes and external forces), when no
+        # force kernel or damping acts on the bodies' coordinates; a solver loop that made that
+        # evaluation sets ``aux_fresh`` before each step.
+        damped = any(tree.links[i].damping != 0.0 for b in bodies for i in b.coordinates)
+        self.reuse_terms = self.all_bodies and not self.kernels and not damped
+        self.aux_fresh = False
 
     def __call__(self, t: float, q: np.ndarray, v: np.ndarray, a: np.ndarray) -> dict | None:
         """``{coordinate: new rate}`` for the coordinates whose rates change now, or None
@@ -90,7 +97,8 @@ class EventStepper:
         q_ext = self.q_ext
         if self.kernels:
             q_ext[:] = self._forces(t, q, v)[self.coords_2d]
-        flags = self.step_all(q, v, a, *self.head, q_ext, *self.tail)
+        fresh, self.aux_fresh = self.aux_fresh and self.reuse_terms, False
+        flags = self.step_all(q, v, a, *self.head, q_ext, *self.tail, fresh)
         if not flags:
             if not self.history:
                 self.history.append((float(t), self.modes.copy()))

@@ -4,8 +4,8 @@ same classical tableau at the same fixed step, the same step hook at the same ti
 
 * 10 ms of the start-up driveline with 8 CS pendula on the DMF secondary, gravity, on the
   event model from the start (starter, DMF hysteresis and ignition as discrete states, rollers
-  changing modes ~460 times): every stored coordinate, rate and acceleration agrees to 1e-9
-  of its largest value (measured: 1.5e-15). The loop rounds its vector updates as Exudyn's
+  changing modes 435 times): every stored coordinate, rate and acceleration agrees to 1e-9
+  of its largest value (measured: 8.5e-17). The loop rounds its vector updates as Exudyn's
   solver does; what remains is the order in which the force kernels' torques are summed
   (~1e-16). A roller's mode decision at a tie follows the last bit of the state, and one
   flipped decision changes the contact forces that follow by ~1e-3 of their size, so the

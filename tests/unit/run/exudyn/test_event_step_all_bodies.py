@@ -149,7 +149,7 @@ def test_all_bodies_equal_one_call_per_body(bodies):
         # every body in one call
         modes, aux, flags = modes0.copy(), np.zeros((n, 2 * ev.AUX)), np.zeros(n, np.int64)
         work_2d = tuple(np.empty((n, 5)) for _ in range(4)) + (np.empty((n, 2), np.int64),)
-        total = step_all(q, v, a, carrier, coords, params, kinds, STEP, modes, aux, q_ext, *work_2d, flags)
+        total = step_all(q, v, a, carrier, coords, params, kinds, STEP, modes, aux, q_ext, *work_2d, flags, False)
         np.testing.assert_array_equal(flags, ref_flags)
         assert total == int(np.bitwise_or.reduce(ref_flags))
         np.testing.assert_array_equal(modes, ref_modes)
