@@ -15,8 +15,8 @@ the run's own arrays.
 
 The run follows Exudyn's solver so that both take the same decisions (a roller's mode at a
 tie follows the last bit of the state): the hook gets the time at the step's end (Exudyn's
-pre-step time, accumulated step by step, the last step ending at the start time plus the
-steps times the step) with the state at its start, and zero accelerations before the first
+pre-step time, accumulated step by step, the last step shortened so as not to pass the start
+time plus the steps times the step) with the state at its start, and zero accelerations before the first
 step; the vector updates round as Exudyn's do (fused
 multiply-adds in blocks of four elements, :func:`_make_sums`). Where the step hook changes a
 mode, a rate or a discrete state, the first stage is evaluated afresh at the step's start
@@ -134,17 +134,17 @@ def integrate(tree, handles: dict, hook, state: _SystemState, *, start_time: flo
         a[:] = 0.0  # what Exudyn's solver shows the hook before its first step
         dirty[0] = True
         t = float(start_time)
-        last = float(start_time) + steps * step  # Exudyn's end time: its last step ends there
+        last = float(start_time) + steps * step  # Exudyn's end time, which its last step does not pass
         for k in range(steps):
-            end = t + step if k < steps - 1 else last  # accumulated, as Exudyn's solver does
+            h = step if k < steps - 1 else min(step, last - t)
+            end = t + h  # accumulated, as Exudyn's solver does
             state.rates_set = False
             # Exudyn's pre-step time is the step's end while the state is at its start
             if active and not hook(None, end):  # a failed check or the monitor: the caller tells
                 break
             fresh = dirty[0] or state.rates_set or _refresh(currents, owners)
             dirty[0] = False
-            finite = advance(t, end - t if k == steps - 1 else step, q, v, a, fresh, args, data, currents, forces,
-                             work)
+            finite = advance(t, h, q, v, a, fresh, args, data, currents, forces, work)
             if stepper is not None:  # the end-of-step evaluation left the pendula's terms there
                 stepper.aux_fresh = finite
             t = end
