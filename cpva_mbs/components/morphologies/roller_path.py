@@ -636,8 +636,7 @@ class RollerPathGroup(RollingThenPenalty, AbsorberGroup):
     def outer_penetration(self, xm, j: int, x, y):
         """Roller ``j``'s penetration into its curved outer edge (m) with its centre at ``(x, y)``:
         ``(rho - R(phi)) cos(delta)`` as the penalty model's."""
-        a0, b0, *_ = self._chain_geometry()
-        cx, cy = (a0, b0)[j]
+        cx, cy = self.slot_centres()[j]
         edge = self.polar_edge()
         phi = xm.atan2(y - cy, x - cx) - 0.5 * math.pi
         rho = xm.sqrt((x - cx) ** 2 + (y - cy) ** 2)

@@ -414,8 +414,7 @@ class RollerSlotGroup(RollingThenPenalty, AbsorberGroup):
     def outer_penetration(self, xm, j: int, x, y):
         """Roller ``j``'s (0: A, 1: B) penetration into its outer edge (m) with its centre at
         ``(x, y)`` (pendulum frame)."""
-        a0, b0, *_ = self._chain_geometry()
-        cx, cy = (a0, b0)[j]
+        cx, cy = self.slot_centres()[j]
         return xm.sqrt((x - cx) ** 2 + (y - cy) ** 2) - self.geometry.link_length
 
     def slip_coordinate(self, phi, psi):

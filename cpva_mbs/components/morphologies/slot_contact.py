@@ -238,7 +238,7 @@ class RollingThenPenalty:
         bound = self.max_penetration
         ix, iy, ig = index[0], index[1], index[2]
         _, _, A, B, _, _ = self._chain_geometry()
-        arm = B - A
+        arm = (float(B[0] - A[0]), float(B[1] - A[1]))  # plain floats: the checks run in Python every 10th step
 
         def centre(xm, q, j):
             if j == 0:
@@ -256,12 +256,23 @@ class RollingThenPenalty:
         frame = self._rolling_margin_frame()
         tree.handback[name] = [lambda xm, t, q, q_t, body=body: self.events_rolling_margin(body, q, frame)]
 
+    def slot_centres(self) -> tuple:
+        """The centres (m, pendulum frame) of roller A's and roller B's slot chains, as plain
+        floats ``((x_A, y_A), (x_B, y_B))`` (computed once per group)."""
+        if "slot_centres" not in self._cache:
+            a0, b0, *_ = self._chain_geometry()
+            self._cache["slot_centres"] = ((float(a0[0]), float(a0[1])), (float(b0[0]), float(b0[1])))
+        return self._cache["slot_centres"]
+
     def _rolling_margin_frame(self) -> tuple:
-        """Link A's pivot (m), its angle at the central pose (rad) and the travel bounds (rad) of
-        :meth:`events_rolling_margin`, computed once per pendulum."""
+        """Link A's pivot (m), its angle at the central pose (rad), the travel bounds (rad) of
+        :meth:`events_rolling_margin` and the event model's ``AUX`` and ``ROLLING``, computed
+        once per pendulum."""
+        from cpva_mbs.contact.roller_events import AUX, ROLLING
+
         a0, _, _, _, th_a, _ = self._chain_geometry()
         lo, hi = self.event_travel_bounds()
-        return float(a0[0]), float(a0[1]), float(th_a), float(lo), float(hi)
+        return float(a0[0]), float(a0[1]), float(th_a), float(lo), float(hi), AUX, ROLLING
 
     def events_rolling_margin(self, body, q, frame: tuple | None = None) -> float:
         """> 0 when ideal rolling would hold again for the event pendulum ``body`` (its state
@@ -269,16 +280,15 @@ class RollingThenPenalty:
         their outer edges (a normal force, clear of the caps and off the inner edges), friction
         use below :attr:`HANDBACK_FRICTION_USE`, link A within :attr:`HANDBACK_TRAVEL` of its
         travel; else -1."""
-        from cpva_mbs.contact.roller_events import AUX, ROLLING
-
-        aux, mu, clr = body.aux, self.friction.static, self.slot_clearance
+        ax, ay, th_a, lo, hi, width, rolling = frame if frame is not None else self._rolling_margin_frame()
+        # plain lists: reading numpy elements one by one costs more than the test
+        aux, modes, mu, clr = body.aux.tolist(), body.modes.tolist(), self.friction.static, self.slot_clearance
         for j in range(2):
-            b = j * AUX
-            if body.modes[j] != ROLLING or aux[b + 2] <= 0.0 or aux[b + 8] > 0.0 or aux[b] < -clr + 1e-12:
+            b = j * width
+            if modes[j] != rolling or aux[b + 2] <= 0.0 or aux[b + 8] > 0.0 or aux[b] < -clr + 1e-12:
                 return -1.0
             if abs(aux[b + 4]) >= self.HANDBACK_FRICTION_USE * mu * aux[b + 2]:
                 return -1.0
-        ax, ay, th_a, lo, hi = frame if frame is not None else self._rolling_margin_frame()
         x, y = q[body.coordinates[0]], q[body.coordinates[1]]
         phi = math.atan2(y - ay, x - ax) - th_a
         travel = phi / hi if phi >= 0.0 else phi / lo
