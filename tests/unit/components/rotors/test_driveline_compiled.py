@@ -186,9 +186,13 @@ def test_compiled_accelerations_equal_with_the_python_driveline_kernel():
 @pytest.mark.exudyn
 def test_a_short_event_run_is_the_same_with_the_compiled_driveline_kernel(monkeypatch):
     """0.05 s of the CS start (its 4 pendula on the contact-event model from rest, the starter's
-    kick): the stored histories with the driveline's forces compiled and in Python."""
+    kick): the stored histories with the driveline's forces compiled and in Python, both on
+    Exudyn's RK44 (the compiled step loop needs the compiled forces; it is compared with
+    Exudyn's loop in tests/unit/run/exudyn/test_compiled_rk.py)."""
+    from cpva_mbs.run.exudyn import compiled_rk
     from cpva_mbs.run.exudyn.reduced import CompiledAccelerations
 
+    monkeypatch.setattr(compiled_rk, "runs_compiled", lambda *args: False)
     model = _cs_events_model(0.05)
     compiled = cm.simulate(model, progress=False)
     monkeypatch.setattr(CompiledAccelerations, "compiled_forces", False)
