@@ -972,11 +972,30 @@ def sample_signals(q, q_t, theta, w, w_t, modes, q_ext, p, kind, out):  # pragma
             u[r], du[r] = q[i, r], q_t[i, r]
         mode[0], mode[1] = modes[i, 0], modes[i, 1]
         _kind_terms(kind, u, du, w[i], theta[i], q_ext[i], p, mode, u0, u1, aux, work)
-        for j in range(2):
-            b = j * AUX
-            friction = -(aux[b + 5] - aux[b + 6] * w_t[i]) if mode[j] == ROLLING else aux[b + 4]
-            out[i, j, 0], out[i, j, 1], out[i, j, 2], out[i, j, 3] = aux[b], aux[b + 1], aux[b + 2], aux[b + 3]
-            out[i, j, 4], out[i, j, 5], out[i, j, 6], out[i, j, 7] = friction, aux[b + 8], aux[b + 9], aux[b + 10]
+        _signals_of(aux, mode, w_t[i], out[i])
+
+
+def store_signals(aux, modes, carrier, a, out):  # pragma: no cover
+    """:func:`sample_signals` of every event pendulum at one stored sample from the terms the
+    right-hand side's last evaluation left there (compiled by the adapter's solver loop):
+    ``aux`` (n x 2 :data:`AUX`) and ``modes`` (n x 2) the bodies' rows, ``carrier . a`` the
+    carrier's acceleration (``a`` the tree's accelerations); into ``out`` (n x 2 x 8)."""
+    w_t = 0.0
+    for i in range(a.shape[0]):
+        w_t += carrier[i] * a[i]
+    for e in range(aux.shape[0]):
+        _signals_of(aux[e], modes[e], w_t, out[e])
+
+
+@register_jitable
+def _signals_of(aux, modes, w_t, out):
+    """One pendulum's rows of :func:`sample_signals` (``out``: 2 x 8) from its terms ``aux``
+    (2 x :data:`AUX`), its modes and the carrier's acceleration ``w_t`` (rad/s^2)."""
+    for j in range(2):
+        b = j * AUX
+        friction = -(aux[b + 5] - aux[b + 6] * w_t) if modes[j] == ROLLING else aux[b + 4]
+        out[j, 0], out[j, 1], out[j, 2], out[j, 3] = aux[b], aux[b + 1], aux[b + 2], aux[b + 3]
+        out[j, 4], out[j, 5], out[j, 6], out[j, 7] = friction, aux[b + 8], aux[b + 9], aux[b + 10]
 
 
 @register_jitable

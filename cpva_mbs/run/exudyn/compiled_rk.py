@@ -113,6 +113,11 @@ def integrate(tree, handles: dict, hook, state: _SystemState, *, start_time: flo
     forces, work = np.zeros(n), np.zeros((9, n))
     stepper = hook.stepper
     dirty = [True]
+    # the pendula's signals, stored at each sample from the terms the end-of-step evaluation leaves
+    store = stepper.signal_store(stored) if stepper is not None else None
+    if store is not None:
+        store, signals = store
+        aux, modes, carrier = stepper.aux, stepper.modes, stepper.carrier
 
     def forget():  # a mode or a rate changed in the step hook: the first stage afresh
         dirty[0] = True
@@ -130,6 +135,8 @@ def integrate(tree, handles: dict, hook, state: _SystemState, *, start_time: flo
         if stepper is not None:  # that evaluation left the pendula's terms at this state
             stepper.aux_fresh = True
         t_out[0], out[0, 0], out[1, 0], out[2, 0] = start_time, q, v, a
+        if store is not None:
+            store(aux, modes, carrier, a, signals[0])
         count = 1
         a[:] = 0.0  # what Exudyn's solver shows the hook before its first step
         dirty[0] = True
@@ -150,6 +157,8 @@ def integrate(tree, handles: dict, hook, state: _SystemState, *, start_time: flo
             t = end
             if (k + 1) % every == 0 or not finite:
                 t_out[count], out[0, count], out[1, count], out[2, count] = t, q, v, a
+                if store is not None:
+                    store(aux, modes, carrier, a, signals[count])
                 count += 1
             if not finite:
                 ok = False
@@ -159,6 +168,8 @@ def integrate(tree, handles: dict, hook, state: _SystemState, *, start_time: flo
     wall = time.perf_counter() - start
     rhs.forget()
     samples = (t_out[:count], out[0, :count].copy(), out[1, :count].copy(), out[2, :count].copy())
+    if store is not None:
+        stepper.keep_signals(samples[0].copy(), signals[:count])
     return samples, ok, message, interrupted, wall
 
 

@@ -88,6 +88,7 @@ class EventStepper:
         damped = any(tree.links[i].damping != 0.0 for b in bodies for i in b.coordinates)
         self.reuse_terms = self.all_bodies and not self.kernels and not damped
         self.aux_fresh = False
+        self.stored: tuple | None = None  # (t, signals) stored by the solver loop: :meth:`keep_signals`
 
     def __call__(self, t: float, q: np.ndarray, v: np.ndarray, a: np.ndarray) -> dict | None:
         """``{coordinate: new rate}`` for the coordinates whose rates change now, or None
@@ -154,19 +155,23 @@ class EventStepper:
         contact_state (0 rolling, 1 sliding, 2 apart, 3 on the end cap) and mode (0 rolling, +-1
         sliding with the slip's sign, 2 lifted)."""
         modes = self.modes_at(t)
-        theta = q @ self.carrier
-        w = q_t @ self.carrier
-        w_t = q_tt @ self.carrier
-        external = self._sample_forces(t, q, q_t)
+        stored = self._stored_for(t)
+        # the first sample's terms were those of the modes before the first step's decision:
+        # evaluated afresh with the modes in force there, as every sample without stored signals
+        fresh = slice(None) if stored is None else slice(0, 1)
+        q, q_t, q_tt, t_fresh = q[fresh], q_t[fresh], q_tt[fresh], t[fresh]
+        theta = np.ascontiguousarray(q @ self.carrier, float)
+        w = np.ascontiguousarray(q_t @ self.carrier, float)
+        w_t = np.ascontiguousarray(q_tt @ self.carrier, float)
+        external = self._sample_forces(t_fresh, q, q_t)
         out = {}
         for k, body in enumerate(self.bodies):
             idx = list(body.coordinates)
-            values = np.empty((len(t), 2, 8))
+            values = np.empty((len(t), 2, 8)) if stored is None else stored[:, k]
             p = body.parameters
-            self.sample_signals(np.ascontiguousarray(q[:, idx]), np.ascontiguousarray(q_t[:, idx]),
-                                np.ascontiguousarray(theta, float), np.ascontiguousarray(w, float),
-                                np.ascontiguousarray(w_t, float), np.ascontiguousarray(modes[:, k]),
-                                np.ascontiguousarray(external[:, idx]), p, body.kind, values)
+            self.sample_signals(np.ascontiguousarray(q[:, idx]), np.ascontiguousarray(q_t[:, idx]), theta, w, w_t,
+                                np.ascontiguousarray(modes[fresh, k]), np.ascontiguousarray(external[:, idx]), p,
+                                body.kind, values[fresh])
             for j, tag in enumerate("AB"):
                 name = f"{body.name}.{tag}"
                 pen, rate, fn, slip, ft, cap, fc, cap_rate = (values[:, j, c] for c in range(8))
@@ -182,6 +187,30 @@ class EventStepper:
                             f"{name}.cap_penetration_rate": cap_rate, f"{name}.cap_force": fc,
                             f"{name}.contact_state": state, f"{name}.mode": mode_j.astype(float)})
         return out
+
+    def signal_store(self, stored: int) -> tuple | None:
+        """For a solver loop that stores the pendula's signals as it goes, from the terms its
+        end-of-step evaluations leave (:attr:`reuse_terms`; else None): ``(store, out)``, the
+        compiled :func:`~cpva_mbs.contact.roller_events.store_signals` and room for ``stored``
+        samples; the loop calls ``store(self.aux, self.modes, self.carrier, a, out[k])`` at
+        sample ``k`` and hands ``out`` back by :meth:`keep_signals`."""
+        if not self.reuse_terms:
+            return None
+        from cpva_mbs.run.exudyn.reduced import store_signals_kernel
+
+        return store_signals_kernel(), np.empty((stored, len(self.bodies), 2, 8))
+
+    def keep_signals(self, t: np.ndarray, signals: np.ndarray) -> None:
+        """The signals a solver loop stored at its samples ``t`` (s), which :meth:`diagnostics`
+        then reads instead of evaluating them again."""
+        self.stored = (t, signals)
+
+    def _stored_for(self, t: np.ndarray) -> np.ndarray | None:
+        """The stored signals of the samples ``t`` (a leading part of the stored ones), or None."""
+        stored = self.stored
+        if stored is None or len(stored[0]) < len(t) or not np.array_equal(stored[0][:len(t)], t):
+            return None
+        return stored[1][:len(t)]
 
     def _forces(self, t: float, q: np.ndarray, v: np.ndarray) -> np.ndarray:
         """The generalised forces (N, N m) of the kernels on the event coordinates at one state

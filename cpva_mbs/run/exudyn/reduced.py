@@ -313,6 +313,16 @@ def event_kernels():
     return _EVENT_KERNELS["step_modes"], _EVENT_KERNELS["sample_signals"]
 
 
+def store_signals_kernel():
+    """:func:`cpva_mbs.contact.roller_events.store_signals` compiled by Numba (cached), for a
+    solver loop that stores the event pendula's signals as it goes."""
+    from cpva_mbs.contact import roller_events
+
+    if "store_signals" not in _EVENT_KERNELS:
+        _EVENT_KERNELS["store_signals"] = _njit(roller_events.store_signals)
+    return _EVENT_KERNELS["store_signals"]
+
+
 class CompiledAccelerations:
     """The eliminated ODE's right-hand side as compiled code, every pose body at once: for
     trees of :data:`~cpva_mbs.run.exudyn.assembly.SYMBOLIC_MAX_SIZE` coordinates or more,

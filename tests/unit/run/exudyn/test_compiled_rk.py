@@ -13,6 +13,7 @@ same classical tableau at the same fixed step, the same step hook at the same ti
   vector updates rounded plainly the modes part after 4.3 ms and the rollers' coordinates
   differ by 5e-2 at 10 ms).
 * The modes' history of the run is the same, entry by entry and at the same times.
+* The contact signals the loop stores as it goes are those evaluated on the stored samples.
 * A non-finite state stops the loop with ``ok`` False and keeps the samples up to it.
 """
 from __future__ import annotations
@@ -75,6 +76,29 @@ def test_compiled_loop_equals_exudyns_rk44(model, monkeypatch):
     for key in ("roller_slot[0].0.A.normal_force", "roller_slot[0].3.B.tangential_force"):
         y = reference.diagnostics[key]
         assert np.max(np.abs(raw.diagnostics[key] - y)) < 1e-9 * np.max(np.abs(y)), key
+
+
+def test_signals_stored_by_the_loop_equal_those_evaluated_on_the_samples(model, monkeypatch):
+    """The loop stores the pendula's contact signals at each sample from the terms its
+    end-of-step evaluation left there; evaluated afresh on the stored samples (the Exudyn
+    loop's way) they are the same floats, every signal, every sample."""
+    seen = []
+    original = events_stepper.EventStepper.diagnostics
+
+    def diagnostics(self, *args):
+        seen.append((self, args))
+        return original(self, *args)
+
+    monkeypatch.setattr(events_stepper.EventStepper, "diagnostics", diagnostics)
+    raw = solve(build_tree(model), end_time=0.01, step=model.absorbers[0].event_step(model.speed), solver="rk44",
+                compiled_loop=True)
+    (stepper, args), = seen
+    assert stepper.stored is not None and len(stepper.stored[0]) == len(raw.time) > 900
+    stepper.stored = None  # evaluate every sample again
+    evaluated = original(stepper, *args)
+    assert set(evaluated) <= set(raw.diagnostics) and len(evaluated) == 8 * 2 * 11
+    for key, value in evaluated.items():
+        np.testing.assert_array_equal(raw.diagnostics[key], value, err_msg=key)
 
 
 def test_compiled_loop_runs_the_event_model_only(model):
