@@ -57,7 +57,7 @@ mode; RK44 is stable to about 2.8 / omega, above the 12 kHz rocking mode at that
 @dataclasses.dataclass
 class _Segment:
     time: np.ndarray
-    columns: tuple  # (q, q_t, q_tt) in the canonical layout
+    columns: tuple  # (q, q_t, q_tt) in the canonical layout, each a list of per-coordinate columns
     states: dict  # canonical state name -> array
     diagnostics: dict
 
@@ -291,9 +291,8 @@ def _to_canonical(raw: RawSolution, tree, canon_tree, names, managed, mode, pend
             columns.update(links)
             states.update(anchors)
     t = raw.time
-    q = np.column_stack([np.broadcast_to(columns[n][0], t.shape) for n in names])
-    q_t = np.column_stack([np.broadcast_to(columns[n][1], t.shape) for n in names])
-    q_tt = np.column_stack([np.broadcast_to(columns[n][2], t.shape) for n in names])
+    # columns, not stacked arrays: _join writes them once into the joined run's arrays
+    q, q_t, q_tt = ([np.broadcast_to(columns[n][k], t.shape) for n in names] for k in range(3))
     history = {s.name: np.asarray(states.get(s.name, np.full(len(t), s.initial)), float) for s in canon_tree.states}
     own = [key for key in raw.diagnostics if key in canon_tree.diagnostics]
     diagnostics = evaluate_diagnostics(canon_tree, t, q, q_t, q_tt, history, skip=frozenset(own))
@@ -313,12 +312,18 @@ def _join(pieces, canon_tree, names, failure, segments) -> RawSolution:
         cut = slice(1, None) if repeat else slice(None)
         if len(piece.time):
             last = max(last, float(piece.time[-1]))
-        keep.append((piece.time[cut], [x[cut] for x in piece.columns], {n: v[cut] for n, v in piece.states.items()},
-                     {n: v[cut] for n, v in piece.diagnostics.items()}))
+        keep.append((piece.time[cut], [[c[cut] for c in x] for x in piece.columns],
+                     {n: v[cut] for n, v in piece.states.items()}, {n: v[cut] for n, v in piece.diagnostics.items()}))
     n = len(names)
     if keep:
         t = np.concatenate([k[0] for k in keep])
-        q, q_t, q_tt = (np.concatenate([k[1][j] for k in keep]) for j in range(3))
+        q, q_t, q_tt = (np.empty((len(t), n)) for _ in range(3))
+        row = 0
+        for k in keep:  # each piece's columns written once into the joined arrays
+            for joined, columns in zip((q, q_t, q_tt), k[1]):
+                for i, column in enumerate(columns):
+                    joined[row:row + len(k[0]), i] = column
+            row += len(k[0])
         history = {s.name: np.concatenate([k[2][s.name] for k in keep]) for s in canon_tree.states}
         keys = set(keep[0][3])
         for k in keep[1:]:

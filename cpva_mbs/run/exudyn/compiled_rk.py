@@ -167,7 +167,13 @@ def integrate(tree, handles: dict, hook, state: _SystemState, *, start_time: flo
         ok, interrupted = False, True
     wall = time.perf_counter() - start
     rhs.forget()
-    samples = (t_out[:count], out[0, :count].copy(), out[1, :count].copy(), out[2, :count].copy())
+    # the samples as views of the loop's buffer (each block's leading rows are contiguous):
+    # copying half a gigabyte of a long run costs more than its diagnostics; a run that
+    # stopped early (a hand-back, a failure) keeps only what it filled
+    if 2 * count < stored:
+        samples = (t_out[:count].copy(), out[0, :count].copy(), out[1, :count].copy(), out[2, :count].copy())
+    else:
+        samples = (t_out[:count], out[0, :count], out[1, :count], out[2, :count])
     if store is not None:
         stepper.keep_signals(samples[0].copy(), signals[:count])
     return samples, ok, message, interrupted, wall

@@ -12,9 +12,9 @@ __all__ = ["evaluate_diagnostics", "evaluate_run"]
 
 def evaluate_diagnostics(tree: TreeSystem, t, q, q_t, q_tt, history: dict, skip=frozenset()) -> dict:
     """``tree``'s diagnostics and recoveries (NumPy backend) on a stored history (arrays
-    ``(samples, coordinates)``; ``history``: each discrete state's value per sample), without
-    its checks: ``{name: array}``; the diagnostics named in ``skip`` are left out (a caller
-    that has them from elsewhere)."""
+    ``(samples, coordinates)`` or lists of each coordinate's column; ``history``: each discrete
+    state's value per sample), without its checks: ``{name: array}``; the diagnostics named
+    in ``skip`` are left out (a caller that has them from elsewhere)."""
     if not len(t):
         return {}
     _set_states(tree, history, len(t))
@@ -50,8 +50,10 @@ def evaluate_run(tree: TreeSystem, t, q, q_t, q_tt, history, ok, message, violat
     return diagnostics, (t, q, q_t, q_tt, history, ok, message)
 
 
-def _columns(x: np.ndarray) -> list:
-    """The columns of a ``(samples, coordinates)`` array."""
+def _columns(x) -> list:
+    """The columns of a ``(samples, coordinates)`` array (a list of columns as it is)."""
+    if isinstance(x, list):
+        return x
     return [x[:, i] for i in range(x.shape[1])]
 
 
