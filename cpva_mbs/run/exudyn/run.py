@@ -66,8 +66,9 @@ def solve(
 
     ``compiled_loop``: run the contact-event model (the eliminated ODE with event pendula,
     RK44) by the compiled step of :mod:`~cpva_mbs.run.exudyn.compiled_rk` (the same steps,
-    stages, hook calls and rounding as Exudyn's RK44, 1.7x faster: 13 against 22 s wall per
-    simulated second of the start-up with 8 CS pendula); ``False`` keeps Exudyn's solver.
+    stages, hook calls and rounding as Exudyn's RK44, 2.4x faster: 4.0 against 9.6 s wall per
+    simulated second of the start-up with 8 CS pendula on the event model throughout, minimum
+    of two runs of 0.2 s each, 2026-12-24); ``False`` keeps Exudyn's solver.
     """
     check_solver(solver)
     # Trees of 8+ coordinates are split for symbolic force functions; the trunk copies are
