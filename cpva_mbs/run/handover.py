@@ -29,6 +29,7 @@ import logging
 import math
 import numpy as np
 
+from cpva_mbs.core.collection import paused_collection
 from cpva_mbs.core.errors import ModelError
 from cpva_mbs.run.assembly import build_tree
 from cpva_mbs.run.exudyn import RawSolution, evaluate_diagnostics, solve
@@ -221,7 +222,8 @@ def run_hybrid(model, *, end_time: float, step: float | None, progress=None):
             chunk = FIRST_CHUNK
         else:
             chunk *= 2.0
-    raw = _join(pieces, canon_tree, names, failure, segments)
+    with paused_collection():  # many arrays and dict entries, no cycles
+        raw = _join(pieces, canon_tree, names, failure, segments)
     return canonical, canon_tree, raw, {"handovers": handovers, "segments": segments}
 
 

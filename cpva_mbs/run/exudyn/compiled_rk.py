@@ -36,6 +36,8 @@ import time
 
 import numpy as np
 
+from cpva_mbs.core.collection import paused_collection
+
 __all__ = ["integrate", "runs_compiled"]
 
 SOLVER = "rk44"
@@ -129,42 +131,43 @@ def integrate(tree, handles: dict, hook, state: _SystemState, *, start_time: flo
     count = 0
     active = hook.active
     start = time.perf_counter()
-    try:
-        _refresh(currents, owners)
-        advance(float(start_time), 0.0, q, v, a, True, args, data, currents, forces, work)  # a at the start
-        if stepper is not None:  # that evaluation left the pendula's terms at this state
-            stepper.aux_fresh = True
-        t_out[0], out[0, 0], out[1, 0], out[2, 0] = start_time, q, v, a
-        if store is not None:
-            store(aux, modes, carrier, a, signals[0])
-        count = 1
-        a[:] = 0.0  # what Exudyn's solver shows the hook before its first step
-        dirty[0] = True
-        t = float(start_time)
-        last = float(start_time) + steps * step  # Exudyn's end time, which its last step does not pass
-        for k in range(steps):
-            h = step if k < steps - 1 else min(step, last - t)
-            end = t + h  # accumulated, as Exudyn's solver does
-            state.rates_set = False
-            # Exudyn's pre-step time is the step's end while the state is at its start
-            if active and not hook(None, end):  # a failed check or the monitor: the caller tells
-                break
-            fresh = dirty[0] or state.rates_set or _refresh(currents, owners)
-            dirty[0] = False
-            finite = advance(t, h, q, v, a, fresh, args, data, currents, forces, work)
-            if stepper is not None:  # the end-of-step evaluation left the pendula's terms there
-                stepper.aux_fresh = finite
-            t = end
-            if (k + 1) % every == 0 or not finite:
-                t_out[count], out[0, count], out[1, count], out[2, count] = t, q, v, a
-                if store is not None:
-                    store(aux, modes, carrier, a, signals[count])
-                count += 1
-            if not finite:
-                ok = False
-                break
-    except KeyboardInterrupt:
-        ok, interrupted = False, True
+    with paused_collection():  # the hook's small objects would wake the collector every few steps
+        try:
+            _refresh(currents, owners)
+            advance(float(start_time), 0.0, q, v, a, True, args, data, currents, forces, work)  # a at the start
+            if stepper is not None:  # that evaluation left the pendula's terms at this state
+                stepper.aux_fresh = True
+            t_out[0], out[0, 0], out[1, 0], out[2, 0] = start_time, q, v, a
+            if store is not None:
+                store(aux, modes, carrier, a, signals[0])
+            count = 1
+            a[:] = 0.0  # what Exudyn's solver shows the hook before its first step
+            dirty[0] = True
+            t = float(start_time)
+            last = float(start_time) + steps * step  # Exudyn's end time, which its last step does not pass
+            for k in range(steps):
+                h = step if k < steps - 1 else min(step, last - t)
+                end = t + h  # accumulated, as Exudyn's solver does
+                state.rates_set = False
+                # Exudyn's pre-step time is the step's end while the state is at its start
+                if active and not hook(None, end):  # a failed check or the monitor: the caller tells
+                    break
+                fresh = dirty[0] or state.rates_set or _refresh(currents, owners)
+                dirty[0] = False
+                finite = advance(t, h, q, v, a, fresh, args, data, currents, forces, work)
+                if stepper is not None:  # the end-of-step evaluation left the pendula's terms there
+                    stepper.aux_fresh = finite
+                t = end
+                if (k + 1) % every == 0 or not finite:
+                    t_out[count], out[0, count], out[1, count], out[2, count] = t, q, v, a
+                    if store is not None:
+                        store(aux, modes, carrier, a, signals[count])
+                    count += 1
+                if not finite:
+                    ok = False
+                    break
+        except KeyboardInterrupt:
+            ok, interrupted = False, True
     wall = time.perf_counter() - start
     rhs.forget()
     # the samples as views of the loop's buffer (each block's leading rows are contiguous):
