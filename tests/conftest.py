@@ -69,6 +69,16 @@ def pytest_sessionfinish(session, exitstatus):
         session.exitstatus = pytest.ExitCode.TESTS_FAILED
 
 
+@pytest.fixture(autouse=True)
+def _close_figures():
+    # pyplot keeps every figure it made open until it is closed: a worker that runs many
+    # plotting tests would hold them all (and matplotlib warns past 20)
+    yield
+    import matplotlib.pyplot as plt
+
+    plt.close("all")
+
+
 @pytest.fixture(autouse=True, scope="session")
 def _private_cache(tmp_path_factory):
     # Never read or write the user's cache from tests.
