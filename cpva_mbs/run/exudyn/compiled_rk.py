@@ -16,9 +16,9 @@ the run's own arrays.
 The run follows Exudyn's solver so that both take the same decisions (a roller's mode at a
 tie follows the last bit of the state): the hook gets the time at the step's end (Exudyn's
 pre-step time, accumulated step by step, the last step shortened so as not to pass the start
-time plus the steps times the step) with the state at its start, and zero accelerations before the first
-step; the vector updates round as Exudyn's do (fused
-multiply-adds in blocks of four elements, :func:`_make_sums`). Where the step hook changes a
+time plus the steps times the step) with the state at its start, and zero accelerations
+before the first step; the vector updates round as Exudyn's do (fused multiply-adds in
+blocks of four elements, :func:`_make_sums`). Where the step hook changes a
 mode, a rate or a discrete state, the first stage is evaluated afresh at the step's start
 (so the step sees the state the hook left); otherwise it is the previous step's end-of-step
 accelerations, the same values. Samples are stored every ``output_step`` (every step

@@ -293,12 +293,17 @@ def _compiled_event_kernel():
     return _EVENT_KERNELS["accelerations"]
 
 
-def _compiled_force_kernel(function):
-    """A force kernel's pure function ``(t, q, q_t, params, current, out)`` compiled by Numba
-    (cached), for :meth:`CompiledAccelerations._forces`."""
+def _compiled(function):
+    """``function`` compiled by Numba once per process (cached on disk beside its module)."""
     if function not in _EVENT_KERNELS:
         _EVENT_KERNELS[function] = _njit(function)
     return _EVENT_KERNELS[function]
+
+
+def _compiled_force_kernel(function):
+    """A force kernel's pure function ``(t, q, q_t, params, current, out)`` compiled by Numba
+    (cached), for :meth:`CompiledAccelerations._forces`."""
+    return _compiled(function)
 
 
 def event_kernels():
@@ -307,10 +312,7 @@ def event_kernels():
     step hook and the stored run's diagnostics."""
     from cpva_mbs.contact import roller_events
 
-    if "step_modes" not in _EVENT_KERNELS:
-        for name in ("step_modes", "sample_signals"):
-            _EVENT_KERNELS[name] = _njit(getattr(roller_events, name))
-    return _EVENT_KERNELS["step_modes"], _EVENT_KERNELS["sample_signals"]
+    return _compiled(roller_events.step_modes), _compiled(roller_events.sample_signals)
 
 
 def store_signals_kernel():
@@ -318,9 +320,7 @@ def store_signals_kernel():
     solver loop that stores the event pendula's signals as it goes."""
     from cpva_mbs.contact import roller_events
 
-    if "store_signals" not in _EVENT_KERNELS:
-        _EVENT_KERNELS["store_signals"] = _njit(roller_events.store_signals)
-    return _EVENT_KERNELS["store_signals"]
+    return _compiled(roller_events.store_signals)
 
 
 class CompiledAccelerations:
